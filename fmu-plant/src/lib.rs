@@ -1,0 +1,1 @@
+//! FMU adapter (to be written).

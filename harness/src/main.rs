@@ -1,0 +1,43 @@
+//! `harness`: the command line of the co-simulation master and the project's tools.
+
+use clap::{Parser, Subcommand};
+use harness::{bench, crosscheck, package, reproduce, rig, run, train};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "harness", version, about = "FMI 2.0 co-simulation master for the MRD-AAS study")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build the FMUs (release cdylibs) and write target/fmu/<modelIdentifier>.fmu.
+    Package(package::Args),
+    /// Run a co-simulation described by a scenario JSON file.
+    Run(run::Args),
+    /// Drive the damper models on the bench strokes and write the bench data (CSV).
+    Rig(rig::Args),
+    /// Train the RBF network on bench data and write the controller's network JSON.
+    Train(train::Args),
+    /// Reproduce the paper's study: all runs, figures and report/REPORT.md.
+    Reproduce(reproduce::Args),
+    /// Compare a candidate plant FMU against a reference FMU or result CSV.
+    Crosscheck(crosscheck::Args),
+    /// Print performance figures.
+    Bench(bench::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Package(a) => package::main(a),
+        Command::Run(a) => run::main(a),
+        Command::Rig(a) => rig::main(a),
+        Command::Train(a) => train::main(a),
+        Command::Reproduce(a) => reproduce::main(a),
+        Command::Crosscheck(a) => crosscheck::main(a),
+        Command::Bench(a) => bench::main(a),
+    }
+}

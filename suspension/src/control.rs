@@ -1,0 +1,1 @@
+//! The ride-height control laws of controller.md (adaptive backstepping, hmpc, pi).

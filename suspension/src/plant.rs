@@ -1,0 +1,1 @@
+//! The quarter-vehicle plant of plant.md (air spring, valves, MR damper, tire, road).

@@ -1,0 +1,1 @@
+//! Gaussian RBF network for the damper modelling error (controller.md section 5).
