@@ -5,7 +5,11 @@ use harness::{bench, crosscheck, package, reproduce, rig, run, train};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "harness", version, about = "FMI 2.0 co-simulation master for the MRD-AAS study")]
+#[command(
+    name = "harness",
+    version,
+    about = "FMI 2.0 co-simulation master for the MRD-AAS study"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -19,7 +19,10 @@ pub struct Gas {
 
 impl Default for Gas {
     fn default() -> Self {
-        Gas { gamma: 1.4, r: 287.1 }
+        Gas {
+            gamma: 1.4,
+            r: 287.1,
+        }
     }
 }
 

@@ -5,9 +5,9 @@
 //! The contracts are `shared/spec/plant.md` and `shared/spec/controller.md`.
 #![forbid(unsafe_code)]
 
-pub mod gas;
+pub mod control;
 pub mod damper_tanh;
+pub mod gas;
 pub mod orifice;
 pub mod plant;
-pub mod control;
 pub mod rbf;

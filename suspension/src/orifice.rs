@@ -88,7 +88,9 @@ mod tests {
         assert_eq!(o.mass_flow(&gas, 5e5, 293.15, 5e5), 0.0);
         let p = 5e5;
         let at = |r: f64| o.mass_flow(&gas, p, 293.15, p * r);
-        let eps = 1e-12;
+        // The slope there is about 750 * mdot per unit ratio, so a window of 2e-13
+        // moves the flow by ~1.5e-10 of itself; a jump would show far above that.
+        let eps = 1e-13;
         assert!((at(o.r_lam - eps) - at(o.r_lam + eps)).abs() < 1e-9 * at(o.r_lam));
     }
 }

@@ -1,0 +1,1064 @@
+//! The 34 FMI 2.0 co-simulation functions, generic over the model. `export_fmi2!` emits
+//! one-line `extern "C"` shims into these. Every function:
+//! - checks the instance pointer and the state machine (mask) first,
+//! - catches panics, so nothing unwinds into the host,
+//! - logs a message naming the function, the variable or argument and the value before it
+//!   returns an error status.
+
+use crate::ffi::*;
+use crate::instance::*;
+use crate::model::*;
+use std::ffi::{c_char, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+pub const TYPES_PLATFORM: &std::ffi::CStr = c"default";
+pub const VERSION: &std::ffi::CStr = c"2.0";
+
+pub fn get_types_platform() -> *const c_char {
+    TYPES_PLATFORM.as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    VERSION.as_ptr()
+}
+
+/// Outcome of a function body: the status, and whether it moves the instance to `Error`.
+fn fail<M: Model>(inst: &mut Instance<M>, message: &str) -> fmi2Status {
+    inst.error(message);
+    inst.state = State::Error;
+    FMI2_ERROR
+}
+
+/// Runs `body` on the instance behind `c` if the current state is in `mask`.
+///
+/// # Safety
+/// `c` must be NULL or a pointer returned by `instantiate::<M>` and not yet freed, and no
+/// other call on the same instance may run at the same time (the FMI standard's rule).
+unsafe fn call<M: Model>(
+    c: fmi2Component,
+    function: &str,
+    mask: u16,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    if c.is_null() {
+        return FMI2_ERROR;
+    }
+    // SAFETY: per this function's contract `c` is a live `Instance<M>` used by one thread.
+    let inst = unsafe { &mut *(c as *mut Instance<M>) };
+    if inst.state == State::Fatal {
+        // After fmi2Fatal only fmi2FreeInstance is allowed; logging may be unsafe too.
+        return FMI2_ERROR;
+    }
+    if inst.state as u16 & mask == 0 {
+        let msg = format!(
+            "{function}: illegal call sequence: not allowed in state {}",
+            inst.state.name()
+        );
+        return fail(inst, &msg);
+    }
+    inst.trace(|| format!("{function} in state {}", inst.state.name()));
+    match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
+        Ok(status) => status,
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            // The model's invariants may be broken: nothing but fmi2FreeInstance after this.
+            let msg = format!("{function}: internal error (panic caught): {what}");
+            let _ = catch_unwind(AssertUnwindSafe(|| inst.error(&msg)));
+            inst.state = State::Fatal;
+            FMI2_FATAL
+        }
+    }
+}
+
+/// Slices from a C array and its length; NULL with `n == 0` is an empty slice.
+///
+/// # Safety
+/// A non-NULL `ptr` must point to `n` readable elements.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if ptr.is_null() {
+        None
+    } else {
+        // SAFETY: non-NULL with `n` elements, per the caller.
+        Some(unsafe { std::slice::from_raw_parts(ptr, n) })
+    }
+}
+
+/// # Safety
+/// A non-NULL `ptr` must point to `n` writable elements.
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if ptr.is_null() {
+        None
+    } else {
+        // SAFETY: non-NULL with `n` elements, per the caller.
+        Some(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+    }
+}
+
+// ---------------------------------------------------------------- instantiation
+
+/// `fmi2Instantiate`.
+///
+/// # Safety
+/// String arguments are NULL or NUL-terminated; `functions` is NULL or points to a valid
+/// `fmi2CallbackFunctions` (copied here, so it may be freed after the call).
+pub unsafe fn instantiate<M: Model>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-NULL and valid per the contract; copied before use.
+        let functions = unsafe { *functions };
+        if functions.logger.is_none() {
+            return std::ptr::null_mut();
+        }
+        let name = Instance::<M>::c_str(instance_name).unwrap_or_default();
+        let info = M::info();
+        let log = HostLogger::new(
+            functions.logger,
+            functions.component_environment,
+            CString::new(name.clone()).unwrap_or_default(),
+            info.extra_log_categories,
+            logging_on != FMI2_FALSE,
+        );
+        let refuse = |msg: String| {
+            log.log(
+                FMI2_ERROR,
+                LOG_STATUS_ERROR,
+                &format!("fmi2Instantiate: {msg}"),
+            );
+            std::ptr::null_mut()
+        };
+        if instance_name.is_null() {
+            return refuse("instanceName is NULL".into());
+        }
+        if name.is_empty() {
+            return refuse("instanceName is empty".into());
+        }
+        if fmu_type != FMI2_CO_SIMULATION {
+            return refuse(format!(
+                "fmuType = {fmu_type}: this FMU supports only fmi2CoSimulation ({FMI2_CO_SIMULATION})"
+            ));
+        }
+        let Some(guid) = Instance::<M>::c_str(guid) else {
+            return refuse("fmuGUID is NULL".into());
+        };
+        if guid != info.guid {
+            return refuse(format!(
+                "fmuGUID = '{guid}' does not match this FMU's guid '{}'",
+                info.guid
+            ));
+        }
+        let resources = match Instance::<M>::c_str(resource_location) {
+            None => None,
+            Some(s) if s.is_empty() => None,
+            Some(s) => match crate::uri::file_uri_to_path(&s) {
+                Ok(p) => Some(p),
+                Err(e) => return refuse(format!("fmuResourceLocation: {e}")),
+            },
+        };
+        match Instance::<M>::new(log, resources) {
+            Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
+            Err(e) => {
+                // `log` moved into the failed constructor; log through a fresh one.
+                let log = HostLogger::new(
+                    functions.logger,
+                    functions.component_environment,
+                    CString::new(name).unwrap_or_default(),
+                    info.extra_log_categories,
+                    true,
+                );
+                log.log(
+                    FMI2_ERROR,
+                    LOG_STATUS_ERROR,
+                    &format!("fmi2Instantiate: {e}"),
+                );
+                std::ptr::null_mut()
+            }
+        }
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi2FreeInstance`; NULL is a no-op.
+///
+/// # Safety
+/// `c` is NULL or a live instance of `M` that is not used again.
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `c` came from `Box::into_raw` in `instantiate::<M>`.
+        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
+    }));
+}
+
+/// `fmi2SetDebugLogging`.
+///
+/// # Safety
+/// See [`call`]; `categories` points to `n` C strings.
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2SetDebugLogging", mask::SET_DEBUG_LOGGING, |inst| {
+            let Some(cats) = slice(categories, n) else {
+                return fail(
+                    inst,
+                    &format!("fmi2SetDebugLogging: categories is NULL with nCategories = {n}"),
+                );
+            };
+            let mut names = Vec::with_capacity(n);
+            for (i, &p) in cats.iter().enumerate() {
+                match Instance::<M>::c_str(p) {
+                    Some(s) => names.push(s),
+                    None => {
+                        return fail(
+                            inst,
+                            &format!("fmi2SetDebugLogging: categories[{i}] is NULL"),
+                        )
+                    }
+                }
+            }
+            match inst.log.set_debug_logging(logging_on != FMI2_FALSE, &names) {
+                Ok(()) => FMI2_OK,
+                Err(e) => fail(inst, &format!("fmi2SetDebugLogging: {e}")),
+            }
+        })
+    }
+}
+
+// ---------------------------------------------------------------- life cycle
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2SetupExperiment", mask::SETUP_EXPERIMENT, |inst| {
+            if !start_time.is_finite() {
+                return fail(
+                    inst,
+                    &format!("fmi2SetupExperiment: startTime = {start_time} is not finite"),
+                );
+            }
+            let stop = (stop_time_defined != FMI2_FALSE).then_some(stop_time);
+            if let Some(stop) = stop {
+                if stop.partial_cmp(&start_time) == Some(std::cmp::Ordering::Less) || stop.is_nan()
+                {
+                    return fail(
+                        inst,
+                        &format!("fmi2SetupExperiment: stopTime = {stop} is before startTime = {start_time}"),
+                    );
+                }
+            }
+            let tol = (tolerance_defined != FMI2_FALSE).then_some(tolerance);
+            if let Some(t) = tol {
+                if !(t > 0.0 && t.is_finite()) {
+                    return fail(
+                        inst,
+                        &format!("fmi2SetupExperiment: tolerance = {t} must be positive"),
+                    );
+                }
+            }
+            if let Err(e) = inst.model.setup_experiment(start_time, stop, tol) {
+                return fail(inst, &format!("fmi2SetupExperiment: {e}"));
+            }
+            inst.start_time = start_time;
+            inst.stop_time = stop;
+            inst.clock = Clock::new(start_time);
+            inst.last_successful_time = start_time;
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        call::<M>(
+            c,
+            "fmi2EnterInitializationMode",
+            mask::ENTER_INITIALIZATION_MODE,
+            |inst| {
+                inst.state = State::InitializationMode;
+                FMI2_OK
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        call::<M>(
+            c,
+            "fmi2ExitInitializationMode",
+            mask::EXIT_INITIALIZATION_MODE,
+            |inst| {
+                let start = inst.start_time;
+                let Instance { model, log, .. } = inst;
+                match model.exit_initialization(start, &mut ModelLog { host: log }) {
+                    Ok(()) => {
+                        inst.state = State::StepComplete;
+                        FMI2_OK
+                    }
+                    Err(e) => fail(inst, &format!("fmi2ExitInitializationMode: {e}")),
+                }
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2Terminate", mask::TERMINATE, |inst| {
+            inst.state = State::Terminated;
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2Reset", mask::RESET, |inst| match inst.reset() {
+            Ok(()) => FMI2_OK,
+            Err(e) => fail(inst, &format!("fmi2Reset: {e}")),
+        })
+    }
+}
+
+// ---------------------------------------------------------------- get / set
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        get::<M, f64>(
+            c,
+            "fmi2GetReal",
+            BaseType::Real,
+            vr,
+            n,
+            value,
+            |a, m| match a {
+                Access::Real { get, .. } => get(m),
+                _ => unreachable!("index holds only Real rows"),
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+pub unsafe fn get_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    unsafe {
+        get::<M, i32>(
+            c,
+            "fmi2GetInteger",
+            BaseType::Integer,
+            vr,
+            n,
+            value,
+            |a, m| match a {
+                Access::Integer { get, .. } => get(m),
+                _ => unreachable!("index holds only Integer rows"),
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+pub unsafe fn get_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        get::<M, i32>(
+            c,
+            "fmi2GetBoolean",
+            BaseType::Boolean,
+            vr,
+            n,
+            value,
+            |a, m| match a {
+                Access::Boolean { get, .. } => get(m) as i32,
+                _ => unreachable!("index holds only Boolean rows"),
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+unsafe fn get<M: Model, T>(
+    c: fmi2Component,
+    function: &'static str,
+    t: BaseType,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut T,
+    read: impl Fn(&Access<M>, &M) -> T,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, function, mask::GET, |inst| {
+            let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(value, n)) else {
+                return fail(
+                    inst,
+                    &format!("{function}: vr or value is NULL with nvr = {n}"),
+                );
+            };
+            for (v, o) in vrs.iter().zip(out.iter_mut()) {
+                match inst.row(function, t, *v) {
+                    Ok(row) => *o = read(&inst.vars[row].access, &inst.model),
+                    Err(e) => return fail(inst, &e),
+                }
+            }
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+pub unsafe fn get_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2GetString", mask::GET, |inst| {
+            let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(value, n)) else {
+                return fail(
+                    inst,
+                    &format!("fmi2GetString: vr or value is NULL with nvr = {n}"),
+                );
+            };
+            // The returned pointers stay valid until the next call on this instance.
+            let mut buffer = Vec::with_capacity(n);
+            for v in vrs {
+                let row = match inst.row("fmi2GetString", BaseType::String, *v) {
+                    Ok(r) => r,
+                    Err(e) => return fail(inst, &e),
+                };
+                let Access::String { get, .. } = &inst.vars[row].access else {
+                    unreachable!("index holds only String rows")
+                };
+                buffer.push(CString::new(get(&inst.model).replace('\0', " ")).unwrap_or_default());
+            }
+            for (o, s) in out.iter_mut().zip(&buffer) {
+                *o = s.as_ptr();
+            }
+            inst.string_buffer = buffer;
+            FMI2_OK
+        })
+    }
+}
+
+/// Applies one setter result: logs warnings, turns refusals into a message.
+fn apply<M: Model>(
+    inst: &mut Instance<M>,
+    function: &str,
+    row: usize,
+    shown: &dyn std::fmt::Display,
+    result: SetResult,
+    warned: &mut bool,
+) -> Result<(), String> {
+    let name = inst.vars[row].name;
+    match result {
+        Ok(None) => Ok(()),
+        Ok(Some(w)) => {
+            inst.warning(&format!("{function}: variable '{name}' = {shown}: {w}"));
+            *warned = true;
+            Ok(())
+        }
+        Err(e) => Err(format!("{function}: variable '{name}' = {shown}: {e}")),
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+pub unsafe fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        set::<M, f64>(
+            c,
+            "fmi2SetReal",
+            BaseType::Real,
+            vr,
+            n,
+            value,
+            |inst, row, x| {
+                if !x.is_finite() {
+                    return Err("not finite".to_string());
+                }
+                match inst.vars[row].access {
+                    Access::Real { set: Some(f), .. } => f(&mut inst.model, x),
+                    _ => unreachable!("checked settable Real"),
+                }
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+pub unsafe fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    unsafe {
+        set::<M, i32>(
+            c,
+            "fmi2SetInteger",
+            BaseType::Integer,
+            vr,
+            n,
+            value,
+            |inst, row, x| match inst.vars[row].access {
+                Access::Integer { set: Some(f), .. } => f(&mut inst.model, x),
+                _ => unreachable!("checked settable Integer"),
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+pub unsafe fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        set::<M, i32>(
+            c,
+            "fmi2SetBoolean",
+            BaseType::Boolean,
+            vr,
+            n,
+            value,
+            |inst, row, x| match inst.vars[row].access {
+                Access::Boolean { set: Some(f), .. } => f(&mut inst.model, x != FMI2_FALSE),
+                _ => unreachable!("checked settable Boolean"),
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements.
+unsafe fn set<M: Model, T: Copy + std::fmt::Display>(
+    c: fmi2Component,
+    function: &'static str,
+    t: BaseType,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const T,
+    write: impl Fn(&mut Instance<M>, usize, T) -> SetResult,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, function, mask::SET, |inst| {
+            let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
+                return fail(
+                    inst,
+                    &format!("{function}: vr or value is NULL with nvr = {n}"),
+                );
+            };
+            let mut warned = false;
+            for (v, &x) in vrs.iter().zip(vals) {
+                let outcome = inst
+                    .row(function, t, *v)
+                    .and_then(|row| inst.check_settable(function, row).map(|_| row))
+                    .and_then(|row| {
+                        let r = write(inst, row, x);
+                        apply(inst, function, row, &x, r, &mut warned)
+                    });
+                if let Err(e) = outcome {
+                    return fail(inst, &e);
+                }
+            }
+            if warned {
+                FMI2_WARNING
+            } else {
+                FMI2_OK
+            }
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `vr` and `value` point to `n` elements, each a C string.
+pub unsafe fn set_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2SetString", mask::SET, |inst| {
+            let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
+                return fail(
+                    inst,
+                    &format!("fmi2SetString: vr or value is NULL with nvr = {n}"),
+                );
+            };
+            let mut warned = false;
+            for (v, &p) in vrs.iter().zip(vals) {
+                let outcome = inst
+                    .row("fmi2SetString", BaseType::String, *v)
+                    .and_then(|row| inst.check_settable("fmi2SetString", row).map(|_| row))
+                    .and_then(|row| {
+                        let Some(s) = Instance::<M>::c_str(p) else {
+                            return Err(format!(
+                                "fmi2SetString: variable '{}': value is NULL",
+                                inst.vars[row].name
+                            ));
+                        };
+                        let r = match inst.vars[row].access {
+                            Access::String { set: Some(f), .. } => f(&mut inst.model, &s),
+                            _ => unreachable!("checked settable String"),
+                        };
+                        apply(
+                            inst,
+                            "fmi2SetString",
+                            row,
+                            &format!("'{s}'"),
+                            r,
+                            &mut warned,
+                        )
+                    });
+                if let Err(e) = outcome {
+                    return fail(inst, &e);
+                }
+            }
+            if warned {
+                FMI2_WARNING
+            } else {
+                FMI2_OK
+            }
+        })
+    }
+}
+
+// ---------------------------------------------------------------- FMU state
+
+/// # Safety
+/// See [`call`]; `state` points to a writable `fmi2FMUstate` holding NULL or a state of
+/// this FMU.
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2GetFMUstate", mask::FMU_STATE, |inst| {
+            if state.is_null() {
+                return fail(inst, "fmi2GetFMUstate: FMUstate is NULL");
+            }
+            let snap = inst.snapshot();
+            if (*state).is_null() {
+                *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+            } else {
+                // The standard lets a host pass an existing state to be overwritten.
+                *(*state as *mut Snapshot<M>) = snap;
+            }
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `state` is a state of this FMU.
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2SetFMUstate", mask::FMU_STATE, |inst| {
+            if state.is_null() {
+                return fail(inst, "fmi2SetFMUstate: FMUstate is NULL");
+            }
+            // SAFETY: states handed out by this FMU are `Box<Snapshot<M>>`.
+            let snap = &*(state as *const Snapshot<M>);
+            inst.restore(snap);
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `state` is NULL or points to NULL or to a state of this FMU.
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2FreeFMUstate", mask::FMU_STATE, |_inst| {
+            if state.is_null() || (*state).is_null() {
+                return FMI2_OK;
+            }
+            drop(Box::from_raw(*state as *mut Snapshot<M>));
+            *state = std::ptr::null_mut();
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `state` is a state of this FMU; `size` is writable.
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2SerializedFMUstateSize", mask::FMU_STATE, |inst| {
+            if state.is_null() || size.is_null() {
+                return fail(inst, "fmi2SerializedFMUstateSize: FMUstate or size is NULL");
+            }
+            let snap = &*(state as *const Snapshot<M>);
+            *size = crate::state::serialize::<M>(snap).len();
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `bytes` points to `size` writable bytes.
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2SerializeFMUstate", mask::FMU_STATE, |inst| {
+            if state.is_null() || bytes.is_null() {
+                return fail(
+                    inst,
+                    "fmi2SerializeFMUstate: FMUstate or serializedState is NULL",
+                );
+            }
+            let data = crate::state::serialize::<M>(&*(state as *const Snapshot<M>));
+            if size < data.len() {
+                return fail(
+                    inst,
+                    &format!(
+                        "fmi2SerializeFMUstate: size = {size} is smaller than the state ({} bytes)",
+                        data.len()
+                    ),
+                );
+            }
+            std::ptr::copy_nonoverlapping(data.as_ptr(), bytes as *mut u8, data.len());
+            FMI2_OK
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `bytes` points to `size` readable bytes; `state` is writable.
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2DeSerializeFMUstate", mask::FMU_STATE, |inst| {
+            if state.is_null() {
+                return fail(inst, "fmi2DeSerializeFMUstate: FMUstate is NULL");
+            }
+            let Some(data) = slice(bytes as *const u8, size) else {
+                return fail(
+                    inst,
+                    &format!("fmi2DeSerializeFMUstate: serializedState is NULL with size = {size}"),
+                );
+            };
+            match crate::state::deserialize::<M>(data) {
+                Ok(snap) => {
+                    if (*state).is_null() {
+                        *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+                    } else {
+                        *(*state as *mut Snapshot<M>) = snap;
+                    }
+                    FMI2_OK
+                }
+                Err(e) => fail(inst, &format!("fmi2DeSerializeFMUstate: {e}")),
+            }
+        })
+    }
+}
+
+// ---------------------------------------------------------------- unsupported
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        call::<M>(
+            c,
+            "fmi2GetDirectionalDerivative",
+            mask::DIRECTIONAL_DERIVATIVE,
+            |inst| {
+                fail(inst, "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative=\"false\")")
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        call::<M>(
+            c,
+            "fmi2SetRealInputDerivatives",
+            mask::SET_REAL_INPUT_DERIVATIVES,
+            |inst| {
+                fail(
+                    inst,
+                    "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs=\"false\")",
+                )
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        call::<M>(
+            c,
+            "fmi2GetRealOutputDerivatives",
+            mask::GET_REAL_OUTPUT_DERIVATIVES,
+            |inst| {
+                fail(
+                    inst,
+                    "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder=\"0\")",
+                )
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See [`call`].
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
+    // Steps are synchronous, so the instance is never in stepInProgress and this is
+    // always an illegal call sequence.
+    unsafe { call::<M>(c, "fmi2CancelStep", mask::CANCEL_STEP, |_| FMI2_OK) }
+}
+
+// ---------------------------------------------------------------- stepping
+
+/// `fmi2DoStep`.
+///
+/// # Safety
+/// See [`call`].
+pub unsafe fn do_step<M: Model>(
+    c: fmi2Component,
+    current_communication_point: fmi2Real,
+    communication_step_size: fmi2Real,
+    _no_set_fmu_state_prior: fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, "fmi2DoStep", mask::DO_STEP, |inst| {
+            let (t, h) = (current_communication_point, communication_step_size);
+            if !(h > 0.0 && h.is_finite()) {
+                return fail(
+                    inst,
+                    &format!("fmi2DoStep: communicationStepSize = {h} must be positive and finite"),
+                );
+            }
+            if !t.is_finite() || !inst.clock.matches(t, h) {
+                return fail(
+                    inst,
+                    &format!(
+                        "fmi2DoStep: currentCommunicationPoint = {t} does not match the FMU's time {}",
+                        inst.clock.now()
+                    ),
+                );
+            }
+            let next = inst.clock.advanced(h);
+            let end = next.now();
+            if let Some(stop) = inst.stop_time {
+                if end > stop + Clock::REL_TOL * h {
+                    return fail(
+                        inst,
+                        &format!("fmi2DoStep: step from t = {t} by h = {h} ends past the stop time {stop}"),
+                    );
+                }
+            }
+            let now = inst.clock.now();
+            let outcome = {
+                let Instance { model, log, .. } = &mut *inst;
+                model.do_step(now, next.step, &mut ModelLog { host: log })
+            };
+            match outcome {
+                StepOutcome::Ok => {
+                    inst.clock = next;
+                    inst.last_successful_time = end;
+                    FMI2_OK
+                }
+                StepOutcome::Warning(w) => {
+                    inst.clock = next;
+                    inst.last_successful_time = end;
+                    inst.warning(&format!("fmi2DoStep at t = {t}: {w}"));
+                    FMI2_WARNING
+                }
+                StepOutcome::Discard {
+                    message,
+                    last_successful_time,
+                } => {
+                    inst.last_successful_time = last_successful_time;
+                    inst.terminated = true;
+                    inst.state = State::StepFailed;
+                    inst.log.log(
+                        FMI2_DISCARD,
+                        LOG_STATUS_DISCARD,
+                        &format!("fmi2DoStep at t = {t}: {message}"),
+                    );
+                    FMI2_DISCARD
+                }
+                StepOutcome::Error(e) => fail(inst, &format!("fmi2DoStep at t = {t}: {e}")),
+            }
+        })
+    }
+}
+
+/// Shared body of the `fmi2Get*Status` functions.
+///
+/// # Safety
+/// See [`call`]; `value` is writable.
+unsafe fn status<M: Model, T>(
+    c: fmi2Component,
+    function: &'static str,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    read: impl Fn(&Instance<M>, fmi2StatusKind) -> Option<T>,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, function, mask::GET_STATUS, |inst| {
+            if value.is_null() {
+                return fail(inst, &format!("{function}: value is NULL"));
+            }
+            match read(inst, kind) {
+                Some(v) => {
+                    *value = v;
+                    FMI2_OK
+                }
+                None => {
+                    // Not an error: the standard says an unavailable status is fmi2Discard.
+                    inst.log.log(
+                        FMI2_DISCARD,
+                        LOG_STATUS_DISCARD,
+                        &format!("{function}: status kind {kind} is not available from this FMU"),
+                    );
+                    FMI2_DISCARD
+                }
+            }
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `value` is writable.
+pub unsafe fn get_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    unsafe { status::<M, fmi2Status>(c, "fmi2GetStatus", kind, value, |_, _| None) }
+}
+
+/// # Safety
+/// See [`call`]; `value` is writable.
+pub unsafe fn get_real_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        status::<M, f64>(c, "fmi2GetRealStatus", kind, value, |inst, k| {
+            (k == FMI2_LAST_SUCCESSFUL_TIME).then_some(inst.last_successful_time)
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `value` is writable.
+pub unsafe fn get_integer_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    unsafe { status::<M, i32>(c, "fmi2GetIntegerStatus", kind, value, |_, _| None) }
+}
+
+/// # Safety
+/// See [`call`]; `value` is writable.
+pub unsafe fn get_boolean_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        status::<M, i32>(c, "fmi2GetBooleanStatus", kind, value, |inst, k| {
+            (k == FMI2_TERMINATED).then_some(inst.terminated as i32)
+        })
+    }
+}
+
+/// # Safety
+/// See [`call`]; `value` is writable.
+pub unsafe fn get_string_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    unsafe { status::<M, fmi2String>(c, "fmi2GetStringStatus", kind, value, |_, _| None) }
+}

@@ -1,0 +1,488 @@
+//! One FMU instance: the model, the FMI state machine, time counting and logging.
+//! Everything here is safe Rust; `api.rs` turns C pointers into calls on this.
+
+use crate::ffi::*;
+use crate::model::*;
+use std::ffi::{CStr, CString};
+use std::path::PathBuf;
+
+/// States of the FMI 2.0 co-simulation state machine, as bits so a function can declare
+/// the set of states it is legal in (as the Reference FMUs do with masks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u16)]
+pub enum State {
+    Instantiated = 1 << 0,
+    InitializationMode = 1 << 1,
+    StepComplete = 1 << 2,
+    StepInProgress = 1 << 3,
+    StepFailed = 1 << 4,
+    StepCanceled = 1 << 5,
+    Terminated = 1 << 6,
+    Error = 1 << 7,
+    Fatal = 1 << 8,
+}
+
+impl State {
+    pub const ALL: [State; 9] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepInProgress,
+        State::StepFailed,
+        State::StepCanceled,
+        State::Terminated,
+        State::Error,
+        State::Fatal,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "instantiated",
+            State::InitializationMode => "initializationMode",
+            State::StepComplete => "stepComplete",
+            State::StepInProgress => "stepInProgress",
+            State::StepFailed => "stepFailed",
+            State::StepCanceled => "stepCanceled",
+            State::Terminated => "terminated",
+            State::Error => "error",
+            State::Fatal => "fatal",
+        }
+    }
+}
+
+/// Legal states of each function (FMI 2.0 standard, section 4.2.4, co-simulation table).
+pub mod mask {
+    use super::State::*;
+    const fn bits(states: &[super::State]) -> u16 {
+        let mut m = 0;
+        let mut i = 0;
+        while i < states.len() {
+            m |= states[i] as u16;
+            i += 1;
+        }
+        m
+    }
+    pub const ANY_BUT_FATAL: u16 = bits(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepInProgress,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+    ]);
+    pub const SET_DEBUG_LOGGING: u16 = ANY_BUT_FATAL;
+    pub const SETUP_EXPERIMENT: u16 = bits(&[Instantiated]);
+    pub const ENTER_INITIALIZATION_MODE: u16 = bits(&[Instantiated]);
+    pub const EXIT_INITIALIZATION_MODE: u16 = bits(&[InitializationMode]);
+    pub const TERMINATE: u16 = bits(&[StepComplete, StepFailed, StepCanceled]);
+    pub const RESET: u16 = ANY_BUT_FATAL;
+    pub const GET: u16 = bits(&[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+    ]);
+    pub const SET: u16 = bits(&[Instantiated, InitializationMode, StepComplete]);
+    pub const FMU_STATE: u16 = bits(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+    ]);
+    pub const DIRECTIONAL_DERIVATIVE: u16 = GET;
+    pub const SET_REAL_INPUT_DERIVATIVES: u16 = SET;
+    pub const GET_REAL_OUTPUT_DERIVATIVES: u16 =
+        bits(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const DO_STEP: u16 = bits(&[StepComplete]);
+    pub const CANCEL_STEP: u16 = bits(&[StepInProgress]);
+    pub const GET_STATUS: u16 = bits(&[
+        StepComplete,
+        StepInProgress,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+    ]);
+}
+
+/// Log categories the layer declares in `<LogCategories>` and routes messages to.
+pub const LOG_EVENTS: &str = "logEvents";
+pub const LOG_STATUS_WARNING: &str = "logStatusWarning";
+pub const LOG_STATUS_DISCARD: &str = "logStatusDiscard";
+pub const LOG_STATUS_ERROR: &str = "logStatusError";
+pub const LOG_CALLS: &str = "logCalls";
+
+pub const LAYER_LOG_CATEGORIES: [(&str, &str); 5] = [
+    (LOG_EVENTS, "Model events and information"),
+    (LOG_STATUS_WARNING, "Messages behind fmi2Warning"),
+    (LOG_STATUS_DISCARD, "Messages behind fmi2Discard"),
+    (LOG_STATUS_ERROR, "Messages behind fmi2Error and fmi2Fatal"),
+    (LOG_CALLS, "Every FMI function call (verbose)"),
+];
+
+/// The host's logger and the enabled categories. Copied at instantiation: the caller's
+/// callback struct may be gone after `fmi2Instantiate` returns.
+pub struct HostLogger {
+    logger: fmi2CallbackLogger,
+    env: fmi2ComponentEnvironment,
+    instance_name: CString,
+    categories: Vec<(String, bool)>,
+    /// Cached `logCalls` switch: checked on every call, so no string compares there.
+    pub calls: bool,
+}
+
+// SAFETY: the environment pointer is only handed back to the host's own logger; the FMI
+// standard lets a host use an instance from any thread (one call at a time).
+unsafe impl Send for HostLogger {}
+
+impl HostLogger {
+    pub fn new(
+        logger: fmi2CallbackLogger,
+        env: fmi2ComponentEnvironment,
+        instance_name: CString,
+        extra: &[(&str, &str)],
+        logging_on: bool,
+    ) -> Self {
+        let categories = LAYER_LOG_CATEGORIES
+            .iter()
+            .chain(extra.iter())
+            .map(|(name, _)| {
+                // Errors are always reported: they explain an error status the host sees.
+                let on = if *name == LOG_CALLS {
+                    false
+                } else {
+                    logging_on || *name == LOG_STATUS_ERROR
+                };
+                (name.to_string(), on)
+            })
+            .collect();
+        HostLogger {
+            logger,
+            env,
+            instance_name,
+            categories,
+            calls: false,
+        }
+    }
+
+    pub fn is_enabled(&self, category: &str) -> bool {
+        self.categories
+            .iter()
+            .any(|(name, on)| *on && name == category)
+    }
+
+    /// `fmi2SetDebugLogging`: with no categories, switch all; else the named ones.
+    pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), String> {
+        if names.is_empty() {
+            for (_, enabled) in &mut self.categories {
+                *enabled = on;
+            }
+            self.calls = on;
+            return Ok(());
+        }
+        for n in names {
+            match self.categories.iter_mut().find(|(name, _)| name == n) {
+                Some((_, enabled)) => {
+                    *enabled = on;
+                    if n == LOG_CALLS {
+                        self.calls = on;
+                    }
+                }
+                None => {
+                    let known: Vec<&str> =
+                        self.categories.iter().map(|(n, _)| n.as_str()).collect();
+                    return Err(format!(
+                        "unknown log category '{n}' (declared: {})",
+                        known.join(", ")
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
+        if !self.is_enabled(category) {
+            return;
+        }
+        let Some(logger) = self.logger else { return };
+        let cat = CString::new(category).unwrap_or_default();
+        let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: `logger` is the host's callback with the FMI 2.0 signature; every
+        // string is a valid NUL-terminated C string that outlives the call, and the
+        // message goes through "%s" so a '%' in it is never read as a format directive.
+        unsafe {
+            logger(
+                self.env,
+                self.instance_name.as_ptr(),
+                status,
+                cat.as_ptr(),
+                c"%s".as_ptr(),
+                msg.as_ptr(),
+            );
+        }
+    }
+}
+
+/// The `Log` a model sees during a callback.
+pub struct ModelLog<'a> {
+    pub host: &'a HostLogger,
+}
+
+impl Log for ModelLog<'_> {
+    fn info(&mut self, message: &str) {
+        self.host.log(FMI2_OK, LOG_EVENTS, message);
+    }
+    fn warning(&mut self, message: &str) {
+        self.host.log(FMI2_WARNING, LOG_STATUS_WARNING, message);
+    }
+    fn category(&mut self, category: &str, message: &str) {
+        self.host.log(FMI2_OK, category, message);
+    }
+}
+
+/// Integer communication-step counting: `time = base + k*step`, rebased whenever the
+/// master changes the step size, so time never accumulates rounding by summation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clock {
+    pub base: f64,
+    pub step: f64,
+    pub k: u64,
+}
+
+impl Clock {
+    pub fn new(start: f64) -> Self {
+        Clock {
+            base: start,
+            step: 0.0,
+            k: 0,
+        }
+    }
+    pub fn now(&self) -> f64 {
+        self.base + self.k as f64 * self.step
+    }
+    /// Relative tolerance for "same step size" and "same communication point".
+    pub const REL_TOL: f64 = 1e-6;
+
+    /// Whether a master's communication point `t` is this clock's time within tolerance
+    /// (masters send 0.0010000000000012 or 0.0009999999985 for 1 ms).
+    pub fn matches(&self, t: f64, h: f64) -> bool {
+        let now = self.now();
+        (t - now).abs()
+            <= Self::REL_TOL * h.abs().max(self.step.abs()) + 4.0 * f64::EPSILON * now.abs()
+    }
+    /// The end time of a step of size `h` from now, and the clock after it.
+    pub fn advanced(&self, h: f64) -> Clock {
+        if self.k > 0 && (h - self.step).abs() <= Self::REL_TOL * self.step {
+            Clock {
+                k: self.k + 1,
+                ..*self
+            }
+        } else {
+            Clock {
+                base: self.now(),
+                step: h,
+                k: 1,
+            }
+        }
+    }
+}
+
+/// Index of the variable table per base type: value reference -> row.
+pub struct VariableIndex {
+    pub real: Vec<usize>,
+    pub integer: Vec<usize>,
+    pub boolean: Vec<usize>,
+    pub string: Vec<usize>,
+}
+
+impl VariableIndex {
+    pub fn new<M>(vars: &[Variable<M>]) -> Self {
+        let mut idx = VariableIndex {
+            real: vec![],
+            integer: vec![],
+            boolean: vec![],
+            string: vec![],
+        };
+        for (i, v) in vars.iter().enumerate() {
+            idx.of_mut(v.access.base_type()).push(i);
+        }
+        idx
+    }
+    pub fn of(&self, t: BaseType) -> &[usize] {
+        match t {
+            BaseType::Real => &self.real,
+            BaseType::Integer => &self.integer,
+            BaseType::Boolean => &self.boolean,
+            BaseType::String => &self.string,
+        }
+    }
+    fn of_mut(&mut self, t: BaseType) -> &mut Vec<usize> {
+        match t {
+            BaseType::Real => &mut self.real,
+            BaseType::Integer => &mut self.integer,
+            BaseType::Boolean => &mut self.boolean,
+            BaseType::String => &mut self.string,
+        }
+    }
+    /// The value reference of row `row` (its position among variables of its type).
+    pub fn value_reference(&self, t: BaseType, row: usize) -> u32 {
+        self.of(t).iter().position(|&r| r == row).unwrap_or(0) as u32
+    }
+}
+
+/// The layer's state that travels with an FMU state snapshot.
+#[derive(Clone)]
+pub struct Snapshot<M> {
+    pub model: M,
+    pub state: State,
+    pub clock: Clock,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    pub terminated: bool,
+}
+
+pub struct Instance<M: Model> {
+    pub model: M,
+    pub vars: Vec<Variable<M>>,
+    pub index: VariableIndex,
+    pub state: State,
+    pub log: HostLogger,
+    pub resources: Option<PathBuf>,
+    pub clock: Clock,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    pub terminated: bool,
+    /// Strings handed out by `fmi2GetString` live here until the next call.
+    pub string_buffer: Vec<CString>,
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(log: HostLogger, resources: Option<PathBuf>) -> Result<Self, String> {
+        let mut model = M::new_default();
+        model.load_resources(resources.as_deref(), &mut ModelLog { host: &log })?;
+        let vars = M::variables();
+        let index = VariableIndex::new(&vars);
+        Ok(Instance {
+            model,
+            vars,
+            index,
+            state: State::Instantiated,
+            log,
+            resources,
+            clock: Clock::new(0.0),
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+            terminated: false,
+            string_buffer: Vec::new(),
+        })
+    }
+
+    /// `fmi2Reset`: exactly like a fresh instance (the model is rebuilt from its defaults
+    /// and its resources read again), keeping the host's logger settings.
+    pub fn reset(&mut self) -> Result<(), String> {
+        let mut model = M::new_default();
+        model.load_resources(self.resources.as_deref(), &mut ModelLog { host: &self.log })?;
+        self.model = model;
+        self.state = State::Instantiated;
+        self.clock = Clock::new(0.0);
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.last_successful_time = 0.0;
+        self.terminated = false;
+        self.string_buffer.clear();
+        Ok(())
+    }
+
+    pub fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            model: self.model.clone(),
+            state: self.state,
+            clock: self.clock,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            last_successful_time: self.last_successful_time,
+            terminated: self.terminated,
+        }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot<M>) {
+        self.model = s.model.clone();
+        self.state = s.state;
+        self.clock = s.clock;
+        self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
+        self.last_successful_time = s.last_successful_time;
+        self.terminated = s.terminated;
+    }
+
+    pub fn error(&self, message: &str) {
+        self.log.log(FMI2_ERROR, LOG_STATUS_ERROR, message);
+    }
+    pub fn warning(&self, message: &str) {
+        self.log.log(FMI2_WARNING, LOG_STATUS_WARNING, message);
+    }
+    pub fn trace(&self, message: impl FnOnce() -> String) {
+        if self.log.calls {
+            self.log.log(FMI2_OK, LOG_CALLS, &message());
+        }
+    }
+
+    /// The row of value reference `vr` of type `t`, or an error naming the function.
+    pub fn row(&self, function: &str, t: BaseType, vr: u32) -> Result<usize, String> {
+        self.index
+            .of(t)
+            .get(vr as usize)
+            .copied()
+            .ok_or_else(|| format!("{function}: unknown {t:?} value reference {vr}"))
+    }
+
+    /// Whether the variable in `row` may be set in the current state (standard 4.2.4,
+    /// footnotes 1-3 of the co-simulation table).
+    pub fn check_settable(&self, function: &str, row: usize) -> Result<(), String> {
+        let v = &self.vars[row];
+        let allowed = match self.state {
+            State::Instantiated | State::InitializationMode => {
+                v.variability != Variability::Constant
+                    && (matches!(v.causality, Causality::Parameter | Causality::Input)
+                        || matches!(v.initial, Some(Initial::Exact) | Some(Initial::Approx)))
+            }
+            State::StepComplete => {
+                v.causality == Causality::Input
+                    || (v.causality == Causality::Parameter
+                        && v.variability == Variability::Tunable)
+            }
+            _ => false,
+        };
+        if !allowed || !v.access.is_settable() {
+            return Err(format!(
+                "{function}: variable '{}' ({:?} {:?}) may not be set in state {}",
+                v.name,
+                v.causality,
+                v.variability,
+                self.state.name()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Reads a C string into an owned `String`.
+    ///
+    /// # Safety
+    /// `s` is NULL or points to a NUL-terminated string.
+    pub unsafe fn c_str(s: fmi2String) -> Option<String> {
+        if s.is_null() {
+            return None;
+        }
+        // SAFETY: the caller passes a NUL-terminated string per the FMI standard.
+        Some(unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned())
+    }
+}

@@ -1,0 +1,290 @@
+//! What a model provides to the export layer: its identity, its variable table and its
+//! physics callbacks. Nothing here knows about C; `api.rs` does the FFI.
+
+use std::path::Path;
+
+/// FMI 2.0 causality of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+/// FMI 2.0 variability of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial` attribute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// Result of a setter: `Ok(None)` accepted, `Ok(Some(msg))` accepted with a warning (for
+/// example a clamped value), `Err(msg)` refused. Messages name the value; the layer adds
+/// the function and the variable name.
+pub type SetResult = Result<Option<String>, String>;
+
+/// How the layer reads and writes one variable of a model `M`.
+pub enum Access<M> {
+    Real {
+        get: fn(&M) -> f64,
+        set: Option<fn(&mut M, f64) -> SetResult>,
+    },
+    Integer {
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32) -> SetResult>,
+    },
+    Boolean {
+        get: fn(&M) -> bool,
+        set: Option<fn(&mut M, bool) -> SetResult>,
+    },
+    String {
+        get: fn(&M) -> String,
+        set: Option<fn(&mut M, &str) -> SetResult>,
+    },
+}
+
+/// FMI 2.0 base type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl<M> Access<M> {
+    pub fn base_type(&self) -> BaseType {
+        match self {
+            Access::Real { .. } => BaseType::Real,
+            Access::Integer { .. } => BaseType::Integer,
+            Access::Boolean { .. } => BaseType::Boolean,
+            Access::String { .. } => BaseType::String,
+        }
+    }
+    pub fn is_settable(&self) -> bool {
+        match self {
+            Access::Real { set, .. } => set.is_some(),
+            Access::Integer { set, .. } => set.is_some(),
+            Access::Boolean { set, .. } => set.is_some(),
+            Access::String { set, .. } => set.is_some(),
+        }
+    }
+}
+
+/// One row of the variable table. The table is the single source of truth: the
+/// modelDescription.xml, the value references and the start values all come from it.
+/// Start values are read with the getter from `Model::new_default()`, so a parameter's
+/// default lives in one place: the model's own `Default`.
+pub struct Variable<M> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None` lets the XML generator use the standard's default for the combination.
+    pub initial: Option<Initial>,
+    /// Unit name for Real variables (declared in `<UnitDefinitions>`).
+    pub unit: Option<&'static str>,
+    pub access: Access<M>,
+    /// Names of the inputs this output depends on directly within one step
+    /// (direct feedthrough). Empty: depends on none.
+    pub depends_on: &'static [&'static str],
+}
+
+impl<M> Variable<M> {
+    /// A Real variable; chain the builder methods to fill in the rest.
+    pub fn real(
+        name: &'static str,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Variable {
+            name,
+            description: "",
+            causality,
+            variability,
+            initial: None,
+            unit: None,
+            access: Access::Real { get, set: None },
+            depends_on: &[],
+        }
+    }
+    pub fn integer(
+        name: &'static str,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> i32,
+    ) -> Self {
+        Variable {
+            access: Access::Integer { get, set: None },
+            ..Self::real(name, causality, variability, |_| 0.0)
+        }
+    }
+    pub fn boolean(
+        name: &'static str,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> bool,
+    ) -> Self {
+        Variable {
+            access: Access::Boolean { get, set: None },
+            ..Self::real(name, causality, variability, |_| 0.0)
+        }
+    }
+    pub fn string(
+        name: &'static str,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> String,
+    ) -> Self {
+        Variable {
+            access: Access::String { get, set: None },
+            ..Self::real(name, causality, variability, |_| 0.0)
+        }
+    }
+    pub fn describe(mut self, description: &'static str) -> Self {
+        self.description = description;
+        self
+    }
+    pub fn unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+    pub fn initial(mut self, initial: Initial) -> Self {
+        self.initial = Some(initial);
+        self
+    }
+    pub fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
+        self.depends_on = inputs;
+        self
+    }
+    /// Makes a Real variable settable.
+    pub fn set_real(mut self, f: fn(&mut M, f64) -> SetResult) -> Self {
+        if let Access::Real { set, .. } = &mut self.access {
+            *set = Some(f);
+        }
+        self
+    }
+    pub fn set_integer(mut self, f: fn(&mut M, i32) -> SetResult) -> Self {
+        if let Access::Integer { set, .. } = &mut self.access {
+            *set = Some(f);
+        }
+        self
+    }
+    pub fn set_boolean(mut self, f: fn(&mut M, bool) -> SetResult) -> Self {
+        if let Access::Boolean { set, .. } = &mut self.access {
+            *set = Some(f);
+        }
+        self
+    }
+    pub fn set_string(mut self, f: fn(&mut M, &str) -> SetResult) -> Self {
+        if let Access::String { set, .. } = &mut self.access {
+            *set = Some(f);
+        }
+        self
+    }
+}
+
+/// Identity and capabilities of a model, written into modelDescription.xml.
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    /// C identifier; equals the shared library's file stem.
+    pub model_identifier: &'static str,
+    /// `{...}` GUID; `fmi2Instantiate` refuses any other.
+    pub guid: &'static str,
+    pub description: &'static str,
+    pub author: &'static str,
+    pub version: &'static str,
+    /// `<DefaultExperiment>`: start, stop, tolerance (None: omitted), step size.
+    pub default_start: f64,
+    pub default_stop: f64,
+    pub default_step: f64,
+    /// Model-specific log categories beyond the layer's own (name, description).
+    pub extra_log_categories: &'static [(&'static str, &'static str)],
+}
+
+/// Outcome of one `fmi2DoStep`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepOutcome {
+    Ok,
+    /// Step done; the message is logged with `fmi2Warning`.
+    Warning(String),
+    /// The step could not be completed; the model's state is the last good one at
+    /// `last_successful_time` (a time within the step, or its start).
+    Discard {
+        message: String,
+        last_successful_time: f64,
+    },
+    /// The model cannot go on. Its last good state stays readable.
+    Error(String),
+}
+
+/// Messages a model sends to the host during a callback (routed through the host's
+/// logger by the layer, filtered by the enabled categories).
+pub trait Log {
+    /// Informational message, category `logEvents`.
+    fn info(&mut self, message: &str);
+    /// Warning that does not by itself change the return status, category `logStatusWarning`.
+    fn warning(&mut self, message: &str);
+    /// A message in one of the model's `extra_log_categories`.
+    fn category(&mut self, category: &str, message: &str);
+}
+
+/// A model the layer can export as an FMI 2.0 Co-Simulation FMU.
+///
+/// `Clone` gives `fmi2GetFMUstate`; `serialize_state`/`deserialize_state` give
+/// `fmi2SerializeFMUstate`. Both must restore every internal buffer so that a restored
+/// instance continues bit-identically.
+pub trait Model: Sized + Clone + Send + 'static {
+    fn info() -> ModelInfo;
+
+    /// The variable table. Value references are assigned per base type in table order.
+    fn variables() -> Vec<Variable<Self>>;
+
+    /// A fresh model with every parameter and input at its default. No I/O.
+    fn new_default() -> Self;
+
+    /// Called in `fmi2Instantiate` and again in `fmi2Reset` with the decoded
+    /// `fmuResourceLocation` directory. An error makes `fmi2Instantiate` return NULL.
+    fn load_resources(
+        &mut self,
+        _resources: Option<&Path>,
+        _log: &mut dyn Log,
+    ) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// `fmi2SetupExperiment`.
+    fn setup_experiment(
+        &mut self,
+        _start_time: f64,
+        _stop_time: Option<f64>,
+        _tolerance: Option<f64>,
+    ) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// `fmi2ExitInitializationMode`: parameters and start values are final; compute the
+    /// initial state and the initial outputs.
+    fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String>;
+
+    /// Advance from `t` to `t + h` (both from the layer's integer step counter).
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> StepOutcome;
+
+    fn serialize_state(&self) -> Vec<u8>;
+    fn deserialize_state(bytes: &[u8]) -> Result<Self, String>;
+}

@@ -1,0 +1,214 @@
+//! The controller FMU at the Model-trait level: the network file, input checks, the
+//! variable table and bit-identical state save/restore.
+use fmi2_export::{Access, Causality, Log, Model, StepOutcome, Variable};
+use mrd_aas_controller::{ControllerFmu, NETWORK_FILE};
+use std::path::{Path, PathBuf};
+use suspension::rbf::RbfNetwork;
+
+#[derive(Default)]
+struct Collect(Vec<String>);
+impl Log for Collect {
+    fn info(&mut self, m: &str) {
+        self.0.push(format!("info: {m}"));
+    }
+    fn warning(&mut self, m: &str) {
+        self.0.push(format!("warning: {m}"));
+    }
+    fn category(&mut self, c: &str, m: &str) {
+        self.0.push(format!("{c}: {m}"));
+    }
+}
+
+fn shipped_resources() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")
+}
+
+fn tmp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fmu_controller_{}_{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn var(name: &str) -> Variable<ControllerFmu> {
+    ControllerFmu::variables()
+        .into_iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+}
+
+fn set_real(m: &mut ControllerFmu, name: &str, v: f64) -> Result<Option<String>, String> {
+    match var(name).access {
+        Access::Real { set: Some(s), .. } => s(m, v),
+        _ => panic!("{name} is not a settable Real"),
+    }
+}
+
+fn get_real(m: &ControllerFmu, name: &str) -> f64 {
+    match var(name).access {
+        Access::Real { get, .. } => get(m),
+        _ => panic!("{name} is not a Real"),
+    }
+}
+
+fn set_string(m: &mut ControllerFmu, name: &str, v: &str) -> Result<Option<String>, String> {
+    match var(name).access {
+        Access::String { set: Some(s), .. } => s(m, v),
+        _ => panic!("{name} is not a settable String"),
+    }
+}
+
+fn ready() -> ControllerFmu {
+    let mut m = ControllerFmu::new_default();
+    m.load_resources(Some(&shipped_resources()), &mut Collect::default())
+        .unwrap();
+    m
+}
+
+#[test]
+fn shipped_network_is_the_untrained_default_grid() {
+    let path = shipped_resources().join(NETWORK_FILE);
+    if std::env::var_os("REGENERATE_NETWORK").is_some() {
+        RbfNetwork::default_grid().save(&path).unwrap();
+    }
+    let shipped = RbfNetwork::load(&path).unwrap();
+    let grid = RbfNetwork::default_grid();
+    assert_eq!(shipped.len(), 216);
+    assert!(shipped.centres() == grid.centres() && shipped.widths() == grid.widths());
+    assert!(shipped.weights().iter().all(|&w| w == 0.0));
+    assert!(ControllerFmu::info().description.contains("UNTRAINED"));
+}
+
+#[test]
+fn missing_network_file_is_an_error_naming_the_file() {
+    let dir = tmp_dir("empty");
+    let mut m = ControllerFmu::new_default();
+    let e = m
+        .load_resources(Some(&dir), &mut Collect::default())
+        .unwrap_err();
+    assert!(
+        e.contains(&dir.join(NETWORK_FILE).display().to_string()) && e.contains("cannot read"),
+        "{e}"
+    );
+    let e = m.load_resources(None, &mut Collect::default()).unwrap_err();
+    assert!(e.contains(NETWORK_FILE), "{e}");
+}
+
+#[test]
+fn malformed_network_file_is_an_error_naming_the_file_and_field() {
+    let dir = tmp_dir("malformed");
+    let path = dir.join(NETWORK_FILE);
+    let good = std::fs::read_to_string(shipped_resources().join(NETWORK_FILE)).unwrap();
+    let mut m = ControllerFmu::new_default();
+    // Truncated in the middle of the weights.
+    std::fs::write(&path, &good[..good.len() - 40]).unwrap();
+    let e = m
+        .load_resources(Some(&dir), &mut Collect::default())
+        .unwrap_err();
+    assert!(
+        e.contains(&path.display().to_string()) && e.contains("truncated") && e.contains("weights"),
+        "{e}"
+    );
+    // A width that is not a number.
+    let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
+    v["widths"][5] = serde_json::json!("wide");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = m
+        .load_resources(Some(&dir), &mut Collect::default())
+        .unwrap_err();
+    assert!(
+        e.contains(&path.display().to_string()) && e.contains("widths[5]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn non_finite_input_is_refused_naming_the_input() {
+    let mut m = ready();
+    for name in ["x1", "x2", "x3", "height_setpoint"] {
+        let e = set_real(&mut m, name, f64::NAN).unwrap_err();
+        assert!(e.contains(name) && e.contains("NaN"), "{e}");
+    }
+    // A pressure that is finite but impossible fails the step, naming the input.
+    m.exit_initialization(0.0, &mut Collect::default()).unwrap();
+    set_real(&mut m, "x3", -2.0).unwrap();
+    match m.do_step(0.0, 1e-3, &mut Collect::default()) {
+        StepOutcome::Error(e) => assert!(e.contains("x3") && e.contains("-2"), "{e}"),
+        other => panic!("expected an error, got {other:?}"),
+    }
+}
+
+#[test]
+fn unknown_law_and_bad_parameters_are_named() {
+    let mut m = ready();
+    let e = set_string(&mut m, "law", "lqr").unwrap_err();
+    assert!(e.contains("lqr") && e.contains("adaptive, hmpc, pi"), "{e}");
+    set_string(&mut m, "law", "hmpc").unwrap();
+    set_real(&mut m, "m_min", 400.0).unwrap();
+    let e = m
+        .exit_initialization(0.0, &mut Collect::default())
+        .unwrap_err();
+    assert!(e.contains("m_max") && e.contains("m_min"), "{e}");
+}
+
+#[test]
+fn variable_table_is_valid_and_outputs_have_no_direct_feedthrough() {
+    let vars = ControllerFmu::variables();
+    fmi2_export::xml::check_table(&vars).unwrap();
+    for v in &vars {
+        assert!(!v.description.is_empty(), "{} has a description", v.name);
+        if v.causality == Causality::Output {
+            assert!(
+                v.depends_on.is_empty(),
+                "{}: outputs change only in do_step",
+                v.name
+            );
+        }
+    }
+    let xml = fmi2_export::model_description::<ControllerFmu>();
+    assert!(xml.contains(ControllerFmu::info().guid) && xml.contains("mrd_aas_controller"));
+}
+
+fn drive(m: &mut ControllerFmu, from: usize, to: usize) -> Vec<u64> {
+    let outs = [
+        "duty_inflate",
+        "duty_deflate",
+        "u",
+        "e3",
+        "m_s_hat",
+        "F_delta_hat",
+        "z_a",
+        "x_d",
+    ];
+    let mut bits = Vec::new();
+    for k in from..to {
+        let t = k as f64 * 1e-3;
+        set_real(m, "x1", 0.01 + 0.004 * (5.0 * t).sin()).unwrap();
+        set_real(m, "x2", 0.02 * (5.0 * t).cos()).unwrap();
+        set_real(m, "x3", 5.4 + 0.05 * (5.0 * t).sin()).unwrap();
+        set_real(m, "height_setpoint", if k > 100 { 0.05 } else { 0.0 }).unwrap();
+        assert_eq!(m.do_step(t, 1e-3, &mut Collect::default()), StepOutcome::Ok);
+        bits.extend(outs.iter().map(|o| get_real(m, o).to_bits()));
+    }
+    bits
+}
+
+#[test]
+fn state_save_and_restore_continue_bit_identically() {
+    for law in ["adaptive", "hmpc", "pi"] {
+        let mut m = ready();
+        set_string(&mut m, "law", law).unwrap();
+        m.exit_initialization(0.0, &mut Collect::default()).unwrap();
+        drive(&mut m, 0, 400);
+        let copy = m.clone();
+        let bytes = m.serialize_state();
+        let reference = drive(&mut m, 400, 800);
+        let mut from_copy = copy;
+        let mut from_bytes = ControllerFmu::deserialize_state(&bytes).unwrap();
+        assert!(drive(&mut from_copy, 400, 800) == reference, "{law}: clone");
+        assert!(
+            drive(&mut from_bytes, 400, 800) == reference,
+            "{law}: serialized"
+        );
+    }
+    assert!(ControllerFmu::deserialize_state(&[1, 2, 3]).is_err());
+}

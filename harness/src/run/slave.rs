@@ -1,0 +1,280 @@
+//! The `Slave` interface the master steps (after libcosim's `slave`): one co-simulation
+//! unit with variables addressed by value reference. `Fmi2Slave` implements it through the
+//! `fmi` crate, `MockSlave` in pure Rust for tests.
+
+use std::fmt;
+
+/// The base type of a variable. FMI enumerations are exchanged as integers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl fmt::Display for VarType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+impl fmt::Display for Causality {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl fmt::Display for Initial {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        })
+    }
+}
+
+/// What the master knows of one variable (from modelDescription.xml for an FMU).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VariableInfo {
+    pub name: String,
+    pub value_reference: u32,
+    pub var_type: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// The effective `initial`: the declared one, or the FMI 2.0 default for the
+    /// causality/variability pair (table in section 2.2.7 of the standard). `None` for
+    /// inputs and the independent variable, which have no `initial`.
+    pub initial: Option<Initial>,
+}
+
+impl VariableInfo {
+    /// The FMI 2.0 default of `initial` when the attribute is absent.
+    pub fn default_initial(causality: Causality, variability: Variability) -> Option<Initial> {
+        use Causality as C;
+        use Variability as V;
+        match (causality, variability) {
+            (C::Input, _) | (C::Independent, _) => None,
+            (_, V::Constant) => Some(Initial::Exact),
+            (C::Parameter, _) => Some(Initial::Exact),
+            (C::CalculatedParameter, _) => Some(Initial::Calculated),
+            (C::Output, _) | (C::Local, _) => Some(Initial::Calculated),
+        }
+    }
+
+    /// May the master give this variable a value before initialization (instantiated
+    /// state)? FMI 2.0: variability != constant and initial exact or approx.
+    pub fn settable_before_init(&self) -> bool {
+        self.variability != Variability::Constant
+            && matches!(self.initial, Some(Initial::Exact) | Some(Initial::Approx))
+            && self.causality != Causality::Input
+    }
+}
+
+/// A non-OK status from an FMU call.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailStatus {
+    Discard,
+    Error,
+    Fatal,
+    /// `fmi2Pending`: the master does not support asynchronous steps.
+    Pending,
+}
+
+impl fmt::Display for FailStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            FailStatus::Discard => "fmi2Discard",
+            FailStatus::Error => "fmi2Error",
+            FailStatus::Fatal => "fmi2Fatal",
+            FailStatus::Pending => "fmi2Pending",
+        })
+    }
+}
+
+/// A failed call: which FMI function, what it returned, and what the FMU logged about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlaveError {
+    pub call: &'static str,
+    pub status: FailStatus,
+    /// The FMU's own log messages around the failure, if it logged any.
+    pub detail: String,
+}
+
+impl SlaveError {
+    pub fn new(call: &'static str, status: FailStatus) -> Self {
+        SlaveError {
+            call,
+            status,
+            detail: String::new(),
+        }
+    }
+}
+
+impl fmt::Display for SlaveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} returned {}", self.call, self.status)?;
+        if !self.detail.is_empty() {
+            write!(f, " ({})", self.detail)?;
+        }
+        Ok(())
+    }
+}
+
+pub type SlaveResult<T = ()> = Result<T, SlaveError>;
+
+/// One co-simulation unit. Calls follow the FMI 2.0 CS sequence: setters for parameters
+/// and exact/approx start values, `setup_experiment`, `enter_initialization_mode`, input
+/// setters, `exit_initialization_mode`, then per step setters, `do_step`, getters.
+pub trait Slave {
+    /// The instance name the scenario gave it (unique in a system).
+    fn instance_name(&self) -> &str;
+    /// The model's name (modelName in modelDescription.xml, or the mock's kind).
+    fn model_name(&self) -> &str;
+    /// Every variable, in modelDescription.xml order.
+    fn variables(&self) -> &[VariableInfo];
+
+    fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> SlaveResult;
+    fn enter_initialization_mode(&mut self) -> SlaveResult;
+    fn exit_initialization_mode(&mut self) -> SlaveResult;
+    /// Advance from the communication point `t` by `h`.
+    fn do_step(&mut self, t: f64, h: f64) -> SlaveResult;
+    fn terminate(&mut self) -> SlaveResult;
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> SlaveResult;
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> SlaveResult;
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> SlaveResult;
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> SlaveResult;
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> SlaveResult;
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> SlaveResult;
+    /// Strings are copied out before the next call (FMI only lends the pointers).
+    fn get_string(&mut self, vrs: &[u32]) -> SlaveResult<Vec<String>>;
+    fn set_string(&mut self, vrs: &[u32], values: &[String]) -> SlaveResult;
+
+    /// The variable called `name`, if there is one.
+    fn variable(&self, name: &str) -> Option<&VariableInfo> {
+        self.variables().iter().find(|v| v.name == name)
+    }
+}
+
+/// Edit (Levenshtein) distance, for "did you mean" lists.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    let mut cur = vec![0; b.len() + 1];
+    for (i, ca) in a.iter().enumerate() {
+        cur[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let subst = prev[j] + usize::from(ca != cb);
+            cur[j + 1] = subst.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[b.len()]
+}
+
+/// Up to `n` candidates nearest to `name` by edit distance (ties in the given order).
+pub fn nearest_names<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    n: usize,
+) -> Vec<String> {
+    let mut scored: Vec<(usize, usize, &str)> = candidates
+        .into_iter()
+        .enumerate()
+        .map(|(i, c)| (edit_distance(&name.to_lowercase(), &c.to_lowercase()), i, c))
+        .collect();
+    scored.sort();
+    scored
+        .into_iter()
+        .take(n)
+        .map(|(_, _, c)| c.to_string())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edit_distance_counts_insertions_deletions_substitutions() {
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("z_s", "z_s"), 0);
+        assert_eq!(edit_distance("delta_dot", "delta"), 4);
+    }
+
+    #[test]
+    fn nearest_names_puts_closest_first() {
+        let names = ["z_s", "v_s", "a_s", "z_u", "delta", "delta_dot"];
+        assert_eq!(nearest_names("detla", names, 1), vec!["delta"]);
+        assert_eq!(
+            nearest_names("delta_dt", names, 2),
+            vec!["delta_dot", "delta"]
+        );
+        assert_eq!(nearest_names("Z_S", names, 1), vec!["z_s"]);
+    }
+
+    #[test]
+    fn default_initial_follows_the_fmi2_table() {
+        use Causality as C;
+        use Variability as V;
+        assert_eq!(
+            VariableInfo::default_initial(C::Parameter, V::Fixed),
+            Some(Initial::Exact)
+        );
+        assert_eq!(
+            VariableInfo::default_initial(C::Output, V::Continuous),
+            Some(Initial::Calculated)
+        );
+        assert_eq!(VariableInfo::default_initial(C::Input, V::Continuous), None);
+        assert_eq!(
+            VariableInfo::default_initial(C::CalculatedParameter, V::Fixed),
+            Some(Initial::Calculated)
+        );
+        assert_eq!(
+            VariableInfo::default_initial(C::Output, V::Constant),
+            Some(Initial::Exact)
+        );
+    }
+}

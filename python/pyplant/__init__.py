@@ -1,0 +1,1 @@
+"""Independent Python implementation of the MRD-AAS plant (shared/spec/plant.md)."""

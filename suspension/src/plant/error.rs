@@ -1,0 +1,68 @@
+//! Errors of the plant: every message names the variable (by its FMU name) and the value.
+
+use std::fmt;
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlantError {
+    /// A parameter is out of its domain (checked when the plant is built).
+    BadParameter {
+        name: &'static str,
+        value: String,
+        reason: String,
+    },
+    /// An input is not usable (non-finite, non-positive mass, ...).
+    BadInput {
+        name: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
+    /// A state left the physical domain during a step; the plant keeps the state it had
+    /// at `last_good_time` (the start of the step).
+    LeftDomain {
+        time: f64,
+        last_good_time: f64,
+        what: String,
+    },
+    /// `step` was called from a time that is not the plant's own time.
+    TimeMismatch { requested: f64, plant_time: f64 },
+    /// The step size is not a positive finite number.
+    BadStepSize { h: f64 },
+}
+
+impl fmt::Display for PlantError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlantError::BadParameter {
+                name,
+                value,
+                reason,
+            } => write!(f, "parameter {name} = {value}: {reason}"),
+            PlantError::BadInput {
+                name,
+                value,
+                reason,
+            } => write!(f, "input {name} = {value}: {reason}"),
+            PlantError::LeftDomain {
+                time,
+                last_good_time,
+                what,
+            } => write!(
+                f,
+                "at t = {time} s the state left the physical domain: {what}; \
+                 the state of t = {last_good_time} s is kept"
+            ),
+            PlantError::TimeMismatch {
+                requested,
+                plant_time,
+            } => write!(
+                f,
+                "step requested from t = {requested} s but the plant is at t = {plant_time} s"
+            ),
+            PlantError::BadStepSize { h } => {
+                write!(f, "step size h = {h}: must be a positive finite number")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PlantError {}

@@ -1,0 +1,751 @@
+//! The quarter vehicle: states, their derivatives, the RK4 step of plant.md section 7,
+//! initialization and outputs.
+
+use super::air_spring::{self, AirFlows};
+use super::damper::{CoilTerms, Damper};
+use super::error::PlantError;
+use super::params::{InitMode, PlantInputs, PlantParams, ValveMode};
+use super::road::Road;
+use super::tire;
+use super::valves::{self, ValveOrifice};
+use crate::gas::PA_PER_BAR;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+const Z_S: usize = 0;
+const V_S: usize = 1;
+const Z_U: usize = 2;
+const V_U: usize = 3;
+const M_A: usize = 4;
+const TEMP: usize = 5;
+const ZETA: usize = 6;
+const I_EFF: usize = 7;
+const AIR_IN: usize = 8;
+const AIR_OUT: usize = 9;
+const AIR_DIST: usize = 10;
+const N: usize = 11;
+
+type X = [f64; N];
+
+/// Relative tolerance for rounding `h / h_int` and for comparing times.
+const TIME_RTOL: f64 = 1e-9;
+
+/// The plant's states (or their time derivatives, in [`RateReport::rates`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct State {
+    /// Body displacement from the design static position, m.
+    pub z_s: f64,
+    /// Body velocity, m/s.
+    pub v_s: f64,
+    /// Wheel displacement, m.
+    pub z_u: f64,
+    /// Wheel velocity, m/s.
+    pub v_u: f64,
+    /// Air mass in the spring, kg.
+    pub m_a: f64,
+    /// Air temperature in the spring, K.
+    pub temperature: f64,
+    /// Damper hysteresis state: seal friction `zeta_f` (-) or Bouc-Wen `zeta` (m); 0 for tanh.
+    pub zeta: f64,
+    /// Effective coil current, A.
+    pub i_eff: f64,
+    /// Air mass that entered through the inflation valve since the start, kg.
+    pub air_inflated: f64,
+    /// Air mass that left through the deflation valve since the start, kg.
+    pub air_deflated: f64,
+    /// Air mass added by the pressure disturbance since the start, kg.
+    pub air_disturbance: f64,
+}
+
+impl State {
+    fn from_array(x: &X) -> State {
+        State {
+            z_s: x[Z_S],
+            v_s: x[V_S],
+            z_u: x[Z_U],
+            v_u: x[V_U],
+            m_a: x[M_A],
+            temperature: x[TEMP],
+            zeta: x[ZETA],
+            i_eff: x[I_EFF],
+            air_inflated: x[AIR_IN],
+            air_deflated: x[AIR_OUT],
+            air_disturbance: x[AIR_DIST],
+        }
+    }
+}
+
+/// Everything a user expects to see (plant.md section 10), at the plant's time.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlantOutputs {
+    pub time: f64,
+    pub z_s: f64,
+    pub v_s: f64,
+    /// Body acceleration, m/s^2 (with the inputs of the last step).
+    pub a_s: f64,
+    pub z_u: f64,
+    pub v_u: f64,
+    /// Wheel acceleration, m/s^2.
+    pub a_u: f64,
+    /// Suspension deflection `z_s - z_u`, m.
+    pub delta: f64,
+    pub delta_dot: f64,
+    /// Spring pressure (absolute), bar.
+    pub p_bar: f64,
+    pub temperature: f64,
+    pub m_a: f64,
+    /// Spring volume, m^3.
+    pub volume: f64,
+    /// Spring height `h0 + delta`, m.
+    pub spring_height: f64,
+    pub f_as: f64,
+    pub f_d: f64,
+    pub f_tire: f64,
+    /// Road height under the wheel (profile + `z_r_ext`), m.
+    pub z_r: f64,
+    pub zr_dot: f64,
+    pub mdot_in: f64,
+    pub mdot_out: f64,
+    /// Equivalent mass flow of the pressure disturbance, kg/s.
+    pub mdot_dist: f64,
+    /// Heat flow into the air, W.
+    pub qdot: f64,
+    /// The paper's tanh model at the current state and commanded current, N.
+    pub f_d_tanh: f64,
+    /// Total time with the wheel off the road, s.
+    pub lift_off_time: f64,
+    pub zeta: f64,
+    pub i_eff: f64,
+    pub air_inflated: f64,
+    pub air_deflated: f64,
+    /// Travelled distance since the start, m.
+    pub distance: f64,
+}
+
+/// Time derivatives of the states and the intermediate quantities at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RateReport {
+    pub rates: State,
+    /// Spring pressure, Pa.
+    pub p: f64,
+    pub volume: f64,
+    /// dV/dt, m^3/s.
+    pub dvolume: f64,
+    pub qdot: f64,
+    pub flows: AirFlowsReport,
+    pub f_as: f64,
+    pub f_d: f64,
+    pub f_tire: f64,
+    pub lifted: bool,
+    pub z_r: f64,
+    pub zr_dot: f64,
+}
+
+/// The valve and disturbance flows, kg/s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AirFlowsReport {
+    pub mdot_in: f64,
+    pub mdot_out: f64,
+    pub mdot_dist: f64,
+}
+
+/// Inputs as seen by the derivative within one segment of a step.
+#[derive(Debug, Clone, Copy)]
+struct Drive {
+    /// Coil terms when the coil is settled (`i_eff == I` exactly, so it stays there).
+    steady_coil: Option<CoilTerms>,
+    m_s: f64,
+    inv_m_s: f64,
+    open_in: f64,
+    open_out: f64,
+    i_cmd: f64,
+    d_n_pa: f64,
+    z_r_ext: f64,
+}
+
+/// Constants derived once from the parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Derived {
+    p_atm: f64,
+    p_reservoir: f64,
+    f_t0: f64,
+    speed: f64,
+    h_int: f64,
+    c_v: f64,
+    c_p: f64,
+    inv_m_u: f64,
+    damper: Damper,
+    valve: ValveOrifice,
+}
+
+impl Derived {
+    fn new(p: &PlantParams) -> Derived {
+        let c_v = p.gas.c_v();
+        Derived {
+            c_v,
+            c_p: p.gas.gamma * c_v,
+            inv_m_u: 1.0 / p.m_u,
+            damper: Damper::new(p),
+            valve: ValveOrifice::new(p.valve, p.gas),
+            p_atm: p.p_atm_bar * PA_PER_BAR,
+            p_reservoir: p.p_reservoir_bar * PA_PER_BAR,
+            f_t0: (p.m_s_design + p.m_u) * p.g,
+            speed: p.speed_mps(),
+            h_int: p.effective_h_int().0,
+        }
+    }
+}
+
+/// The quarter-vehicle plant. `Clone` and serde give FMU state save/restore; the road
+/// table is not serialized but rebuilt from the parameters (same bits).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "PlantSnapshot", into = "PlantSnapshot")]
+pub struct Plant {
+    params: PlantParams,
+    derived: Derived,
+    road: Arc<Road>,
+    x: X,
+    time: f64,
+    t_start: f64,
+    lift_off_time: f64,
+    inputs: PlantInputs,
+    outputs: PlantOutputs,
+    notices: Vec<String>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct PlantSnapshot {
+    params: PlantParams,
+    derived: Derived,
+    road_knots: usize,
+    x: X,
+    time: f64,
+    t_start: f64,
+    lift_off_time: f64,
+    inputs: PlantInputs,
+    outputs: PlantOutputs,
+    notices: Vec<String>,
+}
+
+impl From<Plant> for PlantSnapshot {
+    fn from(p: Plant) -> Self {
+        PlantSnapshot {
+            road_knots: p.road.knot_count(),
+            params: p.params,
+            derived: p.derived,
+            x: p.x,
+            time: p.time,
+            t_start: p.t_start,
+            lift_off_time: p.lift_off_time,
+            inputs: p.inputs,
+            outputs: p.outputs,
+            notices: p.notices,
+        }
+    }
+}
+
+impl TryFrom<PlantSnapshot> for Plant {
+    type Error = PlantError;
+    fn try_from(s: PlantSnapshot) -> Result<Self, PlantError> {
+        s.params.validate()?;
+        let mut road = Road::new(&s.params);
+        road.build_knots(s.road_knots);
+        Ok(Plant {
+            params: s.params,
+            derived: s.derived,
+            road: Arc::new(road),
+            x: s.x,
+            time: s.time,
+            t_start: s.t_start,
+            lift_off_time: s.lift_off_time,
+            inputs: s.inputs,
+            outputs: s.outputs,
+            notices: s.notices,
+        })
+    }
+}
+
+/// Number of equal substeps for a span: `ceil(span / h_int)` after rounding the ratio
+/// with a relative tolerance (a master's `h = 0.0010000000000012` is 10 substeps of 1e-4).
+pub fn substep_count(span: f64, h_int: f64) -> usize {
+    let r = span / h_int;
+    let nearest = r.round();
+    let n = if nearest >= 1.0 && (r - nearest).abs() <= TIME_RTOL * nearest {
+        nearest
+    } else {
+        r.ceil()
+    };
+    (n as usize).max(1)
+}
+
+impl Plant {
+    /// Builds the plant at `t_start` with the inputs it starts with. `stop_time` (if known)
+    /// sizes the road table; without it the table grows as the run goes on.
+    pub fn new(
+        params: PlantParams,
+        inputs: &PlantInputs,
+        t_start: f64,
+        stop_time: Option<f64>,
+    ) -> Result<Plant, PlantError> {
+        // Until the stop time is known, cover the first 10 s; the table grows on demand.
+        let horizon = match stop_time {
+            Some(stop) if stop.is_finite() && stop > t_start => stop - t_start,
+            _ => 10.0,
+        };
+        Plant::build(params, inputs, t_start, Some(horizon))
+    }
+
+    /// The outputs at the start, without building the road table (cheap: for an FMU's
+    /// outputs in initialization mode). The same values as `Plant::new(..).outputs()`.
+    pub fn initial_outputs(
+        params: PlantParams,
+        inputs: &PlantInputs,
+        t_start: f64,
+    ) -> Result<PlantOutputs, PlantError> {
+        Ok(Plant::build(params, inputs, t_start, None)?.outputs)
+    }
+
+    fn build(
+        params: PlantParams,
+        inputs: &PlantInputs,
+        t_start: f64,
+        horizon: Option<f64>,
+    ) -> Result<Plant, PlantError> {
+        params.validate()?;
+        if !t_start.is_finite() {
+            return Err(PlantError::BadParameter {
+                name: "start_time",
+                value: format!("{t_start}"),
+                reason: "must be finite".into(),
+            });
+        }
+        let (u, mut notices) = inputs.validated()?;
+        let derived = Derived::new(&params);
+        if let Some(note) = params.effective_h_int().1 {
+            notices.push(note);
+        }
+        let mut road = Road::new(&params);
+        if let Some(horizon) = horizon {
+            road.ensure_covered(derived.speed * horizon);
+        }
+        let z_r0 = road.eval(0.0).0 + u.z_r_ext;
+
+        let p = &params;
+        let gas = &p.gas;
+        // Wheel on the road, compressed by the load beyond the design load; spring at its
+        // design height, so the damper exerts no force.
+        let z_u = z_r0 - ((u.m_s + p.m_u) * p.g - derived.f_t0) / p.k_t;
+        let volume = p.a_as * p.h0;
+        let pressure = match p.init_mode {
+            InitMode::StaticEquilibrium => derived.p_atm + u.m_s * p.g / p.a_as,
+            InitMode::GivenPressure => p.p0_bar * PA_PER_BAR,
+        };
+        let mut x = [0.0; N];
+        x[Z_S] = z_u;
+        x[Z_U] = z_u;
+        x[TEMP] = p.t_amb;
+        x[M_A] = pressure * volume / (gas.r * p.t_amb);
+        x[I_EFF] = u.damper_current;
+
+        let mut plant = Plant {
+            params,
+            derived,
+            road: Arc::new(road),
+            x,
+            time: t_start,
+            t_start,
+            lift_off_time: 0.0,
+            inputs: u,
+            outputs: PlantOutputs::default(),
+            notices,
+        };
+        if let Err(what) = plant.check_domain(&plant.x) {
+            return Err(PlantError::LeftDomain {
+                time: t_start,
+                last_good_time: t_start,
+                what,
+            });
+        }
+        plant.outputs = plant.compute_outputs(t_start, &plant.x, &u);
+        Ok(plant)
+    }
+
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    pub fn state(&self) -> State {
+        State::from_array(&self.x)
+    }
+    /// Outputs at the plant's time (computed at the end of the last step).
+    pub fn outputs(&self) -> &PlantOutputs {
+        &self.outputs
+    }
+    /// The inputs of the last step (after clamping).
+    pub fn last_inputs(&self) -> &PlantInputs {
+        &self.inputs
+    }
+    /// Informational messages from initialization (e.g. the Bouc-Wen step cap).
+    pub fn notices(&self) -> &[String] {
+        &self.notices
+    }
+    /// The RK4 step actually used, s.
+    pub fn h_int_effective(&self) -> f64 {
+        self.derived.h_int
+    }
+    /// Changes the RK4 step between two steps (capped as `PlantParams::effective_h_int`).
+    pub fn set_h_int(&mut self, h_int: f64) -> Result<(), PlantError> {
+        let mut params = self.params.clone();
+        params.h_int = h_int;
+        params.validate()?;
+        self.derived = Derived::new(&params);
+        self.params = params;
+        Ok(())
+    }
+
+    /// The road (profile table) this plant runs on.
+    pub fn road(&self) -> &Road {
+        &self.road
+    }
+
+    /// Advances from `t` (the plant's time) to `t + h` with the inputs held. Returns the
+    /// warnings about clamped inputs. On an error the state of `t` is kept.
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        inputs: &PlantInputs,
+    ) -> Result<Vec<String>, PlantError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(PlantError::BadStepSize { h });
+        }
+        if !t.is_finite() || (t - self.time).abs() > TIME_RTOL * t.abs().max(1.0) {
+            return Err(PlantError::TimeMismatch {
+                requested: t,
+                plant_time: self.time,
+            });
+        }
+        let (u, warnings) = inputs.validated()?;
+        let t_end = t + h;
+        let x_end = self.derived.speed * (t_end - self.t_start);
+        if x_end >= self.road.covered() && !self.road.is_flat() {
+            Arc::make_mut(&mut self.road).ensure_covered(x_end);
+        }
+
+        let mut x = self.x;
+        let mut lift_off = self.lift_off_time;
+        let result = match self.params.valve_mode {
+            ValveMode::Averaged => self.integrate_segment(t, t_end, t, &u, &mut x, &mut lift_off),
+            ValveMode::Switching => {
+                let mut r = Ok(());
+                let mut a = t;
+                for b in self.pwm_edges(t, h, &u).into_iter().chain([t_end]) {
+                    r = self.integrate_segment(a, b, t, &u, &mut x, &mut lift_off);
+                    if r.is_err() {
+                        break;
+                    }
+                    a = b;
+                }
+                r
+            }
+        };
+        result?;
+        self.x = x;
+        self.lift_off_time = lift_off;
+        self.time = t_end;
+        self.inputs = u;
+        self.outputs = self.compute_outputs(t_end, &x, &u);
+        Ok(warnings)
+    }
+
+    /// The substep boundaries `step(t, h, inputs)` uses, from `t` to `t + h` inclusive.
+    /// In switching mode every PWM edge inside the step is one of them.
+    pub fn substep_times(&self, t: f64, h: f64, inputs: &PlantInputs) -> Vec<f64> {
+        let u = inputs.validated().map(|v| v.0).unwrap_or(*inputs);
+        let mut bounds = vec![t];
+        if self.params.valve_mode == ValveMode::Switching {
+            bounds.extend(self.pwm_edges(t, h, &u));
+        }
+        bounds.push(t + h);
+        let mut times = vec![t];
+        for w in bounds.windows(2) {
+            let n = substep_count(w[1] - w[0], self.derived.h_int);
+            let hs = (w[1] - w[0]) / n as f64;
+            times.extend((1..n).map(|j| w[0] + j as f64 * hs));
+            times.push(w[1]);
+        }
+        times
+    }
+
+    /// State derivatives and intermediate quantities at time `t` for the current state,
+    /// with the valves as the valve mode sets them at `t`.
+    pub fn derivatives(&self, t: f64, inputs: &PlantInputs) -> RateReport {
+        let u = inputs.validated().map(|v| v.0).unwrap_or(*inputs);
+        let drive = self.drive(&u, t);
+        let (dx, aux) = self.rhs(t, &self.x, &drive);
+        RateReport {
+            rates: State::from_array(&dx),
+            ..aux
+        }
+    }
+
+    fn pwm_edges(&self, t: f64, h: f64, u: &PlantInputs) -> Vec<f64> {
+        let tol = TIME_RTOL * h.max(t.abs() * 1e-3);
+        valves::pwm_edges(
+            t,
+            h,
+            self.t_start,
+            self.params.t_pwm,
+            &[u.duty_inflate, u.duty_deflate],
+            tol,
+        )
+    }
+
+    fn drive(&self, u: &PlantInputs, t: f64) -> Drive {
+        let p = &self.params;
+        Drive {
+            steady_coil: None,
+            m_s: u.m_s,
+            inv_m_s: 1.0 / u.m_s,
+            open_in: valves::open_fraction(p.valve_mode, u.duty_inflate, t, self.t_start, p.t_pwm),
+            open_out: valves::open_fraction(p.valve_mode, u.duty_deflate, t, self.t_start, p.t_pwm),
+            i_cmd: u.damper_current,
+            d_n_pa: u.d_n * PA_PER_BAR,
+            z_r_ext: u.z_r_ext,
+        }
+    }
+
+    /// RK4 over `[a, b]` in equal substeps with the valves fixed (their state at the
+    /// midpoint of the segment).
+    fn integrate_segment(
+        &self,
+        a: f64,
+        b: f64,
+        t_step: f64,
+        u: &PlantInputs,
+        x: &mut X,
+        lift_off: &mut f64,
+    ) -> Result<(), PlantError> {
+        let mut drive = self.drive(u, 0.5 * (a + b));
+        // A settled coil has a zero rate, so every stage sees the same i_eff bits.
+        if x[I_EFF] == u.damper_current {
+            drive.steady_coil = Some(self.derived.damper.coil_terms(x[I_EFF]));
+        }
+        let n = substep_count(b - a, self.derived.h_int);
+        let hs = (b - a) / n as f64;
+        for j in 0..n {
+            let t0 = a + j as f64 * hs;
+            let t1 = if j + 1 == n {
+                b
+            } else {
+                a + (j + 1) as f64 * hs
+            };
+            let tm = t0 + 0.5 * hs;
+            let (k1, aux) = self.rhs(t0, x, &drive);
+            if aux.lifted {
+                *lift_off += hs;
+            }
+            let (k2, _) = self.rhs(tm, &axpy(x, 0.5 * hs, &k1), &drive);
+            let (k3, _) = self.rhs(tm, &axpy(x, 0.5 * hs, &k2), &drive);
+            let (k4, _) = self.rhs(t1, &axpy(x, hs, &k3), &drive);
+            let mut next = *x;
+            for i in 0..N {
+                next[i] += hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            }
+            if let Err(what) = self.check_domain(&next) {
+                return Err(PlantError::LeftDomain {
+                    time: t1,
+                    last_good_time: t_step,
+                    what,
+                });
+            }
+            *x = next;
+        }
+        Ok(())
+    }
+
+    fn check_domain(&self, x: &X) -> Result<(), String> {
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            let names = [
+                "z_s",
+                "v_s",
+                "z_u",
+                "v_u",
+                "m_a",
+                "T",
+                "zeta",
+                "i_eff",
+                "air_inflated",
+                "air_deflated",
+                "air_disturbance",
+            ];
+            return Err(format!("state {} became {}", names[i], x[i]));
+        }
+        if x[M_A] <= 0.0 {
+            return Err(format!("air mass m_a = {} kg is not positive", x[M_A]));
+        }
+        if x[TEMP] < 1.0 {
+            return Err(format!("air temperature T = {} K is below 1 K", x[TEMP]));
+        }
+        let height = self.params.h0 + x[Z_S] - x[Z_U];
+        if height < self.params.h_min_spring {
+            return Err(format!(
+                "spring height h0 + delta = {height} m is below h_min_spring = {} m (bump stop)",
+                self.params.h_min_spring
+            ));
+        }
+        Ok(())
+    }
+
+    /// The right-hand side of the model at time `t`.
+    #[inline(always)]
+    fn rhs(&self, t: f64, x: &X, u: &Drive) -> (X, RateReport) {
+        let p = &self.params;
+        let d = &self.derived;
+        let gas = &p.gas;
+        let delta = x[Z_S] - x[Z_U];
+        let delta_dot = x[V_S] - x[V_U];
+        let m_a = x[M_A];
+        let temp = x[TEMP];
+
+        let volume = p.a_as * (p.h0 + delta);
+        let dvolume = p.a_as * delta_dot;
+        let pressure = m_a * gas.r * temp / volume;
+        let f_as = p.a_as * (pressure - d.p_atm);
+
+        let (z_road, slope) = self.road.eval(d.speed * (t - self.t_start));
+        let z_r = z_road + u.z_r_ext;
+        let zr_dot = d.speed * slope;
+        let (f_tire, lifted) = tire::force(d.f_t0, p.k_t, p.c_t, x[Z_U], x[V_U], z_r, zr_dot);
+
+        let dmp = d.damper.rates_cached(
+            delta,
+            delta_dot,
+            x[ZETA],
+            x[I_EFF],
+            u.i_cmd,
+            u.steady_coil.as_ref(),
+        );
+
+        let flows = AirFlows {
+            mdot_in: if u.open_in > 0.0 {
+                u.open_in * d.valve.mass_flow(d.p_reservoir, p.t_supply, pressure)
+            } else {
+                0.0
+            },
+            mdot_out: if u.open_out > 0.0 {
+                u.open_out * d.valve.mass_flow(pressure, temp, d.p_atm)
+            } else {
+                0.0
+            },
+            mdot_dist: if u.d_n_pa != 0.0 {
+                air_spring::disturbance_flow(gas, u.d_n_pa, volume, temp)
+            } else {
+                0.0
+            },
+        };
+        let qdot = p.h_heat * p.a_heat_surf * (p.t_amb - temp);
+        let (dm_a, dtemp) = air_spring::rates(
+            d.c_v, d.c_p, m_a, temp, pressure, dvolume, qdot, p.t_supply, &flows,
+        );
+
+        let mut dx = [0.0; N];
+        dx[Z_S] = x[V_S];
+        dx[V_S] = (f_as - dmp.force - u.m_s * p.g) * u.inv_m_s;
+        dx[Z_U] = x[V_U];
+        dx[V_U] = (-f_as + dmp.force + f_tire - p.m_u * p.g) * d.inv_m_u;
+        dx[M_A] = dm_a;
+        dx[TEMP] = dtemp;
+        dx[ZETA] = dmp.dzeta;
+        dx[I_EFF] = dmp.di_eff;
+        dx[AIR_IN] = flows.mdot_in;
+        dx[AIR_OUT] = flows.mdot_out;
+        dx[AIR_DIST] = flows.mdot_dist;
+        let aux = RateReport {
+            rates: State::default(),
+            p: pressure,
+            volume,
+            dvolume,
+            qdot,
+            flows: AirFlowsReport {
+                mdot_in: flows.mdot_in,
+                mdot_out: flows.mdot_out,
+                mdot_dist: flows.mdot_dist,
+            },
+            f_as,
+            f_d: dmp.force,
+            f_tire,
+            lifted,
+            z_r,
+            zr_dot,
+        };
+        (dx, aux)
+    }
+
+    fn compute_outputs(&self, t: f64, x: &X, u: &PlantInputs) -> PlantOutputs {
+        let drive = self.drive(u, t);
+        let (dx, aux) = self.rhs(t, x, &drive);
+        let delta = x[Z_S] - x[Z_U];
+        let delta_dot = x[V_S] - x[V_U];
+        PlantOutputs {
+            time: t,
+            z_s: x[Z_S],
+            v_s: x[V_S],
+            a_s: dx[V_S],
+            z_u: x[Z_U],
+            v_u: x[V_U],
+            a_u: dx[V_U],
+            delta,
+            delta_dot,
+            p_bar: aux.p / PA_PER_BAR,
+            temperature: x[TEMP],
+            m_a: x[M_A],
+            volume: aux.volume,
+            spring_height: self.params.h0 + delta,
+            f_as: aux.f_as,
+            f_d: aux.f_d,
+            f_tire: aux.f_tire,
+            z_r: aux.z_r,
+            zr_dot: aux.zr_dot,
+            mdot_in: aux.flows.mdot_in,
+            mdot_out: aux.flows.mdot_out,
+            mdot_dist: aux.flows.mdot_dist,
+            qdot: aux.qdot,
+            f_d_tanh: self
+                .params
+                .damper_tanh
+                .force(delta, delta_dot, u.damper_current, 0.0),
+            lift_off_time: self.lift_off_time,
+            zeta: x[ZETA],
+            i_eff: x[I_EFF],
+            air_inflated: x[AIR_IN],
+            air_deflated: x[AIR_OUT],
+            distance: self.derived.speed * (t - self.t_start),
+        }
+    }
+}
+
+#[inline]
+fn axpy(x: &X, a: f64, k: &X) -> X {
+    let mut y = *x;
+    for i in 0..N {
+        y[i] += a * k[i];
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn substeps_round_with_relative_tolerance() {
+        assert_eq!(substep_count(0.0010000000000012, 1e-4), 10);
+        assert_eq!(substep_count(0.001, 1e-4), 10);
+        assert_eq!(substep_count(0.00105, 1e-4), 11);
+        assert_eq!(substep_count(1e-9, 1e-4), 1);
+        assert_eq!(substep_count(0.0005, 1e-4), 5);
+    }
+}

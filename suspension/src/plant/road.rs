@@ -1,0 +1,202 @@
+//! ISO 8608 road by harmonic superposition in space (plant.md section 6), with the
+//! precomputed knot table and cubic Hermite interpolation the plant evaluates.
+
+use super::params::PlantParams;
+use std::f64::consts::PI;
+
+/// SplitMix64, the phase generator of the spec (an independent implementation must
+/// reproduce the road bit for bit).
+#[derive(Debug, Clone)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    pub fn new(seed: u64) -> Self {
+        SplitMix64 { state: seed }
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Phase in [0, 2 pi): `2 pi * (next_u64() >> 11) * 2^-53`.
+    pub fn next_phase(&mut self) -> f64 {
+        2.0 * PI * ((self.next_u64() >> 11) as f64) * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// One road: the harmonics and the knot table over `[0, covered]` of travelled distance.
+/// Knot values depend only on the knot index, so a table rebuilt or extended later holds
+/// the same bits.
+#[derive(Debug, Clone, Default)]
+pub struct Road {
+    /// `sqrt(2 G_d(n_i) dn)`, m.
+    amplitude: Vec<f64>,
+    /// `2 pi n_i`, rad/m.
+    wavenumber: Vec<f64>,
+    phase: Vec<f64>,
+    /// Sum at x = 0, subtracted so that `z_r(0) = 0`.
+    offset: f64,
+    dx: f64,
+    inv_dx: f64,
+    /// `[z_r, dz_r/dx]` at `x_k = k dx`.
+    knots: Vec<[f64; 2]>,
+}
+
+impl Road {
+    /// The road of `params` (no table yet). A flat road has no harmonics.
+    pub fn new(params: &PlantParams) -> Road {
+        let gd0 = params.road_class.gd_n0();
+        let mut road = Road {
+            dx: params.road_knot_spacing,
+            inv_dx: 1.0 / params.road_knot_spacing,
+            ..Road::default()
+        };
+        if gd0 == 0.0 {
+            return road;
+        }
+        let n = params.n_road as usize;
+        let dn = (params.n_max - params.n_min) / (n - 1) as f64;
+        let mut rng = SplitMix64::new(params.road_seed);
+        for i in 0..n {
+            let ni = params.n_min + i as f64 * dn;
+            let gd = gd0 * (ni / params.n0).powi(-2);
+            road.amplitude.push((2.0 * gd * dn).sqrt());
+            road.wavenumber.push(2.0 * PI * ni);
+            road.phase.push(rng.next_phase());
+        }
+        // Same operations as `exact(0)`, so that the profile starts at exactly 0.
+        road.offset = road
+            .amplitude
+            .iter()
+            .zip(&road.phase)
+            .map(|(a, p)| a * p.sin_cos().1)
+            .sum();
+        road
+    }
+
+    pub fn is_flat(&self) -> bool {
+        self.amplitude.is_empty()
+    }
+
+    /// The phases, in draw order.
+    pub fn phases(&self) -> &[f64] {
+        &self.phase
+    }
+
+    /// Exact profile (sum of the cosines) and its slope at distance `x`, offset so that
+    /// `z_r(0) = 0`.
+    pub fn exact(&self, x: f64) -> (f64, f64) {
+        let mut z = 0.0;
+        let mut dz = 0.0;
+        for ((a, k), p) in self.amplitude.iter().zip(&self.wavenumber).zip(&self.phase) {
+            let (s, c) = (k * x + p).sin_cos();
+            z += a * c;
+            dz -= a * k * s;
+        }
+        (z - self.offset, dz)
+    }
+
+    /// Distance up to which the table is built, m.
+    pub fn covered(&self) -> f64 {
+        if self.knots.len() < 2 {
+            0.0
+        } else {
+            (self.knots.len() - 1) as f64 * self.dx
+        }
+    }
+
+    /// Number of knots in the table.
+    pub fn knot_count(&self) -> usize {
+        self.knots.len()
+    }
+
+    /// Builds the table up to `count` knots (no-op for a flat road).
+    pub fn build_knots(&mut self, count: usize) {
+        if self.is_flat() {
+            return;
+        }
+        self.knots.reserve(count.saturating_sub(self.knots.len()));
+        for k in self.knots.len()..count {
+            let (z, dz) = self.exact(k as f64 * self.dx);
+            self.knots.push([z, dz]);
+        }
+    }
+
+    /// Extends the table so that it covers `[0, x_max]` (plus a knot of margin).
+    pub fn ensure_covered(&mut self, x_max: f64) {
+        if self.is_flat() || x_max < self.covered() {
+            return;
+        }
+        let needed = (x_max / self.dx).ceil() as usize + 2;
+        // Grow at least geometrically so that lazy extension costs O(total).
+        self.build_knots(needed.max(self.knots.len() * 3 / 2).max(16));
+    }
+
+    /// Table height and slope at `x` (cubic Hermite between knots). Beyond the table
+    /// it falls back to the exact sum (callers extend the table first).
+    #[inline]
+    pub fn eval(&self, x: f64) -> (f64, f64) {
+        if self.is_flat() {
+            return (0.0, 0.0);
+        }
+        let u = x * self.inv_dx;
+        // Truncation is floor for u >= 0 (and cheaper than a libm call).
+        let i = u as usize;
+        if !(u >= 0.0 && i + 1 < self.knots.len()) {
+            return self.exact(x);
+        }
+        let s = u - i as f64;
+        let [z0, d0] = self.knots[i];
+        let [z1, d1] = self.knots[i + 1];
+        let dx = self.dx;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = s3 - 2.0 * s2 + s;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = s3 - s2;
+        let z = h00 * z0 + h10 * dx * d0 + h01 * z1 + h11 * dx * d1;
+        let g00 = 6.0 * s2 - 6.0 * s;
+        let g10 = 3.0 * s2 - 4.0 * s + 1.0;
+        let g11 = 3.0 * s2 - 2.0 * s;
+        let slope = g00 * (z0 - z1) * self.inv_dx + g10 * d0 + g11 * d1;
+        (z, slope)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix64_test_vector_of_the_spec() {
+        let mut r = SplitMix64::new(1);
+        assert_eq!(r.next_u64(), 10451216379200822465);
+        assert_eq!(r.next_u64(), 13757245211066428519);
+        assert_eq!(r.next_u64(), 17911839290282890590);
+        let road = Road::new(&PlantParams::default());
+        let expect = [3.559811364734998, 4.685884979595577, 6.100990234567479];
+        for (got, want) in road.phases().iter().zip(expect) {
+            assert_eq!(*got, want);
+        }
+    }
+
+    #[test]
+    fn profile_starts_at_zero_and_hermite_matches_knots() {
+        let mut road = Road::new(&PlantParams::default());
+        road.ensure_covered(10.0);
+        assert!(road.exact(0.0).0.abs() < 1e-17);
+        let (z, _) = road.eval(0.0);
+        assert!(z.abs() < 1e-17);
+        for k in [3usize, 17, 1000] {
+            let x = k as f64 * 0.005;
+            let (z, d) = road.eval(x);
+            let (ze, de) = road.exact(x);
+            assert!((z - ze).abs() < 1e-15 && (d - de).abs() < 1e-12, "{k}");
+        }
+    }
+}

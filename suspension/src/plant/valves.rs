@@ -1,0 +1,154 @@
+//! Solenoid on/off valves driven by PWM (plant.md section 5): the open fraction of a
+//! valve over time, and the switching instants the integrator must land on.
+//!
+//! PWM periods start at `t_start + k T_pwm`; a valve with duty `d` is open during
+//! `[k T_pwm, (k + d) T_pwm)` of each period (counter-compare PWM with the duty held over
+//! the communication step).
+
+use super::params::ValveMode;
+use crate::gas::Gas;
+use crate::orifice::Orifice;
+use serde::{Deserialize, Serialize};
+
+/// `Orifice::mass_flow` with the two `powf` constants of its choked branch computed
+/// once (they were a fifth of the step time with a valve open). The choked branch does
+/// the same operations in the same order, so the result has the same bits; the other
+/// branches call `Orifice::mass_flow` itself.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ValveOrifice {
+    pub orifice: Orifice,
+    pub gas: Gas,
+    critical_ratio: f64,
+    /// `sqrt(gamma / R)`-free constant `(2/(gamma+1))^((gamma+1)/(2(gamma-1)))`.
+    choked_factor: f64,
+}
+
+impl ValveOrifice {
+    pub fn new(orifice: Orifice, gas: Gas) -> ValveOrifice {
+        let g = gas.gamma;
+        ValveOrifice {
+            orifice,
+            gas,
+            critical_ratio: gas.critical_ratio(),
+            choked_factor: (2.0 / (g + 1.0)).powf((g + 1.0) / (2.0 * (g - 1.0))),
+        }
+    }
+
+    /// Mass flow (kg/s, >= 0) from `(p_up, t_up)` to `p_down`, as `Orifice::mass_flow`.
+    #[inline]
+    pub fn mass_flow(&self, p_up: f64, t_up: f64, p_down: f64) -> f64 {
+        if p_up <= p_down || p_up <= 0.0 {
+            return 0.0;
+        }
+        let r = p_down / p_up;
+        if r <= self.critical_ratio && r <= self.orifice.r_lam {
+            let o = &self.orifice;
+            let g = self.gas.gamma;
+            return o.c_q * o.area * p_up * (g / (self.gas.r * t_up)).sqrt() * self.choked_factor;
+        }
+        self.orifice.mass_flow(&self.gas, p_up, t_up, p_down)
+    }
+}
+
+/// Open fraction (0..1) of a valve with `duty` at time `t`.
+#[inline]
+pub fn open_fraction(mode: ValveMode, duty: f64, t: f64, t_start: f64, t_pwm: f64) -> f64 {
+    match mode {
+        ValveMode::Averaged => duty,
+        ValveMode::Switching => {
+            if duty >= 1.0 {
+                1.0
+            } else if duty <= 0.0 {
+                0.0
+            } else {
+                let u = (t - t_start) / t_pwm;
+                let phase = u - u.floor();
+                if phase < duty {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+/// Switching instants strictly inside `(t, t + h)` of valves with these duties, sorted,
+/// without duplicates; instants within `tol` of each other or of the ends are merged.
+pub fn pwm_edges(t: f64, h: f64, t_start: f64, t_pwm: f64, duties: &[f64], tol: f64) -> Vec<f64> {
+    let mut edges = Vec::new();
+    let active: Vec<f64> = duties
+        .iter()
+        .copied()
+        .filter(|d| *d > 0.0 && *d < 1.0)
+        .collect();
+    if active.is_empty() {
+        return edges;
+    }
+    let k0 = ((t - t_start) / t_pwm).floor() as i64 - 1;
+    let k1 = ((t + h - t_start) / t_pwm).floor() as i64 + 1;
+    for k in k0..=k1 {
+        let base = k as f64;
+        let mut candidates = vec![t_start + base * t_pwm];
+        candidates.extend(active.iter().map(|d| t_start + (base + d) * t_pwm));
+        for e in candidates {
+            if e > t + tol && e < t + h - tol {
+                edges.push(e);
+            }
+        }
+    }
+    edges.sort_by(f64::total_cmp);
+    edges.dedup_by(|a, b| (*a - *b).abs() <= tol);
+    edges
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cached_orifice_has_the_bits_of_the_orifice_law() {
+        let gas = Gas::default();
+        let o = Orifice::default();
+        let v = ValveOrifice::new(o, gas);
+        let mut n = 0;
+        for i in 0..=4000 {
+            let r = i as f64 / 4000.0 * 1.1;
+            for (p_up, t_up) in [(16e5, 293.15), (5.1e5, 310.0), (1.2e5, 250.0)] {
+                let a = v.mass_flow(p_up, t_up, p_up * r);
+                let b = o.mass_flow(&gas, p_up, t_up, p_up * r);
+                assert_eq!(a.to_bits(), b.to_bits(), "r = {r}, p_up = {p_up}");
+                n += (a > 0.0) as u32;
+            }
+        }
+        assert!(n > 10_000);
+    }
+
+    #[test]
+    fn edges_of_a_step_by_hand() {
+        // T_pwm = 20 ms, duties 0.3 and 0.55: edges at 6 ms, 11 ms, 20 ms, 26 ms, 31 ms.
+        let e = pwm_edges(0.0, 0.035, 0.0, 0.02, &[0.3, 0.55], 1e-12);
+        let hand = [0.006, 0.011, 0.02, 0.026, 0.031];
+        assert_eq!(e.len(), hand.len(), "{e:?}");
+        for (a, b) in e.iter().zip(hand) {
+            assert!((a - b).abs() < 1e-15, "{e:?}");
+        }
+        // An edge on the step boundary is not an inner edge.
+        assert!(pwm_edges(0.0, 0.006, 0.0, 0.02, &[0.3], 1e-12).is_empty());
+        // Duty 0 and 1 never switch.
+        assert!(pwm_edges(0.0, 0.1, 0.0, 0.02, &[0.0, 1.0], 1e-12).is_empty());
+    }
+
+    #[test]
+    fn open_fraction_follows_the_period() {
+        let f = |t| open_fraction(ValveMode::Switching, 0.3, t, 0.0, 0.02);
+        assert_eq!(f(0.001), 1.0);
+        assert_eq!(f(0.0059), 1.0);
+        assert_eq!(f(0.0061), 0.0);
+        assert_eq!(f(0.0201), 1.0);
+        assert_eq!(
+            open_fraction(ValveMode::Averaged, 0.3, 0.01, 0.0, 0.02),
+            0.3
+        );
+    }
+}

@@ -1,0 +1,364 @@
+//! Helpers shared by the workspace-level tests in `tests/`: find and unpack a packaged
+//! FMU, load its shared library through the raw FMI 2.0 C ABI, and collect what it logs.
+//!
+//! These tests deliberately do not use the project's export layer or importer: they see
+//! the FMU exactly as a foreign C host would.
+#![allow(non_snake_case, clippy::missing_safety_doc)]
+
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+pub type Component = *mut c_void;
+pub type Status = c_int;
+pub const OK: Status = 0;
+pub const WARNING: Status = 1;
+pub const DISCARD: Status = 2;
+pub const ERROR: Status = 3;
+pub const FATAL: Status = 4;
+pub const CO_SIMULATION: c_int = 1;
+pub const LAST_SUCCESSFUL_TIME: c_int = 2;
+pub const TERMINATED: c_int = 3;
+
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `target/fmu/<id>.fmu`, or a panic that says how to make it.
+pub fn fmu_path(id: &str) -> PathBuf {
+    let p = workspace_root()
+        .join("target")
+        .join("fmu")
+        .join(format!("{id}.fmu"));
+    assert!(
+        p.exists(),
+        "{} is missing: run `cargo run -p harness -- package` first (the README's test command does)",
+        p.display()
+    );
+    p
+}
+
+/// Unpacks an FMU into a fresh folder whose path contains a space (so resource URIs
+/// must be percent-encoded and decoded), and returns the folder.
+pub fn unpack(fmu: &Path) -> PathBuf {
+    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let dir = std::env::temp_dir().join(format!(
+        "mrd aas fmu {} {} {n}",
+        fmu.file_stem().unwrap().to_string_lossy(),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = std::fs::File::open(fmu).unwrap();
+    let mut zip = zip::ZipArchive::new(file).unwrap();
+    zip.extract(&dir).unwrap();
+    dir
+}
+
+/// A `file:` URI of a folder, percent-encoding what a URI may not hold.
+pub fn file_uri(path: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in path.to_string_lossy().bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'/' | b'-' | b'_' | b'.' | b'~' => {
+                s.push(b as char)
+            }
+            _ => s.push_str(&format!("%{b:02X}")),
+        }
+    }
+    s
+}
+
+/// One line the FMU sent to the logger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogLine {
+    pub instance: String,
+    pub status: Status,
+    pub category: String,
+    /// The message after applying the format: the FMU must always send "%s", message.
+    pub message: String,
+    pub format_was_percent_s: bool,
+}
+
+/// What one instance's logger received; its address is the componentEnvironment.
+#[derive(Default)]
+pub struct LogSink {
+    pub lines: Mutex<Vec<LogLine>>,
+}
+
+impl LogSink {
+    pub fn take(&self) -> Vec<LogLine> {
+        std::mem::take(&mut *self.lines.lock().unwrap())
+    }
+    pub fn contains(&self, needle: &str) -> bool {
+        self.lines
+            .lock()
+            .unwrap()
+            .iter()
+            .any(|l| l.message.contains(needle))
+    }
+}
+
+/// The logger. C calls it variadically; on x86-64 System V a variadic call passes the
+/// sixth argument in the same register as a fixed one, so a fixed six-argument function
+/// reads `"%s", message` correctly (stable Rust cannot define a variadic function).
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    instance: *const c_char,
+    status: Status,
+    category: *const c_char,
+    format: *const c_char,
+    arg: *const c_char,
+) {
+    let s = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    let fmt = s(format);
+    let percent_s = fmt == "%s";
+    let line = LogLine {
+        instance: s(instance),
+        status,
+        category: s(category),
+        message: if percent_s { s(arg) } else { fmt },
+        format_was_percent_s: percent_s,
+    };
+    if !env.is_null() {
+        let sink = unsafe { &*(env as *const LogSink) };
+        sink.lines.lock().unwrap().push(line);
+    }
+}
+
+#[repr(C)]
+pub struct CallbackFunctions {
+    pub logger: *const c_void,
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    pub step_finished: *const c_void,
+    pub component_environment: *mut c_void,
+}
+
+unsafe extern "C" fn calloc_cb(n: usize, size: usize) -> *mut c_void {
+    unsafe { libc_calloc(n, size) }
+}
+unsafe extern "C" fn free_cb(p: *mut c_void) {
+    unsafe { libc_free(p) }
+}
+extern "C" {
+    #[link_name = "calloc"]
+    fn libc_calloc(n: usize, size: usize) -> *mut c_void;
+    #[link_name = "free"]
+    fn libc_free(p: *mut c_void);
+}
+
+/// Callbacks pointing at `sink`; the struct is boxed so a test can free it right after
+/// `fmi2Instantiate` (the FMU must have copied it).
+pub fn callbacks(sink: &LogSink) -> Box<CallbackFunctions> {
+    Box::new(CallbackFunctions {
+        logger: logger as *const c_void,
+        allocate_memory: Some(calloc_cb),
+        free_memory: Some(free_cb),
+        step_finished: std::ptr::null(),
+        component_environment: sink as *const LogSink as *mut c_void,
+    })
+}
+
+pub type Vr = c_uint;
+
+macro_rules! fmi2_functions {
+    ($($name:ident : $ty:ty),* $(,)?) => {
+        /// The 34 FMI 2.0 CS functions of one loaded library.
+        pub struct Fmi2 {
+            pub lib: libloading::Library,
+            $(pub $name: $ty,)*
+        }
+        pub const FUNCTION_NAMES: &[&str] = &[$(stringify!($name)),*];
+        impl Fmi2 {
+            /// Loads `binaries/linux64/<id>.so` of an unpacked FMU.
+            pub fn load(so: &Path) -> Fmi2 {
+                unsafe {
+                    let lib = libloading::Library::new(so).unwrap_or_else(|e| panic!("{}: {e}", so.display()));
+                    $(let $name: $ty = *lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes())
+                        .unwrap_or_else(|e| panic!("{} lacks {}: {e}", so.display(), stringify!($name)));)*
+                    Fmi2 { lib, $($name,)* }
+                }
+            }
+        }
+    };
+}
+
+fmi2_functions! {
+    fmi2GetTypesPlatform: unsafe extern "C" fn() -> *const c_char,
+    fmi2GetVersion: unsafe extern "C" fn() -> *const c_char,
+    fmi2SetDebugLogging: unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> Status,
+    fmi2Instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component,
+    fmi2FreeInstance: unsafe extern "C" fn(Component),
+    fmi2SetupExperiment: unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status,
+    fmi2EnterInitializationMode: unsafe extern "C" fn(Component) -> Status,
+    fmi2ExitInitializationMode: unsafe extern "C" fn(Component) -> Status,
+    fmi2Terminate: unsafe extern "C" fn(Component) -> Status,
+    fmi2Reset: unsafe extern "C" fn(Component) -> Status,
+    fmi2GetReal: unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status,
+    fmi2GetInteger: unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status,
+    fmi2GetBoolean: unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status,
+    fmi2GetString: unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status,
+    fmi2SetReal: unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> Status,
+    fmi2SetInteger: unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status,
+    fmi2SetBoolean: unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status,
+    fmi2SetString: unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> Status,
+    fmi2GetFMUstate: unsafe extern "C" fn(Component, *mut *mut c_void) -> Status,
+    fmi2SetFMUstate: unsafe extern "C" fn(Component, *mut c_void) -> Status,
+    fmi2FreeFMUstate: unsafe extern "C" fn(Component, *mut *mut c_void) -> Status,
+    fmi2SerializedFMUstateSize: unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status,
+    fmi2SerializeFMUstate: unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status,
+    fmi2DeSerializeFMUstate: unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status,
+    fmi2GetDirectionalDerivative: unsafe extern "C" fn(Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> Status,
+    fmi2SetRealInputDerivatives: unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *const f64) -> Status,
+    fmi2GetRealOutputDerivatives: unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *mut f64) -> Status,
+    fmi2DoStep: unsafe extern "C" fn(Component, f64, f64, c_int) -> Status,
+    fmi2CancelStep: unsafe extern "C" fn(Component) -> Status,
+    fmi2GetStatus: unsafe extern "C" fn(Component, c_int, *mut Status) -> Status,
+    fmi2GetRealStatus: unsafe extern "C" fn(Component, c_int, *mut f64) -> Status,
+    fmi2GetIntegerStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> Status,
+    fmi2GetBooleanStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> Status,
+    fmi2GetStringStatus: unsafe extern "C" fn(Component, c_int, *mut *const c_char) -> Status,
+}
+
+/// A loaded, unpacked FMU with its model description text.
+pub struct Fmu {
+    pub dir: PathBuf,
+    pub id: String,
+    pub guid: String,
+    pub xml: String,
+    pub fmi: Fmi2,
+}
+
+impl Fmu {
+    pub fn open(id: &str) -> Fmu {
+        let dir = unpack(&fmu_path(id));
+        let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
+        let guid = attr(&xml, "guid").expect("guid attribute");
+        let fmi = Fmi2::load(&dir.join("binaries/linux64").join(format!("{id}.so")));
+        Fmu {
+            dir,
+            id: id.to_string(),
+            guid,
+            xml,
+            fmi,
+        }
+    }
+
+    pub fn resource_uri(&self) -> String {
+        file_uri(&self.dir.join("resources"))
+    }
+
+    /// Value reference of a variable by name (from the model description).
+    pub fn vr(&self, name: &str) -> Vr {
+        let key = format!("name=\"{name}\"");
+        let at = self
+            .xml
+            .find(&key)
+            .unwrap_or_else(|| panic!("{}: no variable '{name}'", self.id));
+        let rest = &self.xml[at..];
+        let v = attr(rest, "valueReference").unwrap();
+        v.parse().unwrap()
+    }
+
+    /// Instantiates with `sink` as logger environment (logging on).
+    pub fn instantiate(&self, name: &str, sink: &LogSink) -> Component {
+        self.instantiate_with(name, sink, true)
+    }
+
+    pub fn instantiate_with(&self, name: &str, sink: &LogSink, logging_on: bool) -> Component {
+        let cb = callbacks(sink);
+        let name = CString::new(name).unwrap();
+        let guid = CString::new(self.guid.clone()).unwrap();
+        let res = CString::new(self.resource_uri()).unwrap();
+        let c = unsafe {
+            (self.fmi.fmi2Instantiate)(
+                name.as_ptr(),
+                CO_SIMULATION,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &*cb,
+                0,
+                logging_on as c_int,
+            )
+        };
+        drop(cb); // the FMU must have copied the callbacks
+        c
+    }
+
+    /// Instantiate, set up (start 0, optional stop), initialize: ready for fmi2DoStep.
+    pub fn ready(&self, name: &str, sink: &LogSink, stop: Option<f64>) -> Component {
+        let c = self.instantiate(name, sink);
+        assert!(!c.is_null(), "instantiate failed: {:?}", sink.take());
+        unsafe {
+            assert_eq!(
+                (self.fmi.fmi2SetupExperiment)(
+                    c,
+                    0,
+                    0.0,
+                    0.0,
+                    stop.is_some() as c_int,
+                    stop.unwrap_or(0.0)
+                ),
+                OK
+            );
+            assert_eq!((self.fmi.fmi2EnterInitializationMode)(c), OK);
+            assert_eq!(
+                (self.fmi.fmi2ExitInitializationMode)(c),
+                OK,
+                "{:?}",
+                sink.take()
+            );
+        }
+        c
+    }
+
+    pub fn get_real(&self, c: Component, vrs: &[Vr]) -> (Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vrs.len()];
+        let s = unsafe { (self.fmi.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    pub fn set_real(&self, c: Component, vrs: &[Vr], values: &[f64]) -> Status {
+        unsafe { (self.fmi.fmi2SetReal)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    pub fn do_step(&self, c: Component, t: f64, h: f64) -> Status {
+        unsafe { (self.fmi.fmi2DoStep)(c, t, h, 1) }
+    }
+
+    pub fn free(&self, c: Component) {
+        unsafe { (self.fmi.fmi2FreeInstance)(c) }
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// The first `key="value"` attribute value in `text`.
+pub fn attr(text: &str, key: &str) -> Option<String> {
+    let pat = format!(" {key}=\"");
+    let at = text.find(&pat)? + pat.len();
+    let end = text[at..].find('"')?;
+    Some(text[at..at + end].to_string())
+}
+
+/// Resident memory of this process in kB (Linux).
+pub fn rss_kb() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap();
+    s.lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+        .unwrap()
+}
