@@ -257,11 +257,7 @@ fn logs_through_percent_s_with_declared_categories_only_when_enabled() {
             );
         }
         assert_eq!(f.set_real(c, &[f.vr("x_limit")], &[0.5]), OK);
-        unsafe {
-            (f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0);
-            (f.fmi.fmi2EnterInitializationMode)(c);
-            (f.fmi.fmi2ExitInitializationMode)(c);
-        }
+        assert_eq!(f.initialize(c, None), OK);
         let mut t = 0.0;
         let mut status = OK;
         for k in 0..2000 {
@@ -746,11 +742,7 @@ fn discard_reports_last_successful_time_and_terminated() {
     assert_eq!(f.set_real(c, &[f.vr("x_limit")], &[0.9]), OK);
     assert_eq!(f.set_real(c, &[f.vr("x0")], &[0.5]), OK);
     assert_eq!(f.set_real(c, &[f.vr("F")], &[30.0]), OK);
-    unsafe {
-        (f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0);
-        (f.fmi.fmi2EnterInitializationMode)(c);
-        (f.fmi.fmi2ExitInitializationMode)(c);
-    }
+    assert_eq!(f.initialize(c, None), OK);
     let mut k = 0;
     let mut last_good = f.get_real(c, &[f.vr("x")]).1[0];
     while f.do_step(c, k as f64 * 1e-3, 1e-3) == OK {
@@ -820,11 +812,7 @@ fn two_instances_interleaved_and_on_two_threads_match_solo_runs() {
         let sink = LogSink::default();
         let c = f.instantiate("solo", &sink);
         assert_eq!(f.set_real(c, &[f.vr("m")], &[m]), OK);
-        unsafe {
-            (f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0);
-            (f.fmi.fmi2EnterInitializationMode)(c);
-            (f.fmi.fmi2ExitInitializationMode)(c);
-        }
+        assert_eq!(f.initialize(c, None), OK);
         let t = trajectory(&f, c, 500);
         f.free(c);
         t
@@ -836,11 +824,7 @@ fn two_instances_interleaved_and_on_two_threads_match_solo_runs() {
     let (a, b) = (f.instantiate("a", &sa), f.instantiate("b", &sb));
     assert_eq!(f.set_real(b, &[f.vr("m")], &[2.0]), OK);
     for c in [a, b] {
-        unsafe {
-            (f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0);
-            (f.fmi.fmi2EnterInitializationMode)(c);
-            (f.fmi.fmi2ExitInitializationMode)(c);
-        }
+        assert_eq!(f.initialize(c, None), OK);
         assert_eq!(f.set_real(c, &[f.vr("F")], &[0.3]), OK);
     }
     let vrs = [f.vr("x"), f.vr("v"), f.vr("a")];
@@ -866,11 +850,7 @@ fn two_instances_interleaved_and_on_two_threads_match_solo_runs() {
                 let c = Send(f.instantiate("thread", &sink));
                 let c = c.0;
                 assert_eq!(f.set_real(c, &[f.vr("m")], &[m]), OK);
-                unsafe {
-                    (f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0);
-                    (f.fmi.fmi2EnterInitializationMode)(c);
-                    (f.fmi.fmi2ExitInitializationMode)(c);
-                }
+                assert_eq!(f.initialize(c, None), OK);
                 let t = trajectory(&f, c, 500);
                 f.free(c);
                 assert_eq!(t, reference);
@@ -894,11 +874,7 @@ fn reset_behaves_exactly_like_a_fresh_instance_also_after_an_error() {
     trajectory(&f, c, 123);
     assert_eq!(f.set_real(c, &[f.vr("F")], &[f64::NAN]), ERROR); // now in the error state
     assert_eq!(unsafe { (f.fmi.fmi2Reset)(c) }, OK);
-    unsafe {
-        assert_eq!((f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!((f.fmi.fmi2EnterInitializationMode)(c), OK);
-        assert_eq!((f.fmi.fmi2ExitInitializationMode)(c), OK);
-    }
+    assert_eq!(f.initialize(c, None), OK);
     assert_eq!(trajectory(&f, c, 300), reference);
     f.free(c);
 }

@@ -22,7 +22,9 @@ pub fn get_version() -> *const c_char {
     VERSION.as_ptr()
 }
 
-/// Outcome of a function body: the status, and whether it moves the instance to `Error`.
+/// Logs `message`, moves the instance to the error state, returns fmi2Error.
+#[cold]
+#[inline(never)]
 fn fail<M: Model>(inst: &mut Instance<M>, message: &str) -> fmi2Status {
     inst.error(message);
     inst.state = State::Error;
@@ -34,6 +36,7 @@ fn fail<M: Model>(inst: &mut Instance<M>, message: &str) -> fmi2Status {
 /// # Safety
 /// `c` must be NULL or a pointer returned by `instantiate::<M>` and not yet freed, and no
 /// other call on the same instance may run at the same time (the FMI standard's rule).
+#[inline(always)]
 unsafe fn call<M: Model>(
     c: fmi2Component,
     function: &str,
@@ -45,11 +48,11 @@ unsafe fn call<M: Model>(
     }
     // SAFETY: per this function's contract `c` is a live `Instance<M>` used by one thread.
     let inst = unsafe { &mut *(c as *mut Instance<M>) };
-    if inst.state == State::Fatal {
-        // After fmi2Fatal only fmi2FreeInstance is allowed; logging may be unsafe too.
-        return FMI2_ERROR;
-    }
     if inst.state as u16 & mask == 0 {
+        if inst.state == State::Fatal {
+            // After fmi2Fatal only fmi2FreeInstance is allowed; logging may be unsafe too.
+            return FMI2_ERROR;
+        }
         let msg = format!(
             "{function}: illegal call sequence: not allowed in state {}",
             inst.state.name()
@@ -435,6 +438,7 @@ pub unsafe fn get_boolean<M: Model>(
 
 /// # Safety
 /// See [`call`]; `vr` and `value` point to `n` elements.
+#[inline(always)]
 unsafe fn get<M: Model, T>(
     c: fmi2Component,
     function: &'static str,
@@ -501,6 +505,7 @@ pub unsafe fn get_string<M: Model>(
 }
 
 /// Applies one setter result: logs warnings, turns refusals into a message.
+#[cold]
 fn apply<M: Model>(
     inst: &mut Instance<M>,
     function: &str,
@@ -600,6 +605,7 @@ pub unsafe fn set_boolean<M: Model>(
 
 /// # Safety
 /// See [`call`]; `vr` and `value` point to `n` elements.
+#[inline(always)]
 unsafe fn set<M: Model, T: Copy + std::fmt::Display>(
     c: fmi2Component,
     function: &'static str,
@@ -619,15 +625,21 @@ unsafe fn set<M: Model, T: Copy + std::fmt::Display>(
             };
             let mut warned = false;
             for (v, &x) in vrs.iter().zip(vals) {
-                let outcome = inst
-                    .row(function, t, *v)
-                    .and_then(|row| inst.check_settable(function, row).map(|_| row))
-                    .and_then(|row| {
-                        let r = write(inst, row, x);
-                        apply(inst, function, row, &x, r, &mut warned)
-                    });
-                if let Err(e) = outcome {
+                let row = match inst.row(function, t, *v) {
+                    Ok(row) => row,
+                    Err(e) => return fail(inst, &e),
+                };
+                if !inst.is_settable_now(row) {
+                    let e = inst.not_settable_message(function, row);
                     return fail(inst, &e);
+                }
+                match write(inst, row, x) {
+                    Ok(None) => {}
+                    other => {
+                        if let Err(e) = apply(inst, function, row, &x, other, &mut warned) {
+                            return fail(inst, &e);
+                        }
+                    }
                 }
             }
             if warned {
@@ -659,7 +671,13 @@ pub unsafe fn set_string<M: Model>(
             for (v, &p) in vrs.iter().zip(vals) {
                 let outcome = inst
                     .row("fmi2SetString", BaseType::String, *v)
-                    .and_then(|row| inst.check_settable("fmi2SetString", row).map(|_| row))
+                    .and_then(|row| {
+                        if inst.is_settable_now(row) {
+                            Ok(row)
+                        } else {
+                            Err(inst.not_settable_message("fmi2SetString", row))
+                        }
+                    })
                     .and_then(|row| {
                         let Some(s) = Instance::<M>::c_str(p) else {
                             return Err(format!(

@@ -314,6 +314,7 @@ impl VariableIndex {
         }
         idx
     }
+    #[inline(always)]
     pub fn of(&self, t: BaseType) -> &[usize] {
         match t {
             BaseType::Real => &self.real,
@@ -334,6 +335,11 @@ impl VariableIndex {
     pub fn value_reference(&self, t: BaseType, row: usize) -> u32 {
         self.of(t).iter().position(|&r| r == row).unwrap_or(0) as u32
     }
+}
+
+#[cold]
+fn unknown_vr(function: &str, t: BaseType, vr: u32) -> String {
+    format!("{function}: unknown {t:?} value reference {vr}")
 }
 
 /// The layer's state that travels with an FMU state snapshot.
@@ -362,6 +368,29 @@ pub struct Instance<M: Model> {
     pub terminated: bool,
     /// Strings handed out by `fmi2GetString` live here until the next call.
     pub string_buffer: Vec<CString>,
+    /// Per row, the states (bits) in which the variable may be set.
+    pub settable_in: Vec<u16>,
+}
+
+/// The states in which a variable may be set (standard 4.2.4, footnotes 1-3 of the
+/// co-simulation table): before and during initialization parameters, inputs and
+/// exact/approx variables; after it only inputs and tunable parameters.
+pub fn settable_states<M>(v: &Variable<M>) -> u16 {
+    if !v.access.is_settable() || v.variability == Variability::Constant {
+        return 0;
+    }
+    let mut bits = 0;
+    if matches!(v.causality, Causality::Parameter | Causality::Input)
+        || matches!(v.initial, Some(Initial::Exact) | Some(Initial::Approx))
+    {
+        bits |= State::Instantiated as u16 | State::InitializationMode as u16;
+    }
+    if v.causality == Causality::Input
+        || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
+    {
+        bits |= State::StepComplete as u16;
+    }
+    bits
 }
 
 impl<M: Model> Instance<M> {
@@ -370,6 +399,7 @@ impl<M: Model> Instance<M> {
         model.load_resources(resources.as_deref(), &mut ModelLog { host: &log })?;
         let vars = M::variables();
         let index = VariableIndex::new(&vars);
+        let settable_in = vars.iter().map(settable_states).collect();
         Ok(Instance {
             model,
             vars,
@@ -383,6 +413,7 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             terminated: false,
             string_buffer: Vec::new(),
+            settable_in,
         })
     }
 
@@ -430,48 +461,43 @@ impl<M: Model> Instance<M> {
     pub fn warning(&self, message: &str) {
         self.log.log(FMI2_WARNING, LOG_STATUS_WARNING, message);
     }
+    #[inline(always)]
     pub fn trace(&self, message: impl FnOnce() -> String) {
         if self.log.calls {
-            self.log.log(FMI2_OK, LOG_CALLS, &message());
+            self.trace_now(message());
         }
+    }
+    #[cold]
+    fn trace_now(&self, message: String) {
+        self.log.log(FMI2_OK, LOG_CALLS, &message);
     }
 
     /// The row of value reference `vr` of type `t`, or an error naming the function.
+    #[inline]
     pub fn row(&self, function: &str, t: BaseType, vr: u32) -> Result<usize, String> {
-        self.index
-            .of(t)
-            .get(vr as usize)
-            .copied()
-            .ok_or_else(|| format!("{function}: unknown {t:?} value reference {vr}"))
+        match self.index.of(t).get(vr as usize) {
+            Some(&row) => Ok(row),
+            None => Err(unknown_vr(function, t, vr)),
+        }
     }
 
-    /// Whether the variable in `row` may be set in the current state (standard 4.2.4,
-    /// footnotes 1-3 of the co-simulation table).
-    pub fn check_settable(&self, function: &str, row: usize) -> Result<(), String> {
+    /// Whether the variable in `row` may be set in the current state.
+    #[inline]
+    pub fn is_settable_now(&self, row: usize) -> bool {
+        self.settable_in[row] & self.state as u16 != 0
+    }
+
+    /// Why the variable in `row` may not be set now.
+    #[cold]
+    pub fn not_settable_message(&self, function: &str, row: usize) -> String {
         let v = &self.vars[row];
-        let allowed = match self.state {
-            State::Instantiated | State::InitializationMode => {
-                v.variability != Variability::Constant
-                    && (matches!(v.causality, Causality::Parameter | Causality::Input)
-                        || matches!(v.initial, Some(Initial::Exact) | Some(Initial::Approx)))
-            }
-            State::StepComplete => {
-                v.causality == Causality::Input
-                    || (v.causality == Causality::Parameter
-                        && v.variability == Variability::Tunable)
-            }
-            _ => false,
-        };
-        if !allowed || !v.access.is_settable() {
-            return Err(format!(
-                "{function}: variable '{}' ({:?} {:?}) may not be set in state {}",
-                v.name,
-                v.causality,
-                v.variability,
-                self.state.name()
-            ));
-        }
-        Ok(())
+        format!(
+            "{function}: variable '{}' ({:?} {:?}) may not be set in state {}",
+            v.name,
+            v.causality,
+            v.variability,
+            self.state.name()
+        )
     }
 
     /// Reads a C string into an owned `String`.

@@ -130,7 +130,7 @@ impl Slave for NullSlave {
     }
 }
 
-fn chain_scenario(n: usize, steps: u64, path: &str) -> String {
+pub fn chain_scenario(n: usize, steps: u64, path: &str) -> String {
     let fmus: Vec<String> = (0..n)
         .map(|i| format!(r#"{{"name": "m{i}", "path": "{path}"}}"#))
         .collect();
@@ -173,7 +173,7 @@ fn inp(path: &str) -> &'static str {
 }
 
 /// Seconds for `steps` macro steps of the master (initialization not timed).
-fn time_master(sc: &LoadedScenario, slaves: Vec<Box<dyn Slave>>) -> Result<f64, String> {
+pub fn time_master(sc: &LoadedScenario, slaves: Vec<Box<dyn Slave>>) -> Result<f64, String> {
     let mut sim = Simulation::build(sc, slaves).map_err(|e| e.to_string())?;
     sim.set_recording(false);
     sim.initialize().map_err(|e| e.to_string())?;
@@ -185,7 +185,7 @@ fn time_master(sc: &LoadedScenario, slaves: Vec<Box<dyn Slave>>) -> Result<f64, 
 }
 
 /// Seconds for the same chain stepped by a bare loop over the fmi crate.
-fn time_raw_chain(fmu: &Path, n: usize, steps: u64) -> Result<f64, String> {
+pub fn time_raw_chain(fmu: &Path, n: usize, steps: u64) -> Result<f64, String> {
     let imports: Vec<Fmi2Import> = (0..n)
         .map(|_| fmi::import::from_path(fmu).map_err(|e| e.to_string()))
         .collect::<Result<_, _>>()?;
@@ -335,7 +335,6 @@ pub fn main(args: Args) -> std::process::ExitCode {
                 .map_err(|e| e.to_string())
                 .and_then(|sl| time_master(&sc, sl));
             let r = time_raw_chain(&osc, n, steps);
-            eprintln!("DEBUG m {:?} r {:?}", m, r);
             master = master.and_then(|b: f64| m.map(|x| b.min(x)));
             raw = raw.and_then(|b: f64| r.map(|x| b.min(x)));
         }

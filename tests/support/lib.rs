@@ -320,6 +320,35 @@ impl Fmu {
         c
     }
 
+    /// `fmi2SetupExperiment` (start 0, optional stop), enter and exit initialization;
+    /// returns the first status that is not OK, or OK.
+    pub fn initialize(&self, c: Component, stop: Option<f64>) -> Status {
+        unsafe {
+            let s = (self.fmi.fmi2SetupExperiment)(
+                c,
+                0,
+                0.0,
+                0.0,
+                stop.is_some() as c_int,
+                stop.unwrap_or(0.0),
+            );
+            if s != OK {
+                return s;
+            }
+            let s = (self.fmi.fmi2EnterInitializationMode)(c);
+            if s != OK {
+                return s;
+            }
+            (self.fmi.fmi2ExitInitializationMode)(c)
+        }
+    }
+
+    pub fn set_string(&self, c: Component, name: &str, value: &str) -> Status {
+        let vr = self.vr(name);
+        let v = CString::new(value).unwrap();
+        unsafe { (self.fmi.fmi2SetString)(c, &vr, 1, [v.as_ptr()].as_ptr()) }
+    }
+
     pub fn get_real(&self, c: Component, vrs: &[Vr]) -> (Status, Vec<f64>) {
         let mut out = vec![f64::NAN; vrs.len()];
         let s = unsafe { (self.fmi.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };

@@ -71,7 +71,13 @@ pub type Cell = Value;
 
 #[derive(Debug, Clone, Copy)]
 enum RealSource {
-    Output { slave: usize, slot: usize },
+    /// While building: slot `slot` of `slave`'s Real read list.
+    Output {
+        slave: usize,
+        slot: usize,
+    },
+    /// At run time: index into `Exchange::rout`.
+    Global(usize),
     Line(usize),
     Signal(usize),
 }
@@ -99,6 +105,111 @@ struct SlaveIo {
     feeds: Vec<(usize, usize)>,
 }
 
+/// The runtime form of every slave's exchange lists, flattened into contiguous arrays
+/// (slave `i` owns `at[i]..at[i + 1]` of each), so a macro step chases few pointers.
+/// Sources and probes hold global indices into these arrays.
+#[derive(Debug, Default)]
+struct Exchange {
+    rin_at: Vec<usize>,
+    rin_vrs: Vec<u32>,
+    rin: Vec<f64>,
+    rsrc: Vec<RealSource>,
+    /// The same sources split by kind, so the common case is a plain copy loop:
+    /// `(rin index, rout index)`, `(rin index, line)`, `(rin index, signal)`.
+    direct_at: Vec<usize>,
+    direct: Vec<(usize, usize)>,
+    lined_at: Vec<usize>,
+    lined: Vec<(usize, usize)>,
+    signaled_at: Vec<usize>,
+    signaled: Vec<(usize, usize)>,
+    iin_at: Vec<usize>,
+    iin_vrs: Vec<u32>,
+    iin: Vec<i32>,
+    isrc: Vec<usize>,
+    bin_at: Vec<usize>,
+    bin_vrs: Vec<u32>,
+    bin: Vec<bool>,
+    bsrc: Vec<usize>,
+    rout_at: Vec<usize>,
+    rout_vrs: Vec<u32>,
+    rout: Vec<f64>,
+    iout_at: Vec<usize>,
+    iout_vrs: Vec<u32>,
+    iout: Vec<i32>,
+    bout_at: Vec<usize>,
+    bout_vrs: Vec<u32>,
+    bout: Vec<bool>,
+    /// Strings stay per slave (rare, and they allocate anyway).
+    sout_vrs: Vec<Vec<u32>>,
+    sout: Vec<Vec<String>>,
+    feeds_at: Vec<usize>,
+    /// `(global rout index, line)`.
+    feeds: Vec<(usize, usize)>,
+}
+
+impl Exchange {
+    fn flatten(io: Vec<SlaveIo>) -> Self {
+        let mut x = Exchange::default();
+        let starts = |len: &dyn Fn(&SlaveIo) -> usize| {
+            let mut at = vec![0];
+            for o in &io {
+                at.push(at.last().unwrap() + len(o));
+            }
+            at
+        };
+        x.rin_at = starts(&|o| o.real_in.len());
+        x.iin_at = starts(&|o| o.int_in.len());
+        x.bin_at = starts(&|o| o.bool_in.len());
+        x.rout_at = starts(&|o| o.real_out.len());
+        x.iout_at = starts(&|o| o.int_out.len());
+        x.bout_at = starts(&|o| o.bool_out.len());
+        x.feeds_at = starts(&|o| o.feeds.len());
+        for (i, o) in io.iter().enumerate() {
+            x.rin_vrs.extend(&o.real_in_vrs);
+            x.rin.extend(&o.real_in);
+            x.rsrc.extend(o.real_src.iter().map(|s| match *s {
+                RealSource::Output { slave, slot } => RealSource::Global(x.rout_at[slave] + slot),
+                other => other,
+            }));
+            x.iin_vrs.extend(&o.int_in_vrs);
+            x.iin.extend(&o.int_in);
+            x.isrc
+                .extend(o.int_src.iter().map(|&(sl, k)| x.iout_at[sl] + k));
+            x.bin_vrs.extend(&o.bool_in_vrs);
+            x.bin.extend(&o.bool_in);
+            x.bsrc
+                .extend(o.bool_src.iter().map(|&(sl, k)| x.bout_at[sl] + k));
+            x.rout_vrs.extend(&o.real_out_vrs);
+            x.rout.extend(&o.real_out);
+            x.iout_vrs.extend(&o.int_out_vrs);
+            x.iout.extend(&o.int_out);
+            x.bout_vrs.extend(&o.bool_out_vrs);
+            x.bout.extend(&o.bool_out);
+            x.sout_vrs.push(o.str_out_vrs.clone());
+            x.sout.push(o.str_out.clone());
+            x.feeds
+                .extend(o.feeds.iter().map(|&(slot, l)| (x.rout_at[i] + slot, l)));
+        }
+        x.direct_at.push(0);
+        x.lined_at.push(0);
+        x.signaled_at.push(0);
+        for i in 0..io.len() {
+            for n in x.rin_at[i]..x.rin_at[i + 1] {
+                match x.rsrc[n] {
+                    RealSource::Global(g) => x.direct.push((n, g)),
+                    RealSource::Line(l) => x.lined.push((n, l)),
+                    RealSource::Signal(g) => x.signaled.push((n, g)),
+                    RealSource::Output { .. } => unreachable!("converted above"),
+                }
+            }
+            x.direct_at.push(x.direct.len());
+            x.lined_at.push(x.lined.len());
+            x.signaled_at.push(x.signaled.len());
+        }
+        x
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 enum LineKind {
     Steps(u64),
@@ -111,6 +222,8 @@ struct Line {
     kind: LineKind,
     sender: usize,
     slot: usize,
+    /// `Exchange::rout` index of the sender's output.
+    source: usize,
     /// `"plant.x -> controller.y"`, for messages.
     label: String,
 }
@@ -185,7 +298,7 @@ pub struct ConnectionInfo {
 /// A system ready to initialize and step.
 pub struct Simulation {
     slaves: Vec<Box<dyn Slave>>,
-    io: Vec<SlaveIo>,
+    x: Exchange,
     lines: Vec<Line>,
     profiles: Vec<Profile>,
     signals: Vec<Signal>,
@@ -207,6 +320,11 @@ pub struct Simulation {
     stop_time: f64,
     /// FMUs that returned fmi2Error/fmi2Fatal: only fmi2FreeInstance is legal for them.
     broken: Vec<bool>,
+}
+
+/// The slave owning global index `g` of an exchange array with starts `at`.
+fn owner(at: &[usize], g: usize) -> usize {
+    at.partition_point(|&a| a <= g) - 1
 }
 
 #[cold]
@@ -508,6 +626,7 @@ impl Simulation {
                                 kind,
                                 sender: si,
                                 slot,
+                                source: 0,
                                 label: label.clone(),
                             });
                             io[si].feeds.push((slot, lines.len() - 1));
@@ -754,9 +873,43 @@ impl Simulation {
             })
             .collect();
 
+        let mut x = Exchange::flatten(io);
+        // A constant signal is set in initialization mode and then stays in `rin`.
+        let keep: Vec<bool> = x
+            .signaled
+            .iter()
+            .map(|&(_, g)| !matches!(signals[g], Signal::Constant(_)))
+            .collect();
+        let mut at = vec![0];
+        let mut kept = Vec::new();
+        for i in 0..x.signaled_at.len() - 1 {
+            for k in x.signaled_at[i]..x.signaled_at[i + 1] {
+                if keep[k] {
+                    kept.push(x.signaled[k]);
+                }
+            }
+            at.push(kept.len());
+        }
+        x.signaled = kept;
+        x.signaled_at = at;
+        for line in &mut lines {
+            line.source = x.rout_at[line.sender] + line.slot;
+        }
+        for p in &mut probes {
+            let i = p.slave;
+            p.source = match p.source {
+                ProbeSource::RealIn(k) => ProbeSource::RealIn(x.rin_at[i] + k),
+                ProbeSource::RealOut(k) => ProbeSource::RealOut(x.rout_at[i] + k),
+                ProbeSource::IntIn(k) => ProbeSource::IntIn(x.iin_at[i] + k),
+                ProbeSource::IntOut(k) => ProbeSource::IntOut(x.iout_at[i] + k),
+                ProbeSource::BoolIn(k) => ProbeSource::BoolIn(x.bin_at[i] + k),
+                ProbeSource::BoolOut(k) => ProbeSource::BoolOut(x.bout_at[i] + k),
+                ProbeSource::StrOut(k) => ProbeSource::StrOut(k),
+            };
+        }
         Ok(Simulation {
             slaves,
-            io,
+            x,
             lines,
             profiles,
             signals,
@@ -901,34 +1054,32 @@ impl Simulation {
         // mode; delayed connections start from the same value (the history before t0).
         for oi in 0..self.order.len() {
             let i = self.order[oi];
-            for n in 0..self.io[i].real_src.len() {
-                let x = match self.io[i].real_src[n] {
+            for n in self.x.rin_at[i]..self.x.rin_at[i + 1] {
+                let v = match self.x.rsrc[n] {
                     RealSource::Signal(g) => self.eval_signal(g, t0)?,
-                    RealSource::Output { slave, slot } => self.init_get_real(slave, slot)?,
-                    RealSource::Line(l) => {
-                        let (slave, slot) = (self.lines[l].sender, self.lines[l].slot);
-                        self.init_get_real(slave, slot)?
-                    }
+                    RealSource::Global(g) => self.init_get_real(g)?,
+                    RealSource::Line(l) => self.init_get_real(self.lines[l].source)?,
+                    RealSource::Output { .. } => unreachable!("flattened in build"),
                 };
-                self.io[i].real_in[n] = x;
+                self.x.rin[n] = v;
             }
-            for n in 0..self.io[i].int_src.len() {
-                let (slave, slot) = self.io[i].int_src[n];
-                let vr = self.io[slave].int_out_vrs[slot];
-                let mut x = [0];
+            for n in self.x.iin_at[i]..self.x.iin_at[i + 1] {
+                let g = self.x.isrc[n];
+                let slave = owner(&self.x.iout_at, g);
+                let mut v = [0];
                 self.slaves[slave]
-                    .get_integer(&[vr], &mut x)
+                    .get_integer(&[self.x.iout_vrs[g]], &mut v)
                     .map_err(|e| sim_err(&self.slaves, slave, t0, e))?;
-                self.io[i].int_in[n] = x[0];
+                self.x.iin[n] = v[0];
             }
-            for n in 0..self.io[i].bool_src.len() {
-                let (slave, slot) = self.io[i].bool_src[n];
-                let vr = self.io[slave].bool_out_vrs[slot];
-                let mut x = [false];
+            for n in self.x.bin_at[i]..self.x.bin_at[i + 1] {
+                let g = self.x.bsrc[n];
+                let slave = owner(&self.x.bout_at, g);
+                let mut v = [false];
                 self.slaves[slave]
-                    .get_boolean(&[vr], &mut x)
+                    .get_boolean(&[self.x.bout_vrs[g]], &mut v)
                     .map_err(|e| sim_err(&self.slaves, slave, t0, e))?;
-                self.io[i].bool_in[n] = x[0];
+                self.x.bin[n] = v[0];
             }
             self.set_inputs(i, t0)?;
         }
@@ -941,8 +1092,7 @@ impl Simulation {
             self.read_outputs(i, t0)?;
         }
         for line in &mut self.lines {
-            let v = self.io[line.sender].real_out[line.slot];
-            line.delay.reset(v);
+            line.delay.reset(self.x.rout[line.source]);
         }
         for p in &mut self.profiles {
             p.cache_k = u64::MAX;
@@ -951,13 +1101,14 @@ impl Simulation {
         Ok(())
     }
 
-    fn init_get_real(&mut self, slave: usize, slot: usize) -> Result<f64, SimError> {
-        let vr = self.io[slave].real_out_vrs[slot];
-        let mut x = [0.0];
+    /// Get Real output `g` (an `Exchange::rout` index) now, in initialization mode.
+    fn init_get_real(&mut self, g: usize) -> Result<f64, SimError> {
+        let slave = owner(&self.x.rout_at, g);
+        let mut v = [0.0];
         self.slaves[slave]
-            .get_real(&[vr], &mut x)
+            .get_real(&[self.x.rout_vrs[g]], &mut v)
             .map_err(|e| sim_err(&self.slaves, slave, self.t0, e))?;
-        Ok(x[0])
+        Ok(v[0])
     }
 
     fn eval_signal(&self, g: usize, t: f64) -> Result<f64, SimError> {
@@ -969,7 +1120,6 @@ impl Simulation {
     }
 
     /// Value of delay line `l` now (the sender's newest sample is its current time).
-    #[inline]
     fn read_line(&mut self, l: usize) -> Result<f64, SimError> {
         let line = &self.lines[l];
         let k = line.delay.newest();
@@ -1015,60 +1165,77 @@ impl Simulation {
     /// Compute slave `i`'s driven inputs for the step starting at `t`.
     #[inline]
     fn compute_inputs(&mut self, i: usize, t: f64) -> Result<(), SimError> {
-        for n in 0..self.io[i].real_src.len() {
-            let x = match self.io[i].real_src[n] {
-                RealSource::Output { slave, slot } => self.io[slave].real_out[slot],
-                RealSource::Line(l) => self.read_line(l)?,
-                RealSource::Signal(g) => self.eval_signal(g, t)?,
-            };
-            self.io[i].real_in[n] = x;
+        let x = &mut self.x;
+        for &(d, g) in &x.direct[x.direct_at[i]..x.direct_at[i + 1]] {
+            x.rin[d] = x.rout[g];
         }
-        for n in 0..self.io[i].int_src.len() {
-            let (slave, slot) = self.io[i].int_src[n];
-            self.io[i].int_in[n] = self.io[slave].int_out[slot];
+        for n in x.iin_at[i]..x.iin_at[i + 1] {
+            x.iin[n] = x.iout[x.isrc[n]];
         }
-        for n in 0..self.io[i].bool_src.len() {
-            let (slave, slot) = self.io[i].bool_src[n];
-            self.io[i].bool_in[n] = self.io[slave].bool_out[slot];
+        for n in x.bin_at[i]..x.bin_at[i + 1] {
+            x.bin[n] = x.bout[x.bsrc[n]];
+        }
+        if x.lined_at[i] < x.lined_at[i + 1] || x.signaled_at[i] < x.signaled_at[i + 1] {
+            self.compute_computed_inputs(i, t)?;
+        }
+        Ok(())
+    }
+
+    /// Inputs that need work: delayed connections and signals.
+    #[inline(never)]
+    fn compute_computed_inputs(&mut self, i: usize, t: f64) -> Result<(), SimError> {
+        for k in self.x.lined_at[i]..self.x.lined_at[i + 1] {
+            let (d, l) = self.x.lined[k];
+            self.x.rin[d] = self.read_line(l)?;
+        }
+        for k in self.x.signaled_at[i]..self.x.signaled_at[i + 1] {
+            let (d, g) = self.x.signaled[k];
+            self.x.rin[d] = self.eval_signal(g, t)?;
         }
         Ok(())
     }
 
     #[inline]
     fn set_inputs(&mut self, i: usize, t: f64) -> Result<(), SimError> {
-        let io = &self.io[i];
+        let x = &self.x;
         let s = self.slaves[i].as_mut();
         // Skip empty calls: each is a virtual call and an FFI call for nothing.
         let mut r = Ok(());
-        if !io.real_in_vrs.is_empty() {
-            r = s.set_real(&io.real_in_vrs, &io.real_in);
+        let (a, b) = (x.rin_at[i], x.rin_at[i + 1]);
+        if a < b {
+            r = s.set_real(&x.rin_vrs[a..b], &x.rin[a..b]);
         }
-        if r.is_ok() && !io.int_in_vrs.is_empty() {
-            r = s.set_integer(&io.int_in_vrs, &io.int_in);
+        let (a, b) = (x.iin_at[i], x.iin_at[i + 1]);
+        if r.is_ok() && a < b {
+            r = s.set_integer(&x.iin_vrs[a..b], &x.iin[a..b]);
         }
-        if r.is_ok() && !io.bool_in_vrs.is_empty() {
-            r = s.set_boolean(&io.bool_in_vrs, &io.bool_in);
+        let (a, b) = (x.bin_at[i], x.bin_at[i + 1]);
+        if r.is_ok() && a < b {
+            r = s.set_boolean(&x.bin_vrs[a..b], &x.bin[a..b]);
         }
         r.map_err(|e| sim_err(&self.slaves, i, t, e))
     }
 
     #[inline]
     fn read_outputs(&mut self, i: usize, t: f64) -> Result<(), SimError> {
-        let io = &mut self.io[i];
+        let x = &mut self.x;
         let s = self.slaves[i].as_mut();
         let mut r = Ok(());
-        if !io.real_out_vrs.is_empty() {
-            r = s.get_real(&io.real_out_vrs, &mut io.real_out);
+        let (a, b) = (x.rout_at[i], x.rout_at[i + 1]);
+        if a < b {
+            r = s.get_real(&x.rout_vrs[a..b], &mut x.rout[a..b]);
         }
-        if r.is_ok() && !io.int_out_vrs.is_empty() {
-            r = s.get_integer(&io.int_out_vrs, &mut io.int_out);
+        let (a, b) = (x.iout_at[i], x.iout_at[i + 1]);
+        if r.is_ok() && a < b {
+            r = s.get_integer(&x.iout_vrs[a..b], &mut x.iout[a..b]);
         }
-        if r.is_ok() && !io.bool_out_vrs.is_empty() {
-            r = s.get_boolean(&io.bool_out_vrs, &mut io.bool_out);
+        let (a, b) = (x.bout_at[i], x.bout_at[i + 1]);
+        if r.is_ok() && a < b {
+            r = s.get_boolean(&x.bout_vrs[a..b], &mut x.bout[a..b]);
         }
-        if r.is_ok() && !io.str_out_vrs.is_empty() {
-            match s.get_string(&io.str_out_vrs) {
-                Ok(v) => io.str_out = v,
+        if r.is_ok() && !x.sout_vrs[i].is_empty() {
+            match s.get_string(&x.sout_vrs[i]) {
+                Ok(v) => x.sout[i] = v,
                 Err(e) => r = Err(e),
             }
         }
@@ -1083,16 +1250,15 @@ impl Simulation {
             return Err(sim_err(&self.slaves, i, t, e));
         }
         self.read_outputs(i, t)?;
-        let io = &self.io[i];
-        for &(slot, l) in &io.feeds {
-            self.lines[l].delay.push(io.real_out[slot]);
+        for &(g, l) in &self.x.feeds[self.x.feeds_at[i]..self.x.feeds_at[i + 1]] {
+            self.lines[l].delay.push(self.x.rout[g]);
         }
         Ok(())
     }
 
     fn snapshot(&mut self, inputs_of: Option<usize>) {
+        let x = &self.x;
         for (c, p) in self.probes.iter().enumerate() {
-            let io = &self.io[p.slave];
             let is_input = matches!(
                 p.source,
                 ProbeSource::RealIn(_) | ProbeSource::IntIn(_) | ProbeSource::BoolIn(_)
@@ -1104,15 +1270,15 @@ impl Simulation {
             }
             let cell = &mut self.row[c];
             match p.source {
-                ProbeSource::RealIn(s) => *cell = Value::Real(io.real_in[s]),
-                ProbeSource::RealOut(s) => *cell = Value::Real(io.real_out[s]),
-                ProbeSource::IntIn(s) => *cell = Value::Integer(io.int_in[s]),
-                ProbeSource::IntOut(s) => *cell = Value::Integer(io.int_out[s]),
-                ProbeSource::BoolIn(s) => *cell = Value::Boolean(io.bool_in[s]),
-                ProbeSource::BoolOut(s) => *cell = Value::Boolean(io.bool_out[s]),
-                ProbeSource::StrOut(s) => match cell {
-                    Value::String(x) => x.clone_from(&io.str_out[s]),
-                    _ => *cell = Value::String(io.str_out[s].clone()),
+                ProbeSource::RealIn(g) => *cell = Value::Real(x.rin[g]),
+                ProbeSource::RealOut(g) => *cell = Value::Real(x.rout[g]),
+                ProbeSource::IntIn(g) => *cell = Value::Integer(x.iin[g]),
+                ProbeSource::IntOut(g) => *cell = Value::Integer(x.iout[g]),
+                ProbeSource::BoolIn(g) => *cell = Value::Boolean(x.bin[g]),
+                ProbeSource::BoolOut(g) => *cell = Value::Boolean(x.bout[g]),
+                ProbeSource::StrOut(k) => match cell {
+                    Value::String(v) => v.clone_from(&x.sout[p.slave][k]),
+                    _ => *cell = Value::String(x.sout[p.slave][k].clone()),
                 },
             }
         }

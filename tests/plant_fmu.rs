@@ -1,0 +1,150 @@
+//! The plant FMU through its C ABI: the bad-value rules of plant.md section 8 and FMU
+//! state on the real physics (road table, hysteresis, coil lag), as a host sees them.
+
+use mrd_aas::*;
+use std::ffi::{c_char, c_void};
+use std::ptr::null_mut;
+
+fn plant() -> Fmu {
+    Fmu::open("mrd_aas_plant")
+}
+
+#[test]
+fn bad_inputs_are_refused_or_clamped_and_the_last_state_stays_readable() {
+    let f = plant();
+    let outs = [f.vr("z_s"), f.vr("p"), f.vr("duty_inflate")];
+    // (input, value, expected status, text the log must contain)
+    let cases: [(&str, f64, Status, &str); 6] = [
+        ("duty_inflate", 1.5, WARNING, "'duty_inflate' = 1.5"),
+        ("duty_deflate", -0.2, WARNING, "'duty_deflate' = -0.2"),
+        ("m_s", -1.0, ERROR, "'m_s' = -1"),
+        ("m_s", 0.0, ERROR, "'m_s' = 0"),
+        ("m_s", f64::NAN, ERROR, "'m_s' = NaN"),
+        ("d_n", f64::INFINITY, ERROR, "'d_n' = inf"),
+    ];
+    for (name, value, expected, text) in cases {
+        let sink = LogSink::default();
+        let c = f.ready("bad", &sink, Some(1.0));
+        for k in 0..10 {
+            assert_eq!(f.do_step(c, k as f64 * 1e-3, 1e-3), OK);
+        }
+        let (_, before) = f.get_real(c, &outs[..2]);
+        assert_eq!(
+            f.set_real(c, &[f.vr(name)], &[value]),
+            expected,
+            "{name} = {value}"
+        );
+        let lines = sink.take();
+        assert!(
+            lines.iter().any(|l| l.message.contains(text)),
+            "{name} = {value}: {lines:?}"
+        );
+        let (s, after) = f.get_real(c, &outs);
+        assert_eq!(s, OK);
+        assert_eq!(
+            &after[..2],
+            before.as_slice(),
+            "state changed by a refused value"
+        );
+        if expected == WARNING {
+            // Clamped into [0, 1] and the run goes on.
+            assert!((0.0..=1.0).contains(&after[2]) || name != "duty_inflate");
+            assert_eq!(f.do_step(c, 0.01, 1e-3), OK);
+        }
+        f.free(c);
+    }
+}
+
+#[test]
+fn bad_parameters_are_refused_with_name_and_value() {
+    let f = plant();
+    for (name, value, text) in [
+        ("road_class", "Z", "'road_class' = 'Z'"),
+        ("damper_model", "linear", "'damper_model' = 'linear'"),
+        ("valve_mode", "", "'valve_mode' = ''"),
+    ] {
+        let sink = LogSink::default();
+        let c = f.instantiate("p", &sink);
+        assert_eq!(f.set_string(c, name, value), ERROR, "{name}");
+        assert!(sink.contains(text), "{name}: {:?}", sink.take());
+        f.free(c);
+    }
+    let sink = LogSink::default();
+    let c = f.instantiate("speed", &sink);
+    assert_eq!(f.set_real(c, &[f.vr("v")], &[-40.0]), ERROR);
+    assert!(sink.contains("'v' = -40"), "{:?}", sink.take());
+    f.free(c);
+}
+
+#[test]
+fn bouc_wen_caps_the_internal_step_and_says_so() {
+    let f = plant();
+    let sink = LogSink::default();
+    let c = f.instantiate("bw", &sink);
+    assert_eq!(f.set_string(c, "damper_model", "bouc_wen"), OK);
+    assert_eq!(f.initialize(c, Some(1.0)), OK);
+    let (_, h) = f.get_real(c, &[f.vr("h_int_effective")]);
+    assert_eq!(h[0], 5e-5);
+    assert!(
+        sink.contains("5e-5") || sink.contains("0.00005"),
+        "{:?}",
+        sink.take()
+    );
+    f.free(c);
+}
+
+#[test]
+fn fmu_state_on_the_real_plant_is_bit_identical() {
+    let f = plant();
+    let sink = LogSink::default();
+    let c = f.ready("state", &sink, Some(4.0));
+    let duty = f.vr("duty_inflate");
+    let outs: Vec<Vr> = ["z_s", "z_u", "p", "T", "F_d", "zeta", "i_eff", "z_r"]
+        .iter()
+        .map(|n| f.vr(n))
+        .collect();
+    let current = f.vr("damper_current");
+    for k in 0..1000 {
+        assert_eq!(f.set_real(c, &[duty, current], &[0.3, 1.0]), OK);
+        assert_eq!(f.do_step(c, k as f64 * 1e-3, 1e-3), OK);
+    }
+    let mut st: *mut c_void = null_mut();
+    assert_eq!(unsafe { (f.fmi.fmi2GetFMUstate)(c, &mut st) }, OK);
+    let run = |c: Component| {
+        let mut out = Vec::new();
+        for k in 1000..2000 {
+            assert_eq!(f.set_real(c, &[duty, current], &[0.0, 2.0]), OK);
+            assert_eq!(f.do_step(c, k as f64 * 1e-3, 1e-3), OK);
+            out.push(f.get_real(c, &outs).1);
+        }
+        out
+    };
+    let first = run(c);
+    assert_eq!(unsafe { (f.fmi.fmi2SetFMUstate)(c, st) }, OK);
+    assert_eq!(run(c), first);
+    let mut n = 0;
+    let mut bytes = Vec::new();
+    unsafe {
+        assert_eq!((f.fmi.fmi2SerializedFMUstateSize)(c, st, &mut n), OK);
+        bytes.resize(n, 0u8);
+        assert_eq!(
+            (f.fmi.fmi2SerializeFMUstate)(c, st, bytes.as_mut_ptr() as *mut c_char, n),
+            OK
+        );
+        (f.fmi.fmi2FreeFMUstate)(c, &mut st);
+    }
+    f.free(c);
+    let sink2 = LogSink::default();
+    let fresh = f.instantiate("fresh", &sink2);
+    let mut st2: *mut c_void = null_mut();
+    unsafe {
+        assert_eq!(
+            (f.fmi.fmi2DeSerializeFMUstate)(fresh, bytes.as_ptr() as *const c_char, n, &mut st2),
+            OK
+        );
+        assert_eq!((f.fmi.fmi2SetFMUstate)(fresh, st2), OK);
+        (f.fmi.fmi2FreeFMUstate)(fresh, &mut st2);
+    }
+    assert_eq!(run(fresh), first);
+    f.free(fresh);
+}

@@ -1,0 +1,57 @@
+"""Every packaged FMU passes fmpy's validation and runs in fmpy's simulate_fmu; the
+results are checked against what the physics says, not just for being there."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+
+from conftest import fmu
+
+ALL = ["oscillator", "mrd_aas_plant", "mrd_aas_controller", "pyplant"]
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_validate_fmu_reports_no_problem(name):
+    assert validate_fmu(str(fmu(name))) == []
+
+
+def test_oscillator_in_fmpy_follows_the_exact_solution():
+    r = simulate_fmu(str(fmu("oscillator")), stop_time=3.0, output_interval=1e-3,
+                     start_values={"c": 0.4, "x0": 1.0})
+    k = (2 * math.pi) ** 2
+    sigma = 0.2
+    wd = math.sqrt(k - sigma ** 2)
+    t = r["time"]
+    exact = np.exp(-sigma * t) * (np.cos(wd * t) + sigma / wd * np.sin(wd * t))
+    assert np.max(np.abs(r["x"] - exact)) < 1e-12
+    assert r["steps"][-1] == 3000
+
+
+def test_plant_rests_in_equilibrium_on_a_flat_road_in_fmpy():
+    r = simulate_fmu(str(fmu("mrd_aas_plant")), stop_time=2.0, output_interval=1e-3,
+                     start_values={"road_class": "flat", "m_s": 300.0})
+    # Static equilibrium at 300 kg: p = p_atm + m_s g / A_as = 1.0133 + 300*9.807/0.0072/1e5 bar.
+    p_static = 1.0133 + 300 * 9.807 / 0.0072 / 1e5
+    assert np.max(np.abs(r["p"] - p_static)) < 1e-9
+    assert np.max(np.abs(r["z_s"])) < 1e-9
+
+
+def test_plant_on_class_b_road_moves_and_stays_physical():
+    r = simulate_fmu(str(fmu("mrd_aas_plant")), stop_time=2.0, output_interval=1e-3)
+    assert np.std(r["z_r"]) > 1e-4
+    assert np.all(np.isfinite(r["z_s"]))
+    assert np.all(r["p"] > 4.0) and np.all(r["p"] < 7.0)
+
+
+def test_controller_at_rest_on_the_setpoint_commands_nothing():
+    # Body exactly at the setpoint, at rest, at the static pressure of 300 kg: the static
+    # balance start estimates 300 kg and the law asks for (almost) no air.
+    p_static = 1.0133 + 300 * 9.807 / 0.0072 / 1e5
+    r = simulate_fmu(str(fmu("mrd_aas_controller")), stop_time=1.0, output_interval=1e-3,
+                     start_values={"x3": p_static})
+    assert abs(r["m_s_hat"][-1] - 300.0) < 0.5
+    assert np.max(r["duty_inflate"]) < 1e-3 and np.max(r["duty_deflate"]) < 1e-3
+    assert np.all((r["duty_inflate"] == 0) | (r["duty_deflate"] == 0))
