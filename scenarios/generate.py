@@ -50,7 +50,7 @@ def scenario(description, *, law, tau, speed, road, connection, mass, setpoint,
         "fmus": [
             {"name": "plant", "path": PLANT,
              "parameters": {"road_class": "B" if road else "flat", "road_seed": ROAD_SEED,
-                            "speed_kmh": speed, "init_mode": "static_equilibrium"}},
+                            "v": speed, "init_mode": "static_equilibrium"}},
             {"name": "controller", "path": CONTROLLER,
              "parameters": {"law": law, "tau_k": TAU_K[tau] if tau else 0.0}},
         ],

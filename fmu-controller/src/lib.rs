@@ -352,7 +352,11 @@ a trained file; with zero weights F_delta_hat starts at 0 and only the online ad
         } else {
             None
         };
-        let c = Controller::new(self.params.clone(), network).map_err(|e| e.to_string())?;
+        let mut c = Controller::new(self.params.clone(), network).map_err(|e| e.to_string())?;
+        // Initial outputs show the start estimate from the inputs set in initialization.
+        // Inputs that are not valid yet are not an error here: the first step checks
+        // (and samples) the inputs the master has set by then.
+        let _ = c.prime(&self.inputs);
         log.info(&format!(
             "controller ready: law {}, reference {}, network {}",
             self.params.law.name(),

@@ -410,23 +410,33 @@ pub fn main(args: Args) -> std::process::ExitCode {
                 time_master(&sc, run::load_fmus(&sc).map_err(|e| e.to_string())?)
             });
             let out = std::env::temp_dir().join(format!("harness-bench-{}", std::process::id()));
+            // run_loaded as `harness run` does it (CSV, metrics, summary); the FMUs'
+            // initialization is reported apart.
+            let mut init_s = f64::INFINITY;
             let with_rec = best(args.repeat.min(3), || {
                 let slaves = run::load_fmus(&sc).map_err(|e| e.to_string())?;
                 let t = Instant::now();
                 let o = run::run_loaded(&sc, slaves, &run::Options::quiet(&out))
                     .map_err(|e| e.to_string())?;
                 let dt = t.elapsed().as_secs_f64();
+                init_s = init_s.min(o.init_seconds);
                 match o.failure {
                     Some(f) => Err(f.to_string()),
-                    None => Ok(dt),
+                    None => Ok(dt - o.init_seconds),
                 }
             });
             let _ = std::fs::remove_dir_all(&out);
             match (no_rec, with_rec) {
                 (Ok(a), Ok(b)) => {
                     println!(
-                        "{span} s simulated: stepping only {a:.3} s = {:.0}x real time; with recording, metrics and CSV {b:.3} s = {:.0}x real time (target >= 100x: {})",
-                        span / a,
+                        "{span} s simulated, initialization (FMUs' set-up) {init_s:.3} s, then:"
+                    );
+                    println!(
+                        "  stepping only (no recording):             {a:.3} s = {:.0}x real time",
+                        span / a
+                    );
+                    println!(
+                        "  stepping + CSV of all outputs + metrics:  {b:.3} s = {:.0}x real time (target >= 100x: {})",
                         span / b,
                         if span / b >= 100.0 { "met" } else { "NOT met" }
                     );

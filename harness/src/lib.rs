@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod crosscheck;
 pub mod package;
+pub mod plot;
 pub mod reproduce;
 pub mod rig;
 pub mod run;

@@ -147,6 +147,9 @@ pub struct RunOutcome {
     pub csv_files: Vec<PathBuf>,
     pub summary_path: PathBuf,
     pub summary: serde_json::Value,
+    /// Seconds in initialization (FMUs' own set-up, e.g. the plant's road table).
+    pub init_seconds: f64,
+    /// Seconds from initialization to the last row (stepping and recording).
     pub wall_seconds: f64,
 }
 
@@ -160,6 +163,8 @@ impl RunOutcome {
 
 /// Load every FMU of the scenario (unpack, parse, instantiate).
 pub fn load_fmus(sc: &LoadedScenario) -> Result<Vec<Box<dyn Slave>>, RunError> {
+    // So an FMU's own messages reach the errors even when `main` is not the caller.
+    fmu_log::ensure_installed();
     let mut out: Vec<Box<dyn Slave>> = Vec::new();
     for (i, f) in sc.scenario.fmus.iter().enumerate() {
         let path = sc.fmu_path(i);
@@ -284,18 +289,9 @@ pub fn run_loaded(
     let started = Instant::now();
     let mut failure: Option<RunError> = None;
     let mut last_time = None;
-    let mut write_err: Option<RunError> = None;
-    let mut emit = |t: f64, row: &[system::Cell], csvs: &mut Vec<observer::CsvFile>| {
-        for c in csvs.iter_mut() {
-            if let Err(e) = c.write_row(t, row) {
-                if write_err.is_none() {
-                    write_err = Some(RunError::Output(format!(
-                        "cannot write {}: {e}",
-                        c.path.display()
-                    )));
-                }
-            }
-        }
+    let mut sink = observer::CsvSink::start(csvs);
+    let mut emit = |t: f64, row: &[system::Cell], sink: &mut observer::CsvSink| {
+        sink.push(t, row);
         times.push(t);
         for (s, (_, ci)) in series.iter_mut().zip(&metric_cols) {
             if let system::Cell::Real(x) = row[*ci] {
@@ -304,7 +300,10 @@ pub fn run_loaded(
         }
     };
 
-    match sim.initialize() {
+    let init = sim.initialize();
+    let init_seconds = started.elapsed().as_secs_f64();
+    let started = Instant::now();
+    match init {
         Err(e) => failure = Some(e),
         Ok(()) => {
             for k in 0..n {
@@ -313,7 +312,7 @@ pub fn run_loaded(
                     break;
                 }
                 let t = sim.time(k);
-                emit(t, sim.row(), &mut csvs);
+                emit(t, sim.row(), &mut sink);
                 last_time = Some(t);
                 if let Some(b) = &bar {
                     if k % tick == 0 {
@@ -325,7 +324,7 @@ pub fn run_loaded(
                 match sim.final_row() {
                     Ok(()) => {
                         let t = sim.time(n);
-                        emit(t, sim.row(), &mut csvs);
+                        emit(t, sim.row(), &mut sink);
                         last_time = Some(t);
                     }
                     Err(e) => failure = Some(e.into()),
@@ -338,15 +337,7 @@ pub fn run_loaded(
         b.finish_and_clear();
     }
     let terminate_errors = sim.terminate();
-    let mut csv_files = Vec::new();
-    for c in csvs {
-        let p = c.path.clone();
-        c.finish().map_err(|e| out_err(e, &p))?;
-        csv_files.push(p);
-    }
-    if let Some(e) = write_err {
-        return Err(e);
-    }
+    let csv_files = sink.finish().map_err(RunError::Output)?;
 
     let complete = failure.is_none();
     let metrics = sc.scenario.metrics.as_ref().map(|m| {
@@ -435,7 +426,8 @@ pub fn run_loaded(
     } else if opts.verbose {
         let simulated = sim.stop_time() - sim.start_time();
         eprintln!(
-            "harness run: {}: {n} steps to t = {} s in {wall_seconds:.3} s ({:.0}x real time); results in {}",
+            "harness run: {}: {n} steps to t = {} s in {wall_seconds:.3} s, {:.0}x real time \
+             (initialization {init_seconds:.3} s more); results in {}",
             sc.file.display(),
             sim.stop_time(),
             simulated / wall_seconds.max(1e-12),
@@ -451,6 +443,7 @@ pub fn run_loaded(
         csv_files,
         summary_path,
         summary,
+        init_seconds,
         wall_seconds,
     })
 }

@@ -216,7 +216,6 @@ fn rerun_with_fmus_is_bit_identical() {
 fn discard_from_the_fmu_stops_the_run_with_partial_results() {
     // x_limit 0.25 with x0 = 0.3 and x decreasing: the first step that ends beyond
     // |x| > 0.25 on the far swing (x reaches about -0.29) is discarded.
-    harness::run::fmu_log::install(false);
     let sc = scenario(
         r#"{
   "fmus": [{"name": "osc", "path": "oscillator.fmu", "parameters": {"x0": 0.24, "x_limit": 0.25}}],
@@ -253,7 +252,6 @@ fn discard_from_the_fmu_stops_the_run_with_partial_results() {
 
 #[test]
 fn a_value_the_fmu_refuses_is_bad_input_with_the_fmus_reason() {
-    harness::run::fmu_log::install(false);
     let sc = scenario(
         r#"{
   "fmus": [{"name": "osc_refuse", "path": "oscillator.fmu", "parameters": {"m": -1.0}}],

@@ -228,12 +228,12 @@ fn recorded_inputs_are_the_values_applied_not_read_back() {
     let (h, rows) = read_csv(&dir.join("src.csv"));
     assert_eq!(h, ["time", "u", "y", "count", "positive", "label_out"]);
     // src.u at row k is the signal at t_k.
-    assert_eq!(rows[49][1], "0");
+    assert_eq!(rows[49][1], "0.0");
     assert_eq!(rows[50][1], "0.25");
     let (h, rows) = read_csv(&dir.join("acc.csv"));
     assert_eq!(h, ["time", "u", "offset"]);
     // acc.u over step k is src.y(t_{k+1}) (Gauss-Seidel, src first): 0.5 from row 50.
-    assert_eq!(rows[49][1], "0");
+    assert_eq!(rows[49][1], "0.0");
     assert_eq!(rows[50][1], "0.5");
     assert_eq!(rows[100][2], "100");
     for p in &probes {
@@ -429,4 +429,23 @@ fn run_errors_map_to_exit_codes() {
     assert_eq!(e.exit_code(), 2);
     let e = RunError::Output("x".into());
     assert_eq!(e.exit_code(), 1);
+}
+
+#[test]
+fn constant_signal_is_applied_at_every_step() {
+    // A constant is set once in initialization mode and kept: the gain's output after
+    // each step is k*value.
+    let text = TWO.replace(
+        r#"{"to": "src.u", "table": [[0, 0], [0.05, 0.25]], "interpolation": "step"}"#,
+        r#"{"to": "src.u", "value": 0.25}"#,
+    );
+    let sc = load(&text);
+    let (slaves, _) = mocks(&sc);
+    let dir = out_dir("constant");
+    run_loaded(&sc, slaves, &Options::quiet(&dir)).unwrap();
+    let (_, src) = read_csv(&dir.join("src.csv"));
+    // Row 0 is the initialization value (y = k*u with u set in initialization mode).
+    for (k, r) in src.iter().enumerate() {
+        assert_eq!(r[1], "0.5", "row {k}");
+    }
 }

@@ -5,7 +5,8 @@
 pythonfmu's XML lacks what fmpy.validate_fmu and the FMI 2.0 standard ask for; this script
 adds, from the variable table in interface.py:
 - <UnitDefinitions> and a `unit` on every Real,
-- <ModelStructure><InitialUnknowns> (every output: they are all initial="calculated"),
+- <ModelStructure><InitialUnknowns> (every output and calculated parameter: all are
+  initial="calculated"),
 - `dependencies=""` on the outputs: they are latched at the end of each step, so none
   depends directly on an input at the same communication point.
 """
@@ -28,7 +29,7 @@ PACKAGE_FILES = ("__init__.py", "interface.py", "plant.py", "road.py")
 if str(HERE.parent) not in sys.path:
     sys.path.insert(0, str(HERE.parent))
 
-from pyplant.interface import BY_NAME, OUTPUT, UNITS  # noqa: E402
+from pyplant.interface import BY_NAME, CALCULATED, OUTPUT, UNITS  # noqa: E402
 
 _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -66,9 +67,12 @@ def fix_model_description(xml_bytes: bytes) -> bytes:
     outputs = ET.SubElement(structure, "Outputs")
     initial = []
     for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
-        if BY_NAME[sv.get("name")].causality == OUTPUT:
+        causality = BY_NAME[sv.get("name")].causality
+        if causality == OUTPUT:
             ET.SubElement(outputs, "Unknown", index=str(index), dependencies="")
             initial.append(index)
+        elif causality == CALCULATED:
+            initial.append(index)  # calculated parameters are initial unknowns too
     unknowns = ET.SubElement(structure, "InitialUnknowns")
     for index in initial:
         ET.SubElement(unknowns, "Unknown", index=str(index))

@@ -8,7 +8,7 @@ from collections import namedtuple
 
 Var = namedtuple("Var", "name causality type start unit description")
 
-INPUT, PARAMETER, OUTPUT = "input", "parameter", "output"
+INPUT, PARAMETER, CALCULATED, OUTPUT = "input", "parameter", "calculatedParameter", "output"
 
 _I = lambda name, start, unit, desc: Var(name, INPUT, "Real", start, unit, desc)  # noqa: E731
 _P = lambda name, start, unit, desc: Var(name, PARAMETER, "Real", start, unit, desc)  # noqa: E731
@@ -29,14 +29,14 @@ VARIABLES = [
         "Valve model: averaged (flow = duty * open flow) or switching (PWM on/off)"),
     Var("road_class", PARAMETER, "String", "B", None,
         "ISO 8608 road class A..H, or flat"),
-    Var("init_mode", PARAMETER, "String", "equilibrium", None,
-        "Initialization: equilibrium (static balance at the initial mass) or p0 (given pressure)"),
+    Var("init_mode", PARAMETER, "String", "static_equilibrium", None,
+        "Initialization: static_equilibrium (static balance at the initial mass) or given_pressure (p0)"),
     Var("road_seed", PARAMETER, "Integer", 1, None,
         "SplitMix64 seed of the road phases"),
     Var("N_road", PARAMETER, "Integer", 200, None,
         "Number of spatial frequencies of the road"),
     # ---- vehicle and road ----
-    _P("speed_kmh", 40.0, "km/h", "Vehicle speed"),
+    _P("v", 40.0, "km/h", "Vehicle speed (>= 0): travelled distance x = v (t - t_start)"),
     _P("m_u", 30.0, "kg", "Unsprung (wheel) mass"),
     _P("m_s_design", 300.0, "kg", "Design sprung mass (sets the static tire load F_t0)"),
     _P("k_t", 2.0e5, "N/m", "Tire radial stiffness"),
@@ -45,12 +45,12 @@ VARIABLES = [
     _P("n0", 0.1, "1/m", "Reference spatial frequency of ISO 8608"),
     _P("n_min", 0.011, "1/m", "Lowest spatial frequency of the road"),
     _P("n_max", 2.83, "1/m", "Highest spatial frequency of the road"),
-    _P("road_dx", 0.005, "m", "Knot spacing of the road table"),
+    _P("road_knot_spacing", 0.005, "m", "Knot spacing of the road table"),
     # ---- air spring ----
     _P("A_as", 0.0072, "m2", "Effective area of the air spring"),
     _P("h0", 0.2047, "m", "Design height of the air spring (Table 2 z0)"),
-    _P("h_min", 0.02, "m", "Minimum spring height; below it the step fails"),
-    _P("p0", 5.4, "bar", "Initial absolute spring pressure (init_mode = p0)"),
+    _P("h_min_spring", 0.02, "m", "Minimum spring height; below it the step fails"),
+    _P("p0", 5.4, "bar", "Initial absolute spring pressure (init_mode = given_pressure)"),
     _P("gamma", 1.4, "1", "Ratio of specific heats of air"),
     _P("R", 287.1, "J/(kg.K)", "Gas constant of air"),
     _P("p_atm", 1.0133, "bar", "Atmospheric pressure (absolute)"),
@@ -86,18 +86,22 @@ VARIABLES = [
     _P("gamma_bw", 8e6, "1/m2", "Bouc-Wen gamma"),
     # ---- numerics ----
     _P("h_int", 1e-4, "s", "Internal RK4 step (capped at 5e-5 s for bouc_wen)"),
+    Var("h_int_effective", CALCULATED, "Real", None, "s",
+        "Internal RK4 step actually used (h_int, capped for bouc_wen)"),
     # ---- outputs ----
     _O("z_s", "m", "Body displacement from the design static position, up positive"),
     _O("v_s", "m/s", "Body velocity"),
     _O("a_s", "m/s2", "Body acceleration"),
     _O("z_u", "m", "Wheel displacement from the design static position, up positive"),
     _O("v_u", "m/s", "Wheel velocity"),
+    _O("a_u", "m/s2", "Wheel acceleration"),
     _O("delta", "m", "Suspension deflection z_s - z_u (extension positive)"),
     _O("delta_dot", "m/s", "Suspension deflection rate"),
     _O("p", "bar", "Absolute air spring pressure"),
     _O("T", "K", "Air temperature in the spring"),
     _O("m_a", "kg", "Air mass in the spring"),
     _O("V", "m3", "Air spring volume"),
+    _O("spring_height", "m", "Air spring height h0 + delta"),
     _O("F_as", "N", "Air spring force A_as*(p - p_atm)"),
     _O("F_d", "N", "MR damper force (positive resists extension)"),
     _O("F_tire", "N", "Tire contact force (>= 0)"),
@@ -105,13 +109,16 @@ VARIABLES = [
     _O("zr_dot", "m/s", "Road height rate of the profile"),
     _O("mdot_in", "kg/s", "Inflation mass flow"),
     _O("mdot_out", "kg/s", "Deflation mass flow"),
+    _O("mdot_dist", "kg/s", "Equivalent mass flow of the pressure disturbance d_n"),
+    _O("Qdot", "W", "Heat flow from the ambient into the air"),
     _O("F_d_tanh", "N", "Force of the tanh damper model at the current state and current"),
-    _O("t_liftoff", "s", "Accumulated time with the wheel off the ground"),
-    _O("zeta_f", "1", "Seal friction state of the smooth hysteretic damper (0 otherwise)"),
-    _O("zeta_bw", "m", "Bouc-Wen hysteresis state (0 for the other damper models)"),
+    _O("F_d_error", "N", "Damper modelling error F_d - F_d_tanh"),
+    _O("lift_off_time", "s", "Accumulated time with the wheel off the ground"),
+    _O("zeta", "1", "Damper hysteresis state: seal friction zeta_f (-), Bouc-Wen zeta (m), 0 for tanh"),
     _O("i_eff", "A", "Effective damper coil current"),
-    _O("m_in_total", "kg", "Total air mass inflated through the valve"),
-    _O("m_out_total", "kg", "Total air mass deflated through the valve"),
+    _O("air_inflated", "kg", "Total air mass inflated through the valve"),
+    _O("air_deflated", "kg", "Total air mass deflated through the valve"),
+    _O("distance", "m", "Travelled distance since the start"),
 ]
 
 BY_NAME = {v.name: v for v in VARIABLES}
@@ -125,7 +132,7 @@ OUTPUT_NAMES = [v.name for v in OUTPUTS]
 
 DAMPER_MODELS = ("tanh", "smooth_hysteretic", "bouc_wen")
 VALVE_MODES = ("averaged", "switching")
-INIT_MODES = ("equilibrium", "p0")
+INIT_MODES = ("static_equilibrium", "given_pressure")
 
 # Base-unit exponents (and factor to SI) of every unit used above, for <UnitDefinitions>.
 UNITS = {
@@ -139,6 +146,7 @@ UNITS = {
     "1/m2": {"m": -2},
     "kg": {"kg": 1},
     "kg/s": {"kg": 1, "s": -1},
+    "W": {"kg": 1, "m": 2, "s": -3},
     "K": {"K": 1},
     "s": {"s": 1},
     "1/s": {"s": -1},

@@ -5,12 +5,12 @@ the Bouc-Wen zeta, one slot), i_eff, and three running totals (air mass in, air 
 lift-off time) that are integrated with the same RK4 as the physics.
 
 Choices where plant.md leaves room (each also marked "CHOICE" where it is made):
-- Spring height below h_min: the step fails (PlantError), no bump-stop force.
+- Spring height below h_min_spring: the step fails (PlantError), no bump-stop force.
 - Lift-off time: RK4 quadrature of the indicator "raw tire force <= 0", like the air totals.
 - Air totals: integrals of the valve flows only (mdot_in, mdot_out); d_n's flow not counted.
 - Static equilibrium: velocities 0, deflection 0 (spring at h0, so every damper model gives
   F_d = 0 with zeta = 0), pressure from the body balance, wheel from the tire balance
-  F_tire = (m_s + m_u)*g with the road's rate ignored.  init_mode = p0 uses the same
+  F_tire = (m_s + m_u)*g with the road's rate ignored.  init_mode = given_pressure uses the same
   positions and only replaces the pressure.  T = T_amb, i_eff = the initial current.
 - tanh damper: no coil lag (uses the commanded current); the F_d_tanh output also uses the
   commanded current, as the controller's nominal model does.
@@ -53,10 +53,10 @@ class PlantError(Exception):
 
 _POSITIVE = {
     "m_u", "m_s_design", "k_t", "A_as", "h0", "gamma", "R", "p_atm", "T_amb", "T_s",
-    "P_r", "T_pwm", "h_int", "I_sat", "x_w", "x_f", "z_max", "road_dx", "n0", "n_min",
+    "P_r", "T_pwm", "h_int", "I_sat", "x_w", "x_f", "z_max", "road_knot_spacing", "n0", "n_min",
     "n_max", "p0", "g",
 }
-_NON_NEGATIVE = {"c_t", "h_heat", "A_heat_surf", "S_x", "C_q", "eta_c", "speed_kmh", "h_min"}
+_NON_NEGATIVE = {"c_t", "h_heat", "A_heat_surf", "S_x", "C_q", "eta_c", "v", "h_min_spring"}
 _STRINGS = {
     "damper_model": DAMPER_MODELS,
     "valve_mode": VALVE_MODES,
@@ -97,7 +97,7 @@ def check_parameter(name, value):
     if name in _POSITIVE and not value > 0.0:
         raise PlantError(f"{name} = {value!r} must be > 0")
     if name in _NON_NEGATIVE and not value >= 0.0:
-        what = "a negative speed" if name == "speed_kmh" else "negative"
+        what = "a negative speed" if name == "v" else "negative"
         raise PlantError(f"{name} = {value!r} is {what}; it must be >= 0")
     if name == "gamma" and not value > 1.0:
         raise PlantError(f"gamma = {value!r} must be > 1")
@@ -107,8 +107,9 @@ def check_parameter(name, value):
 def check_parameters(params):
     """Validate a full parameter set, including the relations between parameters."""
     p = {name: check_parameter(name, value) for name, value in params.items()}
-    if not p["h_min"] < p["h0"]:
-        raise PlantError(f"h_min = {p['h_min']!r} must be below h0 = {p['h0']!r}")
+    if not p["h_min_spring"] < p["h0"]:
+        raise PlantError(
+            f"h_min_spring = {p['h_min_spring']!r} must be below h0 = {p['h0']!r}")
     if not p["n_max"] > p["n_min"]:
         raise PlantError(f"n_max = {p['n_max']!r} must exceed n_min = {p['n_min']!r}")
     g = p["gamma"]
@@ -123,7 +124,8 @@ def check_parameters(params):
 def check_input(name, value):
     """Validate one input; returns (value, warning or None) or raises PlantError.
 
-    Duties outside [0, 1] are clamped with a warning (section 8); everything else is an error.
+    Duties outside [0, 1] and a negative damper current are clamped with a warning (section 8);
+    everything else is an error.
     """
     if name not in DEFAULT_INPUTS:
         raise PlantError(f"unknown input {name!r}")
@@ -135,6 +137,9 @@ def check_input(name, value):
     if name in ("duty_inflate", "duty_deflate") and not 0.0 <= value <= 1.0:
         clamped = min(1.0, max(0.0, value))
         return clamped, f"input {name} = {value!r} is outside [0, 1]; clamped to {clamped}"
+    if name == "damper_current" and value < 0.0:
+        # Interface choice shared with the Rust plant: a coil current is a magnitude.
+        return 0.0, f"input damper_current = {value!r} A is negative; clamped to 0"
     return value, None
 
 
@@ -159,6 +164,13 @@ def orifice_flow(P_u, T_u, P_d, C_q, S_x, gamma, R, r_lam):
         at_lam = k * math.sqrt(r_lam ** (2.0 / gamma) - r_lam ** ((gamma + 1.0) / gamma))
         return at_lam * (1.0 - r) / (1.0 - r_lam)
     return k * math.sqrt(r ** (2.0 / gamma) - r ** ((gamma + 1.0) / gamma))
+
+
+def effective_h_int(damper_model, h_int):
+    """The RK4 step the plant uses: h_int, capped at BOUC_WEN_H_INT_MAX for bouc_wen."""
+    if damper_model == "bouc_wen" and h_int > BOUC_WEN_H_INT_MAX:
+        return BOUC_WEN_H_INT_MAX
+    return h_int
 
 
 def n_substeps(length, h_int):
@@ -195,7 +207,7 @@ class Plant:
                 f"bouc_wen damper: h_int capped from {self.h_int:g} s to {BOUC_WEN_H_INT_MAX:g} s"
             )
             self.h_int = BOUC_WEN_H_INT_MAX
-        self.speed = self.params["speed_kmh"] / 3.6  # m/s
+        self.speed = self.params["v"] / 3.6  # m/s
         self.road = None
         self.y = None
         self.time = self.t_start
@@ -218,13 +230,13 @@ class Plant:
         if road_class != FLAT:
             self.road = RoadProfile(
                 ROAD_CLASS_GD0[road_class], P["road_seed"], P["N_road"], P["n_min"],
-                P["n_max"], P["n0"], P["road_dx"],
+                P["n_max"], P["n0"], P["road_knot_spacing"],
             )
             self.road.ensure(self.speed * 10.0)
         g, m_u, A = P["g"], P["m_u"], P["A_as"]
         m_s = u["m_s"]
         z_r0 = u["z_r_ext"]  # the profile is offset to 0 at the start
-        if P["init_mode"] == "equilibrium":
+        if P["init_mode"] == "static_equilibrium":
             p = P["p_atm"] * S_P + m_s * g / A  # body balance with F_d = 0 at delta = 0
         else:
             p = P["p0"] * S_P
@@ -251,7 +263,7 @@ class Plant:
         d_n = inputs["d_n"]
         z_ext = inputs["z_r_ext"]
         g, m_u = P["g"], P["m_u"]
-        A, h0, h_min = P["A_as"], P["h0"], P["h_min"]
+        A, h0, h_min = P["A_as"], P["h0"], P["h_min_spring"]
         gam, R = P["gamma"], P["R"]
         c_v = R / (gam - 1.0)
         c_p = gam * c_v
@@ -284,7 +296,7 @@ class Plant:
             if not height >= h_min:
                 # CHOICE: no bump-stop force; the step fails.
                 raise PlantError(
-                    f"spring height {height:.6g} m fell below h_min = {h_min:g} m "
+                    f"spring height {height:.6g} m fell below h_min_spring = {h_min:g} m "
                     f"(delta = {delta:.6g} m) at t = {t:.9g} s"
                 )
             if not m_a > 0.0:
@@ -349,9 +361,10 @@ class Plant:
             if full:
                 return {
                     "z_s": z_s, "v_s": v_s, "a_s": dv_s, "z_u": z_u, "v_u": v_u,
-                    "delta": delta, "delta_dot": dd, "p": p / S_P, "T": T, "m_a": m_a,
-                    "V": V, "F_as": F_as, "F_d": F_d, "F_tire": F_tire, "z_r": z_r,
-                    "zr_dot": zr_dot, "mdot_in": mdot_in, "mdot_out": mdot_out,
+                    "a_u": dv_u, "delta": delta, "delta_dot": dd, "p": p / S_P, "T": T,
+                    "m_a": m_a, "V": V, "spring_height": height, "F_as": F_as, "F_d": F_d,
+                    "F_tire": F_tire, "z_r": z_r, "zr_dot": zr_dot, "mdot_in": mdot_in,
+                    "mdot_out": mdot_out, "mdot_dist": mdot_dist, "Qdot": Qdot,
                 }
             return (v_s, dv_s, v_u, dv_u, dm_a, dT, dze, die, mdot_in, mdot_out, lifted)
 
@@ -476,10 +489,11 @@ class Plant:
         out = self._rhs_factory(self.inputs, u_in, u_out, full=True)(self.time, y)
         out["F_d_tanh"] = self.tanh_force(out["delta"], out["delta_dot"],
                                           self.inputs["damper_current"])
-        out["t_liftoff"] = y[TLIFT]
-        out["zeta_f"] = y[ZE] if self.model == SMOOTH else 0.0
-        out["zeta_bw"] = y[ZE] if self.model == BOUC_WEN else 0.0
+        out["F_d_error"] = out["F_d"] - out["F_d_tanh"]
+        out["lift_off_time"] = y[TLIFT]
+        out["zeta"] = y[ZE]  # zeta_f (-) or the Bouc-Wen zeta (m); stays 0 for tanh
         out["i_eff"] = y[IE]
-        out["m_in_total"] = y[MIN]
-        out["m_out_total"] = y[MOUT]
+        out["air_inflated"] = y[MIN]
+        out["air_deflated"] = y[MOUT]
+        out["distance"] = self.speed * (self.time - self.t_start)
         return out

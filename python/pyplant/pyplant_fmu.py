@@ -21,6 +21,7 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variabil
 from pythonfmu.variables import Integer, Real, String
 
 from pyplant.interface import (
+    CALCULATED,
     DEFAULT_INPUTS,
     DEFAULT_PARAMETERS,
     INPUT,
@@ -28,7 +29,14 @@ from pyplant.interface import (
     PARAMETER,
     VARIABLES,
 )
-from pyplant.plant import Plant, PlantError, STEP_REL_TOL, check_input, check_parameter
+from pyplant.plant import (
+    Plant,
+    PlantError,
+    STEP_REL_TOL,
+    check_input,
+    check_parameter,
+    effective_h_int,
+)
 
 MODEL_IDENTIFIER = "pyplant"
 
@@ -72,6 +80,13 @@ class PyPlant(Fmi2Slave):
                       initial=Fmi2Initial.exact)
             getter = lambda: self._params[name]  # noqa: E731
             setter = lambda value: self._set_parameter(name, value)  # noqa: E731
+        elif var.causality == CALCULATED:
+            kw = dict(causality=Fmi2Causality.calculatedParameter,
+                      variability=Fmi2Variability.fixed, initial=Fmi2Initial.calculated)
+            getter = lambda: self._calculated(name)  # noqa: E731
+            setter = lambda value: self.log(  # noqa: E731
+                f"calculated parameter {name} cannot be set (ignoring {value!r})",
+                Fmi2Status.error)
         else:
             kw = dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous)
             getter = lambda: self._get_output(name)  # noqa: E731
@@ -150,6 +165,11 @@ class PyPlant(Fmi2Slave):
             return
         self._rejected.pop(name, None)
         self._init_outputs_stale = True
+
+    def _calculated(self, name):
+        if name == "h_int_effective":
+            return effective_h_int(self._params["damper_model"], self._params["h_int"])
+        raise KeyError(name)
 
     def _get_output(self, name):
         # In initialization mode the outputs are the initial state of the current settings.

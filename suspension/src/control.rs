@@ -651,6 +651,23 @@ impl Controller {
         self.reference = ReferenceFilter::at_rest(p.omega_ref, p.ref_rate_limit, level);
     }
 
+    /// Shows the start estimates before the first step: with the measurements known at
+    /// initialization, `m_s_hat` and the reference level are what the first step will
+    /// start from (the first step samples again, so inputs changed after this win).
+    pub fn prime(&mut self, inputs: &ControllerInputs) -> Result<(), ControlError> {
+        if self.steps > 0 {
+            return Ok(());
+        }
+        self.check_inputs(inputs)?;
+        self.first_sample(inputs, inputs.x1);
+        // first_sample set every law's start mass (adaptive and hmpc alike).
+        self.outputs.m_s_hat = self.hmpc.mass;
+        let r = self.reference.output();
+        self.outputs.x_d = r.x_d;
+        self.outputs.e1 = inputs.x1 - r.x_d;
+        Ok(())
+    }
+
     /// One controller step of length `h` (s) with the inputs held over it. On error the
     /// controller's state is that of the last good step (its outputs stay readable).
     pub fn step(&mut self, inputs: &ControllerInputs, h: f64) -> Result<(), ControlError> {

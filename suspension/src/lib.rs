@@ -11,3 +11,4 @@ pub mod gas;
 pub mod orifice;
 pub mod plant;
 pub mod rbf;
+pub mod training;

@@ -113,6 +113,12 @@ impl TimeExpr {
             }
             uses_tau |= id.starts_with("tau");
         }
+        // Results must not depend on anything but t.
+        if node.iter_function_identifiers().any(|f| f == "random") {
+            return Err(format!(
+                "expression \"{text}\" calls random(); results must be deterministic (use a table or a seeded FMU input)"
+            ));
+        }
         if node.iter_write_variable_identifiers().next().is_some() {
             return Err(format!(
                 "expression \"{text}\" assigns to a variable; only a value of t is allowed"
@@ -188,6 +194,12 @@ mod tests {
         let err = TimeExpr::parse("tua3 + 1").unwrap_err();
         assert!(err.contains("'tua3'"), "{err}");
         assert!(err.contains("tau3"), "{err}");
+    }
+
+    #[test]
+    fn random_is_refused() {
+        let err = TimeExpr::parse("0.01 + 0.001*random()").unwrap_err();
+        assert!(err.contains("random"), "{err}");
     }
 
     #[test]

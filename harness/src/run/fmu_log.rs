@@ -59,6 +59,13 @@ pub fn install(echo: bool) {
     }
 }
 
+/// Install the logger if nobody did (echo off); keeps an earlier `install` as it was.
+pub fn ensure_installed() {
+    if LOGGER.get().is_none() {
+        install(false);
+    }
+}
+
 /// Take (and forget) the messages instance `name` logged since the last call.
 pub fn take_recent(name: &str) -> Vec<String> {
     match LOGGER.get() {

@@ -8,15 +8,18 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// Shortest decimal text that parses back to exactly `x` (Rust's float formatting is
-/// round-trip exact); exponent form for very small or large magnitudes.
+/// Shortest decimal text that parses back to exactly `x` (ryu; exponent form for very
+/// small or large magnitudes). Non-finite values as `NaN`, `inf`, `-inf`.
+#[inline]
 pub fn format_real(x: f64, out: &mut String) {
-    use std::fmt::Write as _;
-    let a = x.abs();
-    if x == 0.0 || (1e-5..1e16).contains(&a) || !x.is_finite() {
-        let _ = write!(out, "{x}");
+    if x.is_finite() {
+        out.push_str(ryu::Buffer::new().format_finite(x));
+    } else if x.is_nan() {
+        out.push_str("NaN");
+    } else if x > 0.0 {
+        out.push_str("inf");
     } else {
-        let _ = write!(out, "{x:e}");
+        out.push_str("-inf");
     }
 }
 
@@ -81,6 +84,91 @@ impl CsvFile {
     pub fn finish(mut self) -> std::io::Result<PathBuf> {
         self.writer.flush()?;
         Ok(self.path)
+    }
+}
+
+/// Rows per batch handed to the writer thread.
+const BATCH: usize = 256;
+
+/// A batch of rows: `(time, row)`.
+type Batch = Vec<(f64, Vec<Cell>)>;
+
+/// Writes the CSV files on a background thread, so formatting numbers (the costly part
+/// of recording) overlaps with stepping. Rows go in order through a bounded channel: the
+/// files are the same as written inline, and memory stays bounded.
+pub struct CsvSink {
+    tx: Option<std::sync::mpsc::SyncSender<Batch>>,
+    batch: Batch,
+    handle: Option<std::thread::JoinHandle<Result<Vec<PathBuf>, String>>>,
+}
+
+impl CsvSink {
+    pub fn start(mut files: Vec<CsvFile>) -> Self {
+        if files.is_empty() {
+            return CsvSink {
+                tx: None,
+                batch: Vec::new(),
+                handle: None,
+            };
+        }
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Batch>(8);
+        let handle = std::thread::spawn(move || {
+            for batch in rx {
+                for (t, row) in &batch {
+                    for f in files.iter_mut() {
+                        f.write_row(*t, row)
+                            .map_err(|e| format!("cannot write {}: {e}", f.path.display()))?;
+                    }
+                }
+            }
+            files
+                .into_iter()
+                .map(|f| {
+                    let p = f.path.clone();
+                    f.finish()
+                        .map_err(|e| format!("cannot write {}: {e}", p.display()))
+                })
+                .collect()
+        });
+        CsvSink {
+            tx: Some(tx),
+            batch: Vec::with_capacity(BATCH),
+            handle: Some(handle),
+        }
+    }
+
+    pub fn push(&mut self, t: f64, row: &[Cell]) {
+        if self.tx.is_none() {
+            return;
+        }
+        self.batch.push((t, row.to_vec()));
+        if self.batch.len() == BATCH {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        let b = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        // A send fails only when the writer stopped on an error; finish() reports it.
+        if let Some(tx) = &self.tx {
+            if tx.send(b).is_err() {
+                self.tx = None;
+            }
+        }
+    }
+
+    /// Write what is left, close the files, return their paths.
+    pub fn finish(mut self) -> Result<Vec<PathBuf>, String> {
+        if !self.batch.is_empty() {
+            self.flush();
+        }
+        self.tx = None;
+        match self.handle.take() {
+            None => Ok(Vec::new()),
+            Some(h) => h
+                .join()
+                .map_err(|_| "the CSV writer thread panicked".to_string())?,
+        }
     }
 }
 

@@ -875,17 +875,12 @@ impl Simulation {
 
         let mut x = Exchange::flatten(io);
         // A constant signal is set in initialization mode and then stays in `rin`.
-        let keep: Vec<bool> = x
-            .signaled
-            .iter()
-            .map(|&(_, g)| !matches!(signals[g], Signal::Constant(_)))
-            .collect();
         let mut at = vec![0];
         let mut kept = Vec::new();
         for i in 0..x.signaled_at.len() - 1 {
-            for k in x.signaled_at[i]..x.signaled_at[i + 1] {
-                if keep[k] {
-                    kept.push(x.signaled[k]);
+            for &(d, g) in &x.signaled[x.signaled_at[i]..x.signaled_at[i + 1]] {
+                if !matches!(signals[g], Signal::Constant(_)) {
+                    kept.push((d, g));
                 }
             }
             at.push(kept.len());
