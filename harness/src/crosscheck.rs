@@ -35,7 +35,11 @@
 //!   of the start values are checked the same way.
 //! - Rules (see [`band`]): strict `|a - b| <= atol + rtol*|b|` at every point (`b` the
 //!   reference), and the FMI Cross-Check band of FMPy's `validate_signal`, which passes
-//!   with at most `--band-max-outliers` (default 0) of the samples outside it.
+//!   with at most `--band-max-outliers` of the samples outside it (default 0.1, the
+//!   threshold of `fmpy.cross_check.validate_result`, which validates the Cross-Check
+//!   repository). The band is built on 1000 samples of the reference, so content faster
+//!   than `(stop - start)/1000` (wheel hop, lift-off spikes, PWM flows over 20 s) puts a
+//!   few samples of even an identical signal outside it; the report shows the count.
 //! - The reference may be a directory in the Cross-Check layout (`<model>_ref.csv`, and
 //!   optionally `<model>_in.csv`, `<model>_ref.opt`, `<model>_start.txt`); its options give
 //!   the grid unless `--start/--stop/--step` say otherwise.
@@ -103,8 +107,9 @@ pub struct Args {
     /// Absolute tolerance of the strict rule.
     #[arg(long, default_value_t = 1e-9)]
     pub atol: f64,
-    /// Largest fraction of samples outside the Cross-Check band that still passes.
-    #[arg(long, default_value_t = 0.0)]
+    /// Largest fraction of samples outside the Cross-Check band that still passes (the
+    /// Cross-Check repository's validator: 10 %; FMPy's report colours only 0 green).
+    #[arg(long, default_value_t = 0.1)]
     pub band_max_outliers: f64,
     /// How the input file is sampled between its rows.
     #[arg(long, value_enum, default_value = "linear")]
@@ -251,20 +256,11 @@ impl Outcome {
     }
 }
 
-fn read_model(slave: &dyn AsUnpacked) -> Result<ModelXml, String> {
-    let p = slave.unpacked().join("modelDescription.xml");
+/// The modelDescription.xml of an unpacked FMU.
+fn read_model(unpacked: &Path) -> Result<ModelXml, String> {
+    let p = unpacked.join("modelDescription.xml");
     let text = std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
     model_xml::parse(&text).map_err(|e| format!("{}: {e}", p.display()))
-}
-
-trait AsUnpacked {
-    fn unpacked(&self) -> &Path;
-}
-
-impl AsUnpacked for crate::run::Fmi2Slave {
-    fn unpacked(&self) -> &Path {
-        self.unpacked_dir()
-    }
 }
 
 fn parse_assignments(list: &[String]) -> Result<Vec<(String, String)>, String> {
@@ -291,11 +287,11 @@ pub fn crosscheck(opts: &Options) -> Result<Outcome, String> {
 
     // Load the FMUs first: their default experiments and variables are needed to
     // resolve the grid and check the inputs.
-    let mut loaded: Vec<(crate::run::Fmi2Slave, ModelXml, f64)> = Vec::new();
+    let mut loaded: Vec<(drive::LoadedFmu, ModelXml, f64)> = Vec::new();
     for (src, name) in [(&opts.candidate, "candidate"), (&opts.reference, "reference")] {
         if let Source::Fmu(p) = src {
             let (s, load) = drive::load(p, name)?;
-            let md = read_model(&s)?;
+            let md = read_model(s.unpacked_dir())?;
             loaded.push((s, md, load));
         }
     }
@@ -394,7 +390,7 @@ pub fn crosscheck(opts: &Options) -> Result<Outcome, String> {
             check(n, "start value");
         }
         // Inputs that one FMU has and the other lacks, and inputs not driven by the file.
-        let inputs_of = |s: &crate::run::Fmi2Slave| -> Vec<String> {
+        let inputs_of = |s: &drive::LoadedFmu| -> Vec<String> {
             s.variables()
                 .iter()
                 .filter(|v| v.causality == Causality::Input)
@@ -442,7 +438,7 @@ pub fn crosscheck(opts: &Options) -> Result<Outcome, String> {
                 let mut sv = opts.start_values.clone();
                 sv.extend(own.iter().cloned());
                 let grid = grid.expect("an FMU side has a grid");
-                let r = drive::run(&mut s, &sv, used_inputs.as_ref(), grid)?;
+                let r = drive::run(&mut s.slave, &sv, used_inputs.as_ref(), grid)?;
                 let mut times = r.times;
                 times.load = load;
                 SideResult {
@@ -700,6 +696,9 @@ pub fn verdict_line(o: &Outcome) -> String {
         .filter(|v| v.status == Status::Compared)
         .max_by(|a, b| a.strict_ratio.total_cmp(&b.strict_ratio));
     let worst = worst.map_or(String::new(), |v| {
+        if v.strict_ratio == 0.0 {
+            return "; every compared sample identical".to_string();
+        }
         format!(
             "; largest strict ratio {} ({}, max|a-b| {} at t = {})",
             fmt_e(v.strict_ratio),
@@ -785,7 +784,7 @@ pub fn write_references(fmu: &Path, dir: &Path, only: &[String]) -> Result<Vec<P
     let mut written = Vec::new();
     for sc in all.iter().filter(|s| only.is_empty() || only.iter().any(|n| n == s.name)) {
         let (mut slave, _) = drive::load(fmu, sc.name)?;
-        let md = read_model(&slave)?;
+        let md = read_model(slave.unpacked_dir())?;
         let model = md
             .cs_model_identifier
             .clone()
@@ -798,7 +797,7 @@ pub fn write_references(fmu: &Path, dir: &Path, only: &[String]) -> Result<Vec<P
             interpolation: Interpolation::Linear,
         };
         let grid = Grid::new(0.0, sc.stop, sc.step)?;
-        let r = drive::run(&mut slave, &sc.start_values(), Some(&inputs), grid)?;
+        let r = drive::run(&mut slave.slave, &sc.start_values(), Some(&inputs), grid)?;
         if let Some(f) = r.failure {
             return Err(format!("scenario {}: {f}", sc.name));
         }

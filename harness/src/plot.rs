@@ -286,13 +286,26 @@ fn auto_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn draw_panel(panel: &Panel, area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String> {
+fn draw_panel(
+    panel: &Panel,
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+) -> Result<(), String> {
     let e = |x: &dyn fmt::Display| x.to_string();
     let x_range = panel.x_range.unwrap_or_else(|| {
-        auto_range(panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)))
+        auto_range(
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0)),
+        )
     });
     let y_range = panel.y_range.unwrap_or_else(|| {
-        auto_range(panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)))
+        auto_range(
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1)),
+        )
     });
     let mut builder = ChartBuilder::on(area);
     builder
@@ -338,9 +351,8 @@ fn draw_panel(panel: &Panel, area: &DrawingArea<BitMapBackend<'_>, plotters::coo
                     .map_err(|x| e(&x))?
             };
             if first && !s.label.is_empty() {
-                anno.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], style)
-                });
+                anno.label(s.label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
             }
             first = false;
         }

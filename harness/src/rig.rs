@@ -38,7 +38,11 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Damper models to drive (comma-separated): tanh, smooth_hysteretic, bouc_wen.
-    #[arg(long, value_delimiter = ',', default_value = "tanh,smooth_hysteretic,bouc_wen")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "tanh,smooth_hysteretic,bouc_wen"
+    )]
     pub models: Vec<String>,
     /// RK4 substeps per 5 kHz sample for the damper's internal states.
     #[arg(long, default_value_t = BenchConfig::default().substeps)]
@@ -50,7 +54,9 @@ pub struct Args {
 
 /// Default bench folder.
 pub fn default_bench_dir() -> PathBuf {
-    crate::package::workspace_root().join("target").join("bench")
+    crate::package::workspace_root()
+        .join("target")
+        .join("bench")
 }
 
 /// Path of the bench file of `model` and `set` inside `dir`.
@@ -103,7 +109,11 @@ fn run(args: &Args) -> Result<(), String> {
             let data = Dataset::new(&net, &samples, &nominal);
             let mut line = String::new();
             for e in errors_by_current(None, &samples, &data) {
-                let _ = write!(line, "  {} A: max {:.1} / RMS {:.1} N;", e.current, e.max_abs, e.rms);
+                let _ = write!(
+                    line,
+                    "  {} A: max {:.1} / RMS {:.1} N;",
+                    e.current, e.max_abs, e.rms
+                );
             }
             println!(
                 "  {:<18} {:<9} {:>8} rows -> {}\n   {}",
@@ -140,7 +150,11 @@ pub fn write_bench_csv(
         "# cycles = {}, dropped_cycles = {}, substeps = {}, coil_start_a = {}",
         cfg.cycles, cfg.dropped_cycles, cfg.substeps, cfg.coil_start
     );
-    let _ = writeln!(head, "# sign_width_m = {} (force_tanh_n column)", cfg.sign_width);
+    let _ = writeln!(
+        head,
+        "# sign_width_m = {} (force_tanh_n column)",
+        cfg.sign_width
+    );
     for (i, s) in set.strokes().iter().enumerate() {
         let _ = writeln!(
             head,
@@ -158,13 +172,7 @@ pub fn write_bench_csv(
         let _ = writeln!(
             line,
             "{},{},{},{},{},{},{}",
-            s.stroke,
-            s.time,
-            s.displacement,
-            s.velocity,
-            s.current,
-            s.force_measured,
-            s.force_tanh
+            s.stroke, s.time, s.displacement, s.velocity, s.current, s.force_measured, s.force_tanh
         );
         w.write_all(line.as_bytes()).map_err(io)?;
     }
@@ -199,7 +207,9 @@ pub fn read_bench_csv(path: &Path) -> Result<BenchFile, String> {
                 match key {
                     "rows" => {
                         rows_declared = Some(value.parse().map_err(|_| {
-                            format!("{name}:{line_no}: field `rows`: expected a count, found {value:?}")
+                            format!(
+                                "{name}:{line_no}: field `rows`: expected a count, found {value:?}"
+                            )
                         })?)
                     }
                     "damper_model" => damper_model = Some(value.to_string()),

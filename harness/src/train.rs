@@ -53,7 +53,7 @@ pub struct Args {
     #[arg(long, default_value_t = LeastSquaresConfig::default().ridge)]
     pub ridge: f64,
     /// What the gradient law moves: weights, or weights_and_grid.
-    #[arg(long, default_value = "weights")]
+    #[arg(long, default_value = "weights_and_grid")]
     pub refine: String,
     /// Gradient epochs (0: least squares only).
     #[arg(long, default_value_t = GradientConfig::default().epochs)]
@@ -94,7 +94,9 @@ pub fn default_network_path() -> PathBuf {
 
 /// Default report folder.
 pub fn default_report_dir() -> PathBuf {
-    crate::package::workspace_root().join("target").join("train")
+    crate::package::workspace_root()
+        .join("target")
+        .join("train")
 }
 
 /// Entry point of `harness train`; returns the process exit code.
@@ -190,7 +192,8 @@ pub fn train_network(
     let least_squares = net.clone();
     let t = Instant::now();
     let epochs = if s.gradient.epochs > 0 {
-        refine_gradient(&mut net, &data, &s.gradient, &s.least_squares).map_err(|e| e.to_string())?
+        refine_gradient(&mut net, &data, &s.gradient, &s.least_squares)
+            .map_err(|e| e.to_string())?
     } else {
         Vec::new()
     };
@@ -299,7 +302,10 @@ pub fn error_table(
 /// Writes `text` to `path` through a temporary file in the same folder and a rename, so
 /// `path` holds either the old or the complete new content.
 pub fn write_atomically(path: &Path, text: &str) -> Result<(), String> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let file_name = path
         .file_name()
         .ok_or_else(|| format!("{}: not a file path", path.display()))?
@@ -308,9 +314,8 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<(), String> {
     let result = std::fs::write(&tmp, text)
         .map_err(|e| format!("cannot write {}: {e}", tmp.display()))
         .and_then(|_| {
-            std::fs::rename(&tmp, path).map_err(|e| {
-                format!("cannot rename {} to {}: {e}", tmp.display(), path.display())
-            })
+            std::fs::rename(&tmp, path)
+                .map_err(|e| format!("cannot rename {} to {}: {e}", tmp.display(), path.display()))
         });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -372,11 +377,7 @@ fn run(args: &Args) -> Result<ExitCode, String> {
 
     let (table, final_net, stage_names, outcome) = match evaluated {
         Some(net) => {
-            let table = error_table(
-                &bench,
-                &nominal,
-                &[("tanh", None), ("network", Some(&net))],
-            );
+            let table = error_table(&bench, &nominal, &[("tanh", None), ("network", Some(&net))]);
             (table, net, vec!["tanh", "network"], None)
         }
         None => {
@@ -391,14 +392,17 @@ fn run(args: &Args) -> Result<ExitCode, String> {
                     e.epoch,
                     e.rate,
                     e.rms,
-                    if e.accepted { "" } else { "  (worse: undone, rates halved)" }
+                    if e.accepted {
+                        ""
+                    } else {
+                        "  (worse: undone, rates halved)"
+                    }
                 );
             }
             println!(
-                "gradient refinement ({}, mu = {}, eta = {}): {:.2} s",
+                "gradient refinement ({}, mu = {}): {:.2} s",
                 mode.name(),
                 args.momentum,
-                args.eta,
                 o.gradient_seconds
             );
             let table = error_table(
@@ -411,7 +415,12 @@ fn run(args: &Args) -> Result<ExitCode, String> {
                 ],
             );
             let net = o.refined.clone();
-            (table, net, vec!["tanh", "least_squares", "gradient"], Some(o))
+            (
+                table,
+                net,
+                vec!["tanh", "least_squares", "gradient"],
+                Some(o),
+            )
         }
     };
 
@@ -469,20 +478,24 @@ fn run(args: &Args) -> Result<ExitCode, String> {
         .map_err(|e| format!("cannot create {}: {e}", report_dir.display()))?;
     if let Some(o) = &outcome {
         let held = table.get("gradient", "held_out").expect("row");
+        let law = match mode {
+            RefineMode::Weights => format!(
+                "weights sample by sample (eq. 11, 14), {} epochs, eta {}, mu {}, seed {}, stride {}",
+                args.epochs, args.eta, args.momentum, args.seed, args.stride
+            ),
+            RefineMode::WeightsAndGrid => format!(
+                "tied per-axis centres and shared width by the batch gradient of eq. 12-14, weights re-solved by least squares; {} steps, first step {}, mu {}, stride {}",
+                args.epochs, args.grid_step, args.momentum, args.stride
+            ),
+        };
         let mut desc = format!(
             "trained by `harness train`: {} damper bench (plant.md 4b), training strokes of scenarios.md ({} samples at 5 kHz); \
-             target F_m - F_d with the tanh model at sign_width = {} m; ridge least squares (ridge {}) then the gradient law with momentum \
-             ({}, {} epochs, eta {}, mu {}, seed {}, stride {}). Held-out max/RMS:",
+             target F_m - F_d with the tanh model at sign_width = {} m; ridge least squares (ridge {}), then the gradient law: {law}. \
+             Held-out max/RMS:",
             model.as_str(),
             bench.training.len(),
             nominal.sign_width,
             args.ridge,
-            mode.name(),
-            args.epochs,
-            args.eta,
-            args.momentum,
-            args.seed,
-            args.stride
         );
         for e in held {
             let _ = write!(desc, " {} A {:.1}/{:.1} N;", e.current, e.max_abs, e.rms);
@@ -508,7 +521,11 @@ fn run(args: &Args) -> Result<ExitCode, String> {
         format!("# Damper-model error per current\n\n{md}\n{verdict}\n## Largest residuals\n\n{residuals}"),
     )
     .map_err(|e| format!("cannot write {}: {e}", md_path.display()))?;
-    println!("table written to {} and {}", csv_path.display(), md_path.display());
+    println!(
+        "table written to {} and {}",
+        csv_path.display(),
+        md_path.display()
+    );
 
     let mut code = ExitCode::SUCCESS;
     if !args.no_plots {
@@ -529,7 +546,8 @@ fn run(args: &Args) -> Result<ExitCode, String> {
         let text = closed_loop_markdown(&rows);
         println!("\n{text}");
         let path = report_dir.join("closed_loop.md");
-        std::fs::write(&path, &text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        std::fs::write(&path, &text)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     println!("wall time {:.2} s", wall.elapsed().as_secs_f64());
     Ok(code)
@@ -638,8 +656,13 @@ pub struct ClosedLoopWindow {
 }
 
 /// The Table 3 windows.
-pub const TABLE3_WINDOWS: [(f64, f64); 5] =
-    [(0.0, 5.0), (5.0, 10.0), (10.0, 13.0), (13.0, 15.0), (15.0, 20.0)];
+pub const TABLE3_WINDOWS: [(f64, f64); 5] = [
+    (0.0, 5.0),
+    (5.0, 10.0),
+    (10.0, 13.0),
+    (13.0, 15.0),
+    (15.0, 20.0),
+];
 
 /// Table 3 setpoint: 0 until 5 s, +50 mm from 5 s, 0 from 13 s (steps counted in ms).
 fn table3_setpoint(k: u64, step: f64) -> f64 {
@@ -726,7 +749,11 @@ pub fn closed_loop_comparison(
 ) -> Result<Vec<(String, Vec<ClosedLoopWindow>)>, String> {
     let variants = [
         ("network off", None, true),
-        ("trained network, adaptation on (gamma_w default)", Some(net.clone()), true),
+        (
+            "trained network, adaptation on (gamma_w default)",
+            Some(net.clone()),
+            true,
+        ),
         ("trained network, adaptation off", Some(net.clone()), false),
     ];
     variants

@@ -71,16 +71,16 @@ impl StrokeSet {
 
     /// The strokes, ordered by current, then mid-position, amplitude, frequency.
     pub fn strokes(&self) -> Vec<Stroke> {
-        let (currents, mids, amplitudes, frequencies): (&[f64], &[f64], &[f64], &[f64]) =
-            match self {
-                StrokeSet::Training => (
-                    &[0.0, 1.0, 2.0, 3.0],
-                    &[0.0, 0.04],
-                    &[0.005, 0.01, 0.02],
-                    &[0.5, 1.0, 2.0, 4.0],
-                ),
-                StrokeSet::HeldOut => (&[0.0, 1.5, 3.0], &[0.02], &[0.0075, 0.015], &[0.75, 3.0]),
-            };
+        let (currents, mids, amplitudes, frequencies): (&[f64], &[f64], &[f64], &[f64]) = match self
+        {
+            StrokeSet::Training => (
+                &[0.0, 1.0, 2.0, 3.0],
+                &[0.0, 0.04],
+                &[0.005, 0.01, 0.02],
+                &[0.5, 1.0, 2.0, 4.0],
+            ),
+            StrokeSet::HeldOut => (&[0.0, 1.5, 3.0], &[0.02], &[0.0075, 0.015], &[0.75, 3.0]),
+        };
         let mut out = Vec::new();
         for &current in currents {
             for &mid in mids {
@@ -143,7 +143,10 @@ impl BenchConfig {
             })
         };
         if !(self.sample_rate.is_finite() && self.sample_rate > 0.0) {
-            return bad("sample_rate", format!("must be > 0, found {}", self.sample_rate));
+            return bad(
+                "sample_rate",
+                format!("must be > 0, found {}", self.sample_rate),
+            );
         }
         if self.cycles == 0 || self.dropped_cycles >= self.cycles {
             return bad(
@@ -158,10 +161,16 @@ impl BenchConfig {
             return bad("substeps", "must be at least 1".into());
         }
         if !(self.sign_width.is_finite() && self.sign_width >= 0.0) {
-            return bad("sign_width", format!("must be >= 0, found {}", self.sign_width));
+            return bad(
+                "sign_width",
+                format!("must be >= 0, found {}", self.sign_width),
+            );
         }
         if !(self.coil_start.is_finite() && self.coil_start >= 0.0) {
-            return bad("coil_start", format!("must be >= 0, found {}", self.coil_start));
+            return bad(
+                "coil_start",
+                format!("must be >= 0, found {}", self.coil_start),
+            );
         }
         Ok(())
     }
@@ -277,16 +286,42 @@ pub fn run_stroke(
     Ok(out)
 }
 
-/// All strokes of `set` on the damper `model`, in stroke order.
+/// All strokes of `set` on the damper `model`, in stroke order. The strokes are
+/// independent, so they run on up to two threads; each stroke's samples are computed
+/// the same way whatever thread runs it, so the result does not depend on the threads.
 pub fn run_bench(
     model: DamperModel,
     set: StrokeSet,
     cfg: &BenchConfig,
 ) -> Result<Vec<BenchSample>, TrainingError> {
     let damper = bench_damper(model);
+    let strokes = set.strokes();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, 2);
+    let mut parts: Vec<Result<Vec<BenchSample>, TrainingError>> =
+        vec![Ok(Vec::new()); strokes.len()];
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let (strokes, damper) = (&strokes, &damper);
+                scope.spawn(move || {
+                    (t..strokes.len())
+                        .step_by(threads)
+                        .map(|i| (i, run_stroke(damper, &strokes[i], i, cfg)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (i, r) in h.join().expect("bench thread panicked") {
+                parts[i] = r;
+            }
+        }
+    });
     let mut all = Vec::new();
-    for (i, s) in set.strokes().iter().enumerate() {
-        all.extend(run_stroke(&damper, s, i, cfg)?);
+    for p in parts {
+        all.extend(p?);
     }
     Ok(all)
 }
@@ -335,11 +370,9 @@ impl Dataset {
             current: Vec::with_capacity(samples.len()),
         };
         for s in samples {
-            d.chi
-                .push(net.scale(s.displacement, s.velocity, s.current));
-            d.target.push(
-                s.force_measured - nominal.force(s.displacement, s.velocity, s.current),
-            );
+            d.chi.push(net.scale(s.displacement, s.velocity, s.current));
+            d.target
+                .push(s.force_measured - nominal.force(s.displacement, s.velocity, s.current));
             d.current.push(s.current);
         }
         d
@@ -359,7 +392,10 @@ pub fn predictions(net: Option<&RbfNetwork>, data: &Dataset) -> Vec<f64> {
         None => vec![0.0; data.len()],
         Some(net) => {
             let mut h = vec![0.0; net.len()];
-            data.chi.iter().map(|c| net.evaluate(c, &mut h).output).collect()
+            data.chi
+                .iter()
+                .map(|c| net.evaluate(c, &mut h).output)
+                .collect()
         }
     }
 }
@@ -460,7 +496,10 @@ pub fn target_failures(before: &[CurrentErrors], after: &[CurrentErrors]) -> Vec
             fails.push(format!("max error {:.2} N > 20 N at 0 A", a.max_abs));
         }
         if a.rms > 20.0 {
-            fails.push(format!("RMS error {:.2} N > 20 N at {} A", a.rms, a.current));
+            fails.push(format!(
+                "RMS error {:.2} N > 20 N at {} A",
+                a.rms, a.current
+            ));
         }
         match before
             .iter()
@@ -562,10 +601,31 @@ pub fn fit_least_squares(
         });
     }
     let n = net.len();
-    // Upper triangle of H^T H, row-major, and H^T y, accumulated BLOCK samples per sweep
-    // over the matrix (the matrix is read once per block; the inner loop runs along a
-    // row, so it vectorises). Every entry is a sum in a fixed order.
+    let (mut gram, rhs) =
+        match TensorGrid::from_network(net).and_then(|g| normal_equations_tensor(&g, data)) {
+            Some(r) => r,
+            None => normal_equations_dense(net, data),
+        };
+    let mean_diag = (0..n).map(|j| gram[j * n + j]).sum::<f64>() / n as f64;
+    let lambda = cfg.ridge * mean_diag;
+    for j in 0..n {
+        gram[j * n + j] += lambda;
+    }
+    let w = cholesky_solve(&mut gram, &rhs, n)?;
+    net.weights_mut().copy_from_slice(&w);
+    Ok(LeastSquaresReport {
+        lambda,
+        rms: rms_error(Some(net), data),
+        max_weight: w.iter().fold(0.0f64, |a, x| a.max(x.abs())),
+    })
+}
+
+/// Upper triangle of `H^T H` (row-major) and `H^T y` by the network's basis.
+fn normal_equations_dense(net: &RbfNetwork, data: &Dataset) -> (Vec<f64>, Vec<f64>) {
+    // BLOCK samples per sweep over the matrix (read once per block; the inner loop runs
+    // along a row, so it vectorises). Every entry is a sum in a fixed order.
     const BLOCK: usize = 8;
+    let n = net.len();
     let mut gram = vec![0.0f64; n * n];
     let mut rhs = vec![0.0f64; n];
     let mut hb = vec![vec![0.0f64; n]; BLOCK];
@@ -591,32 +651,109 @@ pub fn fit_least_squares(
             }
             rhs[j] += ry;
             let row = &mut gram[j * n + j..(j + 1) * n];
-            let cols: [&[f64]; BLOCK] = std::array::from_fn(|r| &hb[r][j..n]);
-            for (k, g) in row.iter_mut().enumerate() {
-                *g += a[0] * cols[0][k]
-                    + a[1] * cols[1][k]
-                    + a[2] * cols[2][k]
-                    + a[3] * cols[3][k]
-                    + a[4] * cols[4][k]
-                    + a[5] * cols[5][k]
-                    + a[6] * cols[6][k]
-                    + a[7] * cols[7][k];
+            let len = row.len();
+            let c: [&[f64]; BLOCK] = std::array::from_fn(|r| &hb[r][j..j + len]);
+            for k in 0..len {
+                row[k] += a[0] * c[0][k]
+                    + a[1] * c[1][k]
+                    + a[2] * c[2][k]
+                    + a[3] * c[3][k]
+                    + a[4] * c[4][k]
+                    + a[5] * c[5][k]
+                    + a[6] * c[6][k]
+                    + a[7] * c[7][k];
             }
         }
         start += m;
     }
-    let mean_diag = (0..n).map(|j| gram[j * n + j]).sum::<f64>() / n as f64;
-    let lambda = cfg.ridge * mean_diag;
-    for j in 0..n {
-        gram[j * n + j] += lambda;
+    (gram, rhs)
+}
+
+/// Most distinct values of `chi3` for which [`normal_equations_tensor`] pays off.
+const MAX_CURRENT_GROUPS: usize = 64;
+
+/// The normal equations of a tensor grid when the data holds few distinct currents (bench
+/// data: one current per stroke). With `h = t2 (x) t1 (x) t0` and `t2` the same for every
+/// sample of a current, `sum h h^T = sum_groups (t2 t2^T) (x) sum_samples (u u^T)` with
+/// `u = t1 (x) t0`: 54 x 54 products per sample instead of 216 x 216. Same sums up to
+/// rounding (products taken in another order).
+fn normal_equations_tensor(g: &TensorGrid, data: &Dataset) -> Option<(Vec<f64>, Vec<f64>)> {
+    let mut keys: Vec<u64> = Vec::new();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for (k, chi) in data.chi.iter().enumerate() {
+        let key = chi[2].to_bits();
+        match keys.iter().position(|&x| x == key) {
+            Some(i) => members[i].push(k),
+            None => {
+                if keys.len() == MAX_CURRENT_GROUPS {
+                    return None;
+                }
+                keys.push(key);
+                members.push(vec![k]);
+            }
+        }
     }
-    let w = cholesky_solve(&mut gram, &rhs, n)?;
-    net.weights_mut().copy_from_slice(&w);
-    Ok(LeastSquaresReport {
-        lambda,
-        rms: rms_error(Some(net), data),
-        max_weight: w.iter().fold(0.0f64, |a, x| a.max(x.abs())),
-    })
+    let (n0, n1, n2) = (g.axes[0].len(), g.axes[1].len(), g.axes[2].len());
+    let m = n0 * n1;
+    let n = m * n2;
+    let inv = 1.0 / (2.0 * g.width * g.width);
+    let factor = |x: f64, phi: f64| {
+        let d = x - phi;
+        (-(d * d) * inv).exp()
+    };
+    let mut gram = vec![0.0f64; n * n];
+    let mut rhs = vec![0.0f64; n];
+    let mut u = vec![0.0f64; m];
+    for (key, idx) in keys.iter().zip(&members) {
+        let chi3 = f64::from_bits(*key);
+        let mut inner = vec![0.0f64; m * m];
+        let mut inner_rhs = vec![0.0f64; m];
+        for &k in idx {
+            let chi = &data.chi[k];
+            let mut t0 = [0.0f64; MAX_AXIS];
+            for (t, &p) in t0.iter_mut().zip(&g.axes[0]) {
+                *t = factor(chi[0], p);
+            }
+            for (b, &p1) in g.axes[1].iter().enumerate() {
+                let t1 = factor(chi[1], p1);
+                for a in 0..n0 {
+                    u[a + n0 * b] = t0[a] * t1;
+                }
+            }
+            let y = data.target[k];
+            for p in 0..m {
+                let up = u[p];
+                inner_rhs[p] += up * y;
+                let row = &mut inner[p * m + p..(p + 1) * m];
+                for (r, &uq) in row.iter_mut().zip(&u[p..]) {
+                    *r += up * uq;
+                }
+            }
+        }
+        let t2: Vec<f64> = g.axes[2].iter().map(|&p| factor(chi3, p)).collect();
+        for c in 0..n2 {
+            for p in 0..m {
+                rhs[p + m * c] += t2[c] * inner_rhs[p];
+            }
+            for c2 in c..n2 {
+                let s = t2[c] * t2[c2];
+                for p in 0..m {
+                    let j = p + m * c;
+                    let q0 = if c2 == c { p } else { 0 };
+                    for q in q0..m {
+                        // inner holds the upper triangle: (p, q) or (q, p).
+                        let v = if q >= p {
+                            inner[p * m + q]
+                        } else {
+                            inner[q * m + p]
+                        };
+                        gram[j * n + q + m * c2] += s * v;
+                    }
+                }
+            }
+        }
+    }
+    Some((gram, rhs))
 }
 
 /// Solves `A x = b` for symmetric positive definite `A` given by its upper triangle
@@ -720,13 +857,13 @@ pub struct GradientConfig {
 impl Default for GradientConfig {
     fn default() -> Self {
         GradientConfig {
-            mode: RefineMode::Weights,
-            epochs: 8,
+            mode: RefineMode::WeightsAndGrid,
+            epochs: 12,
             eta_weights: 0.02,
             grid_step: 0.02,
             momentum: 0.5,
             seed: 5,
-            stride: 1,
+            stride: 8,
         }
     }
 }
@@ -893,7 +1030,10 @@ pub fn refine_gradient(
             problem: format!("must be in [0, 1), found {}", cfg.momentum),
         });
     }
-    for (field, v) in [("eta_weights", cfg.eta_weights), ("grid_step", cfg.grid_step)] {
+    for (field, v) in [
+        ("eta_weights", cfg.eta_weights),
+        ("grid_step", cfg.grid_step),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(TrainingError::Config {
                 field: field.into(),
@@ -1073,6 +1213,42 @@ mod tests {
         assert!((x[0] - 0.5).abs() < 1e-15 && x[1].abs() < 1e-15, "{x:?}");
         let mut bad = vec![1.0, 2.0, 0.0, 1.0];
         assert!(cholesky_solve(&mut bad, &[1.0, 1.0], 2).is_err());
+    }
+
+    #[test]
+    fn tensor_normal_equations_match_the_dense_ones() {
+        let net = RbfNetwork::default_grid();
+        let mut data = Dataset {
+            chi: Vec::new(),
+            target: Vec::new(),
+            current: Vec::new(),
+        };
+        let mut rng = SplitMix64::new(3);
+        let mut uniform = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        for k in 0..300 {
+            let i = [0.0, 1.5, 3.0][k % 3];
+            let chi = net.scale(0.09 * uniform() - 0.025, 1.2 * uniform() - 0.6, i);
+            data.chi.push(chi);
+            data.target.push(100.0 * uniform() - 50.0);
+            data.current.push(i);
+        }
+        let g = TensorGrid::from_network(&net).unwrap();
+        let (gt, rt) = normal_equations_tensor(&g, &data).unwrap();
+        let (gd, rd) = normal_equations_dense(&net, &data);
+        let n = net.len();
+        for j in 0..n {
+            assert!(
+                (rt[j] - rd[j]).abs() <= 1e-12 * (1.0 + rd[j].abs()),
+                "rhs {j}"
+            );
+            for k in j..n {
+                let (a, b) = (gt[j * n + k], gd[j * n + k]);
+                assert!(
+                    (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                    "gram {j},{k}: {a} vs {b}"
+                );
+            }
+        }
     }
 
     #[test]

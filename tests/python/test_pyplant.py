@@ -68,7 +68,7 @@ def test_road_starts_at_zero_and_hermite_error_below_1e_9_on_class_b():
 
 
 def test_plant_road_is_the_interpolated_profile():
-    plant = Plant({"road_class": "D", "road_seed": 11, "speed_kmh": 100.0})
+    plant = Plant({"road_class": "D", "road_seed": 11, "v": 100.0})
     plant.initialize({})
     run(plant, 0.137)
     out = plant.outputs()
@@ -132,7 +132,7 @@ def test_switching_valve_substeps_land_on_switching_instants():
     averaged.initialize({})
     run(plant, 0.2, duty_inflate=0.3)
     run(averaged, 0.2, duty_inflate=0.3)
-    m_sw, m_av = plant.outputs()["m_in_total"], averaged.outputs()["m_in_total"]
+    m_sw, m_av = plant.outputs()["air_inflated"], averaged.outputs()["air_inflated"]
     assert m_sw == pytest.approx(m_av, rel=2e-3)
     assert m_sw > 0.0
 
@@ -204,7 +204,7 @@ def test_equilibrium_drift_on_flat_road(model, mass):
 
 
 def test_p0_mode_lifts_the_body():
-    plant = flat_plant(init_mode="p0")
+    plant = flat_plant(init_mode="given_pressure")
     plant.initialize({"m_s": 300.0})
     assert plant.outputs()["p"] == 5.4
     # the surplus pressure over the body weight accelerates the body: (p0 - p_eq)*A/m_s
@@ -233,7 +233,7 @@ def test_rk4_fourth_order_on_smooth_problem():
     # tanh damper with its sign(delta) jump switched off (b2 = 0 at I = 0), flat road,
     # constant duty, no lift-off: a smooth right-hand side.
     def z_end(h_int):
-        plant = flat_plant(damper_model="tanh", b2=0.0, init_mode="p0", h_int=h_int)
+        plant = flat_plant(damper_model="tanh", b2=0.0, init_mode="given_pressure", h_int=h_int)
         plant.initialize({"m_s": 300.0})
         return run(plant, 0.2, h=2e-3, duty_inflate=0.5)["z_s"]
 
@@ -255,7 +255,7 @@ def test_liftoff_counted_and_tire_never_pulls():
     assert min(forces) == 0.0
     assert all(f >= 0.0 for f in forces)
     # free fall of 8 cm takes at least 0.1 s (wheel pushed down by the spring: at most 0.2 s)
-    assert 0.02 < out["t_liftoff"] < 0.2
+    assert 0.02 < out["lift_off_time"] < 0.2
 
 
 def test_spring_below_minimum_height_fails_and_keeps_last_state():
@@ -263,7 +263,7 @@ def test_spring_below_minimum_height_fails_and_keeps_last_state():
     plant.initialize({"m_s": 300.0})
     run(plant, 0.01)
     y, t = list(plant.y), plant.time
-    with pytest.raises(PlantError, match="h_min"):
+    with pytest.raises(PlantError, match="h_min_spring"):
         for _ in range(500):  # a 25 cm kerb pushes the wheel through the spring
             y, t = list(plant.y), plant.time
             plant.do_step(1e-3, {"z_r_ext": 0.25})
@@ -277,8 +277,8 @@ def test_bad_inputs_name_variable_and_value():
         check_input("d_n", float("nan"))
     assert check_input("duty_inflate", 1.5)[0] == 1.0
     assert "duty_inflate = 1.5" in check_input("duty_inflate", 1.5)[1]
-    with pytest.raises(PlantError, match="speed_kmh = -5.0"):
-        Plant({"speed_kmh": -5.0})
+    with pytest.raises(PlantError, match="v = -5.0"):
+        Plant({"v": -5.0})
     with pytest.raises(PlantError, match="damper_model = 'magic'"):
         Plant({"damper_model": "magic"})
     with pytest.raises(PlantError, match="road_class = 'Z'"):
@@ -341,7 +341,7 @@ def test_fmu_simulation_matches_plant(fmu_path):
         # fmpy's linear input interpolation returns a held duty to within one ulp, so the
         # flows may differ in the last bit; the states agree exactly.
         assert res[name][-1] == pytest.approx(out[name], rel=1e-14, abs=0.0), name
-    for name in ("z_s", "z_u", "v_s", "m_a", "T", "zeta_f", "i_eff"):
+    for name in ("z_s", "z_u", "v_s", "m_a", "T", "zeta", "i_eff"):
         assert res[name][-1] == out[name], name
 
 

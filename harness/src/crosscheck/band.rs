@@ -8,8 +8,12 @@
 //!   by `w` = 10 % of the resampled range (10 % of |value| for a constant, 0.5 for a constant
 //!   0); a result sample strictly inside the band's time span and outside
 //!   `[y_min, y_max]` (linearly interpolated at its time) is an outlier.
-//!   `fmpy.util.validate_result` reports the largest fraction of outliers over the variables;
-//!   its cross-check report calls 0 a pass.
+//!   `fmpy.util.validate_result` reports the largest fraction of outliers over the
+//!   variables; `fmpy.cross_check.validate_result`, the Cross-Check repository's
+//!   validator, calls more than 10 % a problem (the default of `harness crosscheck`), and
+//!   FMPy's HTML report colours 0 green, up to 10 % yellow.
+//!   With 1000 band samples, content faster than a band step (wheel hop and lift-off
+//!   spikes over 20 s) leaves a few samples of even an identical signal outside.
 //! - [`strict`]: `|a - b| <= atol + rtol * |b|` at every compared point (`b` the reference).
 //!
 //! `tests/python/test_crosscheck_band.py` checks the band against FMPy on the same data.

@@ -9,7 +9,9 @@ use super::model_xml::{compare_units, ModelXml, UnitMatch};
 pub struct Rules {
     pub rtol: f64,
     pub atol: f64,
-    /// Largest fraction of band outliers that still passes (FMPy's report: 0).
+    /// Largest fraction of band outliers that still passes: 0.1 as
+    /// `fmpy.cross_check.validate_result` ("more than 10 % of the samples outside epsilon
+    /// band" is a problem); FMPy's HTML report shows 0 green and up to 10 % yellow.
     pub band_max_outliers: f64,
 }
 
@@ -18,7 +20,7 @@ impl Default for Rules {
         Rules {
             rtol: 1e-6,
             atol: 1e-9,
-            band_max_outliers: 0.0,
+            band_max_outliers: 0.1,
         }
     }
 }

@@ -181,12 +181,42 @@ impl Reader {
     }
 }
 
-/// Loads the FMU at `path` (preparing Python first for a pythonfmu FMU).
-pub fn load(path: &Path, instance: &str) -> Result<(Fmi2Slave, f64), String> {
-    super::python::prepare(path)?;
+/// A loaded FMU; for a pythonfmu FMU also the guard that must be dropped after it.
+pub struct LoadedFmu {
+    // Field order is drop order: the instance goes first.
+    pub slave: Fmi2Slave,
+    _python: Option<super::python::PythonFmuGuard>,
+}
+
+impl std::ops::Deref for LoadedFmu {
+    type Target = Fmi2Slave;
+    fn deref(&self) -> &Fmi2Slave {
+        &self.slave
+    }
+}
+
+impl std::ops::DerefMut for LoadedFmu {
+    fn deref_mut(&mut self) -> &mut Fmi2Slave {
+        &mut self.slave
+    }
+}
+
+/// Loads the FMU at `path` (preparing Python first for a pythonfmu FMU). Returns it and
+/// the seconds spent unpacking and instantiating.
+pub fn load(path: &Path, instance: &str) -> Result<(LoadedFmu, f64), String> {
+    let (info, python) = super::python::prepare(path)?;
     let t0 = Instant::now();
-    let s = Fmi2Slave::load(path, instance)?;
-    Ok((s, t0.elapsed().as_secs_f64()))
+    let slave = Fmi2Slave::load(path, instance)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let guard = python
+        .map(|_| super::python::PythonFmuGuard::for_loaded(&slave.unpacked_dir().join(&info.library)));
+    Ok((
+        LoadedFmu {
+            slave,
+            _python: guard,
+        },
+        seconds,
+    ))
 }
 
 /// Runs `slave` on `grid`: parameters and exact/approx start values before

@@ -99,7 +99,7 @@ pub fn is_close(a: f64, b: f64) -> bool {
     a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
-/// A C float literal that reads back to the same bits (`{:e}`: shortest round trip).
+/// A C float literal that reads back to the same bits (shortest round trip).
 pub fn fmt_f64(v: f64) -> String {
     if v == 0.0 {
         // Keep the sign of -0.0 out of the files: it compares equal anyway.
@@ -111,7 +111,12 @@ pub fn fmt_f64(v: f64) -> String {
     if v.is_infinite() {
         return if v > 0.0 { "inf".into() } else { "-inf".into() };
     }
-    format!("{v:e}")
+    // Plain decimals where they are short, exponents elsewhere; both read back exactly.
+    if (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// Writes `table` as a Cross-Check CSV.

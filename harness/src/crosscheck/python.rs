@@ -16,8 +16,10 @@
 //!    its `resources/`) is taken;
 //! 3. `dlopen`s that libpython with `RTLD_NOW | RTLD_GLOBAL` (once per process, never
 //!    closed: an interpreter cannot be unloaded) unless the process already has the C API
-//!    (e.g. under `LD_PRELOAD`), and prepends that Python's `purelib`/`platlib`
-//!    site-packages to `PYTHONPATH` for the interpreter the FMU starts.
+//!    (e.g. under `LD_PRELOAD`), prepends that Python's `purelib`/`platlib` site-packages
+//!    to `PYTHONPATH`, and starts the interpreter itself (`Py_InitializeEx(0)`, then
+//!    releases the GIL) so that it lives until the process exits: see
+//!    [`start_interpreter`] for why pythonfmu must not own it.
 //!
 //! The Python must be the version the FMU was built with (pythonfmu's library is built
 //! against one C API version). Step 3 changes this process's environment; it is done
@@ -353,17 +355,23 @@ fn python_api_loaded() -> bool {
 
 static RUNTIME: OnceLock<Mutex<Option<PythonRuntime>>> = OnceLock::new();
 
-/// Makes the FMU at `fmu` loadable if it needs libpython (see the module doc). Returns the
-/// Python used, or `None` when the FMU does not need one. Idempotent.
-pub fn prepare(fmu: &Path) -> Result<Option<PythonRuntime>, String> {
+/// Makes the FMU at `fmu` loadable if it needs libpython (see the module doc). Returns
+/// what the archive says and the Python used (`None` when the FMU needs none).
+/// Idempotent.
+pub fn prepare(fmu: &Path) -> Result<(BinaryInfo, Option<PythonRuntime>), String> {
     let info = inspect(fmu)?;
     if !info.needs_python() {
-        return Ok(None);
+        return Ok((info, None));
     }
+    let rt = prepare_runtime(fmu, &info)?;
+    Ok((info, Some(rt)))
+}
+
+fn prepare_runtime(fmu: &Path, info: &BinaryInfo) -> Result<PythonRuntime, String> {
     let slot = RUNTIME.get_or_init(|| Mutex::new(None));
     let mut slot = slot.lock().map_err(|_| "python runtime lock poisoned".to_string())?;
     if let Some(rt) = slot.as_ref() {
-        return Ok(Some(rt.clone()));
+        return Ok(rt.clone());
     }
     let explicit = std::env::var_os("MRD_PYTHON").map(PathBuf::from);
     let list = match &explicit {
@@ -393,12 +401,9 @@ pub fn prepare(fmu: &Path) -> Result<Option<PythonRuntime>, String> {
                 format!("{} undefined Py* symbols, no libpython in DT_NEEDED", info.python_symbols.len())
             },
             if info.python_imports.is_empty() {
-                String::new()
+                ""
             } else {
-                format!(
-                    " that can import {}",
-                    info.python_imports.iter().cloned().collect::<Vec<_>>().join(", ")
-                )
+                " that can import the FMU's third-party modules"
             },
             tried.join("; ")
         ));
@@ -426,8 +431,95 @@ pub fn prepare(fmu: &Path) -> Result<Option<PythonRuntime>, String> {
     }
     let joined = std::env::join_paths(parts).map_err(|e| format!("bad PYTHONPATH entry: {e}"))?;
     std::env::set_var("PYTHONPATH", joined);
+    start_interpreter()?;
     *slot = Some(rt.clone());
-    Ok(Some(rt))
+    Ok(rt)
+}
+
+/// Held beside a loaded pythonfmu FMU and dropped after it: releases pythonfmu's global
+/// interpreter state (`finalizePythonInterpreter`, an exported function of its library)
+/// once the instance is freed.
+///
+/// pythonfmu's library has unique C++ symbols, so `dlclose` never unloads it; its state,
+/// a static `std::shared_ptr`, is then destroyed by the exit handlers, and its ELF
+/// destructor `finalizePythonInterpreter` runs afterwards and decrements the freed
+/// control block (valgrind: an invalid write into a block freed in
+/// `__run_exit_handlers`), which corrupted the heap and aborted the process at exit in
+/// libgfortran's exit handler. Calling it first leaves both exit-time paths a null
+/// pointer. With the interpreter started by [`start_interpreter`], pythonfmu does not
+/// finalize Python there, so a later pythonfmu FMU in the same process still works.
+pub struct PythonFmuGuard {
+    #[cfg(unix)]
+    lib: Option<libloading::os::unix::Library>,
+}
+
+impl PythonFmuGuard {
+    /// A guard for the already loaded library at `path` (no new load: `RTLD_NOLOAD`).
+    pub fn for_loaded(path: &Path) -> PythonFmuGuard {
+        #[cfg(unix)]
+        {
+            use libloading::os::unix::{Library, RTLD_NOW};
+            // <dlfcn.h> on Linux (glibc and musl).
+            const RTLD_NOLOAD: i32 = 0x4;
+            // SAFETY: RTLD_NOLOAD only takes a reference to a library that is loaded.
+            let lib = unsafe { Library::open(Some(path), RTLD_NOW | RTLD_NOLOAD) }.ok();
+            PythonFmuGuard { lib }
+        }
+        #[cfg(not(unix))]
+        {
+            let _ = path;
+            PythonFmuGuard {}
+        }
+    }
+}
+
+impl Drop for PythonFmuGuard {
+    fn drop(&mut self) {
+        #[cfg(unix)]
+        if let Some(lib) = &self.lib {
+            // SAFETY: `void finalizePythonInterpreter(void)` of pythonfmu; the FMU's
+            // instances are freed (the guard is dropped after the slave).
+            unsafe {
+                if let Ok(f) = lib.get::<unsafe extern "C" fn()>(b"finalizePythonInterpreter\0") {
+                    f();
+                }
+            }
+        }
+    }
+}
+
+/// Starts the interpreter for the process (if nothing did) and releases the GIL, so that
+/// pythonfmu finds it running and neither starts nor finalizes one. pythonfmu's own
+/// start-up ties the interpreter to its instances and calls `Py_Finalize` when the last
+/// is freed; numpy cannot be finalized and re-imported, and the process then corrupted
+/// its heap at exit (libgfortran's exit handler aborted in `free`, about one run in
+/// three). An interpreter that lives until the process ends avoids both.
+fn start_interpreter() -> Result<(), String> {
+    #[cfg(unix)]
+    {
+        let this = libloading::os::unix::Library::this();
+        // SAFETY: the C API's signatures; libpython is loaded (checked above) and these
+        // are called once, from one thread, before any FMU uses the interpreter.
+        unsafe {
+            let is_init = this
+                .get::<unsafe extern "C" fn() -> i32>(b"Py_IsInitialized\0")
+                .map_err(|e| format!("libpython lacks Py_IsInitialized: {e}"))?;
+            if is_init() != 0 {
+                return Ok(());
+            }
+            let init = this
+                .get::<unsafe extern "C" fn(i32)>(b"Py_InitializeEx\0")
+                .map_err(|e| format!("libpython lacks Py_InitializeEx: {e}"))?;
+            let save = this
+                .get::<unsafe extern "C" fn() -> *mut std::ffi::c_void>(b"PyEval_SaveThread\0")
+                .map_err(|e| format!("libpython lacks PyEval_SaveThread: {e}"))?;
+            // 0: no signal handlers (the host keeps its own).
+            init(0);
+            // Release the GIL; the thread state is kept for the life of the process.
+            let _main_thread = save();
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -31,7 +31,7 @@ impl Profile {
             return p[0].1;
         }
         let last = p[p.len() - 1];
-        if t >= last.0 {
+        if t > last.0 {
             return last.1;
         }
         // Points exactly at t: before -> the first of them, after -> the last.
@@ -172,10 +172,11 @@ fn mass_stages() -> Profile {
     Profile(p)
 }
 
-/// A 20 mm bump through `z_r_ext`: up over 50 ms from 1.2 s, held, down in 20 ms at 1.5 s
-/// (the wheel leaves the road on the way down).
+/// A 30 mm plateau through `z_r_ext`: up over 50 ms from 1.2 s, held, down in 4 ms at
+/// 1.5 s: faster than the wheel can fall (about 110 m/s^2 with the tire unloaded), so it
+/// leaves the road for about 20 ms.
 fn bump() -> Profile {
-    Profile(vec![(0.0, 0.0), (1.2, 0.0), (1.25, 0.02), (1.5, 0.02), (1.52, 0.0)])
+    Profile(vec![(0.0, 0.0), (1.2, 0.0), (1.25, 0.03), (1.5, 0.03), (1.504, 0.0)])
 }
 
 fn scenario(
@@ -277,7 +278,7 @@ pub fn scenarios() -> Vec<Scenario> {
         ),
         scenario(
             "flat_bump_lift_off",
-            "flat road with a 20 mm bump through z_r_ext (wheel lift-off), smooth hysteretic damper",
+            "flat road with a 30 mm plateau through z_r_ext (wheel lift-off), smooth hysteretic damper",
             "flat",
             "smooth_hysteretic",
             "averaged",
@@ -302,6 +303,11 @@ mod tests {
         assert_eq!(p.at(9.0, false), 2.5);
         assert_eq!(p.at(9.0, true), 0.5);
         assert_eq!(p.at(25.0, true), 0.0);
+        // A jump at the last point.
+        let q = duty_inflate();
+        assert_eq!(q.at(16.0, false), 0.3);
+        assert_eq!(q.at(16.0, true), 0.0);
+        assert_eq!(q.at(15.5, true), 0.3);
     }
 
     #[test]

@@ -1,0 +1,97 @@
+//! The recorded series of a run, read back from the master's CSV files (one per FMU,
+//! `"time"` first, then the variables), keyed `"fmu.variable"`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Default)]
+pub struct Traces {
+    pub time: Vec<f64>,
+    columns: BTreeMap<String, Vec<f64>>,
+}
+
+impl Traces {
+    /// Reads `files` (paths of `<fmu>.csv` in `dir`).
+    pub fn read(dir: &Path, files: &[PathBuf]) -> Result<Traces, String> {
+        let mut t = Traces::default();
+        for f in files {
+            let fmu = f
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .ok_or_else(|| format!("{}: not a CSV file name", f.display()))?;
+            let path = if f.is_absolute() { f.clone() } else { dir.join(f) };
+            let mut r = csv::Reader::from_path(&path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            let header: Vec<String> = r
+                .headers()
+                .map_err(|e| format!("{}: {e}", path.display()))?
+                .iter()
+                .map(str::to_string)
+                .collect();
+            let mut cols: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
+            for (line, rec) in r.records().enumerate() {
+                let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+                for (k, field) in rec.iter().enumerate().take(header.len()) {
+                    // Booleans and integers read as numbers too; a string column is NaN.
+                    let v = match field {
+                        "true" => 1.0,
+                        "false" => 0.0,
+                        s => s.parse::<f64>().unwrap_or(f64::NAN),
+                    };
+                    cols[k].push(v);
+                }
+                if rec.len() < header.len() {
+                    return Err(format!("{}: row {} is short", path.display(), line + 2));
+                }
+            }
+            let mut it = header.into_iter().zip(cols);
+            if let Some((name, time)) = it.next() {
+                if name != "time" {
+                    return Err(format!("{}: first column is {name:?}, not \"time\"", path.display()));
+                }
+                if t.time.is_empty() {
+                    t.time = time;
+                } else if t.time.len() != time.len() {
+                    return Err(format!("{}: row count differs from the other files", path.display()));
+                }
+            }
+            for (name, v) in it {
+                t.columns.insert(format!("{fmu}.{name}"), v);
+            }
+        }
+        Ok(t)
+    }
+
+    pub fn get(&self, name: &str) -> Option<&[f64]> {
+        self.columns.get(name).map(Vec::as_slice)
+    }
+
+    /// Index of the sample at time `t` (the nearest; `None` beyond the recorded run).
+    pub fn index_at(&self, t: f64) -> Option<usize> {
+        let (first, last) = (*self.time.first()?, *self.time.last()?);
+        if t < first - 1e-9 || t > last + 1e-9 {
+            return None;
+        }
+        let k = self.time.partition_point(|&x| x < t - 1e-9);
+        Some(k.min(self.time.len() - 1))
+    }
+
+    /// `(t, value)` pairs of one series, every `stride`-th sample within `[from, to]`.
+    pub fn points(&self, name: &str, from: f64, to: f64, stride: usize, scale: f64) -> Vec<(f64, f64)> {
+        let Some(v) = self.get(name) else {
+            return Vec::new();
+        };
+        self.time
+            .iter()
+            .zip(v)
+            .enumerate()
+            .filter(|(k, (t, _))| k % stride.max(1) == 0 && **t >= from - 1e-9 && **t <= to + 1e-9)
+            .map(|(_, (t, x))| (*t, x * scale))
+            .collect()
+    }
+
+    /// Drops every series but `keep` (memory: only the figure runs keep their traces).
+    pub fn retain(&mut self, keep: &[&str]) {
+        self.columns.retain(|k, _| keep.contains(&k.as_str()));
+    }
+}

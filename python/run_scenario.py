@@ -1,0 +1,49 @@
+#!/usr/bin/env python3
+"""Run a scenario of `harness run` (scenarios/*.json) with fmpy alone.
+
+    .venv/bin/python python/run_scenario.py scenarios/fig6a_tau3.json --out out/py
+    .venv/bin/python python/run_scenario.py scenarios/table3_adaptive.json --stop-time 2
+
+Writes OUT/<fmu>.csv in the layout of `harness run` (same algorithm: the values agree
+with the harness to round-off) and OUT/summary.json (status, coupling, connections; the
+metrics are the harness's job). Exit codes as `harness run`: 0 complete, 1 the results
+could not be written, 2 bad input, 3 the simulation failed (rows so far written).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from cosim.master import EXIT_INPUT, EXIT_OK, EXIT_OUTPUT, ScenarioError, run  # noqa: E402
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("scenario", type=Path, help="the scenario JSON file")
+    ap.add_argument("--out", type=Path, help="output directory [default: out/py/<scenario file stem>]")
+    ap.add_argument("--stop-time", type=float, help="stop at this time instead of the scenario's stop_time (s)")
+    ap.add_argument("-q", "--quiet", action="store_true", help="no FMU log echo, no closing line")
+    a = ap.parse_args(argv)
+    out = a.out or Path("out") / "py" / a.scenario.stem
+    try:
+        o = run(a.scenario, out, stop_time=a.stop_time, quiet=a.quiet)
+    except ScenarioError as e:
+        print(f"run_scenario: error: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    except OSError as e:
+        print(f"run_scenario: error: cannot write the results: {e}", file=sys.stderr)
+        return EXIT_OUTPUT
+    if not o.complete:
+        print(f"run_scenario: INCOMPLETE: {o.error}. Results up to t = {o.last_time} s written to {out} "
+              "(marked incomplete in summary.json).", file=sys.stderr)
+    elif not a.quiet:
+        print(f"run_scenario: {a.scenario}: {o.n_steps} steps in {o.wall_seconds:.2f} s "
+              f"({o.wall_seconds / max(o.n_steps, 1) * 1e6:.0f} us per step, initialization "
+              f"{o.init_seconds:.2f} s more); results in {out}", file=sys.stderr)
+    return o.exit_code if not o.complete else EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())
