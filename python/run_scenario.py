@@ -36,7 +36,8 @@ def main(argv=None) -> int:
         print(f"run_scenario: error: cannot write the results: {e}", file=sys.stderr)
         return EXIT_OUTPUT
     if not o.complete:
-        print(f"run_scenario: INCOMPLETE: {o.error}. Results up to t = {o.last_time} s written to {out} "
+        upto = "- (no rows)" if o.last_time is None else f"{o.last_time} s"
+        print(f"run_scenario: INCOMPLETE: {o.error}. Results up to t = {upto} written to {out} "
               "(marked incomplete in summary.json).", file=sys.stderr)
     elif not a.quiet:
         print(f"run_scenario: {a.scenario}: {o.n_steps} steps in {o.wall_seconds:.2f} s "

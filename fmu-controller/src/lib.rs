@@ -40,6 +40,11 @@ pub struct ControllerFmu {
 }
 
 impl ControllerFmu {
+    /// The network read from `resources/` at instantiation.
+    pub fn network(&self) -> Option<&RbfNetwork> {
+        self.network.as_ref()
+    }
+
     fn outputs(&self) -> &ControllerOutputs {
         match &self.controller {
             Some(c) => c.outputs(),
@@ -154,9 +159,9 @@ impl Model for ControllerFmu {
 the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of \
 Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). \
 Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: \
-the two valve duty cycles and the damper current. NOTE: the network in resources/rbf_network.json \
-is the default 6x9x4 grid with zero weights, i.e. UNTRAINED, until the training issue delivers \
-a trained file; with zero weights F_delta_hat starts at 0 and only the online adaptation moves it.",
+the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json \
+(6x9x4 Gaussian grid) is trained by `harness train` on the damper test-bench data of the plant's \
+default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false).",
             author: "mrd-aas project",
             version: "0.1.0",
             default_start: 0.0,

@@ -65,17 +65,14 @@ fn ready() -> ControllerFmu {
 }
 
 #[test]
-fn shipped_network_is_the_untrained_default_grid() {
-    let path = shipped_resources().join(NETWORK_FILE);
-    if std::env::var_os("REGENERATE_NETWORK").is_some() {
-        RbfNetwork::default_grid().save(&path).unwrap();
-    }
-    let shipped = RbfNetwork::load(&path).unwrap();
-    let grid = RbfNetwork::default_grid();
+fn shipped_network_loads_into_the_fmu_and_changes_the_law() {
+    // The trained file's accuracy targets are checked in suspension/tests/training_network.rs;
+    // here: the FMU reads that file, and its weights are not the untrained zeros.
+    let shipped = RbfNetwork::load(&shipped_resources().join(NETWORK_FILE)).unwrap();
     assert_eq!(shipped.len(), 216);
-    assert!(shipped.centres() == grid.centres() && shipped.widths() == grid.widths());
-    assert!(shipped.weights().iter().all(|&w| w == 0.0));
-    assert!(ControllerFmu::info().description.contains("UNTRAINED"));
+    assert!(shipped.weights().iter().any(|&w| w != 0.0));
+    let m = ready();
+    assert_eq!(m.network().map(|n| n.weights()), Some(shipped.weights()));
 }
 
 #[test]

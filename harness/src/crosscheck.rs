@@ -141,7 +141,9 @@ pub enum Source {
 
 impl Source {
     fn from_path(p: &Path) -> Source {
-        if p.extension().and_then(|e| e.to_str()).map(|e| e.eq_ignore_ascii_case("fmu"))
+        if p.extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.eq_ignore_ascii_case("fmu"))
             == Some(true)
         {
             Source::Fmu(p.to_path_buf())
@@ -259,7 +261,8 @@ impl Outcome {
 /// The modelDescription.xml of an unpacked FMU.
 fn read_model(unpacked: &Path) -> Result<ModelXml, String> {
     let p = unpacked.join("modelDescription.xml");
-    let text = std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+    let text =
+        std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
     model_xml::parse(&text).map_err(|e| format!("{}: {e}", p.display()))
 }
 
@@ -271,6 +274,16 @@ fn parse_assignments(list: &[String]) -> Result<Vec<(String, String)>, String> {
 pub fn crosscheck(opts: &Options) -> Result<Outcome, String> {
     let wall = Instant::now();
     crate::run::fmu_log::install(false);
+    let any_fmu =
+        matches!(opts.candidate, Source::Fmu(_)) || matches!(opts.reference, Source::Fmu(_));
+    if !any_fmu
+        && (opts.inputs.is_some()
+            || !opts.start_values.is_empty()
+            || !opts.candidate_start.is_empty()
+            || !opts.reference_start.is_empty())
+    {
+        return Err("inputs or start values given, but both sides are result files".into());
+    }
     let mut notes = Vec::new();
     let mut issues = Vec::new();
     let inputs = match &opts.inputs {
@@ -288,7 +301,10 @@ pub fn crosscheck(opts: &Options) -> Result<Outcome, String> {
     // Load the FMUs first: their default experiments and variables are needed to
     // resolve the grid and check the inputs.
     let mut loaded: Vec<(drive::LoadedFmu, ModelXml, f64)> = Vec::new();
-    for (src, name) in [(&opts.candidate, "candidate"), (&opts.reference, "reference")] {
+    for (src, name) in [
+        (&opts.candidate, "candidate"),
+        (&opts.reference, "reference"),
+    ] {
         if let Source::Fmu(p) = src {
             let (s, load) = drive::load(p, name)?;
             let md = read_model(s.unpacked_dir())?;
@@ -346,7 +362,9 @@ pub fn crosscheck(opts: &Options) -> Result<Outcome, String> {
                     who.join(", ")
                 ));
             } else if !loaded.is_empty() {
-                notes.push(format!("input column \"{col}\" is an input of no FMU: ignored"));
+                notes.push(format!(
+                    "input column \"{col}\" is an input of no FMU: ignored"
+                ));
             }
         }
         let t = &inp.table;
@@ -482,9 +500,6 @@ pub fn crosscheck(opts: &Options) -> Result<Outcome, String> {
     if !(cand_is_fmu && ref_is_fmu) {
         notes.push("units are not checked against a result file (a CSV has none)".into());
     }
-    if !opts.start_values.is_empty() && !cand_is_fmu && !ref_is_fmu {
-        return Err("start values given but neither side is an FMU".into());
-    }
     let comparison = compare::compare(
         &candidate.table,
         candidate.model.as_ref(),
@@ -581,7 +596,16 @@ pub fn report(o: &Outcome, rules: &Rules) -> String {
     let _ = writeln!(
         s,
         "{:<w$} {:<9} {:>9} {:>8} {:>9} {:>8} {:>9} {:>8} {:>6} {:>12}",
-        "variable", "unit", "max|a-b|", "at t", "max rel", "at t", "strict", "at t", "strict", "band"
+        "variable",
+        "unit",
+        "max|a-b|",
+        "at t",
+        "max rel",
+        "at t",
+        "strict",
+        "at t",
+        "strict",
+        "band"
     );
     for v in o
         .comparison
@@ -621,10 +645,18 @@ pub fn report(o: &Outcome, rules: &Rules) -> String {
     let only_c = list(|s| *s == Status::OnlyInCandidate);
     let only_r = list(|s| *s == Status::OnlyInReference);
     if !only_c.is_empty() {
-        let _ = writeln!(s, "only in the candidate (not compared): {}", only_c.join(", "));
+        let _ = writeln!(
+            s,
+            "only in the candidate (not compared): {}",
+            only_c.join(", ")
+        );
     }
     if !only_r.is_empty() {
-        let _ = writeln!(s, "only in the reference (not compared): {}", only_r.join(", "));
+        let _ = writeln!(
+            s,
+            "only in the reference (not compared): {}",
+            only_r.join(", ")
+        );
     }
     for v in &o.comparison.variables {
         if let Status::UnitMismatch {
@@ -639,7 +671,11 @@ pub fn report(o: &Outcome, rules: &Rules) -> String {
             );
         }
         if v.equivalent_units {
-            let _ = writeln!(s, "note: {}: unit names differ, definitions are equal", v.name);
+            let _ = writeln!(
+                s,
+                "note: {}: unit names differ, definitions are equal",
+                v.name
+            );
         }
     }
     for i in &o.issues {
@@ -777,12 +813,18 @@ pub fn write_references(fmu: &Path, dir: &Path, only: &[String]) -> Result<Vec<P
     for n in only {
         if !all.iter().any(|s| s.name == n) {
             let names: Vec<&str> = all.iter().map(|s| s.name).collect();
-            return Err(format!("no reference scenario '{n}' (there are: {})", names.join(", ")));
+            return Err(format!(
+                "no reference scenario '{n}' (there are: {})",
+                names.join(", ")
+            ));
         }
     }
     crate::run::fmu_log::install(false);
     let mut written = Vec::new();
-    for sc in all.iter().filter(|s| only.is_empty() || only.iter().any(|n| n == s.name)) {
+    for sc in all
+        .iter()
+        .filter(|s| only.is_empty() || only.iter().any(|n| n == s.name))
+    {
         let (mut slave, _) = drive::load(fmu, sc.name)?;
         let md = read_model(slave.unpacked_dir())?;
         let model = md
@@ -883,7 +925,8 @@ fn cli(args: &Args) -> Result<ExitCode, String> {
     }
     let outcome = crosscheck(&opts)?;
     if let Some(dir) = &args.results {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         files::write_csv(&dir.join("candidate.csv"), &outcome.candidate.table)?;
         files::write_csv(&dir.join("reference.csv"), &outcome.reference.table)?;
     }

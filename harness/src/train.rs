@@ -587,8 +587,7 @@ pub fn fig3(
         corrected.1.push((s.velocity, fc));
     }
     let colours = [(0, 0, 0), (213, 94, 0), (0, 114, 178)];
-    let series = |pts: (Vec<(f64, f64)>, Vec<(f64, f64)>)| pts;
-    let (m, t, c) = (series(measured), series(tanh), series(corrected));
+    let (m, t, c) = (measured, tanh, corrected);
     let fig = Figure::new(format!(
         "Fig. 3: damper force, held-out stroke 15 mm at 0.75 Hz around +20 mm, {current} A (smooth_hysteretic bench)"
     ))

@@ -20,7 +20,9 @@ fn plant_fmu() -> PathBuf {
 }
 
 fn case(name: &str) -> PathBuf {
-    harness::package::workspace_root().join("crosscheck").join(name)
+    harness::package::workspace_root()
+        .join("crosscheck")
+        .join(name)
 }
 
 fn inputs(name: &str) -> PathBuf {
@@ -55,7 +57,13 @@ fn tire_stiffness_one_percent_higher_fails_the_strict_rule() {
     o.candidate_start = vec![("k_t".into(), "202000".into())];
     let out = crosscheck(&o).unwrap();
     assert!(!out.passed());
-    let v = |n: &str| out.comparison.variables.iter().find(|v| v.name == n).unwrap();
+    let v = |n: &str| {
+        out.comparison
+            .variables
+            .iter()
+            .find(|v| v.name == n)
+            .unwrap()
+    };
     // At the design mass the static wheel position does not depend on k_t, but on the
     // class B road the wheel's travel is millimetres and its response to the road changes
     // with the tire rate: far above 1e-9 m + 1e-6 |z_u|.
@@ -96,7 +104,11 @@ fn renamed_outputs_and_changed_units_are_reported_not_guessed() {
         let xml = xml.replacen("name=\"z_s\"", "name=\"z_body\"", 1);
         let p_at = xml.find("name=\"p\"").expect("output p");
         let unit_at = p_at + xml[p_at..].find("unit=\"bar\"").expect("p in bar");
-        format!("{}unit=\"Pa\"{}", &xml[..unit_at], &xml[unit_at + "unit=\"bar\"".len()..])
+        format!(
+            "{}unit=\"Pa\"{}",
+            &xml[..unit_at],
+            &xml[unit_at + "unit=\"bar\"".len()..]
+        )
     });
     let mut o = Options::fmus(&edited, &fmu);
     o.stop = Some(0.2);
@@ -118,12 +130,23 @@ fn renamed_outputs_and_changed_units_are_reported_not_guessed() {
         })
     );
     // Identical numbers, yet the check fails: a unit it cannot vouch for.
-    let p = out.comparison.variables.iter().find(|v| v.name == "p").unwrap();
+    let p = out
+        .comparison
+        .variables
+        .iter()
+        .find(|v| v.name == "p")
+        .unwrap();
     assert_eq!(p.points, 0, "a mismatched unit must not be compared");
     assert!(!out.passed());
     let report = harness::crosscheck::report(&out, &o.rules);
-    assert!(report.contains("UNIT MISMATCH p: Pa in the candidate, bar in the reference"), "{report}");
-    assert!(report.contains("only in the candidate (not compared): z_body"), "{report}");
+    assert!(
+        report.contains("UNIT MISMATCH p: Pa in the candidate, bar in the reference"),
+        "{report}"
+    );
+    assert!(
+        report.contains("only in the candidate (not compared): z_body"),
+        "{report}"
+    );
 }
 
 fn harness_cli(args: &[&str]) -> (i32, String) {
@@ -151,7 +174,10 @@ fn exit_codes_pass_mismatch_bad_input() {
     let base = [fmu, fmu, "--inputs", inp, "--stop", "1", "--quiet"];
     let (code, text) = harness_cli(&base);
     assert_eq!(code, 0, "{text}");
-    assert!(text.contains("crosscheck: PASS (30 outputs compared"), "{text}");
+    assert!(
+        text.contains("crosscheck: PASS (30 outputs compared"),
+        "{text}"
+    );
     let mut perturbed = base.to_vec();
     perturbed.extend(["--candidate-start", "k_t=202000"]);
     let (code, text) = harness_cli(&perturbed);
@@ -168,5 +194,8 @@ fn exit_codes_pass_mismatch_bad_input() {
     let dir = case("classB_tanh");
     let (code, text) = harness_cli(&[fmu, dir.to_str().unwrap(), "--stop", "2"]);
     assert_eq!(code, 0, "{text}");
-    assert!(text.contains("grid: 0 .. 2 s, step 0.001 s (2000 steps)"), "{text}");
+    assert!(
+        text.contains("grid: 0 .. 2 s, step 0.001 s (2000 steps)"),
+        "{text}"
+    );
 }

@@ -40,19 +40,32 @@ fn shipped_cases_are_the_defined_scenarios_with_their_inputs() {
         .map(|s| s.name.to_string())
         .collect();
     defined.sort();
-    assert_eq!(shipped, defined, "regenerate crosscheck/ with --write-reference");
+    assert_eq!(
+        shipped, defined,
+        "regenerate crosscheck/ with --write-reference"
+    );
     for sc in reference::scenarios() {
         let case = files::case_files(&dir.join(sc.name)).unwrap();
         assert_eq!(case.model, "mrd_aas_plant");
         let inputs = files::read_csv(case.inputs.as_ref().expect("an _in.csv")).unwrap();
-        assert_eq!(inputs, sc.input_table(), "{}: _in.csv differs from its definition", sc.name);
-        let start = files::read_start_file(case.start_values.as_ref().expect("a _start.txt")).unwrap();
+        assert_eq!(
+            inputs,
+            sc.input_table(),
+            "{}: _in.csv differs from its definition",
+            sc.name
+        );
+        let start =
+            files::read_start_file(case.start_values.as_ref().expect("a _start.txt")).unwrap();
         assert_eq!(start, sc.start_values(), "{}", sc.name);
         let opt = files::read_opt(case.options.as_ref().expect("a _ref.opt")).unwrap();
         assert_eq!(opt, sc.options(), "{}", sc.name);
         // The Cross-Check rules cap a result file at 1 MB.
         let size = std::fs::metadata(&case.reference).unwrap().len();
-        assert!(size < 1_000_000, "{}: {size} bytes", case.reference.display());
+        assert!(
+            size < 1_000_000,
+            "{}: {size} bytes",
+            case.reference.display()
+        );
     }
 }
 
@@ -65,12 +78,24 @@ fn plant_reproduces_every_shipped_reference_under_the_strict_rule() {
         let opts = Options::fmus(&fmu, &fmu).with_case_dir(&case).unwrap();
         assert!(matches!(opts.reference, Source::Csv(_)));
         let out = crosscheck(&opts).unwrap();
-        assert!(out.candidate.failure.is_none(), "{}: {:?}", sc.name, out.candidate.failure);
+        assert!(
+            out.candidate.failure.is_none(),
+            "{}: {:?}",
+            sc.name,
+            out.candidate.failure
+        );
         // Every output of the plant is in the reference and compared.
         assert_eq!(out.comparison.variables.len(), 30, "{}", sc.name);
         let before = failures.len();
         for v in &out.comparison.variables {
-            assert_eq!(v.status, Status::Compared, "{}: {} is {:?}", sc.name, v.name, v.status);
+            assert_eq!(
+                v.status,
+                Status::Compared,
+                "{}: {} is {:?}",
+                sc.name,
+                v.name,
+                v.status
+            );
             if !v.strict_pass {
                 failures.push(format!(
                     "{}: {} differs by {:e} at t = {} (strict ratio {:e})",
@@ -83,7 +108,12 @@ fn plant_reproduces_every_shipped_reference_under_the_strict_rule() {
         assert_eq!(out.comparison.variables[0].points, 1001, "{}", sc.name);
         if failures.len() == before {
             // Strict agreement implies the band rule too.
-            assert!(out.passed(), "{}: {}", sc.name, harness::crosscheck::verdict_line(&out));
+            assert!(
+                out.passed(),
+                "{}: {}",
+                sc.name,
+                harness::crosscheck::verdict_line(&out)
+            );
         }
     }
     assert!(

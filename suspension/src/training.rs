@@ -215,11 +215,13 @@ pub fn run_stroke(
     cfg: &BenchConfig,
 ) -> Result<Vec<BenchSample>, TrainingError> {
     cfg.validate()?;
-    if !(stroke.frequency.is_finite() && stroke.frequency > 0.0)
-        || !stroke.amplitude.is_finite()
-        || !stroke.mid.is_finite()
-        || !(stroke.current.is_finite() && stroke.current >= 0.0)
-    {
+    let physical = stroke.frequency.is_finite()
+        && stroke.frequency > 0.0
+        && stroke.amplitude.is_finite()
+        && stroke.mid.is_finite()
+        && stroke.current.is_finite()
+        && stroke.current >= 0.0;
+    if !physical {
         return Err(TrainingError::Config {
             field: format!("stroke {index}"),
             problem: format!("non-physical stroke {stroke:?}"),

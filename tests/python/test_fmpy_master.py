@@ -102,7 +102,7 @@ def check_agreement(scenario: Path, stop_time: float, tmp_path: Path):
     res = compare_dirs(h_out, p_out)
     for name, (d, col, same) in res.items():
         print(f"{scenario.name} to {stop_time} s: {name}: max |harness - fmpy| = {d:g}"
-              f" ({col}), files identical: {same}; harness {th:.2f} s, fmpy {tp:.2f} s "
+              + (f" ({col})" if d > 0 else "") + f", files identical: {same}; harness {th:.2f} s, fmpy {tp:.2f} s "
               f"({tp / n * 1e6:.0f} us/step)")
         assert d <= TOL, f"{scenario.name}: {name}: column {col} differs by {d}"
     summary = json.loads((h_out / "summary.json").read_text())

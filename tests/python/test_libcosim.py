@@ -1,14 +1,16 @@
 """A third-party master: plant + controller in libcosim (libcosimpy, OSP) without delay,
 compared with `harness run` in the equivalent coupling.
 
-What libcosim 0.11's fixed-step algorithm does (src/cosim/algorithm/fixed_step_algorithm.cpp,
-slave_simulator.cpp), and the harness scenario that matches it:
+What libcosim 0.11.2 (bundled in libcosimpy 0.0.6) does in its fixed-step algorithm
+(src/cosim/algorithm/fixed_step_algorithm.cpp, slave_simulator.cpp), and the harness
+scenario that matches it:
 
 - Initialization: each slave's initial values that are not inputs are set before
   fmi2SetupExperiment (start time, no tolerance, *no* stop time) and
   fmi2EnterInitializationMode; then N = 2 iterations of (set the pending values: all
-  initial values, then the transferred outputs; get every exposed variable; transfer
-  outputs to inputs); fmi2ExitInitializationMode; get; transfer. The harness sets the
+  initial values again, parameters included, then the transferred outputs; get every
+  exposed variable; transfer outputs to inputs); fmi2ExitInitializationMode; get;
+  transfer. The harness sets the
   parameters before initialization and the inputs in initialization mode; both end with
   the senders' values after fmi2ExitInitializationMode on the connected inputs.
 - Step: every slave (in a thread pool) sets its pending inputs, steps from t_k and reads
@@ -35,11 +37,8 @@ import subprocess
 import time
 from pathlib import Path
 
-import pytest
-
 from test_fmpy_master import REPO, harness_binary, need_fmus
 
-libcosim = pytest.importorskip("libcosimpy")
 from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType  # noqa: E402
 from libcosimpy.CosimExecution import CosimExecution  # noqa: E402
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E402

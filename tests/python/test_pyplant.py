@@ -314,7 +314,11 @@ def test_fmu_validates(fmu_path):
     assert md.coSimulation.modelIdentifier == "pyplant"
     units = {v.name: v.unit for v in md.modelVariables}
     assert units["p"] == "bar" and units["d_n"] == "bar/s" and units["z_s"] == "m"
-    assert {u.variable.name for u in md.outputs} == {u.variable.name for u in md.initialUnknowns}
+    # InitialUnknowns: the outputs and the calculated parameters (all initial="calculated").
+    calculated = {v.name for v in md.modelVariables if v.causality == "calculatedParameter"}
+    assert calculated == {"h_int_effective"}
+    assert ({u.variable.name for u in md.outputs} | calculated
+            == {u.variable.name for u in md.initialUnknowns})
     assert [v.name for v in md.modelVariables if v.causality == "output"] == OUTPUT_NAMES
 
 

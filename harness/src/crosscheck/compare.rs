@@ -30,7 +30,10 @@ impl Default for Rules {
 pub enum Status {
     Compared,
     /// Present in both, units differ: reported, not compared, counts as a failure.
-    UnitMismatch { candidate: String, reference: String },
+    UnitMismatch {
+        candidate: String,
+        reference: String,
+    },
     OnlyInCandidate,
     OnlyInReference,
 }
@@ -117,10 +120,7 @@ pub struct Comparison {
 impl Comparison {
     pub fn passed(&self) -> bool {
         self.variables.iter().all(|v| !v.fails())
-            && self
-                .variables
-                .iter()
-                .any(|v| v.status == Status::Compared)
+            && self.variables.iter().any(|v| v.status == Status::Compared)
     }
 }
 
@@ -186,9 +186,8 @@ pub fn compare(
     let c = cand.window(t_from, t_to);
     let r = reference.window(t_from, t_to);
     let (alignment, interpolated_points) = align(&c.time, &r.time);
-    let unit_of = |m: Option<&ModelXml>, n: &str| {
-        m.and_then(|m| m.variable(n)).and_then(|v| v.unit.clone())
-    };
+    let unit_of =
+        |m: Option<&ModelXml>, n: &str| m.and_then(|m| m.variable(n)).and_then(|v| v.unit.clone());
     let mut variables = Vec::new();
     for (j, name) in r.names.iter().enumerate() {
         let ref_unit = unit_of(ref_model, name);
@@ -197,7 +196,11 @@ pub fn compare(
             continue;
         };
         let cand_unit = unit_of(cand_model, name);
-        let mut rep = VariableReport::new(name, ref_unit.clone().or(cand_unit.clone()), Status::Compared);
+        let mut rep = VariableReport::new(
+            name,
+            ref_unit.clone().or(cand_unit.clone()),
+            Status::Compared,
+        );
         if let (Some(cm), Some(rm)) = (cand_model, ref_model) {
             match compare_units(cm, cand_unit.as_deref(), rm, ref_unit.as_deref()) {
                 UnitMatch::Same => {}
@@ -214,7 +217,9 @@ pub fn compare(
         }
         let (ccol, rcol) = (&c.columns[cj], &r.columns[j]);
         for (k, &al) in alignment.iter().enumerate() {
-            let Some(a) = value_at(ccol, al) else { continue };
+            let Some(a) = value_at(ccol, al) else {
+                continue;
+            };
             let b = rcol[k];
             let t = r.time[k];
             rep.points += 1;
@@ -285,7 +290,9 @@ mod tests {
     #[test]
     fn identical_results_pass_and_a_small_offset_fails_strict_only() {
         let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 1e-3).collect();
-        let a = table(&["x", "y"], &t, |j, t| (j as f64 + 1.0) * (3.0 * t).sin() + 2.0);
+        let a = table(&["x", "y"], &t, |j, t| {
+            (j as f64 + 1.0) * (3.0 * t).sin() + 2.0
+        });
         let cmp = compare(&a, None, &a, None, Rules::default());
         assert!(cmp.passed());
         assert_eq!(cmp.variables[0].points, 1001);
@@ -304,7 +311,11 @@ mod tests {
         let y = &cmp.variables[1];
         assert!(!y.strict_pass && y.band_pass, "{y:?}");
         assert!((y.max_rel - 1e-5).abs() < 1e-9, "{}", y.max_rel);
-        assert!(y.strict_ratio > 9.0 && y.strict_ratio < 10.0, "{}", y.strict_ratio);
+        assert!(
+            y.strict_ratio > 9.0 && y.strict_ratio < 10.0,
+            "{}",
+            y.strict_ratio
+        );
         assert!(cmp.variables[0].strict_pass);
     }
 
@@ -314,8 +325,11 @@ mod tests {
         let a = table(&["x", "extra"], &t, |_, t| t);
         let b = table(&["x", "gone"], &t, |_, t| t);
         let cmp = compare(&a, None, &b, None, Rules::default());
-        let status: Vec<(&str, &Status)> =
-            cmp.variables.iter().map(|v| (v.name.as_str(), &v.status)).collect();
+        let status: Vec<(&str, &Status)> = cmp
+            .variables
+            .iter()
+            .map(|v| (v.name.as_str(), &v.status))
+            .collect();
         assert_eq!(
             status,
             [

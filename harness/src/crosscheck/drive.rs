@@ -29,7 +29,9 @@ impl Grid {
             return Err(format!("step {step} must be > 0"));
         }
         if stop <= start {
-            return Err(format!("stop time {stop} must be after the start time {start}"));
+            return Err(format!(
+                "stop time {stop} must be after the start time {start}"
+            ));
         }
         let r = (stop - start) / step;
         let n = r.round();
@@ -208,8 +210,9 @@ pub fn load(path: &Path, instance: &str) -> Result<(LoadedFmu, f64), String> {
     let t0 = Instant::now();
     let slave = Fmi2Slave::load(path, instance)?;
     let seconds = t0.elapsed().as_secs_f64();
-    let guard = python
-        .map(|_| super::python::PythonFmuGuard::for_loaded(&slave.unpacked_dir().join(&info.library)));
+    let guard = python.map(|_| {
+        super::python::PythonFmuGuard::for_loaded(&slave.unpacked_dir().join(&info.library))
+    });
     Ok((
         LoadedFmu {
             slave,
@@ -240,7 +243,10 @@ pub fn run(
                 slave.variables().iter().map(|v| v.name.as_str()),
                 3,
             );
-            format!("{who} has no variable '{name}' (nearest: {})", near.join(", "))
+            format!(
+                "{who} has no variable '{name}' (nearest: {})",
+                near.join(", ")
+            )
         })?;
         let value = parse_value(&v, text)?;
         if v.causality == Causality::Input {
@@ -261,7 +267,9 @@ pub fn run(
             let v = slave
                 .variable(n)
                 .filter(|v| v.causality == Causality::Input && v.var_type == VarType::Real)
-                .ok_or_else(|| format!("{who} has no Real input '{n}' (a column of the input file)"))?;
+                .ok_or_else(|| {
+                    format!("{who} has no Real input '{n}' (a column of the input file)")
+                })?;
             input_vrs.push(v.value_reference);
         }
     }

@@ -74,9 +74,7 @@ impl Table {
     pub fn thinned(&self, every: usize) -> Table {
         let every = every.max(1);
         let n = self.len();
-        let keep: Vec<usize> = (0..n)
-            .filter(|&k| k % every == 0 || k + 1 == n)
-            .collect();
+        let keep: Vec<usize> = (0..n).filter(|&k| k % every == 0 || k + 1 == n).collect();
         Table {
             names: self.names.clone(),
             time: keep.iter().map(|&k| self.time[k]).collect(),
@@ -212,7 +210,10 @@ pub fn read_csv(path: &Path) -> Result<Table, String> {
             }
         }
         if !time.is_finite() {
-            return Err(format!("{}: line {line}: time {time} is not finite", path.display()));
+            return Err(format!(
+                "{}: line {line}: time {time} is not finite",
+                path.display()
+            ));
         }
         if let Some(&prev) = table.time.last() {
             if time < prev {
@@ -311,8 +312,8 @@ pub struct RefOptions {
 
 /// Reads `Key, value` lines (`//` comments allowed); unknown keys are ignored.
 pub fn read_opt(path: &Path) -> Result<RefOptions, String> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut o = RefOptions::default();
     for (i, line) in text.lines().enumerate() {
         let line = line.split("//").next().unwrap_or("").trim();
@@ -379,8 +380,8 @@ pub fn parse_assignment(s: &str) -> Result<(String, String), String> {
 
 /// Reads a start values file: one `name=value` per line, `#` comments.
 pub fn read_start_file(path: &Path) -> Result<Vec<(String, String)>, String> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("").trim();
@@ -407,8 +408,8 @@ pub struct CaseFiles {
 
 /// Finds `<model>_ref.csv` (exactly one) and its companions in `dir`.
 pub fn case_files(dir: &Path) -> Result<CaseFiles, String> {
-    let entries =
-        std::fs::read_dir(dir).map_err(|e| format!("cannot read directory {}: {e}", dir.display()))?;
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| format!("cannot read directory {}: {e}", dir.display()))?;
     let mut refs: Vec<String> = entries
         .filter_map(|e| e.ok())
         .filter_map(|e| e.file_name().into_string().ok())
@@ -461,9 +462,17 @@ mod tests {
         assert!(text.starts_with("\"time\",\"a\",\"b c\"\n"), "{text}");
         let back = read_csv(&p).unwrap();
         assert_eq!(back.names, t.names);
-        for (x, y) in back.columns.iter().flatten().zip(t.columns.iter().flatten()) {
+        for (x, y) in back
+            .columns
+            .iter()
+            .flatten()
+            .zip(t.columns.iter().flatten())
+        {
             // -0.0 is written as 0; every other value keeps its bits.
-            assert!(x.to_bits() == y.to_bits() || (*x == 0.0 && *y == 0.0), "{x} vs {y}");
+            assert!(
+                x.to_bits() == y.to_bits() || (*x == 0.0 && *y == 0.0),
+                "{x} vs {y}"
+            );
         }
         assert_eq!(back.time, t.time);
     }

@@ -119,9 +119,7 @@ fn parse_tag(body: &str) -> Result<Tag, String> {
         None => (false, body),
     };
     let body = body.trim();
-    let name_end = body
-        .find(|c: char| c.is_whitespace())
-        .unwrap_or(body.len());
+    let name_end = body.find(|c: char| c.is_whitespace()).unwrap_or(body.len());
     let name = body[..name_end].to_string();
     let mut attrs = Vec::new();
     let mut rest = body[name_end..].trim_start();
@@ -289,7 +287,10 @@ pub fn parse(xml: &str) -> Result<ModelXml, String> {
                 });
                 declared.push(None);
             }
-            (Some("ScalarVariable"), t @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration")) => {
+            (
+                Some("ScalarVariable"),
+                t @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration"),
+            ) => {
                 if let Some(v) = md.variables.last_mut() {
                     v.type_name = t.to_string();
                     v.unit = tag.attr("unit").map(str::to_string);
@@ -399,7 +400,10 @@ mod tests {
     #[test]
     fn units_compare_by_name_then_by_definition() {
         let md = parse(XML).unwrap();
-        assert_eq!(compare_units(&md, Some("N"), &md, Some("N")), UnitMatch::Same);
+        assert_eq!(
+            compare_units(&md, Some("N"), &md, Some("N")),
+            UnitMatch::Same
+        );
         assert_eq!(
             compare_units(&md, Some("N"), &md, Some("newton")),
             UnitMatch::Equivalent
@@ -409,7 +413,10 @@ mod tests {
             compare_units(&md, Some("bar"), &md, Some("hPa")),
             UnitMatch::Different
         );
-        assert_eq!(compare_units(&md, Some("N"), &md, None), UnitMatch::Different);
+        assert_eq!(
+            compare_units(&md, Some("N"), &md, None),
+            UnitMatch::Different
+        );
         assert_eq!(compare_units(&md, None, &md, None), UnitMatch::Same);
     }
 

@@ -50,7 +50,7 @@ impl BinaryInfo {
     /// Does the host have to provide libpython?
     pub fn needs_python(&self) -> bool {
         let linked = self.needed.iter().any(|n| n.starts_with("libpython"));
-        (!self.python_symbols.is_empty() && !linked) || (self.pythonfmu_marker && !linked)
+        !linked && (!self.python_symbols.is_empty() || self.pythonfmu_marker)
     }
 }
 
@@ -195,7 +195,8 @@ fn imports_of(source: &str) -> BTreeSet<String> {
 
 /// Reads what [`BinaryInfo`] needs from the `.fmu` archive.
 pub fn inspect(fmu: &Path) -> Result<BinaryInfo, String> {
-    let file = std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
+    let file =
+        std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
     let mut zip = zip::ZipArchive::new(file)
         .map_err(|e| format!("{} is not a zip archive: {e}", fmu.display()))?;
     let mut md = String::new();
@@ -233,7 +234,10 @@ pub fn inspect(fmu: &Path) -> Result<BinaryInfo, String> {
             .map(|n| n.trim_end_matches(".py").to_string())
             .collect();
         let mut imports = BTreeSet::new();
-        for n in names.iter().filter(|n| n.starts_with("resources/") && n.ends_with(".py")) {
+        for n in names
+            .iter()
+            .filter(|n| n.starts_with("resources/") && n.ends_with(".py"))
+        {
             let mut src = String::new();
             if let Ok(mut f) = zip.by_name(n) {
                 let _ = f.read_to_string(&mut src);
@@ -369,7 +373,9 @@ pub fn prepare(fmu: &Path) -> Result<(BinaryInfo, Option<PythonRuntime>), String
 
 fn prepare_runtime(fmu: &Path, info: &BinaryInfo) -> Result<PythonRuntime, String> {
     let slot = RUNTIME.get_or_init(|| Mutex::new(None));
-    let mut slot = slot.lock().map_err(|_| "python runtime lock poisoned".to_string())?;
+    let mut slot = slot
+        .lock()
+        .map_err(|_| "python runtime lock poisoned".to_string())?;
     if let Some(rt) = slot.as_ref() {
         return Ok(rt.clone());
     }
@@ -547,8 +553,16 @@ mod tests {
         // The test executable links the C runtime dynamically and calls into it.
         let exe = std::fs::read(std::env::current_exe().unwrap()).unwrap();
         let (needed, undefined) = elf_dynamic(&exe).unwrap();
-        assert!(needed.iter().any(|n| n.starts_with("libc.so")), "{needed:?}");
-        assert!(undefined.iter().any(|s| s == "malloc" || s.starts_with("malloc")), "{undefined:?}");
+        assert!(
+            needed.iter().any(|n| n.starts_with("libc.so")),
+            "{needed:?}"
+        );
+        assert!(
+            undefined
+                .iter()
+                .any(|s| s == "malloc" || s.starts_with("malloc")),
+            "{undefined:?}"
+        );
         assert!(elf_dynamic(b"not elf").is_err());
     }
 }

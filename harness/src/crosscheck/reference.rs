@@ -12,7 +12,7 @@
 //! Physical parameters are left at the FMU's defaults on purpose: a changed default is
 //! drift too.
 
-use super::files::{Table, RefOptions};
+use super::files::{RefOptions, Table};
 
 /// A piecewise-linear signal: `(t, v)` points in time order; a repeated time is a jump
 /// (the first point there is the value before it, the last the value after it).
@@ -165,7 +165,12 @@ fn disturbance(stop: f64) -> Profile {
 /// 300 from 16 s, each change a 0.5 s ramp.
 fn mass_stages() -> Profile {
     let mut p = vec![(0.0, 300.0)];
-    for (t, from, to) in [(4.0, 300.0, 330.0), (8.0, 330.0, 360.0), (12.0, 360.0, 330.0), (16.0, 330.0, 300.0)] {
+    for (t, from, to) in [
+        (4.0, 300.0, 330.0),
+        (8.0, 330.0, 360.0),
+        (12.0, 360.0, 330.0),
+        (16.0, 330.0, 300.0),
+    ] {
         p.push((t, from));
         p.push((t + 0.5, to));
     }
@@ -176,7 +181,13 @@ fn mass_stages() -> Profile {
 /// 1.5 s: faster than the wheel can fall (about 110 m/s^2 with the tire unloaded), so it
 /// leaves the road for about 20 ms.
 fn bump() -> Profile {
-    Profile(vec![(0.0, 0.0), (1.2, 0.0), (1.25, 0.03), (1.5, 0.03), (1.504, 0.0)])
+    Profile(vec![
+        (0.0, 0.0),
+        (1.2, 0.0),
+        (1.25, 0.03),
+        (1.5, 0.03),
+        (1.504, 0.0),
+    ])
 }
 
 fn scenario(

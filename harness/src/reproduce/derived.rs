@@ -123,9 +123,12 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
             .unwrap_or_default();
         let list: Vec<Value> = events
             .iter()
-            .enumerate()
-            .map(|(i, &te)| {
-                let end = events.get(i + 1).copied().unwrap_or(stop);
+            .map(|&te| {
+                // To the next change of the setpoint (a mass event does not move it).
+                let start = tr.index_at(te).unwrap_or(0);
+                let end = (start + 1..sp.len())
+                    .find(|&k| sp[k] != sp[k - 1])
+                    .map_or(stop, |k| tr.time[k]);
                 let idx: Vec<usize> = tr
                     .time
                     .iter()
@@ -168,6 +171,31 @@ fn plant_only(spec: &RunSpec, tr: &Traces, mut out: Value) -> Value {
                 "inflate_mean_rate_mm_s": rate(1.0, 2.0),
                 "deflate_mean_rate_mm_s": rate(3.0, 6.0).map(|r| -r),
             });
+        }
+        Source::PlantOnly(PlantOnly::MassStages) => {
+            let (Some(d), Some(m)) = (tr.get("plant.delta"), tr.get("plant.m_s")) else {
+                return out;
+            };
+            let mut list = Vec::new();
+            for w in super::plan::MASS_STAGES.windows(2) {
+                // A ramp starts where the table's mass changes.
+                if w[0][1] == w[1][1] {
+                    continue;
+                }
+                let te = w[0][0];
+                let (Some(a), Some(b)) = (tr.index_at(te), tr.index_at(te + MASS_RESPONSE_S)) else {
+                    continue;
+                };
+                let seg = &d[a..=b];
+                list.push(json!({
+                    "time": te,
+                    "mass_from_kg": m[a],
+                    "mass_to_kg": m[b],
+                    "min_delta_mm": seg.iter().copied().reduce(f64::min).map(|x| x * 1e3),
+                    "max_delta_mm": seg.iter().copied().reduce(f64::max).map(|x| x * 1e3),
+                }));
+            }
+            out["mass_step_response"] = Value::Array(list);
         }
         Source::File { .. } => {}
     }

@@ -52,6 +52,10 @@ fn span(r: &RunData) -> (f64, f64) {
     )
 }
 
+/// Line width of measured traces: plotters draws wide polylines with spikes at the sharp
+/// reversals of noisy (road) traces, so these stay one pixel wide.
+const TRACE: u32 = 1;
+
 fn pts(r: &RunData, var: &str, scale: f64) -> Vec<(f64, f64)> {
     let (a, b) = span(r);
     r.traces.points(var, a, b, STRIDE, scale)
@@ -73,7 +77,15 @@ fn diff(r: &RunData, a: &str, b: &[&str], from: f64, to: f64, stride: usize) -> 
         .collect()
 }
 
-fn save(fig: Figure, dir: &Path, name: &str, out: &mut Vec<String>) -> Result<(), String> {
+fn save(mut fig: Figure, dir: &Path, name: &str, out: &mut Vec<String>) -> Result<(), String> {
+    for p in &mut fig.panels {
+        for s in &mut p.series {
+            // Traces, not the two-point bound lines.
+            if s.points.len() > 2 {
+                s.width = TRACE;
+            }
+        }
+    }
     fig.save_png(&dir.join(name)).map_err(|e| e.to_string())?;
     out.push(name.to_string());
     Ok(())

@@ -55,6 +55,9 @@ pub enum PlantOnly {
     /// Flat road, 300 kg, no disturbance; the inflating valve fully open from 1 to 2 s,
     /// the deflating valve fully open from 3 to 6 s: how fast the valves move the body.
     ValveAuthority,
+    /// Valves shut, flat road, no disturbance, the mass stages of fig6a: how far the body
+    /// sinks and rises by the load changes alone.
+    MassStages,
 }
 
 /// One run of the reproduction.
@@ -102,6 +105,9 @@ impl RunSpec {
                 "plant only, flat road, 300 kg, inflating valve open 1-2 s, deflating valve open 3-6 s"
                     .to_string()
             }
+            Source::PlantOnly(PlantOnly::MassStages) => {
+                "plant only, valves shut, flat road, the fig6a mass stages, no disturbance".to_string()
+            }
         }
     }
 }
@@ -126,7 +132,14 @@ pub const RECORD_CLOSED_LOOP: &[&str] = &[
     "controller.duty_inflate",
     "controller.duty_deflate",
 ];
-pub const RECORD_PLANT_ONLY: &[&str] = &["plant.z_s", "plant.delta", "plant.delta_dot", "plant.a_s", "plant.p"];
+pub const RECORD_PLANT_ONLY: &[&str] = &[
+    "plant.z_s",
+    "plant.delta",
+    "plant.delta_dot",
+    "plant.a_s",
+    "plant.p",
+    "plant.m_s",
+];
 
 /// Measurement-filter cut-off of the variant runs (Hz): below the body mode (about
 /// 1.45 Hz, plant.md section 9), so it removes most road-induced body motion from x1, x2.
@@ -265,11 +278,30 @@ pub fn runs() -> Vec<RunSpec> {
         source: Source::PlantOnly(PlantOnly::ValveAuthority),
         cost: 0.1,
     });
+    out.push(RunSpec {
+        name: "mass_stages_passive".to_string(),
+        source: Source::PlantOnly(PlantOnly::MassStages),
+        cost: 0.1,
+    });
     out
 }
 
+/// The fig6a mass stages (scenarios/generate.py MASS_STAGES).
+pub const MASS_STAGES: [[f64; 2]; 9] = [
+    [0.0, 300.0],
+    [4.0, 300.0],
+    [4.5, 330.0],
+    [8.0, 330.0],
+    [8.5, 360.0],
+    [12.0, 360.0],
+    [12.5, 330.0],
+    [16.0, 330.0],
+    [16.5, 300.0],
+];
+
 /// Plant-only scenario JSON (the plant FMU path relative to `scenarios/`).
 pub fn plant_only(kind: PlantOnly) -> Value {
+    let mut mass = json!({"to": "plant.m_s", "value": 300.0});
     let (road, speed, stop, duties, description) = match kind {
         PlantOnly::Passive { speed } => (
             "B",
@@ -296,9 +328,24 @@ pub fn plant_only(kind: PlantOnly) -> Value {
              open 1-2 s, deflating valve fully open 3-6 s"
                 .to_string(),
         ),
+        PlantOnly::MassStages => {
+            mass = json!({"to": "plant.m_s", "table": MASS_STAGES});
+            (
+                "flat",
+                40.0,
+                20.0,
+                vec![
+                    json!({"to": "plant.duty_inflate", "value": 0.0}),
+                    json!({"to": "plant.duty_deflate", "value": 0.0}),
+                ],
+                "mass stages, valves shut: plant alone, flat road, the fig6a mass stages \
+                 300/330/360/330/300 kg (0.5 s ramps at 4, 8, 12, 16 s), no disturbance"
+                    .to_string(),
+            )
+        }
     };
     let mut signals = vec![
-        json!({"to": "plant.m_s", "value": 300.0}),
+        mass,
         json!({"to": "plant.d_n", "value": 0.0}),
         json!({"to": "plant.z_r_ext", "value": 0.0}),
         json!({"to": "plant.damper_current", "value": 0.0}),

@@ -17,11 +17,15 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
-fn command_line(cmd: &str, args: &[&str], dir: &Path) -> Option<String> {
+fn command_raw(cmd: &str, args: &[&str], dir: &Path) -> Option<String> {
     let out = Command::new(cmd).args(args).current_dir(dir).output().ok()?;
     out.status
         .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+        .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+fn command_line(cmd: &str, args: &[&str], dir: &Path) -> Option<String> {
+    command_raw(cmd, args, dir).map(|s| s.trim().to_string())
 }
 
 /// Git commit and the tracked files that differ from it. `report/` and `out/` are left
@@ -29,7 +33,8 @@ fn command_line(cmd: &str, args: &[&str], dir: &Path) -> Option<String> {
 /// `--no-optional-locks`: a status that never writes the index.
 pub fn git(root: &Path) -> Value {
     let commit = command_line("git", &["rev-parse", "HEAD"], root);
-    let changed: Option<Vec<String>> = command_line(
+    // Porcelain lines are `XY path`; the status columns may start with a space.
+    let changed: Option<Vec<String>> = command_raw(
         "git",
         &[
             "--no-optional-locks",
@@ -45,7 +50,8 @@ pub fn git(root: &Path) -> Value {
     )
     .map(|s| {
         s.lines()
-            .map(|l| l.get(3..).unwrap_or(l).to_string())
+            .filter(|l| l.len() > 3)
+            .map(|l| l[3..].to_string())
             .collect()
     });
     json!({ "commit": commit, "changed_files": changed })

@@ -48,6 +48,8 @@ pub struct Ctx<'a> {
 pub enum Verdict {
     Holds,
     HoldsOnlyWithoutRoad,
+    /// Meets the bound on road B but not on the flat road (a comparison can do that).
+    HoldsOnlyWithRoad,
     DoesNotHold,
     NotMeasured,
 }
@@ -57,6 +59,7 @@ impl Verdict {
         match self {
             Verdict::Holds => "holds",
             Verdict::HoldsOnlyWithoutRoad => "holds only without road",
+            Verdict::HoldsOnlyWithRoad => "holds on road B, not without road",
             Verdict::DoesNotHold => "does not hold",
             Verdict::NotMeasured => "not measured",
         }
@@ -65,6 +68,7 @@ impl Verdict {
         match (flat, road) {
             (Some(true), Some(true)) => Verdict::Holds,
             (Some(true), Some(false)) => Verdict::HoldsOnlyWithoutRoad,
+            (Some(false), Some(true)) => Verdict::HoldsOnlyWithRoad,
             (Some(false), _) => Verdict::DoesNotHold,
             (Some(true), None) | (None, _) => Verdict::NotMeasured,
         }
@@ -166,10 +170,9 @@ pub fn write(ctx: &Ctx, numbers: &mut Numbers) -> Report {
     };
     let mut verdicts = Vec::new();
     header(&mut w, ctx);
-    let mut section = String::new();
     // The verdict table first (what a reader wants), then the evidence.
     for literal in [false, true] {
-        verdict_table(&mut w, literal, &mut verdicts, &mut section);
+        verdict_table(&mut w, literal, ctx.quick_stop.is_some(), &mut verdicts);
     }
     passive(&mut w);
     why(&mut w);
@@ -269,17 +272,19 @@ fn header(w: &mut W, ctx: &Ctx) {
 }
 
 /// The claims of scenarios.md section 4 on one connection.
-fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut String) {
+fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow>) {
     let c = conn_suffix(literal);
     let conn = if literal { "paper-literal" } else { "ride-height" };
     let mut rows: Vec<Vec<String>> = Vec::new();
     let push = |rows: &mut Vec<Vec<String>>, out: &mut Vec<VerdictRow>, claim: &str, measure: &str, runs: &str, flat: String, road: String, lp: String, v: Option<Verdict>, reason: &str| {
         rows.push(vec![
             claim.to_string(), measure.to_string(), runs.to_string(),
-            flat.clone(), road.clone(), lp, v.map_or(String::new(), |v| format!("**{}**", v.text())), reason.to_string(),
+            flat.clone(), road.clone(), lp, v.map_or(String::new(), |v| format!("**{}**", if quick { Verdict::NotMeasured } else { v }.text())), reason.to_string(),
         ]);
         if let Some(v) = v {
-            out.push(VerdictRow { claim: claim.to_string(), connection: conn.to_string(), measure: measure.to_string(), without_road: flat, with_road: road, verdict: v, reason: reason.to_string() });
+            let claim = if claim.is_empty() { out.last().map_or(String::new(), |r: &VerdictRow| r.claim.clone()) } else { claim.to_string() };
+            let v = if quick { Verdict::NotMeasured } else { v };
+            out.push(VerdictRow { claim, connection: conn.to_string(), measure: measure.to_string(), without_road: flat, with_road: road, verdict: v, reason: reason.to_string() });
         }
     };
 
@@ -312,12 +317,21 @@ fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut S
         let verdict = Verdict::of(fo, ro);
         let runs = if fig == "table3" { format!("table3_adaptive{c}") } else { format!("{fig}_tau1..3{c}") };
         let what = if fig == "table3" { "the setpoint steps at 5 and 13 s" } else { "the +50 mm setpoint at t = 0" };
-        let reason = match verdict {
-            Verdict::Holds => "",
-            Verdict::HoldsOnlyWithoutRoad => "road-induced body motion the valves cannot follow (R1, R2)",
-            _ if fig == "table3" => "the body lags the shaped reference while it moves (R7); not the delay (R5)",
-            _ => "the body lags the shaped reference during its 50 mm ramp (R7); not the delay (R5)",
+        // Is the delay what costs the 2 s? The no-delay run answers it.
+        let no_delay = w.n.value(&sum("fig6a_tau3_flat__no_delay", p_event(CONTROLLED, "raw", 0)));
+        let delay_part = if fig == "table3" {
+            "Table 3 has no delay"
+        } else if no_delay.is_none_or(|t| t > CONVERGE_S) {
+            "the same without any delay (R5)"
+        } else {
+            "without the delay it converges in time (R5)"
         };
+        let reason = match verdict {
+            Verdict::Holds => String::new(),
+            Verdict::HoldsOnlyWithoutRoad => "road-induced body motion the valves cannot follow (R1, R2)".to_string(),
+            _ => format!("the body lags the shaped reference while it moves and |e1| leaves the 1 mm band (R7); {delay_part}"),
+        };
+        let reason = reason.as_str();
         let cells = (w.n.cell(count(&f), 0), w.n.cell(count(&r), 0), w.n.cell(count(&l), 0));
         push(&mut rows, out, "Height converges to the desired value within 2 s",
             &format!("{what}: events with convergence within 2 s, of {total}"), &runs, cells.0, cells.1, cells.2, Some(verdict), reason);
@@ -339,11 +353,26 @@ fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut S
         };
         let (f, r) = (calc_of(Op::Max, srcs(w, true)), calc_of(Op::Max, srcs(w, false)));
         let verdict = Verdict::of(w.ok(&f, |x| x <= MASS_BOUND_KG), w.ok(&r, |x| x <= MASS_BOUND_KG));
+        // R3: does the unmodelled force at rest account for the flat-road error?
+        let run3 = "fig6a_tau3_flat";
+        let n3 = w.count(run3, "/metrics/mass/stages");
+        let explained = (0..n3).all(|k| {
+            match (w.n.value(&sum(run3, p_mass(k, "error_at_end_kg"))), w.n.value(&der(run3, format!("/stage_end_force/{k}/equivalent_mass_kg")))) {
+                (Some(e), Some(q)) => (e - q).abs() <= 0.3 * e.abs().max(MASS_BOUND_KG),
+                _ => false,
+            }
+        });
+        let road_more = matches!((w.n.value(&f), w.n.value(&r)), (Some(a), Some(b)) if b > a);
         let reason = match verdict {
-            Verdict::Holds => "",
-            Verdict::HoldsOnlyWithoutRoad => "road-induced motion enters the estimator (R1)",
-            _ => "the damper force the tanh model misses reads as mass (R3); road motion adds to it (R1)",
+            Verdict::Holds => String::new(),
+            Verdict::HoldsOnlyWithoutRoad => "road-induced motion enters the estimator (R1)".to_string(),
+            _ => format!(
+                "at rest the damper force the tanh model misses reads as mass: it {} the flat-road error (R3){}",
+                if explained { "accounts for" } else { "accounts for part of" },
+                if road_more { "; road motion adds to it (R1)" } else { "" }
+            ),
         };
+        let reason = reason.as_str();
         let cells = (w.n.cell(f, 2), w.n.cell(r, 2));
         push(&mut rows, out, "Mass-estimate error bounded by 0.5 kg (Fig. 7)",
             "largest abs(m_s_hat - m_s) from 2 s into each stage (kg)", &format!("{fig}_tau1..3{c}"), cells.0, cells.1, "n/a".into(), Some(verdict), reason);
@@ -365,10 +394,12 @@ fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut S
         let total = f.len();
         let settled = |v: &Vec<Src>| calc_of(Op::CountPresent, v.clone());
         let verdict = Verdict::of(w.ok(&settled(&f), |x| x as usize == total), w.ok(&settled(&r), |x| x as usize == total));
+        let deflates = w.n.value(&der("fig6a_tau3_flat", "/mass_increase_response/0/max_duty_deflate")).is_some_and(|d| d > 0.5);
         let reason = match verdict {
             Verdict::Holds => "",
             Verdict::HoldsOnlyWithoutRoad => "road-induced body motion (R1, R2)",
-            _ => "after a heavier load the valves first deflate (R6), the recovery takes longer than the stage; the unmodelled damper force biases the mass estimate (R3)",
+            _ if deflates => "after a heavier load the controller first opens the deflating valve and the body sinks further than with the valves shut (R6); the recovery outlasts the stage",
+            _ => "the recovery after a load change outlasts the stage (R6)",
         };
         let cells = (w.n.cell(settled(&f), 0), w.n.cell(settled(&r), 0), w.n.cell(settled(&l), 0));
         push(&mut rows, out, "Tracking error ultimately bounded by 1 mm after each transient at t1..t4",
@@ -405,8 +436,8 @@ fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut S
         } else if all.iter().all(|x| *x == Some(true)) { Verdict::Holds } else { Verdict::DoesNotHold };
         let reason = match verdict {
             Verdict::Holds => "",
-            _ if w.n.sources.bench.pointer("/network_all_weights_zero").and_then(Value::as_bool) == Some(true) => "the network in the FMU is untrained (all weights zero): the error is the tanh model's (R4)",
-            _ => "what the network cannot learn: the seal friction's memory near velocity reversals (Fig. 3 section)",
+            _ if w.n.sources.bench.pointer("/network_all_weights_zero").and_then(Value::as_bool) == Some(true) => "the network in the FMU is untrained (all weights zero): the error is the tanh model's",
+            _ => "the largest residuals sit where the network cannot follow (see the Fig. 3 section: where and at which velocity)",
         };
         let cells = (w.n.cell(held, 1), "n/a".to_string());
         push(&mut rows, out, "Network compensates the damper modelling error within 20 N (Fig. 3)",
@@ -419,10 +450,14 @@ fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut S
         let f8 = |run: &str, which: &str, field: &str| der(run, format!("/damper_model_error/{which}/{field}"));
         let (fm, rm) = (f8("fig6a_tau3_flat", "tanh_plus_network", "max_abs_n"), f8("fig6a_tau3", "tanh_plus_network", "max_abs_n"));
         let verdict = Verdict::of(w.ok(&fm, |x| x <= FORCE_BOUND_N), w.ok(&rm, |x| x <= FORCE_BOUND_N));
+        let reduces = matches!(
+            (w.n.value(&f8("fig6a_tau3", "tanh_plus_network", "rms_n")), w.n.value(&f8("fig6a_tau3", "tanh_alone", "rms_n"))),
+            (Some(a), Some(b)) if a < b
+        );
         let reason = match verdict {
             Verdict::Holds => "",
-            Verdict::HoldsOnlyWithoutRoad => "on the road the damper works at velocities and reversals the tanh model and the network miss (Fig. 8)",
-            _ => "the tanh model misses the accumulator and friction forces and the network does not remove them (R3, R4)",
+            _ if reduces => "the network's F_delta_hat lowers the RMS error on the road (R4), but the tanh model's misses (accumulator, seal friction, R3) stay above 20 N",
+            _ => "the network's F_delta_hat (online adaptation of the shipped weights) does not lower the error: on the road the RMS error is larger with it than without (R4)",
         };
         let cells = (w.n.cell(fm, 1), w.n.cell(rm, 1));
         push(&mut rows, out, "... and under delays up to 30 ms (Fig. 8)",
@@ -454,9 +489,10 @@ fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut S
         let reason = match verdict {
             Verdict::Holds => "",
             Verdict::HoldsOnlyWithoutRoad => "road-induced motion dominates both laws' errors (R1)",
+            Verdict::HoldsOnlyWithRoad => "on the flat road the other law is better in some window (Table 3 below)",
             _ => "see the per-window Table 3 below",
         };
-        let claim = if base == "hmpc" { "Table 3: the proposed law has a smaller RMSE than the baseline in every window" } else { "" };
+        let claim = if base == "hmpc" { "Table 3: the proposed law has a smaller RMSE than the baseline in every window" } else { "(not in the paper) the same against the pi law" };
         let cells = (w.n.cell(f, 0), w.n.cell(r, 0), w.n.cell(l, 0));
         push(&mut rows, out, claim, &format!("windows where adaptive has the smaller RMSE than {base}, of 5"), &format!("table3_*{c}"), cells.0, cells.1, cells.2, Some(verdict), reason);
         let rt = [0, 1, 3];
@@ -465,11 +501,23 @@ fn verdict_table(w: &mut W, literal: bool, out: &mut Vec<VerdictRow>, _s: &mut S
         let reason = match verdict {
             Verdict::Holds => "",
             Verdict::HoldsOnlyWithoutRoad => "on the road neither law settles within 1 mm (R1)",
+            Verdict::HoldsOnlyWithRoad => "on the flat road the other law settles earlier in some window (Table 3 below)",
+            _ if w.n.value(&r) == Some(0.0) => "on the road the adaptive law does not settle within 1 mm in these windows (R1); flat: see Table 3 below",
             _ => "see the per-window Table 3 below",
         };
-        let claim = if base == "hmpc" { "Table 3: ... and the shorter response time (0-5, 5-10, 13-15 s)" } else { "" };
+        let claim = if base == "hmpc" { "Table 3: ... and the shorter response time (0-5, 5-10, 13-15 s)" } else { "(not in the paper) the same against the pi law" };
         let cells = (w.n.cell(f, 0), w.n.cell(r, 0), w.n.cell(l, 0));
         push(&mut rows, out, claim, &format!("windows where adaptive settles earlier than {base} (never = later), of 3"), &format!("table3_*{c}"), cells.0, cells.1, cells.2, Some(verdict), reason);
+    }
+
+    // For scale, beside the verdicts: the road alone, valves shut.
+    if !literal {
+        for (run, speed) in [("passive_road_40", "40"), ("passive_road_100", "100")] {
+            if !w.has(run) { continue; }
+            let cells = (w.n.cell(sum(run, p_whole(0, "raw")), 2), w.n.cell(sum(run, p_whole(0, "lowpass")), 2));
+            push(&mut rows, out, if speed == "40" { "(for scale) the road alone, valves shut" } else { "" },
+                &format!("RMS deflection at {speed} km/h (mm)"), run, "n/a".into(), cells.0, cells.1, None, "");
+        }
     }
 
     let title = if literal {
@@ -512,11 +560,6 @@ fn passive(w: &mut W) {
         ]);
     }
     table(&mut w.md, &["run", "speed", "RMS deflection (mm)", "RMS deflection, 0.5 Hz low-pass (mm)", "RMS body height z_s (mm)", "RMS deflection rate (mm/s)", "RMS body acceleration (m/s^2)"], &rows);
-}
-
-fn pct_change(a: Src, b: Src) -> Src {
-    // Improvement of b over a, in percent (negative: b is worse).
-    calc_of(Op::Improvement, vec![a, b])
 }
 
 fn why(w: &mut W) {
@@ -589,6 +632,15 @@ fn why(w: &mut W) {
         let a = w.n.cell(der("fig6a_tau3_flat", format!("/mass_increase_response/{k}/max_duty_deflate")), 2);
         let b = w.n.cell(der("fig6a_tau3_flat", format!("/mass_increase_response/{k}/min_e1_mm")), 2);
         row(&mut rows, "R6", &format!("load increase at {t} s: largest deflating duty in the next second vs the lowest e1 then (mm; negative: body below x_d)"), "`fig6a_tau3_flat`", a, "`fig6a_tau3_flat`", b);
+        // The same load change with the valves shut: how far the body sinks by itself.
+        let passive = w.runs.get("mass_stages_passive").and_then(|r| {
+            r.derived["mass_step_response"].as_array()?.iter().position(|e| e["time"].as_f64() == Some(t))
+        });
+        if let Some(j) = passive {
+            let a = w.n.cell(der("fig6a_tau3_flat", format!("/mass_increase_response/{k}/min_e1_mm")), 2);
+            let b = w.n.cell(der("mass_stages_passive", format!("/mass_step_response/{j}/min_delta_mm")), 2);
+            row(&mut rows, "R6", &format!("load increase at {t} s: lowest e1 with the controller vs the lowest deflection with the valves shut, in the next second (mm)"), "`fig6a_tau3_flat`", a, "`mass_stages_passive`", b);
+        }
     }
     // R7
     let a = w.n.cell(der("fig6a_tau3_flat", "/reference_settle/0/reference_settle_s"), 2);
@@ -605,15 +657,18 @@ fn why(w: &mut W) {
     let b = w.n.cell(sum("passive_road_40", p_whole(1, "raw")), 2);
     row(&mut rows, "R8", "valves shut, 40 km/h: RMS deflection vs RMS body height z_s (mm)", "`passive_road_40`", a, "`passive_road_40`", b);
     table(&mut w.md, &["", "measure", "run", "value", "compared with", "value"], &rows);
-    w.md.push_str(
-        "Reading the rows: R1-R2: on class B the road moves the body faster and further than the valves \
-         can (one valve fully open moves it at the rate shown; the road's deflection rate is of the \
-         same order or larger), so no law on these valves keeps the raw height within 1 mm; the \
-         flat-road runs isolate everything else. R3: at rest the estimator's force balance is \
-         S = F_as - F_tanh - F_delta_hat = m_s g + (F_d - F_tanh - F_delta_hat), so whatever damper \
-         force the model misses at a standstill (the accumulator's spring force at +50 mm, seal \
-         friction) shows up as mass. R5: the delay's share is what changes when it is removed.\n\n",
-    );
+    let road_rate = w.n.value(&der("passive_road_40", "/passive/rms_delta_dot_mm_s"));
+    let valve_rate = w.n.value(&der("valve_authority", "/valves/inflate_mean_rate_mm_s"));
+    let faster = matches!((road_rate, valve_rate), (Some(r), Some(v)) if r > v);
+    let _ = write!(w.md,
+        "Reading the rows: R1-R2: the road's RMS deflection rate at 40 km/h is {} the body speed one \
+         fully open valve gives, so the valves cannot follow the road-induced motion and no law on \
+         them keeps the raw height within 1 mm on class B; the flat-road runs isolate everything \
+         else. R3: at rest the estimator's force balance is S = F_as - F_tanh - F_delta_hat = \
+         m_s g + (F_d - F_tanh - F_delta_hat), so whatever damper force the model misses at a \
+         standstill (the accumulator's spring force at +50 mm, seal friction) shows up as mass. \
+         R5: the delay's share is what changes when it is removed.\n\n",
+        if faster { "larger than" } else { "not larger than" });
 }
 
 fn table3(w: &mut W) {
