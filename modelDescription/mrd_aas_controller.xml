@@ -3,7 +3,7 @@
   fmiVersion="2.0"
   modelName="MRD-AAS ride-height controller"
   guid="{a6b5c93c-0c58-419b-8d66-18ead862b617}"
-  description="Ride-height controller for a quarter car with an active air spring and an MR damper: the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: the two valve duty cycles and the damper current. NOTE: the network in resources/rbf_network.json is the default 6x9x4 grid with zero weights, i.e. UNTRAINED, until the training issue delivers a trained file; with zero weights F_delta_hat starts at 0 and only the online adaptation moves it."
+  description="Ride-height controller for a quarter car with an active air spring and an MR damper: the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json (6x9x4 Gaussian grid) is trained by `harness train` on the damper test-bench data of the plant&apos;s default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false)."
   author="mrd-aas project"
   version="0.1.0"
   generationTool="fmi2-export (mrd-aas)"

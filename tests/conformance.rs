@@ -946,6 +946,32 @@ fn fmu_state_restore_and_serialization_are_bit_identical() {
 
 #[test]
 fn a_thousand_load_instantiate_free_unload_cycles() {
+    // Resident memory is per process and the other tests run in parallel threads, so the
+    // measurement runs alone in a child process: this test binary, re-run on this test.
+    if std::env::var_os("MRD_CYCLE_CHILD").is_none() {
+        let out = std::process::Command::new(std::env::current_exe().unwrap())
+            .args([
+                "a_thousand_load_instantiate_free_unload_cycles",
+                "--exact",
+                "--test-threads=1",
+                "--nocapture",
+            ])
+            .env("MRD_CYCLE_CHILD", "1")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        print!("{text}");
+        assert!(
+            out.status.success(),
+            "child failed: {text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains("RSS growth over 1000 cycles"),
+            "the child did not measure: {text}"
+        );
+        return;
+    }
     let dir = unpack(&fmu_path("oscillator"));
     let so = dir.join("binaries/linux64/oscillator.so");
     let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();

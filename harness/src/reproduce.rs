@@ -99,17 +99,24 @@ fn pretty(v: &impl serde::Serialize) -> String {
 /// Removes what an earlier invocation wrote (so a dropped figure or run leaves no file).
 fn clean_report_dir(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let entries = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
     for e in entries.flatten() {
         let p = e.path();
         let name = e.file_name().to_string_lossy().into_owned();
-        if p.is_file() && (name.ends_with(".png") || name == "REPORT.md" || name == "summary.json" || name == "bench.json") {
+        if p.is_file()
+            && (name.ends_with(".png")
+                || name == "REPORT.md"
+                || name == "summary.json"
+                || name == "bench.json")
+        {
             std::fs::remove_file(&p).map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
         }
     }
     let runs = dir.join("runs");
     if runs.is_dir() {
-        std::fs::remove_dir_all(&runs).map_err(|e| format!("cannot remove {}: {e}", runs.display()))?;
+        std::fs::remove_dir_all(&runs)
+            .map_err(|e| format!("cannot remove {}: {e}", runs.display()))?;
     }
     std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))
 }
@@ -118,7 +125,10 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
     let started = Instant::now();
     let load_before = provenance::load_average();
     let root = workspace_root();
-    let report_dir = args.report_dir.clone().unwrap_or_else(|| root.join("report"));
+    let report_dir = args
+        .report_dir
+        .clone()
+        .unwrap_or_else(|| root.join("report"));
     let runs_dir = args
         .runs_dir
         .clone()
@@ -142,10 +152,16 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         }
     }
     let net_text = provenance::fmu_network(&fmus[1])?;
-    let net = RbfNetwork::from_json_str(&net_text, &format!("{}:resources/rbf_network.json", fmus[1].display()))
-        .map_err(|e| e.to_string())?;
+    let net = RbfNetwork::from_json_str(
+        &net_text,
+        &format!("{}:resources/rbf_network.json", fmus[1].display()),
+    )
+    .map_err(|e| e.to_string())?;
     let all_zero = net.weights().iter().all(|w| *w == 0.0);
-    let fmu_info: Vec<Value> = fmus.iter().map(|f| provenance::fmu(f)).collect::<Result<_, _>>()?;
+    let fmu_info: Vec<Value> = fmus
+        .iter()
+        .map(|f| provenance::fmu(f))
+        .collect::<Result<_, _>>()?;
     let prov = json!({
         "git": provenance::git(&root),
         "tools": provenance::tools(&root),
@@ -159,7 +175,8 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
     });
 
     clean_report_dir(&report_dir)?;
-    std::fs::create_dir_all(&runs_dir).map_err(|e| format!("cannot create {}: {e}", runs_dir.display()))?;
+    std::fs::create_dir_all(&runs_dir)
+        .map_err(|e| format!("cannot create {}: {e}", runs_dir.display()))?;
     let threads = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -172,16 +189,28 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
     eprintln!(
         "reproduce: {} runs and the damper bench on {threads} threads{}",
         specs.len(),
-        if args.quick { format!(" (quick: stop at {} s)", args.quick_stop) } else { String::new() }
+        if args.quick {
+            format!(" (quick: stop at {} s)", args.quick_stop)
+        } else {
+            String::new()
+        }
     );
     let quick = args.quick;
-    let (mut runs, mut bench_json) = exec::run_all(&specs, &root, &runs_dir, quick_stop, &pool, || {
-        let t = Instant::now();
-        let r = bench::run(&net, quick, &report_dir);
-        eprintln!("reproduce: damper bench and Fig. 3 done in {:.2} s", t.elapsed().as_secs_f64());
-        r
-    })?;
+    let (mut runs, mut bench_json) =
+        exec::run_all(&specs, &root, &runs_dir, quick_stop, &pool, || {
+            let t = Instant::now();
+            let r = bench::run(&net, quick, &report_dir);
+            eprintln!(
+                "reproduce: damper bench and Fig. 3 done in {:.2} s",
+                t.elapsed().as_secs_f64()
+            );
+            r
+        })?;
     bench_json["network_all_weights_zero"] = json!(all_zero);
+    eprintln!(
+        "reproduce: runs done at {:.1} s; drawing the figures",
+        started.elapsed().as_secs_f64()
+    );
 
     let used = figures::runs_used();
     for (name, r) in runs.iter_mut() {
@@ -191,12 +220,22 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
             r.traces = traces::Traces::default();
         }
     }
-    let all_figures = figures::draw_all(&runs, &report_dir)?;
+    let all_figures = pool.install(|| figures::draw_all(&runs, &report_dir))?;
+    eprintln!(
+        "reproduce: figures done at {:.1} s; writing the report",
+        started.elapsed().as_secs_f64()
+    );
 
     let runs_out = report_dir.join("runs");
     for (name, r) in &runs {
-        write(&runs_out.join(format!("{name}.summary.json")), &pretty(&r.summary))?;
-        write(&runs_out.join(format!("{name}.derived.json")), &pretty(&r.derived))?;
+        write(
+            &runs_out.join(format!("{name}.summary.json")),
+            &pretty(&r.summary),
+        )?;
+        write(
+            &runs_out.join(format!("{name}.derived.json")),
+            &pretty(&r.derived),
+        )?;
     }
     write(&report_dir.join("bench.json"), &pretty(&bench_json))?;
 
@@ -241,12 +280,14 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
     let wall = started.elapsed().as_secs_f64();
     let load_after = provenance::load_average();
     let fmt_load = |l: Option<f64>| l.map_or("unknown".to_string(), |l| format!("{l:.2}"));
+    let cpu = provenance::cpu_seconds();
     let timing = format!(
         "{} {wall:.1} s for the whole reproduction ({} runs, the damper bench, the figures) on {threads} worker threads \
-         ({} cores available); 1-minute load average {} before and {} after (the machine may be shared).",
+         ({} cores available), {} CPU seconds; 1-minute load average {} before and {} after (the machine may be shared).",
         report::TIMING_PREFIX,
         specs.len(),
         std::thread::available_parallelism().map_or(1, |n| n.get()),
+        cpu.map_or("unknown".to_string(), |c| format!("{c:.1}")),
         fmt_load(load_before),
         fmt_load(load_after),
     );

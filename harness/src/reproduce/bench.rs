@@ -8,7 +8,9 @@ use serde_json::{json, Value};
 use std::path::Path;
 use suspension::plant::DamperModel;
 use suspension::rbf::RbfNetwork;
-use suspension::training::{run_bench, target_failures, BenchConfig, CurrentErrors, NominalModel, StrokeSet};
+use suspension::training::{
+    run_bench, target_failures, BenchConfig, CurrentErrors, NominalModel, StrokeSet,
+};
 
 /// Currents of the Fig. 3 plots (held-out strokes): the co-simulations' 0 A and the worst.
 pub const FIG3_CURRENTS: [f64; 2] = [0.0, 3.0];
@@ -28,10 +30,18 @@ fn rows(errs: &[CurrentErrors]) -> Value {
     )
 }
 
-/// Runs the bench (the training strokes too unless `quick`), evaluates `net`, draws the
+/// Runs the bench (quick: the held-out strokes only, at 1 kHz), evaluates `net`, draws the
 /// Fig. 3 plots into `figure_dir` and returns the figures as JSON.
 pub fn run(net: &RbfNetwork, quick: bool, figure_dir: &Path) -> Result<Value, String> {
-    let cfg = BenchConfig::default();
+    // Quick mode (a test of the report) samples at 1 kHz: a fifth of the work.
+    let cfg = if quick {
+        BenchConfig {
+            sample_rate: 1000.0,
+            ..BenchConfig::default()
+        }
+    } else {
+        BenchConfig::default()
+    };
     let model = DamperModel::SmoothHysteretic;
     let held_out = run_bench(model, StrokeSet::HeldOut, &cfg).map_err(|e| e.to_string())?;
     let training = if quick {
@@ -56,7 +66,13 @@ pub fn run(net: &RbfNetwork, quick: bool, figure_dir: &Path) -> Result<Value, St
     let mut figures = Vec::new();
     for current in FIG3_CURRENTS {
         let name = format!("fig3_held_out_{current}A.png");
-        fig3(&bench.held_out, &nominal, net, current, &figure_dir.join(&name))?;
+        fig3(
+            &bench.held_out,
+            &nominal,
+            net,
+            current,
+            &figure_dir.join(&name),
+        )?;
         figures.push(Value::String(name));
     }
     Ok(json!({

@@ -20,8 +20,15 @@ fn max_abs(x: &[f64]) -> Option<f64> {
         .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
 }
 
-fn error_stats(e: &[f64]) -> Value {
-    json!({ "max_abs_n": max_abs(e), "rms_n": rms(e) })
+/// Max and RMS of a force error, and where the largest one sits (time, deflection rate).
+fn error_stats(e: &[f64], tr: &Traces) -> Value {
+    let worst = (0..e.len()).reduce(|a, b| if e[b].abs() > e[a].abs() { b } else { a });
+    json!({
+        "max_abs_n": max_abs(e),
+        "rms_n": rms(e),
+        "at_time_s": worst.map(|k| tr.time[k]),
+        "at_delta_dot_m_s": worst.and_then(|k| tr.get("plant.delta_dot").map(|v| v[k])),
+    })
 }
 
 fn mean(x: &[f64]) -> Option<f64> {
@@ -45,9 +52,9 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
         .get("plant.F_d_tanh")
         .map(|ft| (0..fd.len()).map(|k| fd[k] - ft[k]).collect());
     out["damper_model_error"] = json!({
-        "tanh_plus_network": error_stats(&with_net),
-        "tanh_alone": error_stats(&model_only),
-        "paper_sign_tanh": paper.as_deref().map(error_stats),
+        "tanh_plus_network": error_stats(&with_net, tr),
+        "tanh_alone": error_stats(&model_only, tr),
+        "paper_sign_tanh": paper.as_deref().map(|p| error_stats(p, tr)),
     });
 
     // The unmodelled force at rest looks like mass to the estimator:
@@ -106,13 +113,18 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
                 "max_duty_deflate": fold(&dd[a..=b], f64::max),
                 "max_duty_inflate": fold(&di[a..=b], f64::max),
                 "min_e1_mm": fold(&e1[a..=b], f64::min).map(|x| x * 1e3),
+                // How far the body sinks below where it was when the load started to grow.
+                "dip_e1_mm": fold(&e1[a..=b], f64::min).map(|x| (x - e1[a]) * 1e3),
             }));
         }
         out["mass_increase_response"] = Value::Array(events);
     }
 
     // How long the shaped reference itself takes to come within the band of the setpoint.
-    if let (Some(xd), Some(sp)) = (tr.get("controller.x_d"), tr.get("controller.height_setpoint")) {
+    if let (Some(xd), Some(sp)) = (
+        tr.get("controller.x_d"),
+        tr.get("controller.height_setpoint"),
+    ) {
         let band = summary["metrics"]["tracking"][0]["settle_band_mm"]
             .as_f64()
             .unwrap_or(1.0)
@@ -133,7 +145,10 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
                     .time
                     .iter()
                     .enumerate()
-                    .filter(|(_, t)| **t >= te - 1e-9 && (**t < end - 1e-9 || (end >= stop - 1e-9 && **t <= end + 1e-9)))
+                    .filter(|(_, t)| {
+                        **t >= te - 1e-9
+                            && (**t < end - 1e-9 || (end >= stop - 1e-9 && **t <= end + 1e-9))
+                    })
                     .map(|(k, _)| k)
                     .collect();
                 let last = tr.time.last().copied().unwrap_or(f64::NEG_INFINITY);
@@ -144,7 +159,20 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
                 } else {
                     None
                 };
-                json!({ "time": te, "reference_settle_s": settle })
+                // The shaped reference's fastest rise and fall until the setpoint changes.
+                let rate = tr.get("controller.x_d_dot").map(|v| {
+                    let seg: Vec<f64> = idx.iter().map(|&k| v[k]).collect();
+                    (
+                        seg.iter().copied().reduce(f64::max).map(|x| x * 1e3),
+                        seg.iter().copied().reduce(f64::min).map(|x| -x * 1e3),
+                    )
+                });
+                json!({
+                    "time": te,
+                    "reference_settle_s": settle,
+                    "max_rise_mm_s": rate.and_then(|r| r.0),
+                    "max_fall_mm_s": rate.and_then(|r| r.1),
+                })
             })
             .collect();
         out["reference_settle"] = Value::Array(list);
@@ -183,7 +211,8 @@ fn plant_only(spec: &RunSpec, tr: &Traces, mut out: Value) -> Value {
                     continue;
                 }
                 let te = w[0][0];
-                let (Some(a), Some(b)) = (tr.index_at(te), tr.index_at(te + MASS_RESPONSE_S)) else {
+                let (Some(a), Some(b)) = (tr.index_at(te), tr.index_at(te + MASS_RESPONSE_S))
+                else {
                     continue;
                 };
                 let seg = &d[a..=b];
@@ -193,6 +222,7 @@ fn plant_only(spec: &RunSpec, tr: &Traces, mut out: Value) -> Value {
                     "mass_to_kg": m[b],
                     "min_delta_mm": seg.iter().copied().reduce(f64::min).map(|x| x * 1e3),
                     "max_delta_mm": seg.iter().copied().reduce(f64::max).map(|x| x * 1e3),
+                    "dip_mm": seg.iter().copied().reduce(f64::min).map(|x| (x - d[a]) * 1e3),
                 }));
             }
             out["mass_step_response"] = Value::Array(list);

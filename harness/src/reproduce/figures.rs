@@ -3,6 +3,7 @@
 
 use super::exec::RunData;
 use crate::plot::{Figure, Layout, LegendPosition, Panel, Series};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -14,6 +15,7 @@ pub const USED: &[&str] = &[
     "plant.F_d",
     "plant.F_d_tanh",
     "controller.x_d",
+    "controller.x_d_dot",
     "controller.e1",
     "controller.m_s_hat",
     "controller.F_delta_hat",
@@ -77,7 +79,13 @@ fn diff(r: &RunData, a: &str, b: &[&str], from: f64, to: f64, stride: usize) -> 
         .collect()
 }
 
-fn save(mut fig: Figure, dir: &Path, name: &str, out: &mut Vec<String>) -> Result<(), String> {
+/// Queues a figure; [`draw_all`] draws the queue in parallel.
+fn save(
+    mut fig: Figure,
+    _dir: &Path,
+    name: &str,
+    out: &mut Vec<(Figure, String)>,
+) -> Result<(), String> {
     for p in &mut fig.panels {
         for s in &mut p.series {
             // Traces, not the two-point bound lines.
@@ -86,32 +94,45 @@ fn save(mut fig: Figure, dir: &Path, name: &str, out: &mut Vec<String>) -> Resul
             }
         }
     }
-    fig.save_png(&dir.join(name)).map_err(|e| e.to_string())?;
-    out.push(name.to_string());
+    out.push((fig, name.to_string()));
     Ok(())
 }
 
 /// Draws every figure into `dir`; returns the file names written.
 pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<String>, String> {
-    let mut out = Vec::new();
+    let mut out: Vec<(Figure, String)> = Vec::new();
     let get = |n: &str| runs.get(n);
     for (fig, speed) in [("fig6a", 40), ("fig6b", 100)] {
         let mut panels = Vec::new();
-        for (suffix, what) in [("", format!("road class B at {speed} km/h")), ("_flat", "flat road".to_string())] {
+        for (suffix, what) in [
+            ("", format!("road class B at {speed} km/h")),
+            ("_flat", "flat road".to_string()),
+        ] {
             let mut p = Panel::new("time [s]", "deflection delta [mm]")
                 .title(format!("{fig}: height under delays tau1..tau3, {what}"))
                 .legend(LegendPosition::LowerRight);
             for (k, tau) in ["tau1", "tau2", "tau3"].iter().enumerate() {
                 if let Some(r) = get(&format!("{fig}_{tau}{suffix}")) {
-                    p = p.series(Series::line(format!("delta, {tau}"), pts(r, "plant.delta", 1e3)).color(TAU_COLOURS[k]));
+                    p = p.series(
+                        Series::line(format!("delta, {tau}"), pts(r, "plant.delta", 1e3))
+                            .color(TAU_COLOURS[k]),
+                    );
                 }
             }
             if let Some(r) = get(&format!("{fig}_tau3{suffix}")) {
-                p = p.series(Series::line("x_d (shaped reference)", pts(r, "controller.x_d", 1e3)).color(BLACK).dashed());
+                p = p.series(
+                    Series::line("x_d (shaped reference)", pts(r, "controller.x_d", 1e3))
+                        .color(BLACK)
+                        .dashed(),
+                );
             }
             panels.push(p);
         }
-        let mut f = Figure::new(format!("Fig. 6{}: ride-height tracking, +50 mm, mass stages 300/330/360/330/300 kg", &fig[4..])).layout(Layout::Rows);
+        let mut f = Figure::new(format!(
+            "Fig. 6{}: ride-height tracking, +50 mm, mass stages 300/330/360/330/300 kg",
+            &fig[4..]
+        ))
+        .layout(Layout::Rows);
         for p in panels {
             f = f.panel(p);
         }
@@ -120,27 +141,74 @@ pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<Stri
 
     // Fig. 7: mass estimate and its error (fig6a runs).
     {
-        let mut est = Panel::new("time [s]", "sprung mass [kg]").title("estimate m_s_hat and true m_s").legend(LegendPosition::UpperRight);
-        let mut err = Panel::new("time [s]", "m_s_hat - m_s [kg]").title("estimation error").legend(LegendPosition::UpperRight);
+        let mut est = Panel::new("time [s]", "sprung mass [kg]")
+            .title("estimate m_s_hat and true m_s")
+            .legend(LegendPosition::UpperRight);
+        let mut err = Panel::new("time [s]", "m_s_hat - m_s [kg]")
+            .title("estimation error")
+            .legend(LegendPosition::UpperRight);
         for (k, tau) in ["tau1", "tau2", "tau3"].iter().enumerate() {
             if let Some(r) = get(&format!("fig6a_{tau}")) {
-                est = est.series(Series::line(format!("m_s_hat, {tau}, road B"), pts(r, "controller.m_s_hat", 1.0)).color(TAU_COLOURS[k]));
+                est = est.series(
+                    Series::line(
+                        format!("m_s_hat, {tau}, road B"),
+                        pts(r, "controller.m_s_hat", 1.0),
+                    )
+                    .color(TAU_COLOURS[k]),
+                );
                 let (a, b) = span(r);
-                err = err.series(Series::line(format!("{tau}, road B"), diff(r, "controller.m_s_hat", &["plant.m_s"], a, b, STRIDE)).color(TAU_COLOURS[k]));
+                err = err.series(
+                    Series::line(
+                        format!("{tau}, road B"),
+                        diff(r, "controller.m_s_hat", &["plant.m_s"], a, b, STRIDE),
+                    )
+                    .color(TAU_COLOURS[k]),
+                );
             }
         }
         if let Some(r) = get("fig6a_tau3_flat") {
-            est = est.series(Series::line("m_s_hat, tau3, flat road", pts(r, "controller.m_s_hat", 1.0)).color(GREY).dashed());
+            est = est.series(
+                Series::line(
+                    "m_s_hat, tau3, flat road",
+                    pts(r, "controller.m_s_hat", 1.0),
+                )
+                .color(GREY)
+                .dashed(),
+            );
             let (a, b) = span(r);
-            err = err.series(Series::line("tau3, flat road", diff(r, "controller.m_s_hat", &["plant.m_s"], a, b, STRIDE)).color(GREY).dashed());
+            err = err.series(
+                Series::line(
+                    "tau3, flat road",
+                    diff(r, "controller.m_s_hat", &["plant.m_s"], a, b, STRIDE),
+                )
+                .color(GREY)
+                .dashed(),
+            );
         }
         if let Some(r) = get("fig6a_tau3") {
-            est = est.series(Series::line("m_s (true)", pts(r, "plant.m_s", 1.0)).color(BLACK).width(3));
+            est = est.series(
+                Series::line("m_s (true)", pts(r, "plant.m_s", 1.0))
+                    .color(BLACK)
+                    .width(3),
+            );
             let (a, b) = span(r);
-            err = err.series(Series::line("+0.5 kg (paper's bound)", vec![(a, 0.5), (b, 0.5)]).color(BLACK).dashed().width(1));
-            err = err.series(Series::line("-0.5 kg", vec![(a, -0.5), (b, -0.5)]).color(BLACK).dashed().width(1));
+            err = err.series(
+                Series::line("+0.5 kg (paper's bound)", vec![(a, 0.5), (b, 0.5)])
+                    .color(BLACK)
+                    .dashed()
+                    .width(1),
+            );
+            err = err.series(
+                Series::line("-0.5 kg", vec![(a, -0.5), (b, -0.5)])
+                    .color(BLACK)
+                    .dashed()
+                    .width(1),
+            );
         }
-        let f = Figure::new("Fig. 7: sprung-mass estimate (fig6a runs, 40 km/h)").layout(Layout::Rows).panel(est).panel(err);
+        let f = Figure::new("Fig. 7: sprung-mass estimate (fig6a runs, 40 km/h)")
+            .layout(Layout::Rows)
+            .panel(est)
+            .panel(err);
         save(f, dir, "fig7.png", &mut out)?;
     }
 
@@ -150,7 +218,10 @@ pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<Stri
         let (za, zb) = (a.max(10.0).min(b), (a.max(10.0) + 1.0).min(b));
         let model_plus_net = |from, to, stride| {
             let t = &r.traces;
-            match (t.get("controller.F_damper_model"), t.get("controller.F_delta_hat")) {
+            match (
+                t.get("controller.F_damper_model"),
+                t.get("controller.F_delta_hat"),
+            ) {
                 (Some(m), Some(n)) => t
                     .time
                     .iter()
@@ -164,24 +235,81 @@ pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<Stri
         let forces = |from: f64, to: f64, stride: usize, title: String| {
             Panel::new("time [s]", "damper force [N]")
                 .title(title)
-                .series(Series::line("F_d true (plant, smooth hysteretic)", r.traces.points("plant.F_d", from, to, stride, 1.0)).color(BLACK).width(3))
-                .series(Series::line("tanh model, paper's sign(delta) (plant F_d_tanh)", r.traces.points("plant.F_d_tanh", from, to, stride, 1.0)).color(GREY).dashed())
-                .series(Series::line("tanh model of the controller, sign_width 2 mm", r.traces.points("controller.F_damper_model", from, to, stride, 1.0)).color((213, 94, 0)))
-                .series(Series::line("controller: tanh + network F_delta_hat", model_plus_net(from, to, stride)).color((0, 114, 178)))
+                .series(
+                    Series::line(
+                        "F_d true (plant, smooth hysteretic)",
+                        r.traces.points("plant.F_d", from, to, stride, 1.0),
+                    )
+                    .color(BLACK)
+                    .width(3),
+                )
+                .series(
+                    Series::line(
+                        "tanh model, paper's sign(delta) (plant F_d_tanh)",
+                        r.traces.points("plant.F_d_tanh", from, to, stride, 1.0),
+                    )
+                    .color(GREY)
+                    .dashed(),
+                )
+                .series(
+                    Series::line(
+                        "tanh model of the controller, sign_width 2 mm",
+                        r.traces
+                            .points("controller.F_damper_model", from, to, stride, 1.0),
+                    )
+                    .color((213, 94, 0)),
+                )
+                .series(
+                    Series::line(
+                        "controller: tanh + network F_delta_hat",
+                        model_plus_net(from, to, stride),
+                    )
+                    .color((0, 114, 178)),
+                )
                 .legend(LegendPosition::UpperRight)
         };
         let err = Panel::new("time [s]", "error [N]")
             .title("damper-model error seen by the controller")
-            .series(Series::line("F_d - tanh model", diff(r, "plant.F_d", &["controller.F_damper_model"], a, b, STRIDE)).color((213, 94, 0)))
-            .series(Series::line("F_d - (tanh model + F_delta_hat)", diff(r, "plant.F_d", &["controller.F_damper_model", "controller.F_delta_hat"], a, b, STRIDE)).color((0, 114, 178)))
-            .series(Series::line("+20 N (paper's bound)", vec![(a, 20.0), (b, 20.0)]).color(BLACK).dashed().width(1))
-            .series(Series::line("-20 N", vec![(a, -20.0), (b, -20.0)]).color(BLACK).dashed().width(1))
+            .series(
+                Series::line(
+                    "F_d - tanh model",
+                    diff(r, "plant.F_d", &["controller.F_damper_model"], a, b, STRIDE),
+                )
+                .color((213, 94, 0)),
+            )
+            .series(
+                Series::line(
+                    "F_d - (tanh model + F_delta_hat)",
+                    diff(
+                        r,
+                        "plant.F_d",
+                        &["controller.F_damper_model", "controller.F_delta_hat"],
+                        a,
+                        b,
+                        STRIDE,
+                    ),
+                )
+                .color((0, 114, 178)),
+            )
+            .series(
+                Series::line("+20 N (paper's bound)", vec![(a, 20.0), (b, 20.0)])
+                    .color(BLACK)
+                    .dashed()
+                    .width(1),
+            )
+            .series(
+                Series::line("-20 N", vec![(a, -20.0), (b, -20.0)])
+                    .color(BLACK)
+                    .dashed()
+                    .width(1),
+            )
             .legend(LegendPosition::UpperRight);
-        let f = Figure::new("Fig. 8: damper force under tau3 (fig6a_tau3, road class B at 40 km/h)")
-            .layout(Layout::Rows)
-            .panel(forces(a, b, STRIDE, "whole run".into()))
-            .panel(forces(za, zb, 1, format!("zoom {za:.0}-{zb:.0} s")))
-            .panel(err);
+        let f =
+            Figure::new("Fig. 8: damper force under tau3 (fig6a_tau3, road class B at 40 km/h)")
+                .layout(Layout::Rows)
+                .panel(forces(a, b, STRIDE, "whole run".into()))
+                .panel(forces(za, zb, 1, format!("zoom {za:.0}-{zb:.0} s")))
+                .panel(err);
         save(f, dir, "fig8.png", &mut out)?;
     }
 
@@ -190,14 +318,22 @@ pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<Stri
         let colours = [(0, 114, 178), (213, 94, 0), (0, 158, 115)];
         let mut f = Figure::new("Table 3 runs: adaptive vs hmpc vs pi, 300 kg, no delay, setpoint 0 / +50 mm at 5 s / 0 at 13 s").layout(Layout::Rows);
         for (suffix, what) in [("", "road class B at 40 km/h"), ("_flat", "flat road")] {
-            let mut p = Panel::new("time [s]", "deflection delta [mm]").title(what).legend(LegendPosition::UpperLeft);
+            let mut p = Panel::new("time [s]", "deflection delta [mm]")
+                .title(what)
+                .legend(LegendPosition::UpperLeft);
             for (k, law) in ["adaptive", "hmpc", "pi"].iter().enumerate() {
                 if let Some(r) = get(&format!("table3_{law}{suffix}")) {
-                    p = p.series(Series::line(law.to_string(), pts(r, "plant.delta", 1e3)).color(colours[k]));
+                    p = p.series(
+                        Series::line(law.to_string(), pts(r, "plant.delta", 1e3)).color(colours[k]),
+                    );
                 }
             }
             if let Some(r) = get(&format!("table3_adaptive{suffix}")) {
-                p = p.series(Series::line("x_d (shaped reference)", pts(r, "controller.x_d", 1e3)).color(BLACK).dashed());
+                p = p.series(
+                    Series::line("x_d (shaped reference)", pts(r, "controller.x_d", 1e3))
+                        .color(BLACK)
+                        .dashed(),
+                );
             }
             f = f.panel(p);
         }
@@ -210,28 +346,72 @@ pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<Stri
             .title("table3_adaptive_flat, 0-5 s: the additions sign_width and static-balance start")
             .legend(LegendPosition::UpperRight);
         for (name, label, colour) in [
-            ("table3_adaptive_flat", "defaults (sign_width 2 mm, static-balance start)", (0, 114, 178)),
-            ("table3_adaptive_flat__sign0", "sign_width 0 (the paper's sign(x1))", (213, 94, 0)),
-            ("table3_adaptive_flat__no_static_start", "start from m_s_hat0 = 330 kg", (0, 158, 115)),
+            (
+                "table3_adaptive_flat",
+                "defaults (sign_width 2 mm, static-balance start)",
+                (0, 114, 178),
+            ),
+            (
+                "table3_adaptive_flat__sign0",
+                "sign_width 0 (the paper's sign(x1))",
+                (213, 94, 0),
+            ),
+            (
+                "table3_adaptive_flat__no_static_start",
+                "start from m_s_hat0 = 330 kg",
+                (0, 158, 115),
+            ),
         ] {
             if let Some(r) = get(name) {
                 let (a, b) = span(r);
-                start = start.series(Series::line(label, r.traces.points("controller.e1", a, b.min(5.0), 2, 1e3)).color(colour));
+                start = start.series(
+                    Series::line(
+                        label,
+                        r.traces.points("controller.e1", a, b.min(5.0), 2, 1e3),
+                    )
+                    .color(colour),
+                );
             }
         }
         let mut literal = Panel::new("time [s]", "height [mm]")
             .title("table3_adaptive on road B: ride-height vs paper-literal connection")
             .legend(LegendPosition::UpperLeft);
         if let Some(r) = get("table3_adaptive") {
-            literal = literal.series(Series::line("ride-height: deflection delta", pts(r, "plant.delta", 1e3)).color((0, 114, 178)));
-            literal = literal.series(Series::line("x_d", pts(r, "controller.x_d", 1e3)).color(BLACK).dashed());
+            literal = literal.series(
+                Series::line("ride-height: deflection delta", pts(r, "plant.delta", 1e3))
+                    .color((0, 114, 178)),
+            );
+            literal = literal.series(
+                Series::line("x_d", pts(r, "controller.x_d", 1e3))
+                    .color(BLACK)
+                    .dashed(),
+            );
         }
         if let Some(r) = get("table3_adaptive_literal") {
-            literal = literal.series(Series::line("paper-literal: body z_s", pts(r, "plant.z_s", 1e3)).color((213, 94, 0)));
-            literal = literal.series(Series::line("paper-literal: its deflection delta", pts(r, "plant.delta", 1e3)).color((230, 159, 0)));
+            literal = literal.series(
+                Series::line("paper-literal: body z_s", pts(r, "plant.z_s", 1e3))
+                    .color((213, 94, 0)),
+            );
+            literal = literal.series(
+                Series::line(
+                    "paper-literal: its deflection delta",
+                    pts(r, "plant.delta", 1e3),
+                )
+                .color((230, 159, 0)),
+            );
         }
-        let f = Figure::new("Additions and connections").layout(Layout::Rows).panel(start).panel(literal);
+        let f = Figure::new("Additions and connections")
+            .layout(Layout::Rows)
+            .panel(start)
+            .panel(literal);
         save(f, dir, "additions.png", &mut out)?;
     }
-    Ok(out)
+    // PNG encoding is the costly part; each file is independent.
+    out.par_iter()
+        .map(|(fig, name)| {
+            fig.save_png(&dir.join(name))
+                .map(|_| name.clone())
+                .map_err(|e| e.to_string())
+        })
+        .collect()
 }

@@ -36,6 +36,8 @@ pub enum Op {
     Max,
     /// Largest input, nulls ignored; null if all are.
     MaxPresent,
+    /// Largest magnitude; null if any input is null.
+    MaxAbs,
     /// Number of inputs that are present and `<= limit`.
     CountLe { limit: f64 },
     /// Number of inputs that are present.
@@ -95,6 +97,10 @@ pub fn calc(op: Op, v: &[Option<f64>]) -> Option<f64> {
             all?.into_iter().reduce(f64::max)
         }
         Op::MaxPresent => v.iter().flatten().copied().reduce(f64::max),
+        Op::MaxAbs => {
+            let all: Option<Vec<f64>> = v.iter().copied().collect();
+            all?.into_iter().map(f64::abs).reduce(f64::max)
+        }
         Op::CountLe { limit } => Some(v.iter().flatten().filter(|x| **x <= limit).count() as f64),
         Op::CountPresent => Some(v.iter().flatten().count() as f64),
         Op::Sum => match v {
@@ -213,9 +219,20 @@ mod tests {
         let v = [Some(1.0), None, Some(3.0)];
         assert_eq!(calc(Op::Max, &v), None);
         assert_eq!(calc(Op::MaxPresent, &v), Some(3.0));
+        assert_eq!(calc(Op::MaxAbs, &[Some(-4.0), Some(3.0)]), Some(4.0));
+        assert_eq!(calc(Op::MaxAbs, &v), None);
         assert_eq!(calc(Op::CountLe { limit: 2.0 }, &v), Some(1.0));
         assert_eq!(calc(Op::CountPresent, &v), Some(2.0));
-        let pairs = [Some(1.0), Some(2.0), Some(3.0), Some(2.0), Some(1.0), None, None, Some(1.0)];
+        let pairs = [
+            Some(1.0),
+            Some(2.0),
+            Some(3.0),
+            Some(2.0),
+            Some(1.0),
+            None,
+            None,
+            Some(1.0),
+        ];
         assert_eq!(calc(Op::CountLess, &pairs), Some(2.0));
     }
 

@@ -41,7 +41,10 @@ impl Change {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Source {
     /// `scenarios/<stem>.json`, with changes.
-    File { stem: &'static str, changes: Vec<Change> },
+    File {
+        stem: &'static str,
+        changes: Vec<Change>,
+    },
     /// Built here (plant only): see [`plant_only`].
     PlantOnly(PlantOnly),
 }
@@ -124,6 +127,7 @@ pub const RECORD_CLOSED_LOOP: &[&str] = &[
     "plant.F_d_tanh",
     "plant.m_s",
     "controller.x_d",
+    "controller.x_d_dot",
     "controller.e1",
     "controller.height_setpoint",
     "controller.m_s_hat",
@@ -391,8 +395,8 @@ pub fn effective_scenario(
     let (mut s, record) = match &run.source {
         Source::File { stem, changes } => {
             let text = base_text.ok_or_else(|| format!("scenarios/{stem}.json: no text"))?;
-            let mut s: Value = serde_json::from_str(text)
-                .map_err(|e| format!("scenarios/{stem}.json: {e}"))?;
+            let mut s: Value =
+                serde_json::from_str(text).map_err(|e| format!("scenarios/{stem}.json: {e}"))?;
             for ch in changes {
                 apply(&mut s, ch).map_err(|e| format!("{}: {e}", run.name))?;
             }
@@ -449,7 +453,10 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), n);
         for s in base_stems() {
-            assert!(r.iter().any(|x| x.name == s && x.changes().is_empty()), "{s}");
+            assert!(
+                r.iter().any(|x| x.name == s && x.changes().is_empty()),
+                "{s}"
+            );
         }
     }
 

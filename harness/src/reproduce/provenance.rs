@@ -18,7 +18,11 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 fn command_raw(cmd: &str, args: &[&str], dir: &Path) -> Option<String> {
-    let out = Command::new(cmd).args(args).current_dir(dir).output().ok()?;
+    let out = Command::new(cmd)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .ok()?;
     out.status
         .success()
         .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
@@ -71,7 +75,8 @@ fn zip_entry(archive: &[u8], name: &str) -> Result<Vec<u8>, String> {
     let mut z = zip::ZipArchive::new(std::io::Cursor::new(archive)).map_err(|e| e.to_string())?;
     let mut f = z.by_name(name).map_err(|e| format!("{name}: {e}"))?;
     let mut out = Vec::new();
-    f.read_to_end(&mut out).map_err(|e| format!("{name}: {e}"))?;
+    f.read_to_end(&mut out)
+        .map_err(|e| format!("{name}: {e}"))?;
     Ok(out)
 }
 
@@ -103,6 +108,16 @@ pub fn fmu_network(path: &Path) -> Result<String, String> {
     let net = zip_entry(&bytes, "resources/rbf_network.json")
         .map_err(|e| format!("{}: {e}", path.display()))?;
     String::from_utf8(net).map_err(|e| format!("{}: network file: {e}", path.display()))
+}
+
+/// CPU seconds (user + system) of this process so far (Linux; clock ticks of 1/100 s).
+pub fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name in parentheses: state is field 3, utime 14, stime 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let (u, s): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
+    Some((u + s) / 100.0)
 }
 
 /// The 1-minute load average (Linux), for the timing line.

@@ -25,10 +25,34 @@ const FORCE_BOUND_N: f64 = 20.0;
 /// baseline, RT proposed, RT improvement %).
 #[allow(clippy::type_complexity)]
 pub const PAPER_TABLE3: [(&str, f64, f64, f64, Option<f64>, Option<f64>, Option<f64>); 5] = [
-    ("0-5 s", 0.6273, 0.1521, 75.75, Some(0.2549), Some(0.1459), Some(42.76)),
-    ("5-10 s", 7.3058, 2.7969, 61.72, Some(7.6781), Some(5.7588), Some(25.00)),
+    (
+        "0-5 s",
+        0.6273,
+        0.1521,
+        75.75,
+        Some(0.2549),
+        Some(0.1459),
+        Some(42.76),
+    ),
+    (
+        "5-10 s",
+        7.3058,
+        2.7969,
+        61.72,
+        Some(7.6781),
+        Some(5.7588),
+        Some(25.00),
+    ),
     ("10-13 s", 0.2974, 0.1858, 37.53, None, None, None),
-    ("13-15 s", 17.0576, 6.8637, 59.76, Some(16.1348), Some(14.3173), Some(11.26)),
+    (
+        "13-15 s",
+        17.0576,
+        6.8637,
+        59.76,
+        Some(16.1348),
+        Some(14.3173),
+        Some(11.26),
+    ),
     ("15-20 s", 1.0783, 0.1626, 84.92, None, None, None),
 ];
 
@@ -125,7 +149,10 @@ fn grams(run: &str, pointer: &str) -> Src {
 fn air_total_g(run: &str) -> Src {
     calc_of(
         Op::Scale { factor: 1e3 },
-        vec![calc_of(Op::Sum, vec![sum(run, P_AIR_IN), sum(run, P_AIR_OUT)])],
+        vec![calc_of(
+            Op::Sum,
+            vec![sum(run, P_AIR_IN), sum(run, P_AIR_OUT)],
+        )],
     )
 }
 
@@ -184,7 +211,11 @@ pub fn write(ctx: &Ctx, numbers: &mut Numbers) -> Report {
     runs_list(&mut w, ctx);
 
     let mut console = String::new();
-    let _ = writeln!(console, "{:<62} {:<12} {:<14} {:<14} verdict", "claim", "connection", "without road", "with road");
+    let _ = writeln!(
+        console,
+        "{:<62} {:<12} {:<14} {:<14} verdict",
+        "claim", "connection", "without road", "with road"
+    );
     for v in &verdicts {
         let _ = writeln!(
             console,
@@ -227,7 +258,7 @@ fn header(w: &mut W, ctx: &Ctx) {
     if let Some(t) = ctx.quick_stop {
         let _ = writeln!(
             md,
-            "**QUICK MODE: every run stopped at {t} s and the bench used only the held-out strokes. \
+            "**QUICK MODE: every run stopped at {t} s and the bench used only the held-out strokes, sampled at 1 kHz. \
              This is a test of the report, not the reproduction; windows beyond the stop time show `-`.**\n"
         );
     }
@@ -235,16 +266,40 @@ fn header(w: &mut W, ctx: &Ctx) {
     let s = |v: &Value| v.as_str().unwrap_or("unknown").to_string();
     let git = &p["git"];
     let changed = git["changed_files"].as_array().cloned().unwrap_or_default();
-    let _ = writeln!(md, "- Commit: `{}`; tracked files that differ from it (report/ and out/ not counted): {}.",
+    let _ = writeln!(
+        md,
+        "- Commit: `{}`; tracked files that differ from it (report/ and out/ not counted): {}.",
         s(&git["commit"]),
-        if changed.is_empty() { "none".to_string() } else {
-            changed.iter().map(|c| format!("`{}`", c.as_str().unwrap_or(""))).collect::<Vec<_>>().join(", ")
-        });
+        if changed.is_empty() {
+            "none".to_string()
+        } else {
+            changed
+                .iter()
+                .map(|c| format!("`{}`", c.as_str().unwrap_or("")))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    );
     let t = &p["tools"];
-    let _ = writeln!(md, "- Tools: harness {}, {}, {}, on {}-{}.", s(&t["harness"]), s(&t["rustc"]), s(&t["cargo"]), s(&t["os"]), s(&t["arch"]));
+    let _ = writeln!(
+        md,
+        "- Tools: harness {}, {}, {}, on {}-{}.",
+        s(&t["harness"]),
+        s(&t["rustc"]),
+        s(&t["cargo"]),
+        s(&t["os"]),
+        s(&t["arch"])
+    );
     for f in p["fmus"].as_array().cloned().unwrap_or_default() {
-        let _ = writeln!(md, "- FMU `target/fmu/{}`: {}, GUID `{}`, {} bytes, FNV-1a-64 `{}`.",
-            s(&f["file"]), s(&f["model_name"]), s(&f["guid"]), f["bytes"], s(&f["fnv1a64"]));
+        let _ = writeln!(
+            md,
+            "- FMU `target/fmu/{}`: {}, GUID `{}`, {} bytes, FNV-1a-64 `{}`.",
+            s(&f["file"]),
+            s(&f["model_name"]),
+            s(&f["guid"]),
+            f["bytes"],
+            s(&f["fnv1a64"])
+        );
     }
     let net = &p["network"];
     let _ = writeln!(md, "- Network in the controller FMU (`resources/rbf_network.json`): {} neurons, {}; its description: \"{}\".",
@@ -274,17 +329,54 @@ fn header(w: &mut W, ctx: &Ctx) {
 /// The claims of scenarios.md section 4 on one connection.
 fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow>) {
     let c = conn_suffix(literal);
-    let conn = if literal { "paper-literal" } else { "ride-height" };
+    let conn = if literal {
+        "paper-literal"
+    } else {
+        "ride-height"
+    };
     let mut rows: Vec<Vec<String>> = Vec::new();
-    let push = |rows: &mut Vec<Vec<String>>, out: &mut Vec<VerdictRow>, claim: &str, measure: &str, runs: &str, flat: String, road: String, lp: String, v: Option<Verdict>, reason: &str| {
+    let push = |rows: &mut Vec<Vec<String>>,
+                out: &mut Vec<VerdictRow>,
+                claim: &str,
+                measure: &str,
+                runs: &str,
+                flat: String,
+                road: String,
+                lp: String,
+                v: Option<Verdict>,
+                reason: &str| {
         rows.push(vec![
-            claim.to_string(), measure.to_string(), runs.to_string(),
-            flat.clone(), road.clone(), lp, v.map_or(String::new(), |v| format!("**{}**", if quick { Verdict::NotMeasured } else { v }.text())), reason.to_string(),
+            claim.to_string(),
+            measure.to_string(),
+            runs.to_string(),
+            flat.clone(),
+            road.clone(),
+            lp,
+            v.map_or(String::new(), |v| {
+                format!(
+                    "**{}**",
+                    if quick { Verdict::NotMeasured } else { v }.text()
+                )
+            }),
+            reason.to_string(),
         ]);
         if let Some(v) = v {
-            let claim = if claim.is_empty() { out.last().map_or(String::new(), |r: &VerdictRow| r.claim.clone()) } else { claim.to_string() };
+            let claim = if claim.is_empty() {
+                out.last()
+                    .map_or(String::new(), |r: &VerdictRow| r.claim.clone())
+            } else {
+                claim.to_string()
+            };
             let v = if quick { Verdict::NotMeasured } else { v };
-            out.push(VerdictRow { claim, connection: conn.to_string(), measure: measure.to_string(), without_road: flat, with_road: road, verdict: v, reason: reason.to_string() });
+            out.push(VerdictRow {
+                claim,
+                connection: conn.to_string(),
+                measure: measure.to_string(),
+                without_road: flat,
+                with_road: road,
+                verdict: v,
+                reason: reason.to_string(),
+            });
         }
     };
 
@@ -293,12 +385,20 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
         let mk = |w: &W, flat: bool, view: &str| -> Vec<Src> {
             let mut v = Vec::new();
             let names: Vec<String> = if fig == "table3" {
-                vec![format!("table3_adaptive{c}{}", if flat { "_flat" } else { "" })]
+                vec![format!(
+                    "table3_adaptive{c}{}",
+                    if flat { "_flat" } else { "" }
+                )]
             } else {
-                ["tau1", "tau2", "tau3"].iter().map(|t| format!("{fig}_{t}{c}{}", if flat { "_flat" } else { "" })).collect()
+                ["tau1", "tau2", "tau3"]
+                    .iter()
+                    .map(|t| format!("{fig}_{t}{c}{}", if flat { "_flat" } else { "" }))
+                    .collect()
             };
             for n in names {
-                if !w.has(&n) { continue; }
+                if !w.has(&n) {
+                    continue;
+                }
                 // The setpoint events: t = 0 for fig6, 5 and 13 s for Table 3.
                 let events: Vec<usize> = if fig == "table3" { vec![1, 2] } else { vec![0] };
                 for e in events {
@@ -307,18 +407,35 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             }
             v
         };
-        let (f, r, l) = (mk(w, true, "raw"), mk(w, false, "raw"), mk(w, false, "lowpass"));
-        if f.is_empty() { continue; }
+        let (f, r, l) = (
+            mk(w, true, "raw"),
+            mk(w, false, "raw"),
+            mk(w, false, "lowpass"),
+        );
+        if f.is_empty() {
+            continue;
+        }
         let total = f.len();
         let count = |v: &Vec<Src>| calc_of(Op::CountLe { limit: CONVERGE_S }, v.clone());
         let worst = |v: &Vec<Src>| calc_of(Op::Max, v.clone());
         let fo = w.ok(&count(&f), |x| x as usize == total);
         let ro = w.ok(&count(&r), |x| x as usize == total);
         let verdict = Verdict::of(fo, ro);
-        let runs = if fig == "table3" { format!("table3_adaptive{c}") } else { format!("{fig}_tau1..3{c}") };
-        let what = if fig == "table3" { "the setpoint steps at 5 and 13 s" } else { "the +50 mm setpoint at t = 0" };
+        let runs = if fig == "table3" {
+            format!("table3_adaptive{c}")
+        } else {
+            format!("{fig}_tau1..3{c}")
+        };
+        let what = if fig == "table3" {
+            "the setpoint steps at 5 and 13 s"
+        } else {
+            "the +50 mm setpoint at t = 0"
+        };
         // Is the delay what costs the 2 s? The no-delay run answers it.
-        let no_delay = w.n.value(&sum("fig6a_tau3_flat__no_delay", p_event(CONTROLLED, "raw", 0)));
+        let no_delay = w.n.value(&sum(
+            "fig6a_tau3_flat__no_delay",
+            p_event(CONTROLLED, "raw", 0),
+        ));
         let delay_part = if fig == "table3" {
             "Table 3 has no delay"
         } else if no_delay.is_none_or(|t| t > CONVERGE_S) {
@@ -326,17 +443,56 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
         } else {
             "without the delay it converges in time (R5)"
         };
+        // Table 3's step down: can one open deflating valve follow the shaped reference?
+        let t3 = format!("table3_adaptive{c}_flat");
+        let down_too_fast = matches!(
+            (w.n.value(&der(&t3, "/reference_settle/2/max_fall_mm_s")), w.n.value(&der("valve_authority", "/valves/deflate_mean_rate_mm_s"))),
+            (Some(x), Some(v)) if x > v
+        );
+        let down_fails =
+            w.n.value(&sum(&t3, p_event(CONTROLLED, "raw", 2)))
+                .is_none_or(|t| t > CONVERGE_S);
         let reason = match verdict {
             Verdict::Holds => String::new(),
             Verdict::HoldsOnlyWithoutRoad => "road-induced body motion the valves cannot follow (R1, R2)".to_string(),
+            _ if fig == "table3" && down_fails && down_too_fast => "after the step down at 13 s the shaped reference falls faster than one fully open deflating valve lowers the body (R2, R7)".to_string(),
             _ => format!("the body lags the shaped reference while it moves and |e1| leaves the 1 mm band (R7); {delay_part}"),
         };
         let reason = reason.as_str();
-        let cells = (w.n.cell(count(&f), 0), w.n.cell(count(&r), 0), w.n.cell(count(&l), 0));
-        push(&mut rows, out, "Height converges to the desired value within 2 s",
-            &format!("{what}: events with convergence within 2 s, of {total}"), &runs, cells.0, cells.1, cells.2, Some(verdict), reason);
-        let cells = (w.n.cell_or(worst(&f), 2, "never"), w.n.cell_or(worst(&r), 2, "never"), w.n.cell_or(worst(&l), 2, "never"));
-        push(&mut rows, out, "", "worst convergence time (s)", &runs, cells.0, cells.1, cells.2, None, "");
+        let cells = (
+            w.n.cell(count(&f), 0),
+            w.n.cell(count(&r), 0),
+            w.n.cell(count(&l), 0),
+        );
+        push(
+            &mut rows,
+            out,
+            "Height converges to the desired value within 2 s",
+            &format!("{what}: events with convergence within 2 s, of {total}"),
+            &runs,
+            cells.0,
+            cells.1,
+            cells.2,
+            Some(verdict),
+            reason,
+        );
+        let cells = (
+            w.n.cell_or(worst(&f), 2, "never"),
+            w.n.cell_or(worst(&r), 2, "never"),
+            w.n.cell_or(worst(&l), 2, "never"),
+        );
+        push(
+            &mut rows,
+            out,
+            "",
+            "worst convergence time (s)",
+            &runs,
+            cells.0,
+            cells.1,
+            cells.2,
+            None,
+            "",
+        );
     }
 
     // C2: mass estimate within 0.5 kg from 2 s into each stage.
@@ -351,21 +507,50 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             }
             v
         };
-        let (f, r) = (calc_of(Op::Max, srcs(w, true)), calc_of(Op::Max, srcs(w, false)));
-        let verdict = Verdict::of(w.ok(&f, |x| x <= MASS_BOUND_KG), w.ok(&r, |x| x <= MASS_BOUND_KG));
+        let (f, r) = (
+            calc_of(Op::Max, srcs(w, true)),
+            calc_of(Op::Max, srcs(w, false)),
+        );
+        let verdict = Verdict::of(
+            w.ok(&f, |x| x <= MASS_BOUND_KG),
+            w.ok(&r, |x| x <= MASS_BOUND_KG),
+        );
         // R3: does the unmodelled force at rest account for the flat-road error?
         let run3 = "fig6a_tau3_flat";
         let n3 = w.count(run3, "/metrics/mass/stages");
         let explained = (0..n3).all(|k| {
-            match (w.n.value(&sum(run3, p_mass(k, "error_at_end_kg"))), w.n.value(&der(run3, format!("/stage_end_force/{k}/equivalent_mass_kg")))) {
+            match (
+                w.n.value(&sum(run3, p_mass(k, "error_at_end_kg"))),
+                w.n.value(&der(
+                    run3,
+                    format!("/stage_end_force/{k}/equivalent_mass_kg"),
+                )),
+            ) {
                 (Some(e), Some(q)) => (e - q).abs() <= 0.3 * e.abs().max(MASS_BOUND_KG),
                 _ => false,
             }
         });
         let road_more = matches!((w.n.value(&f), w.n.value(&r)), (Some(a), Some(b)) if b > a);
+        // The error at the stage ends: is it the convergence speed or a lasting offset?
+        let ends = |w: &W, flat: bool| -> Src {
+            let mut v = Vec::new();
+            for t in ["tau1", "tau2", "tau3"] {
+                let n = format!("{fig}_{t}{c}{}", if flat { "_flat" } else { "" });
+                for s in 0..w.count(&n, "/metrics/mass/stages") {
+                    v.push(sum(&n, p_mass(s, "error_at_end_kg")));
+                }
+            }
+            calc_of(Op::MaxAbs, v)
+        };
+        let (ef, er) = (ends(w, true), ends(w, false));
+        let slow_only = w.n.value(&ef).is_some_and(|x| x <= MASS_BOUND_KG);
         let reason = match verdict {
             Verdict::Holds => String::new(),
             Verdict::HoldsOnlyWithoutRoad => "road-induced motion enters the estimator (R1)".to_string(),
+            _ if slow_only => format!(
+                "on the flat road the estimate is within the bound at every stage end but needs longer than 2 s after a load change{}",
+                if road_more { "; on the road, road motion enters the estimator (R1)" } else { "" }
+            ),
             _ => format!(
                 "at rest the damper force the tanh model misses reads as mass: it {} the flat-road error (R3){}",
                 if explained { "accounts for" } else { "accounts for part of" },
@@ -374,8 +559,31 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
         };
         let reason = reason.as_str();
         let cells = (w.n.cell(f, 2), w.n.cell(r, 2));
-        push(&mut rows, out, "Mass-estimate error bounded by 0.5 kg (Fig. 7)",
-            "largest abs(m_s_hat - m_s) from 2 s into each stage (kg)", &format!("{fig}_tau1..3{c}"), cells.0, cells.1, "n/a".into(), Some(verdict), reason);
+        push(
+            &mut rows,
+            out,
+            "Mass-estimate error bounded by 0.5 kg (Fig. 7)",
+            "largest abs(m_s_hat - m_s) from 2 s into each stage (kg)",
+            &format!("{fig}_tau1..3{c}"),
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            Some(verdict),
+            reason,
+        );
+        let cells = (w.n.cell(ef, 2), w.n.cell(er, 2));
+        push(
+            &mut rows,
+            out,
+            "",
+            "largest abs(m_s_hat - m_s) at the stage ends (kg)",
+            &format!("{fig}_tau1..3{c}"),
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            None,
+            "",
+        );
     }
 
     // C3: |e1| settles within 1 mm after each transient at t1..t4.
@@ -390,20 +598,54 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             }
             v
         };
-        let (f, r, l) = (srcs(w, true, "raw"), srcs(w, false, "raw"), srcs(w, false, "lowpass"));
+        let (f, r, l) = (
+            srcs(w, true, "raw"),
+            srcs(w, false, "raw"),
+            srcs(w, false, "lowpass"),
+        );
         let total = f.len();
         let settled = |v: &Vec<Src>| calc_of(Op::CountPresent, v.clone());
-        let verdict = Verdict::of(w.ok(&settled(&f), |x| x as usize == total), w.ok(&settled(&r), |x| x as usize == total));
-        let deflates = w.n.value(&der("fig6a_tau3_flat", "/mass_increase_response/0/max_duty_deflate")).is_some_and(|d| d > 0.5);
+        let verdict = Verdict::of(
+            w.ok(&settled(&f), |x| x as usize == total),
+            w.ok(&settled(&r), |x| x as usize == total),
+        );
+        // R6: the first load increase, with the controller and with the valves shut.
+        let deflates = w
+            .n
+            .value(&der(
+                "fig6a_tau3_flat",
+                "/mass_increase_response/0/max_duty_deflate",
+            ))
+            .is_some_and(|d| d > 0.5)
+            && matches!(
+                (w.n.value(&der("fig6a_tau3_flat", "/mass_increase_response/0/dip_e1_mm")), w.n.value(&der("mass_stages_passive", "/mass_step_response/0/dip_mm"))),
+                (Some(c), Some(p)) if c < p
+            );
         let reason = match verdict {
             Verdict::Holds => "",
             Verdict::HoldsOnlyWithoutRoad => "road-induced body motion (R1, R2)",
             _ if deflates => "after a heavier load the controller first opens the deflating valve and the body sinks further than with the valves shut (R6); the recovery outlasts the stage",
             _ => "the recovery after a load change outlasts the stage (R6)",
         };
-        let cells = (w.n.cell(settled(&f), 0), w.n.cell(settled(&r), 0), w.n.cell(settled(&l), 0));
-        push(&mut rows, out, "Tracking error ultimately bounded by 1 mm after each transient at t1..t4",
-            &format!("transients after which abs(e1) settles within 1 mm before the next, of {total}"), &format!("{fig}_tau1..3{c}"), cells.0, cells.1, cells.2, Some(verdict), reason);
+        let cells = (
+            w.n.cell(settled(&f), 0),
+            w.n.cell(settled(&r), 0),
+            w.n.cell(settled(&l), 0),
+        );
+        push(
+            &mut rows,
+            out,
+            "Tracking error ultimately bounded by 1 mm after each transient at t1..t4",
+            &format!(
+                "transients after which abs(e1) settles within 1 mm before the next, of {total}"
+            ),
+            &format!("{fig}_tau1..3{c}"),
+            cells.0,
+            cells.1,
+            cells.2,
+            Some(verdict),
+            reason,
+        );
         let worst = |w: &W, flat: bool, view: &str| -> Src {
             let mut v = Vec::new();
             for t in ["tau1", "tau2", "tau3"] {
@@ -414,17 +656,43 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             }
             calc_of(Op::MaxPresent, v)
         };
-        let (a, b, l) = (worst(w, true, "raw"), worst(w, false, "raw"), worst(w, false, "lowpass"));
+        let (a, b, l) = (
+            worst(w, true, "raw"),
+            worst(w, false, "raw"),
+            worst(w, false, "lowpass"),
+        );
         let cells = (w.n.cell(a, 2), w.n.cell(b, 2), w.n.cell(l, 2));
-        push(&mut rows, out, "", "largest RMSE of e1 over a stage after t1 (mm)", &format!("{fig}_tau1..3{c}"), cells.0, cells.1, cells.2, None, "");
+        push(
+            &mut rows,
+            out,
+            "",
+            "largest RMSE of e1 over a stage after t1 (mm)",
+            &format!("{fig}_tau1..3{c}"),
+            cells.0,
+            cells.1,
+            cells.2,
+            None,
+            "",
+        );
     }
 
     // C4: the network within 20 N, on the bench (Fig. 3) and under tau3 (Fig. 8).
     if !literal {
-        let b0 = |set: &str, stage: &str, field: &str| bench(format!("/sets/{set}/{stage}/0/{field}"));
+        let b0 =
+            |set: &str, stage: &str, field: &str| bench(format!("/sets/{set}/{stage}/0/{field}"));
         let rms_all = |w: &W, set: &str| -> Src {
-            let n = w.n.sources.bench.pointer(&format!("/sets/{set}/tanh_plus_network")).and_then(Value::as_array).map_or(0, Vec::len);
-            calc_of(Op::Max, (0..n).map(|k| bench(format!("/sets/{set}/tanh_plus_network/{k}/rms_n"))).collect())
+            let n =
+                w.n.sources
+                    .bench
+                    .pointer(&format!("/sets/{set}/tanh_plus_network"))
+                    .and_then(Value::as_array)
+                    .map_or(0, Vec::len);
+            calc_of(
+                Op::Max,
+                (0..n)
+                    .map(|k| bench(format!("/sets/{set}/tanh_plus_network/{k}/rms_n")))
+                    .collect(),
+            )
         };
         let held = b0("held_out", "tanh_plus_network", "max_abs_n");
         let train = b0("training", "tanh_plus_network", "max_abs_n");
@@ -432,40 +700,150 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
         let ok = |w: &W, s: &Src| w.ok(s, |x| x <= FORCE_BOUND_N);
         let all = [ok(w, &held), ok(w, &train), ok(w, &rms_h)];
         let verdict = if all.iter().any(|x| x.is_none()) {
-            if all.iter().flatten().any(|x| !x) { Verdict::DoesNotHold } else { Verdict::NotMeasured }
-        } else if all.iter().all(|x| *x == Some(true)) { Verdict::Holds } else { Verdict::DoesNotHold };
+            if all.iter().flatten().any(|x| !x) {
+                Verdict::DoesNotHold
+            } else {
+                Verdict::NotMeasured
+            }
+        } else if all.iter().all(|x| *x == Some(true)) {
+            Verdict::Holds
+        } else {
+            Verdict::DoesNotHold
+        };
         let reason = match verdict {
             Verdict::Holds => "",
             _ if w.n.sources.bench.pointer("/network_all_weights_zero").and_then(Value::as_bool) == Some(true) => "the network in the FMU is untrained (all weights zero): the error is the tanh model's",
             _ => "the largest residuals sit where the network cannot follow (see the Fig. 3 section: where and at which velocity)",
         };
         let cells = (w.n.cell(held, 1), "n/a".to_string());
-        push(&mut rows, out, "Network compensates the damper modelling error within 20 N (Fig. 3)",
-            "bench, held-out strokes: max abs(F_m - F_tanh - F_delta_hat) at 0 A (N)", "bench", cells.0, cells.1, "n/a".into(), Some(verdict), reason);
+        push(
+            &mut rows,
+            out,
+            "Network compensates the damper modelling error within 20 N (Fig. 3)",
+            "bench, held-out strokes: max abs(F_m - F_tanh - F_delta_hat) at 0 A (N)",
+            "bench",
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            Some(verdict),
+            reason,
+        );
         let cells = (w.n.cell(train, 1), "n/a".to_string());
-        push(&mut rows, out, "", "bench, training strokes: the same (N)", "bench", cells.0, cells.1, "n/a".into(), None, "");
+        push(
+            &mut rows,
+            out,
+            "",
+            "bench, training strokes: the same (N)",
+            "bench",
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            None,
+            "",
+        );
         let cells = (w.n.cell(rms_h, 1), "n/a".to_string());
-        push(&mut rows, out, "", "bench, held-out strokes: largest RMS over the currents 0-3 A (N)", "bench", cells.0, cells.1, "n/a".into(), None, "");
+        push(
+            &mut rows,
+            out,
+            "",
+            "bench, held-out strokes: largest RMS over the currents 0-3 A (N)",
+            "bench",
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            None,
+            "",
+        );
 
-        let f8 = |run: &str, which: &str, field: &str| der(run, format!("/damper_model_error/{which}/{field}"));
-        let (fm, rm) = (f8("fig6a_tau3_flat", "tanh_plus_network", "max_abs_n"), f8("fig6a_tau3", "tanh_plus_network", "max_abs_n"));
-        let verdict = Verdict::of(w.ok(&fm, |x| x <= FORCE_BOUND_N), w.ok(&rm, |x| x <= FORCE_BOUND_N));
+        let f8 = |run: &str, which: &str, field: &str| {
+            der(run, format!("/damper_model_error/{which}/{field}"))
+        };
+        let (fm, rm) = (
+            f8("fig6a_tau3_flat", "tanh_plus_network", "max_abs_n"),
+            f8("fig6a_tau3", "tanh_plus_network", "max_abs_n"),
+        );
+        let verdict = Verdict::of(
+            w.ok(&fm, |x| x <= FORCE_BOUND_N),
+            w.ok(&rm, |x| x <= FORCE_BOUND_N),
+        );
+        let at_reversal = [("fig6a_tau3_flat"), ("fig6a_tau3")].iter().all(|r| {
+            w.n.value(&f8(r, "tanh_plus_network", "at_delta_dot_m_s"))
+                .is_some_and(|v| v.abs() < 0.02)
+        });
         let reduces = matches!(
             (w.n.value(&f8("fig6a_tau3", "tanh_plus_network", "rms_n")), w.n.value(&f8("fig6a_tau3", "tanh_alone", "rms_n"))),
             (Some(a), Some(b)) if a < b
         );
         let reason = match verdict {
             Verdict::Holds => "",
-            _ if reduces => "the network's F_delta_hat lowers the RMS error on the road (R4), but the tanh model's misses (accumulator, seal friction, R3) stay above 20 N",
+            _ if reduces && at_reversal => "the network's F_delta_hat lowers the error (RMS row, R4) but not its peaks, which sit at deflection-rate reversals (rate row): the seal friction's memory, which no function of (x, v, I) can follow",
+            _ if reduces => "the network's F_delta_hat lowers the error (RMS row, R4) but not its peaks (rate row: where they occur)",
             _ => "the network's F_delta_hat (online adaptation of the shipped weights) does not lower the error: on the road the RMS error is larger with it than without (R4)",
         };
         let cells = (w.n.cell(fm, 1), w.n.cell(rm, 1));
-        push(&mut rows, out, "... and under delays up to 30 ms (Fig. 8)",
-            "fig6a, tau3: max abs(F_d - F_tanh - F_delta_hat) over the run (N)", "fig6a_tau3", cells.0, cells.1, "n/a".into(), Some(verdict), reason);
-        let cells = (w.n.cell(f8("fig6a_tau3_flat", "tanh_plus_network", "rms_n"), 1), w.n.cell(f8("fig6a_tau3", "tanh_plus_network", "rms_n"), 1));
-        push(&mut rows, out, "", "the same, RMS (N)", "fig6a_tau3", cells.0, cells.1, "n/a".into(), None, "");
-        let cells = (w.n.cell(f8("fig6a_tau3_flat", "tanh_alone", "max_abs_n"), 1), w.n.cell(f8("fig6a_tau3", "tanh_alone", "max_abs_n"), 1));
-        push(&mut rows, out, "", "for scale: max abs(F_d - F_tanh), the tanh model alone (N)", "fig6a_tau3", cells.0, cells.1, "n/a".into(), None, "");
+        push(
+            &mut rows,
+            out,
+            "... and under delays up to 30 ms (Fig. 8)",
+            "fig6a, tau3: max abs(F_d - F_tanh - F_delta_hat) over the run (N)",
+            "fig6a_tau3",
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            Some(verdict),
+            reason,
+        );
+        let cells = (
+            w.n.cell(f8("fig6a_tau3_flat", "tanh_plus_network", "rms_n"), 1),
+            w.n.cell(f8("fig6a_tau3", "tanh_plus_network", "rms_n"), 1),
+        );
+        push(
+            &mut rows,
+            out,
+            "",
+            "the same, RMS (N)",
+            "fig6a_tau3",
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            None,
+            "",
+        );
+        let cells = (
+            w.n.cell(
+                f8("fig6a_tau3_flat", "tanh_plus_network", "at_delta_dot_m_s"),
+                4,
+            ),
+            w.n.cell(f8("fig6a_tau3", "tanh_plus_network", "at_delta_dot_m_s"), 4),
+        );
+        push(
+            &mut rows,
+            out,
+            "",
+            "deflection rate where the largest error occurs (m/s)",
+            "fig6a_tau3",
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            None,
+            "",
+        );
+        let cells = (
+            w.n.cell(f8("fig6a_tau3_flat", "tanh_alone", "max_abs_n"), 1),
+            w.n.cell(f8("fig6a_tau3", "tanh_alone", "max_abs_n"), 1),
+        );
+        push(
+            &mut rows,
+            out,
+            "",
+            "for scale: max abs(F_d - F_tanh), the tanh model alone (N)",
+            "fig6a_tau3",
+            cells.0,
+            cells.1,
+            "n/a".into(),
+            None,
+            "",
+        );
     }
 
     // C5: Table 3, proposed vs baseline in every window.
@@ -484,20 +862,51 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             calc_of(Op::CountLess, v)
         };
         let all = [0, 1, 2, 3, 4];
-        let (f, r, l) = (pairs(w, true, "raw", "rmse_mm", &all), pairs(w, false, "raw", "rmse_mm", &all), pairs(w, false, "lowpass", "rmse_mm", &all));
-        let verdict = Verdict::of(w.ok(&f, |x| x as usize == all.len()), w.ok(&r, |x| x as usize == all.len()));
+        let (f, r, l) = (
+            pairs(w, true, "raw", "rmse_mm", &all),
+            pairs(w, false, "raw", "rmse_mm", &all),
+            pairs(w, false, "lowpass", "rmse_mm", &all),
+        );
+        let verdict = Verdict::of(
+            w.ok(&f, |x| x as usize == all.len()),
+            w.ok(&r, |x| x as usize == all.len()),
+        );
         let reason = match verdict {
             Verdict::Holds => "",
             Verdict::HoldsOnlyWithoutRoad => "road-induced motion dominates both laws' errors (R1)",
-            Verdict::HoldsOnlyWithRoad => "on the flat road the other law is better in some window (Table 3 below)",
+            Verdict::HoldsOnlyWithRoad => {
+                "on the flat road the other law is better in some window (Table 3 below)"
+            }
             _ => "see the per-window Table 3 below",
         };
-        let claim = if base == "hmpc" { "Table 3: the proposed law has a smaller RMSE than the baseline in every window" } else { "(not in the paper) the same against the pi law" };
+        let claim = if base == "hmpc" {
+            "Table 3: the proposed law has a smaller RMSE than the baseline in every window"
+        } else {
+            "(not in the paper) the same against the pi law"
+        };
         let cells = (w.n.cell(f, 0), w.n.cell(r, 0), w.n.cell(l, 0));
-        push(&mut rows, out, claim, &format!("windows where adaptive has the smaller RMSE than {base}, of 5"), &format!("table3_*{c}"), cells.0, cells.1, cells.2, Some(verdict), reason);
+        push(
+            &mut rows,
+            out,
+            claim,
+            &format!("windows where adaptive has the smaller RMSE than {base}, of 5"),
+            &format!("table3_*{c}"),
+            cells.0,
+            cells.1,
+            cells.2,
+            Some(verdict),
+            reason,
+        );
         let rt = [0, 1, 3];
-        let (f, r, l) = (pairs(w, true, "raw", "rt_s", &rt), pairs(w, false, "raw", "rt_s", &rt), pairs(w, false, "lowpass", "rt_s", &rt));
-        let verdict = Verdict::of(w.ok(&f, |x| x as usize == rt.len()), w.ok(&r, |x| x as usize == rt.len()));
+        let (f, r, l) = (
+            pairs(w, true, "raw", "rt_s", &rt),
+            pairs(w, false, "raw", "rt_s", &rt),
+            pairs(w, false, "lowpass", "rt_s", &rt),
+        );
+        let verdict = Verdict::of(
+            w.ok(&f, |x| x as usize == rt.len()),
+            w.ok(&r, |x| x as usize == rt.len()),
+        );
         let reason = match verdict {
             Verdict::Holds => "",
             Verdict::HoldsOnlyWithoutRoad => "on the road neither law settles within 1 mm (R1)",
@@ -505,18 +914,52 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             _ if w.n.value(&r) == Some(0.0) => "on the road the adaptive law does not settle within 1 mm in these windows (R1); flat: see Table 3 below",
             _ => "see the per-window Table 3 below",
         };
-        let claim = if base == "hmpc" { "Table 3: ... and the shorter response time (0-5, 5-10, 13-15 s)" } else { "(not in the paper) the same against the pi law" };
+        let claim = if base == "hmpc" {
+            "Table 3: ... and the shorter response time (0-5, 5-10, 13-15 s)"
+        } else {
+            "(not in the paper) the same against the pi law"
+        };
         let cells = (w.n.cell(f, 0), w.n.cell(r, 0), w.n.cell(l, 0));
-        push(&mut rows, out, claim, &format!("windows where adaptive settles earlier than {base} (never = later), of 3"), &format!("table3_*{c}"), cells.0, cells.1, cells.2, Some(verdict), reason);
+        push(
+            &mut rows,
+            out,
+            claim,
+            &format!("windows where adaptive settles earlier than {base} (never = later), of 3"),
+            &format!("table3_*{c}"),
+            cells.0,
+            cells.1,
+            cells.2,
+            Some(verdict),
+            reason,
+        );
     }
 
     // For scale, beside the verdicts: the road alone, valves shut.
     if !literal {
         for (run, speed) in [("passive_road_40", "40"), ("passive_road_100", "100")] {
-            if !w.has(run) { continue; }
-            let cells = (w.n.cell(sum(run, p_whole(0, "raw")), 2), w.n.cell(sum(run, p_whole(0, "lowpass")), 2));
-            push(&mut rows, out, if speed == "40" { "(for scale) the road alone, valves shut" } else { "" },
-                &format!("RMS deflection at {speed} km/h (mm)"), run, "n/a".into(), cells.0, cells.1, None, "");
+            if !w.has(run) {
+                continue;
+            }
+            let cells = (
+                w.n.cell(sum(run, p_whole(0, "raw")), 2),
+                w.n.cell(sum(run, p_whole(0, "lowpass")), 2),
+            );
+            push(
+                &mut rows,
+                out,
+                if speed == "40" {
+                    "(for scale) the road alone, valves shut"
+                } else {
+                    ""
+                },
+                &format!("RMS deflection at {speed} km/h (mm)"),
+                run,
+                "n/a".into(),
+                cells.0,
+                cells.1,
+                None,
+                "",
+            );
         }
     }
 
@@ -536,7 +979,20 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
              millimetres RMS, far above the paper's 1 mm band (see \"Road motion without control\").\n\n",
         );
     }
-    table(&mut w.md, &["claim", "measure", "runs", "without road", "road B", "road B, 0.5 Hz low-pass", "verdict", "reason"], &rows);
+    table(
+        &mut w.md,
+        &[
+            "claim",
+            "measure",
+            "runs",
+            "without road",
+            "road B",
+            "road B, 0.5 Hz low-pass",
+            "verdict",
+            "reason",
+        ],
+        &rows,
+    );
 }
 
 fn passive(w: &mut W) {
@@ -548,10 +1004,16 @@ fn passive(w: &mut W) {
          (the paper-literal connection feeds it to the controller).\n\n",
     );
     let mut rows = Vec::new();
-    for (run, speed) in [("passive_road_40", "40 km/h"), ("passive_road_100", "100 km/h")] {
-        if !w.has(run) { continue; }
+    for (run, speed) in [
+        ("passive_road_40", "40 km/h"),
+        ("passive_road_100", "100 km/h"),
+    ] {
+        if !w.has(run) {
+            continue;
+        }
         rows.push(vec![
-            format!("`{run}`"), speed.to_string(),
+            format!("`{run}`"),
+            speed.to_string(),
             w.n.cell(sum(run, p_whole(0, "raw")), 2),
             w.n.cell(sum(run, p_whole(0, "lowpass")), 2),
             w.n.cell(sum(run, p_whole(1, "raw")), 2),
@@ -559,7 +1021,19 @@ fn passive(w: &mut W) {
             w.n.cell(sum(run, P_ACCEL), 3),
         ]);
     }
-    table(&mut w.md, &["run", "speed", "RMS deflection (mm)", "RMS deflection, 0.5 Hz low-pass (mm)", "RMS body height z_s (mm)", "RMS deflection rate (mm/s)", "RMS body acceleration (m/s^2)"], &rows);
+    table(
+        &mut w.md,
+        &[
+            "run",
+            "speed",
+            "RMS deflection (mm)",
+            "RMS deflection, 0.5 Hz low-pass (mm)",
+            "RMS body height z_s (mm)",
+            "RMS deflection rate (mm/s)",
+            "RMS body acceleration (m/s^2)",
+        ],
+        &rows,
+    );
 }
 
 fn why(w: &mut W) {
@@ -571,94 +1045,331 @@ fn why(w: &mut W) {
          R7: the shaped reference and the body's lag; R8: the paper-literal connection on the road.\n\n",
     );
     let mut rows: Vec<Vec<String>> = Vec::new();
-    let row = |rows: &mut Vec<Vec<String>>, id: &str, what: &str, run_a: &str, a: String, run_b: &str, b: String| {
-        rows.push(vec![id.to_string(), what.to_string(), run_a.to_string(), a, run_b.to_string(), b]);
+    let row = |rows: &mut Vec<Vec<String>>,
+               id: &str,
+               what: &str,
+               run_a: &str,
+               a: String,
+               run_b: &str,
+               b: String| {
+        rows.push(vec![
+            id.to_string(),
+            what.to_string(),
+            run_a.to_string(),
+            a,
+            run_b.to_string(),
+            b,
+        ]);
     };
     // R1
     let a = w.n.cell(sum("fig6a_tau3_flat", p_whole(0, "raw")), 2);
     let b = w.n.cell(sum("fig6a_tau3", p_whole(0, "raw")), 2);
-    row(&mut rows, "R1", "RMSE of e1 over the whole run (mm): flat road vs road B", "`fig6a_tau3_flat`", a, "`fig6a_tau3`", b);
+    row(
+        &mut rows,
+        "R1",
+        "RMSE of e1 over the whole run (mm): flat road vs road B",
+        "`fig6a_tau3_flat`",
+        a,
+        "`fig6a_tau3`",
+        b,
+    );
     let a = w.n.cell(sum("table3_adaptive_flat", p_whole(0, "raw")), 3);
     let b = w.n.cell(sum("table3_adaptive", p_whole(0, "raw")), 3);
-    row(&mut rows, "R1", "the same for Table 3's adaptive run (mm)", "`table3_adaptive_flat`", a, "`table3_adaptive`", b);
+    row(
+        &mut rows,
+        "R1",
+        "the same for Table 3's adaptive run (mm)",
+        "`table3_adaptive_flat`",
+        a,
+        "`table3_adaptive`",
+        b,
+    );
     let a = w.n.cell(sum("passive_road_40", p_whole(0, "raw")), 2);
     let b = w.n.cell(sum("passive_road_100", p_whole(0, "raw")), 2);
-    row(&mut rows, "R1", "RMS deflection with the valves shut (mm), 40 vs 100 km/h", "`passive_road_40`", a, "`passive_road_100`", b);
+    row(
+        &mut rows,
+        "R1",
+        "RMS deflection with the valves shut (mm), 40 vs 100 km/h",
+        "`passive_road_40`",
+        a,
+        "`passive_road_100`",
+        b,
+    );
     // R2
-    let a = w.n.cell(der("valve_authority", "/valves/inflate_mean_rate_mm_s"), 1);
-    let b = w.n.cell(der("valve_authority", "/valves/deflate_mean_rate_mm_s"), 1);
-    row(&mut rows, "R2", "body speed with one valve fully open (mm/s): inflating vs deflating", "`valve_authority`", a, "`valve_authority`", b);
-    let a = w.n.cell(der("passive_road_40", "/passive/rms_delta_dot_mm_s"), 1);
-    let b = w.n.cell(der("passive_road_100", "/passive/rms_delta_dot_mm_s"), 1);
-    row(&mut rows, "R2", "RMS deflection rate the road causes (mm/s), 40 vs 100 km/h", "`passive_road_40`", a, "`passive_road_100`", b);
+    let a =
+        w.n.cell(der("valve_authority", "/valves/inflate_mean_rate_mm_s"), 1);
+    let b =
+        w.n.cell(der("valve_authority", "/valves/deflate_mean_rate_mm_s"), 1);
+    row(
+        &mut rows,
+        "R2",
+        "body speed with one valve fully open (mm/s): inflating vs deflating",
+        "`valve_authority`",
+        a,
+        "`valve_authority`",
+        b,
+    );
+    let a =
+        w.n.cell(der("passive_road_40", "/passive/rms_delta_dot_mm_s"), 1);
+    let b =
+        w.n.cell(der("passive_road_100", "/passive/rms_delta_dot_mm_s"), 1);
+    row(
+        &mut rows,
+        "R2",
+        "RMS deflection rate the road causes (mm/s), 40 vs 100 km/h",
+        "`passive_road_40`",
+        a,
+        "`passive_road_100`",
+        b,
+    );
     // R3
     let stages = w.count("fig6a_tau3_flat", "/metrics/mass/stages");
     for s in 0..stages {
-        let a = w.n.cell(sum("fig6a_tau3_flat", p_mass(s, "error_at_end_kg")), 2);
-        let b = w.n.cell(der("fig6a_tau3_flat", format!("/stage_end_force/{s}/equivalent_mass_kg")), 2);
+        let a =
+            w.n.cell(sum("fig6a_tau3_flat", p_mass(s, "error_at_end_kg")), 2);
+        let b = w.n.cell(
+            der(
+                "fig6a_tau3_flat",
+                format!("/stage_end_force/{s}/equivalent_mass_kg"),
+            ),
+            2,
+        );
         row(&mut rows, "R3", &format!("stage {}: m_s_hat - m_s at its end (kg) vs the mean of (F_d - F_tanh - F_delta_hat)/g over its last 0.5 s (kg)", s + 1), "`fig6a_tau3_flat`", a, "`fig6a_tau3_flat`", b);
     }
     // R4
     for (on, off, what) in [
-        ("fig6a_tau3_flat", "fig6a_tau3_flat__no_network", "fig6a tau3 flat"),
+        (
+            "fig6a_tau3_flat",
+            "fig6a_tau3_flat__no_network",
+            "fig6a tau3 flat",
+        ),
         ("fig6a_tau3", "fig6a_tau3__no_network", "fig6a tau3 road B"),
-        ("table3_adaptive_flat", "table3_adaptive_flat__no_network", "Table 3 adaptive flat"),
+        (
+            "table3_adaptive_flat",
+            "table3_adaptive_flat__no_network",
+            "Table 3 adaptive flat",
+        ),
     ] {
         let a = w.n.cell(sum(on, p_whole(0, "raw")), 3);
         let b = w.n.cell(sum(off, p_whole(0, "raw")), 3);
-        row(&mut rows, "R4", &format!("{what}: RMSE of e1 (mm), network on vs off"), &format!("`{on}`"), a, &format!("`{off}`"), b);
-        let mass = |w: &W, run: &str| calc_of(Op::Max, (0..w.count(run, "/metrics/mass/stages")).map(|s| sum(run, p_mass(s, "max_abs_error_after_kg"))).collect());
+        row(
+            &mut rows,
+            "R4",
+            &format!("{what}: RMSE of e1 (mm), network on vs off"),
+            &format!("`{on}`"),
+            a,
+            &format!("`{off}`"),
+            b,
+        );
+        let mass = |w: &W, run: &str| {
+            calc_of(
+                Op::Max,
+                (0..w.count(run, "/metrics/mass/stages"))
+                    .map(|s| sum(run, p_mass(s, "max_abs_error_after_kg")))
+                    .collect(),
+            )
+        };
         let (ma, mb) = (mass(w, on), mass(w, off));
         let a = w.n.cell(ma, 2);
         let b = w.n.cell(mb, 2);
-        row(&mut rows, "R4", &format!("{what}: largest mass-estimate error (kg), network on vs off"), &format!("`{on}`"), a, &format!("`{off}`"), b);
+        row(
+            &mut rows,
+            "R4",
+            &format!("{what}: largest mass-estimate error (kg), network on vs off"),
+            &format!("`{on}`"),
+            a,
+            &format!("`{off}`"),
+            b,
+        );
     }
-    let a = w.n.cell(der("fig6a_tau3", "/damper_model_error/tanh_plus_network/rms_n"), 1);
-    let b = w.n.cell(der("fig6a_tau3", "/damper_model_error/tanh_alone/rms_n"), 1);
+    let a = w.n.cell(
+        der("fig6a_tau3", "/damper_model_error/tanh_plus_network/rms_n"),
+        1,
+    );
+    let b =
+        w.n.cell(der("fig6a_tau3", "/damper_model_error/tanh_alone/rms_n"), 1);
     row(&mut rows, "R4", "fig6a tau3 road B: RMS damper-model error (N) with the network's F_delta_hat vs without it", "`fig6a_tau3`", a, "`fig6a_tau3`", b);
     // R5
-    for (other, what) in [("fig6a_tau3_flat__no_delay", "no delay"), ("fig6a_tau3_flat__no_compensator", "tau3 delay, compensator off (tau_k = 0)")] {
+    for (other, what) in [
+        ("fig6a_tau3_flat__no_delay", "no delay"),
+        (
+            "fig6a_tau3_flat__no_compensator",
+            "tau3 delay, compensator off (tau_k = 0)",
+        ),
+    ] {
         let a = w.n.cell(sum("fig6a_tau3_flat", p_whole(0, "raw")), 3);
         let b = w.n.cell(sum(other, p_whole(0, "raw")), 3);
-        row(&mut rows, "R5", &format!("RMSE of e1 (mm): tau3 with its compensator vs {what}"), "`fig6a_tau3_flat`", a, &format!("`{other}`"), b);
-        let a = w.n.cell_or(sum("fig6a_tau3_flat", p_event(0, "raw", 0)), 2, "never");
-        let b = w.n.cell_or(sum(other, p_event(0, "raw", 0)), 2, "never");
-        row(&mut rows, "R5", &format!("convergence time after t = 0 (s): tau3 vs {what}"), "`fig6a_tau3_flat`", a, &format!("`{other}`"), b);
+        row(
+            &mut rows,
+            "R5",
+            &format!("RMSE of e1 (mm): tau3 with its compensator vs {what}"),
+            "`fig6a_tau3_flat`",
+            a,
+            &format!("`{other}`"),
+            b,
+        );
+        let mass = |w: &W, run: &str| {
+            calc_of(
+                Op::Max,
+                (0..w.count(run, "/metrics/mass/stages"))
+                    .map(|s| sum(run, p_mass(s, "max_abs_error_after_kg")))
+                    .collect(),
+            )
+        };
+        let (ma, mb) = (mass(w, "fig6a_tau3_flat"), mass(w, other));
+        let a = w.n.cell(ma, 2);
+        let b = w.n.cell(mb, 2);
+        row(
+            &mut rows,
+            "R5",
+            &format!("largest mass-estimate error from 2 s into a stage (kg): tau3 vs {what}"),
+            "`fig6a_tau3_flat`",
+            a,
+            &format!("`{other}`"),
+            b,
+        );
+        let settled = |w: &W, run: &str| {
+            calc_of(
+                Op::CountPresent,
+                (1..w.count(run, "/metrics/tracking/0/raw/events"))
+                    .map(|e| sum(run, p_event(0, "raw", e)))
+                    .collect(),
+            )
+        };
+        let (sa, sb) = (settled(w, "fig6a_tau3_flat"), settled(w, other));
+        let a = w.n.cell(sa, 0);
+        let b = w.n.cell(sb, 0);
+        row(&mut rows, "R5", &format!("transients at t1..t4 after which abs(e1) settles within 1 mm, of 4: tau3 vs {what}"), "`fig6a_tau3_flat`", a, &format!("`{other}`"), b);
     }
     // R6
-    let n_ev = w.runs.get("fig6a_tau3_flat").and_then(|r| r.derived["mass_increase_response"].as_array().map(Vec::len)).unwrap_or(0);
+    let n_ev = w
+        .runs
+        .get("fig6a_tau3_flat")
+        .and_then(|r| r.derived["mass_increase_response"].as_array().map(Vec::len))
+        .unwrap_or(0);
     for k in 0..n_ev {
-        let t = w.runs["fig6a_tau3_flat"].derived["mass_increase_response"][k]["time"].as_f64().unwrap_or(0.0);
-        let a = w.n.cell(der("fig6a_tau3_flat", format!("/mass_increase_response/{k}/max_duty_deflate")), 2);
-        let b = w.n.cell(der("fig6a_tau3_flat", format!("/mass_increase_response/{k}/min_e1_mm")), 2);
+        let t = w.runs["fig6a_tau3_flat"].derived["mass_increase_response"][k]["time"]
+            .as_f64()
+            .unwrap_or(0.0);
+        let a = w.n.cell(
+            der(
+                "fig6a_tau3_flat",
+                format!("/mass_increase_response/{k}/max_duty_deflate"),
+            ),
+            2,
+        );
+        let b = w.n.cell(
+            der(
+                "fig6a_tau3_flat",
+                format!("/mass_increase_response/{k}/min_e1_mm"),
+            ),
+            2,
+        );
         row(&mut rows, "R6", &format!("load increase at {t} s: largest deflating duty in the next second vs the lowest e1 then (mm; negative: body below x_d)"), "`fig6a_tau3_flat`", a, "`fig6a_tau3_flat`", b);
         // The same load change with the valves shut: how far the body sinks by itself.
         let passive = w.runs.get("mass_stages_passive").and_then(|r| {
-            r.derived["mass_step_response"].as_array()?.iter().position(|e| e["time"].as_f64() == Some(t))
+            r.derived["mass_step_response"]
+                .as_array()?
+                .iter()
+                .position(|e| e["time"].as_f64() == Some(t))
         });
         if let Some(j) = passive {
-            let a = w.n.cell(der("fig6a_tau3_flat", format!("/mass_increase_response/{k}/min_e1_mm")), 2);
-            let b = w.n.cell(der("mass_stages_passive", format!("/mass_step_response/{j}/min_delta_mm")), 2);
-            row(&mut rows, "R6", &format!("load increase at {t} s: lowest e1 with the controller vs the lowest deflection with the valves shut, in the next second (mm)"), "`fig6a_tau3_flat`", a, "`mass_stages_passive`", b);
+            let a = w.n.cell(
+                der(
+                    "fig6a_tau3_flat",
+                    format!("/mass_increase_response/{k}/dip_e1_mm"),
+                ),
+                2,
+            );
+            let b = w.n.cell(
+                der(
+                    "mass_stages_passive",
+                    format!("/mass_step_response/{j}/dip_mm"),
+                ),
+                2,
+            );
+            row(&mut rows, "R6", &format!("load increase at {t} s: how far the body sinks in the next second (mm), with the controller vs with the valves shut"), "`fig6a_tau3_flat`", a, "`mass_stages_passive`", b);
         }
     }
     // R7
-    let a = w.n.cell(der("fig6a_tau3_flat", "/reference_settle/0/reference_settle_s"), 2);
-    let b = w.n.cell(sum("fig6a_tau3_flat", p_window(0, "raw", 0, "max_abs_mm")), 2);
+    let a = w.n.cell(
+        der("fig6a_tau3_flat", "/reference_settle/0/reference_settle_s"),
+        2,
+    );
+    let b = w.n.cell(
+        sum("fig6a_tau3_flat", p_window(0, "raw", 0, "max_abs_mm")),
+        2,
+    );
     row(&mut rows, "R7", "fig6a: time the shaped reference x_d needs to come within 1 mm of the 50 mm setpoint (s) vs the largest abs(e1) in 0-4 s (mm)", "`fig6a_tau3_flat`", a, "`fig6a_tau3_flat`", b);
-    let a = w.n.cell(der("table3_adaptive_flat", "/reference_settle/1/reference_settle_s"), 2);
-    let b = w.n.cell(sum("table3_adaptive_flat", p_window(0, "raw", 1, "max_abs_mm")), 2);
-    row(&mut rows, "R7", "Table 3: the same after the step at 5 s (s) vs the largest abs(e1) in 5-10 s (mm)", "`table3_adaptive_flat`", a, "`table3_adaptive_flat`", b);
+    let a = w.n.cell(
+        der(
+            "table3_adaptive_flat",
+            "/reference_settle/1/reference_settle_s",
+        ),
+        2,
+    );
+    let b = w.n.cell(
+        sum("table3_adaptive_flat", p_window(0, "raw", 1, "max_abs_mm")),
+        2,
+    );
+    row(
+        &mut rows,
+        "R7",
+        "Table 3: the same after the step at 5 s (s) vs the largest abs(e1) in 5-10 s (mm)",
+        "`table3_adaptive_flat`",
+        a,
+        "`table3_adaptive_flat`",
+        b,
+    );
+    let a = w.n.cell(
+        der("table3_adaptive_flat", "/reference_settle/1/max_rise_mm_s"),
+        1,
+    );
+    let b =
+        w.n.cell(der("valve_authority", "/valves/inflate_mean_rate_mm_s"), 1);
+    row(&mut rows, "R7", "Table 3 step up at 5 s: fastest rise of x_d (mm/s) vs the body speed with the inflating valve fully open (mm/s)", "`table3_adaptive_flat`", a, "`valve_authority`", b);
+    let a = w.n.cell(
+        der("table3_adaptive_flat", "/reference_settle/2/max_fall_mm_s"),
+        1,
+    );
+    let b =
+        w.n.cell(der("valve_authority", "/valves/deflate_mean_rate_mm_s"), 1);
+    row(&mut rows, "R7", "Table 3 step down at 13 s: fastest fall of x_d (mm/s) vs the body speed with the deflating valve fully open (mm/s)", "`table3_adaptive_flat`", a, "`valve_authority`", b);
+    let a = w.n.cell(
+        sum("table3_adaptive_flat", p_window(0, "raw", 3, "max_abs_mm")),
+        2,
+    );
+    let b = w.n.cell_or(
+        sum("table3_adaptive_flat", p_event(0, "raw", 2)),
+        2,
+        "never",
+    );
+    row(&mut rows, "R7", "Table 3 after the step down: largest abs(e1) in 13-15 s (mm) vs the convergence time after 13 s (s)", "`table3_adaptive_flat`", a, "`table3_adaptive_flat`", b);
     // R8
     let a = w.n.cell(sum("table3_adaptive", p_whole(0, "raw")), 2);
-    let b = w.n.cell(sum("table3_adaptive_literal", p_whole(0, "raw")), 2);
+    let b =
+        w.n.cell(sum("table3_adaptive_literal", p_whole(0, "raw")), 2);
     row(&mut rows, "R8", "Table 3 adaptive on road B: RMSE of the controlled height (mm), ride-height (delta) vs paper-literal (z_s)", "`table3_adaptive`", a, "`table3_adaptive_literal`", b);
     let a = w.n.cell(sum("passive_road_40", p_whole(0, "raw")), 2);
     let b = w.n.cell(sum("passive_road_40", p_whole(1, "raw")), 2);
-    row(&mut rows, "R8", "valves shut, 40 km/h: RMS deflection vs RMS body height z_s (mm)", "`passive_road_40`", a, "`passive_road_40`", b);
-    table(&mut w.md, &["", "measure", "run", "value", "compared with", "value"], &rows);
-    let road_rate = w.n.value(&der("passive_road_40", "/passive/rms_delta_dot_mm_s"));
-    let valve_rate = w.n.value(&der("valve_authority", "/valves/inflate_mean_rate_mm_s"));
+    row(
+        &mut rows,
+        "R8",
+        "valves shut, 40 km/h: RMS deflection vs RMS body height z_s (mm)",
+        "`passive_road_40`",
+        a,
+        "`passive_road_40`",
+        b,
+    );
+    table(
+        &mut w.md,
+        &["", "measure", "run", "value", "compared with", "value"],
+        &rows,
+    );
+    let road_rate =
+        w.n.value(&der("passive_road_40", "/passive/rms_delta_dot_mm_s"));
+    let valve_rate =
+        w.n.value(&der("valve_authority", "/valves/inflate_mean_rate_mm_s"));
     let faster = matches!((road_rate, valve_rate), (Some(r), Some(v)) if r > v);
     let _ = write!(w.md,
         "Reading the rows: R1-R2: the road's RMS deflection rate at 40 km/h is {} the body speed one \
@@ -672,19 +1383,32 @@ fn why(w: &mut W) {
 }
 
 fn table3(w: &mut W) {
-    w.md.push_str("## Table 3: proposed (adaptive) vs baseline (hmpc), our runs beside the paper's\n\n");
+    w.md.push_str(
+        "## Table 3: proposed (adaptive) vs baseline (hmpc), our runs beside the paper's\n\n",
+    );
     w.md.push_str(
         "Same plant, same run set-up: 300 kg, no delay, setpoint 0 until 5 s, +50 mm at 5 s, 0 at 13 s; \
          the baseline is the hybrid-MPC surrogate of controller.md section 7. RMSE of e1 in mm, RT in s \
          (absolute time), improvement = (baseline - proposed) / baseline. The paper's plant is not \
          ours, so only the comparison within a row can agree, not the absolute values.\n\n",
     );
-    for (suffix, title) in [("", "Road class B at 40 km/h (the paper's run)"), ("_flat", "Flat road"), ("_literal", "Road class B, paper-literal connection"), ("_literal_flat", "Flat road, paper-literal connection")] {
+    for (suffix, title) in [
+        ("", "Road class B at 40 km/h (the paper's run)"),
+        ("_flat", "Flat road"),
+        ("_literal", "Road class B, paper-literal connection"),
+        ("_literal_flat", "Flat road, paper-literal connection"),
+    ] {
         let a = format!("table3_adaptive{suffix}");
         let b = format!("table3_hmpc{suffix}");
-        if !w.has(&a) || !w.has(&b) { continue; }
+        if !w.has(&a) || !w.has(&b) {
+            continue;
+        }
         let _ = writeln!(w.md, "### {title}\n");
-        let views: &[&str] = if suffix.ends_with("flat") { &["raw"] } else { &["raw", "lowpass"] };
+        let views: &[&str] = if suffix.ends_with("flat") {
+            &["raw"]
+        } else {
+            &["raw", "lowpass"]
+        };
         for view in views {
             if *view == "lowpass" {
                 w.md.push_str("Second view, e1 low-pass filtered at 0.5 Hz:\n\n");
@@ -703,15 +1427,40 @@ fn table3(w: &mut W) {
                 r.push(w.n.cell_or(rt(&b), 3, "never"));
                 r.push(w.n.cell_or(rt(&a), 3, "never"));
                 r.push(w.n.cell(calc_of(Op::Improvement, vec![rt(&b), rt(&a)]), 1));
-                for (v, what) in [(p.4, "RT baseline"), (p.5, "RT proposed"), (p.6, "RT improvement %")] {
+                for (v, what) in [
+                    (p.4, "RT baseline"),
+                    (p.5, "RT proposed"),
+                    (p.6, "RT improvement %"),
+                ] {
                     r.push(match v {
-                        Some(v) => w.n.cell(paper(format!("Table 3 {} {what}", p.0), v), if what.ends_with('%') { 2 } else { 4 }),
+                        Some(v) => w.n.cell(
+                            paper(format!("Table 3 {} {what}", p.0), v),
+                            if what.ends_with('%') { 2 } else { 4 },
+                        ),
                         None => "-".to_string(),
                     });
                 }
                 rows.push(r);
             }
-            table(&mut w.md, &["window", "RMSE hmpc", "RMSE adaptive", "improvement %", "paper: RMSE baseline", "paper: RMSE proposed", "paper: improvement %", "RT hmpc", "RT adaptive", "RT improvement %", "paper: RT baseline", "paper: RT proposed", "paper: RT improvement %"], &rows);
+            table(
+                &mut w.md,
+                &[
+                    "window",
+                    "RMSE hmpc",
+                    "RMSE adaptive",
+                    "improvement %",
+                    "paper: RMSE baseline",
+                    "paper: RMSE proposed",
+                    "paper: improvement %",
+                    "RT hmpc",
+                    "RT adaptive",
+                    "RT improvement %",
+                    "paper: RT baseline",
+                    "paper: RT proposed",
+                    "paper: RT improvement %",
+                ],
+                &rows,
+            );
         }
     }
     w.md.push_str("### All three laws: tracking, ride comfort and air use\n\n");
@@ -720,7 +1469,9 @@ fn table3(w: &mut W) {
     for suffix in ["", "_flat", "_literal", "_literal_flat"] {
         for law in ["adaptive", "hmpc", "pi"] {
             let run = format!("table3_{law}{suffix}");
-            if !w.has(&run) { continue; }
+            if !w.has(&run) {
+                continue;
+            }
             let mut r = vec![format!("`{run}`")];
             for k in 0..5 {
                 r.push(w.n.cell(sum(&run, p_window(CONTROLLED, "raw", k, "rmse_mm")), 3));
@@ -736,7 +1487,22 @@ fn table3(w: &mut W) {
             rows.push(r);
         }
     }
-    table(&mut w.md, &["run", "0-5 s", "5-10 s", "10-13 s", "13-15 s", "15-20 s", "whole run, 0.5 Hz low-pass", "RMS a_s", "air in (g)", "air out (g)"], &rows);
+    table(
+        &mut w.md,
+        &[
+            "run",
+            "0-5 s",
+            "5-10 s",
+            "10-13 s",
+            "13-15 s",
+            "15-20 s",
+            "whole run, 0.5 Hz low-pass",
+            "RMS a_s",
+            "air in (g)",
+            "air out (g)",
+        ],
+        &rows,
+    );
 }
 
 fn additions(w: &mut W) {
@@ -747,14 +1513,38 @@ fn additions(w: &mut W) {
          low-pass on x1 and x2 at {MEAS_FILTER_HZ} Hz, below the body mode). Rows marked *verdict* are \
          the measures of the verdict table that the addition changes.\n");
     let mut rows: Vec<Vec<String>> = Vec::new();
-    let push = |rows: &mut Vec<Vec<String>>, add: &str, measure: &str, off_run: &str, off: String, on_run: &str, on: String| {
-        rows.push(vec![add.to_string(), measure.to_string(), format!("`{off_run}`"), off, format!("`{on_run}`"), on]);
+    let push = |rows: &mut Vec<Vec<String>>,
+                add: &str,
+                measure: &str,
+                off_run: &str,
+                off: String,
+                on_run: &str,
+                on: String| {
+        rows.push(vec![
+            add.to_string(),
+            measure.to_string(),
+            format!("`{off_run}`"),
+            off,
+            format!("`{on_run}`"),
+            on,
+        ]);
     };
     // sign_width
-    for (base, off) in [("table3_adaptive_flat", "table3_adaptive_flat__sign0"), ("table3_adaptive", "table3_adaptive__sign0")] {
+    for (base, off) in [
+        ("table3_adaptive_flat", "table3_adaptive_flat__sign0"),
+        ("table3_adaptive", "table3_adaptive__sign0"),
+    ] {
         let a = w.n.cell(sum(off, p_window(0, "raw", 0, "rmse_mm")), 3);
         let b = w.n.cell(sum(base, p_window(0, "raw", 0, "rmse_mm")), 3);
-        push(&mut rows, "sign_width 2 mm (paper: sign(x1))", "RMSE of e1 0-5 s (mm)", off, a, base, b);
+        push(
+            &mut rows,
+            "sign_width 2 mm (paper: sign(x1))",
+            "RMSE of e1 0-5 s (mm)",
+            off,
+            a,
+            base,
+            b,
+        );
     }
     let beats = |run: &str, base: &str| {
         let mut v = Vec::new();
@@ -764,68 +1554,221 @@ fn additions(w: &mut W) {
         }
         calc_of(Op::CountLess, v)
     };
-    let a = w.n.cell(beats("table3_adaptive_flat__sign0", "table3_hmpc_flat"), 0);
-    let b = w.n.cell(beats("table3_adaptive_flat", "table3_hmpc_flat"), 0);
-    push(&mut rows, "", "*verdict*: windows with a smaller RMSE than hmpc (flat), of 5", "table3_adaptive_flat__sign0", a, "table3_adaptive_flat", b);
+    let a =
+        w.n.cell(beats("table3_adaptive_flat__sign0", "table3_hmpc_flat"), 0);
+    let b =
+        w.n.cell(beats("table3_adaptive_flat", "table3_hmpc_flat"), 0);
+    push(
+        &mut rows,
+        "",
+        "*verdict*: windows with a smaller RMSE than hmpc (flat), of 5",
+        "table3_adaptive_flat__sign0",
+        a,
+        "table3_adaptive_flat",
+        b,
+    );
     // static-balance start
-    let (off, on) = ("table3_adaptive_flat__no_static_start", "table3_adaptive_flat");
+    let (off, on) = (
+        "table3_adaptive_flat__no_static_start",
+        "table3_adaptive_flat",
+    );
     let a = w.n.cell(sum(off, p_window(0, "raw", 0, "rmse_mm")), 3);
     let b = w.n.cell(sum(on, p_window(0, "raw", 0, "rmse_mm")), 3);
-    push(&mut rows, "static-balance start (paper: m_s_hat0 = 330 kg)", "RMSE of e1 0-5 s (mm)", off, a, on, b);
+    push(
+        &mut rows,
+        "static-balance start (paper: m_s_hat0 = 330 kg)",
+        "RMSE of e1 0-5 s (mm)",
+        off,
+        a,
+        on,
+        b,
+    );
     let a = w.n.cell(sum(off, p_window(0, "raw", 0, "max_abs_mm")), 2);
     let b = w.n.cell(sum(on, p_window(0, "raw", 0, "max_abs_mm")), 2);
     push(&mut rows, "", "largest abs(e1) 0-5 s (mm)", off, a, on, b);
-    let a = w.n.cell(calc_of(Op::Scale { factor: 1e3 }, vec![sum(off, "/metrics/air/windows_inflated_kg/0/value")]), 2);
-    let b = w.n.cell(calc_of(Op::Scale { factor: 1e3 }, vec![sum(on, "/metrics/air/windows_inflated_kg/0/value")]), 2);
+    let a = w.n.cell(
+        calc_of(
+            Op::Scale { factor: 1e3 },
+            vec![sum(off, "/metrics/air/windows_inflated_kg/0/value")],
+        ),
+        2,
+    );
+    let b = w.n.cell(
+        calc_of(
+            Op::Scale { factor: 1e3 },
+            vec![sum(on, "/metrics/air/windows_inflated_kg/0/value")],
+        ),
+        2,
+    );
     push(&mut rows, "", "air inflated 0-5 s (g)", off, a, on, b);
     let (off, on) = ("fig6a_tau3_flat__no_static_start", "fig6a_tau3_flat");
     let a = w.n.cell_or(sum(off, p_event(0, "raw", 0)), 2, "never");
     let b = w.n.cell_or(sum(on, p_event(0, "raw", 0)), 2, "never");
-    push(&mut rows, "", "*verdict*: fig6a convergence after t = 0 (s)", off, a, on, b);
+    push(
+        &mut rows,
+        "",
+        "*verdict*: fig6a convergence after t = 0 (s)",
+        off,
+        a,
+        on,
+        b,
+    );
     let a = w.n.cell(sum(off, p_mass(0, "max_abs_error_after_kg")), 2);
     let b = w.n.cell(sum(on, p_mass(0, "max_abs_error_after_kg")), 2);
-    push(&mut rows, "", "*verdict*: fig6a stage 1 mass-estimate error from 2 s (kg)", off, a, on, b);
+    push(
+        &mut rows,
+        "",
+        "*verdict*: fig6a stage 1 mass-estimate error from 2 s (kg)",
+        off,
+        a,
+        on,
+        b,
+    );
     // anti-windup
     let (off, on) = ("fig6a_tau3_flat__no_anti_windup", "fig6a_tau3_flat");
     let a = w.n.cell(sum(off, p_whole(0, "raw")), 3);
     let b = w.n.cell(sum(on, p_whole(0, "raw")), 3);
-    push(&mut rows, "anti-windup (paper: none)", "fig6a tau3 flat: RMSE of e1 (mm)", off, a, on, b);
-    let mass = |w: &W, run: &str| calc_of(Op::Max, (0..w.count(run, "/metrics/mass/stages")).map(|s| sum(run, p_mass(s, "max_abs_error_after_kg"))).collect());
+    push(
+        &mut rows,
+        "anti-windup (paper: none)",
+        "fig6a tau3 flat: RMSE of e1 (mm)",
+        off,
+        a,
+        on,
+        b,
+    );
+    let mass = |w: &W, run: &str| {
+        calc_of(
+            Op::Max,
+            (0..w.count(run, "/metrics/mass/stages"))
+                .map(|s| sum(run, p_mass(s, "max_abs_error_after_kg")))
+                .collect(),
+        )
+    };
     let (ma, mb) = (mass(w, off), mass(w, on));
     let a = w.n.cell(ma, 2);
     let b = w.n.cell(mb, 2);
-    push(&mut rows, "", "*verdict*: fig6a tau3 flat: largest mass-estimate error (kg)", off, a, on, b);
-    let settled = |w: &W, run: &str| calc_of(Op::CountPresent, (1..w.count(run, "/metrics/tracking/0/raw/events")).map(|e| sum(run, p_event(0, "raw", e))).collect());
+    push(
+        &mut rows,
+        "",
+        "*verdict*: fig6a tau3 flat: largest mass-estimate error (kg)",
+        off,
+        a,
+        on,
+        b,
+    );
+    let settled = |w: &W, run: &str| {
+        calc_of(
+            Op::CountPresent,
+            (1..w.count(run, "/metrics/tracking/0/raw/events"))
+                .map(|e| sum(run, p_event(0, "raw", e)))
+                .collect(),
+        )
+    };
     let (sa, sb) = (settled(w, off), settled(w, on));
     let a = w.n.cell(sa, 0);
     let b = w.n.cell(sb, 0);
-    push(&mut rows, "", "*verdict*: fig6a tau3 flat: transients at t1..t4 settled within 1 mm, of 4", off, a, on, b);
-    let (off, on) = ("table3_adaptive_flat__no_anti_windup", "table3_adaptive_flat");
+    push(
+        &mut rows,
+        "",
+        "*verdict*: fig6a tau3 flat: transients at t1..t4 settled within 1 mm, of 4",
+        off,
+        a,
+        on,
+        b,
+    );
+    let (off, on) = (
+        "table3_adaptive_flat__no_anti_windup",
+        "table3_adaptive_flat",
+    );
     let a = w.n.cell(sum(off, p_whole(0, "raw")), 3);
     let b = w.n.cell(sum(on, p_whole(0, "raw")), 3);
-    push(&mut rows, "", "Table 3 adaptive flat: RMSE of e1 (mm)", off, a, on, b);
+    push(
+        &mut rows,
+        "",
+        "Table 3 adaptive flat: RMSE of e1 (mm)",
+        off,
+        a,
+        on,
+        b,
+    );
     // measurement filter (the addition is the variant here)
     for base in ["table3_adaptive", "fig6a_tau3"] {
         let on = format!("{base}__meas_filter");
         let a = w.n.cell(air_total_g(base), 2);
         let b = w.n.cell(air_total_g(&on), 2);
-        push(&mut rows, if base == "table3_adaptive" { "measurement filter (paper: none)" } else { "" }, &format!("{base} road B: air inflated + deflated (g)"), base, a, &on, b);
+        push(
+            &mut rows,
+            if base == "table3_adaptive" {
+                "measurement filter (paper: none)"
+            } else {
+                ""
+            },
+            &format!("{base} road B: air inflated + deflated (g)"),
+            base,
+            a,
+            &on,
+            b,
+        );
         let a = w.n.cell(sum(base, p_whole(0, "raw")), 2);
         let b = w.n.cell(sum(&on, p_whole(0, "raw")), 2);
-        push(&mut rows, "", &format!("{base} road B: RMSE of e1 (mm)"), base, a, &on, b);
+        push(
+            &mut rows,
+            "",
+            &format!("{base} road B: RMSE of e1 (mm)"),
+            base,
+            a,
+            &on,
+            b,
+        );
         let a = w.n.cell(sum(base, p_whole(0, "lowpass")), 2);
         let b = w.n.cell(sum(&on, p_whole(0, "lowpass")), 2);
-        push(&mut rows, "", &format!("{base} road B: RMSE of e1, 0.5 Hz low-pass (mm)"), base, a, &on, b);
+        push(
+            &mut rows,
+            "",
+            &format!("{base} road B: RMSE of e1, 0.5 Hz low-pass (mm)"),
+            base,
+            a,
+            &on,
+            b,
+        );
         let a = w.n.cell(sum(base, P_ACCEL), 3);
         let b = w.n.cell(sum(&on, P_ACCEL), 3);
-        push(&mut rows, "", &format!("{base} road B: RMS body acceleration (m/s^2)"), base, a, &on, b);
+        push(
+            &mut rows,
+            "",
+            &format!("{base} road B: RMS body acceleration (m/s^2)"),
+            base,
+            a,
+            &on,
+            b,
+        );
     }
-    let mass = |w: &W, run: &str| calc_of(Op::Max, (0..w.count(run, "/metrics/mass/stages")).map(|s| sum(run, p_mass(s, "max_abs_error_after_kg"))).collect());
+    let mass = |w: &W, run: &str| {
+        calc_of(
+            Op::Max,
+            (0..w.count(run, "/metrics/mass/stages"))
+                .map(|s| sum(run, p_mass(s, "max_abs_error_after_kg")))
+                .collect(),
+        )
+    };
     let (ma, mb) = (mass(w, "fig6a_tau3"), mass(w, "fig6a_tau3__meas_filter"));
     let a = w.n.cell(ma, 2);
     let b = w.n.cell(mb, 2);
-    push(&mut rows, "", "*verdict*: fig6a_tau3 road B: largest mass-estimate error (kg)", "fig6a_tau3", a, "fig6a_tau3__meas_filter", b);
-    table(&mut w.md, &["addition", "measure", "without", "value", "with", "value"], &rows);
+    push(
+        &mut rows,
+        "",
+        "*verdict*: fig6a_tau3 road B: largest mass-estimate error (kg)",
+        "fig6a_tau3",
+        a,
+        "fig6a_tau3__meas_filter",
+        b,
+    );
+    table(
+        &mut w.md,
+        &["addition", "measure", "without", "value", "with", "value"],
+        &rows,
+    );
 }
 
 fn fig6_runs(w: &mut W) {
@@ -840,15 +1783,26 @@ fn fig6_runs(w: &mut W) {
         for suffix in ["", "_flat", "_literal", "_literal_flat"] {
             for tau in ["tau1", "tau2", "tau3"] {
                 let run = format!("{fig}_{tau}{suffix}");
-                if !w.has(&run) { continue; }
+                if !w.has(&run) {
+                    continue;
+                }
                 let mut r = vec![format!("`{run}`")];
                 for k in 0..5 {
                     r.push(w.n.cell(sum(&run, p_window(0, "raw", k, "rmse_mm")), 2));
                 }
                 for k in 0..5 {
-                    r.push(if suffix.ends_with("flat") { "n/a".into() } else { w.n.cell(sum(&run, p_window(0, "lowpass", k, "rmse_mm")), 2) });
+                    r.push(if suffix.ends_with("flat") {
+                        "n/a".into()
+                    } else {
+                        w.n.cell(sum(&run, p_window(0, "lowpass", k, "rmse_mm")), 2)
+                    });
                 }
-                let m = calc_of(Op::Max, (0..w.count(&run, "/metrics/mass/stages")).map(|s| sum(&run, p_mass(s, "max_abs_error_after_kg"))).collect());
+                let m = calc_of(
+                    Op::Max,
+                    (0..w.count(&run, "/metrics/mass/stages"))
+                        .map(|s| sum(&run, p_mass(s, "max_abs_error_after_kg")))
+                        .collect(),
+                );
                 r.push(w.n.cell(m, 2));
                 r.push(w.n.cell(sum(&run, P_ACCEL), 3));
                 r.push(w.n.cell(grams(&run, P_AIR_IN), 2));
@@ -857,7 +1811,27 @@ fn fig6_runs(w: &mut W) {
             }
         }
     }
-    table(&mut w.md, &["run", "RMSE 0-4", "4-8", "8-12", "12-16", "16-20", "low-pass 0-4", "4-8", "8-12", "12-16", "16-20", "mass error (kg)", "RMS a_s", "air in (g)", "air out (g)"], &rows);
+    table(
+        &mut w.md,
+        &[
+            "run",
+            "RMSE 0-4",
+            "4-8",
+            "8-12",
+            "12-16",
+            "16-20",
+            "low-pass 0-4",
+            "4-8",
+            "8-12",
+            "12-16",
+            "16-20",
+            "mass error (kg)",
+            "RMS a_s",
+            "air in (g)",
+            "air out (g)",
+        ],
+        &rows,
+    );
 }
 
 fn bench_section(w: &mut W, ctx: &Ctx) {
@@ -865,15 +1839,19 @@ fn bench_section(w: &mut W, ctx: &Ctx) {
     let b = ctx.bench;
     let _ = writeln!(w.md,
         "The network the controller FMU ships, evaluated on bench data of the plant's default damper \
-         ({}, plant.md 4b) driven by the strokes of scenarios.md section 2 (5 kHz, 3 cycles, the first \
+         ({}, plant.md 4b) driven by the strokes of scenarios.md section 2 ({} Hz, 3 cycles, the first \
          dropped), against the controller's nominal tanh model (sign_width 2 mm). Error = F_m - F_tanh - \
          F_delta_hat; max and RMS per current (N). Targets of controller.md section 5: max <= 20 N at 0 A, \
          RMS <= 20 N at every current, max at least halved at every current.{}\n",
         b["damper_model"].as_str().unwrap_or("?"),
+        b["sample_rate_hz"].as_f64().unwrap_or(f64::NAN),
         if b["training_strokes_skipped"].as_bool() == Some(true) { " (Quick mode: training strokes skipped.)" } else { "" });
     let mut rows = Vec::new();
     for set in ["training", "held_out"] {
-        let n = b.pointer(&format!("/sets/{set}/tanh")).and_then(Value::as_array).map_or(0, Vec::len);
+        let n = b
+            .pointer(&format!("/sets/{set}/tanh"))
+            .and_then(Value::as_array)
+            .map_or(0, Vec::len);
         for k in 0..n {
             let p = |stage: &str, f: &str| bench(format!("/sets/{set}/{stage}/{k}/{f}"));
             rows.push(vec![
@@ -889,11 +1867,36 @@ fn bench_section(w: &mut W, ctx: &Ctx) {
             ]);
         }
     }
-    table(&mut w.md, &["strokes", "current (A)", "samples", "tanh alone: max", "tanh alone: RMS", "tanh + network: max", "tanh + network: RMS", "largest residual at x (mm)", "at v (m/s)"], &rows);
+    table(
+        &mut w.md,
+        &[
+            "strokes",
+            "current (A)",
+            "samples",
+            "tanh alone: max",
+            "tanh alone: RMS",
+            "tanh + network: max",
+            "tanh + network: RMS",
+            "largest residual at x (mm)",
+            "at v (m/s)",
+        ],
+        &rows,
+    );
     for set in ["training", "held_out"] {
-        if let Some(f) = b.pointer(&format!("/sets/{set}/target_failures")).and_then(Value::as_array) {
-            let _ = writeln!(w.md, "- Targets on the {} strokes: {}", set.replace('_', "-"),
-                if f.is_empty() { "met.".to_string() } else { format!("not met ({} failures, listed in `bench.json`).", f.len()) });
+        if let Some(f) = b
+            .pointer(&format!("/sets/{set}/target_failures"))
+            .and_then(Value::as_array)
+        {
+            let _ = writeln!(
+                w.md,
+                "- Targets on the {} strokes: {}",
+                set.replace('_', "-"),
+                if f.is_empty() {
+                    "met.".to_string()
+                } else {
+                    format!("not met ({} failures, listed in `bench.json`).", f.len())
+                }
+            );
         }
     }
     w.md.push('\n');
@@ -905,7 +1908,8 @@ fn bench_section(w: &mut W, ctx: &Ctx) {
 
 fn figures(w: &mut W, ctx: &Ctx) {
     w.md.push_str("## Figures\n\n");
-    let caption = |f: &str| match f {
+    let caption = |f: &str| {
+        match f {
         "fig6a.png" => "Fig. 6a: deflection under tau1..tau3 at 40 km/h, road B and flat, with the shaped reference.",
         "fig6b.png" => "Fig. 6b: the same at 100 km/h.",
         "fig7.png" => "Fig. 7: mass estimate and its error (fig6a runs; the paper's bound dashed).",
@@ -913,6 +1917,7 @@ fn figures(w: &mut W, ctx: &Ctx) {
         "table3.png" => "Table 3 runs: the three laws on road B and flat.",
         "additions.png" => "Additions: the start-up with sign(x1) and with a wrong mass start; the paper-literal connection on the road.",
         _ => "",
+    }
     };
     for f in ctx.figures {
         let _ = writeln!(w.md, "{}\n\n![{f}]({f})\n", caption(f));
@@ -928,8 +1933,16 @@ fn runs_list(w: &mut W, ctx: &Ctx) {
             format!("`{}`", s.name),
             format!("`{}`", s.file_label()),
             s.changes_label(),
-            match complete { Some(true) => "yes".into(), Some(false) => "**no**".into(), None => "not run".into() },
+            match complete {
+                Some(true) => "yes".into(),
+                Some(false) => "**no**".into(),
+                None => "not run".into(),
+            },
         ]);
     }
-    table(&mut w.md, &["run", "scenario", "changes", "complete"], &rows);
+    table(
+        &mut w.md,
+        &["run", "scenario", "changes", "complete"],
+        &rows,
+    );
 }

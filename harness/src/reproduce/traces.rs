@@ -19,7 +19,11 @@ impl Traces {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .ok_or_else(|| format!("{}: not a CSV file name", f.display()))?;
-            let path = if f.is_absolute() { f.clone() } else { dir.join(f) };
+            let path = if f.is_absolute() {
+                f.clone()
+            } else {
+                dir.join(f)
+            };
             let mut r = csv::Reader::from_path(&path)
                 .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
             let header: Vec<String> = r
@@ -47,12 +51,18 @@ impl Traces {
             let mut it = header.into_iter().zip(cols);
             if let Some((name, time)) = it.next() {
                 if name != "time" {
-                    return Err(format!("{}: first column is {name:?}, not \"time\"", path.display()));
+                    return Err(format!(
+                        "{}: first column is {name:?}, not \"time\"",
+                        path.display()
+                    ));
                 }
                 if t.time.is_empty() {
                     t.time = time;
                 } else if t.time.len() != time.len() {
-                    return Err(format!("{}: row count differs from the other files", path.display()));
+                    return Err(format!(
+                        "{}: row count differs from the other files",
+                        path.display()
+                    ));
                 }
             }
             for (name, v) in it {
@@ -77,7 +87,14 @@ impl Traces {
     }
 
     /// `(t, value)` pairs of one series, every `stride`-th sample within `[from, to]`.
-    pub fn points(&self, name: &str, from: f64, to: f64, stride: usize, scale: f64) -> Vec<(f64, f64)> {
+    pub fn points(
+        &self,
+        name: &str,
+        from: f64,
+        to: f64,
+        stride: usize,
+        scale: f64,
+    ) -> Vec<(f64, f64)> {
         let Some(v) = self.get(name) else {
             return Vec::new();
         };

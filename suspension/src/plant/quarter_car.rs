@@ -23,7 +23,9 @@ const I_EFF: usize = 7;
 const AIR_IN: usize = 8;
 const AIR_OUT: usize = 9;
 const AIR_DIST: usize = 10;
-const N: usize = 11;
+/// Time with the wheel off the road: the RK4 quadrature of the lift-off indicator.
+const LIFT: usize = 11;
+const N: usize = 12;
 
 type X = [f64; N];
 
@@ -366,7 +368,7 @@ impl Plant {
                 what,
             });
         }
-        plant.outputs = plant.compute_outputs(t_start, &plant.x, &u);
+        plant.outputs = plant.compute_outputs(t_start, t_start, &plant.x, &u);
         Ok(plant)
     }
 
@@ -435,17 +437,19 @@ impl Plant {
         }
 
         let mut x = self.x;
-        let mut lift_off = self.lift_off_time;
+        // Start of the last segment: the outputs show the valves as they were over it.
+        let mut last_segment_start = t;
         let result = match self.params.valve_mode {
-            ValveMode::Averaged => self.integrate_segment(t, t_end, t, &u, &mut x, &mut lift_off),
+            ValveMode::Averaged => self.integrate_segment(t, t_end, t, &u, &mut x),
             ValveMode::Switching => {
                 let mut r = Ok(());
                 let mut a = t;
                 for b in self.pwm_edges(t, h, &u).into_iter().chain([t_end]) {
-                    r = self.integrate_segment(a, b, t, &u, &mut x, &mut lift_off);
+                    r = self.integrate_segment(a, b, t, &u, &mut x);
                     if r.is_err() {
                         break;
                     }
+                    last_segment_start = a;
                     a = b;
                 }
                 r
@@ -453,10 +457,14 @@ impl Plant {
         };
         result?;
         self.x = x;
-        self.lift_off_time = lift_off;
+        self.lift_off_time = x[LIFT];
         self.time = t_end;
         self.inputs = u;
-        self.outputs = self.compute_outputs(t_end, &x, &u);
+        // Left limit at t_end: the valve state of the last segment (its midpoint), not
+        // `open_fraction(t_end)`, which at a PWM edge depends on the rounding of
+        // (t_end - t_start) / T_pwm.
+        let valve_time = 0.5 * (last_segment_start + t_end);
+        self.outputs = self.compute_outputs(t_end, valve_time, &x, &u);
         Ok(warnings)
     }
 
@@ -526,7 +534,6 @@ impl Plant {
         t_step: f64,
         u: &PlantInputs,
         x: &mut X,
-        lift_off: &mut f64,
     ) -> Result<(), PlantError> {
         let mut drive = self.drive(u, 0.5 * (a + b));
         // A settled coil has a zero rate, so every stage sees the same i_eff bits.
@@ -543,10 +550,7 @@ impl Plant {
                 a + (j + 1) as f64 * hs
             };
             let tm = t0 + 0.5 * hs;
-            let (k1, aux) = self.rhs(t0, x, &drive);
-            if aux.lifted {
-                *lift_off += hs;
-            }
+            let (k1, _) = self.rhs(t0, x, &drive);
             let (k2, _) = self.rhs(tm, &axpy(x, 0.5 * hs, &k1), &drive);
             let (k3, _) = self.rhs(tm, &axpy(x, 0.5 * hs, &k2), &drive);
             let (k4, _) = self.rhs(t1, &axpy(x, hs, &k3), &drive);
@@ -580,6 +584,7 @@ impl Plant {
                 "air_inflated",
                 "air_deflated",
                 "air_disturbance",
+                "lift_off_time",
             ];
             return Err(format!("state {} became {}", names[i], x[i]));
         }
@@ -663,6 +668,7 @@ impl Plant {
         dx[AIR_IN] = flows.mdot_in;
         dx[AIR_OUT] = flows.mdot_out;
         dx[AIR_DIST] = flows.mdot_dist;
+        dx[LIFT] = if lifted { 1.0 } else { 0.0 };
         let aux = RateReport {
             rates: State::default(),
             p: pressure,
@@ -684,8 +690,10 @@ impl Plant {
         (dx, aux)
     }
 
-    fn compute_outputs(&self, t: f64, x: &X, u: &PlantInputs) -> PlantOutputs {
-        let drive = self.drive(u, t);
+    /// Outputs at `t` with the valves as they are at `valve_time` (the midpoint of the
+    /// step's last segment; `t` itself at the start).
+    fn compute_outputs(&self, t: f64, valve_time: f64, x: &X, u: &PlantInputs) -> PlantOutputs {
+        let drive = self.drive(u, valve_time);
         let (dx, aux) = self.rhs(t, x, &drive);
         let delta = x[Z_S] - x[Z_U];
         let delta_dot = x[V_S] - x[V_U];
