@@ -17,15 +17,11 @@ import numpy as np
 import pytest
 
 from fmpy.util import validate_result, validate_signal
+from conftest import harness_binary  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 
 
-def harness_bin() -> Path:
-    path = Path(os.environ.get("HARNESS", REPO / "target" / "release" / "harness"))
-    if not path.exists():
-        pytest.fail(f"{path} is missing: build it with scripts/package (or set HARNESS)")
-    return path
 
 
 def write_csv(path, t, columns):
@@ -41,7 +37,7 @@ def harness_band(tmp_path, t_res, res, t_ref, ref):
     write_csv(tmp_path / "reference.csv", t_ref, ref)
     report = tmp_path / "report.csv"
     proc = subprocess.run(
-        [str(harness_bin()), "crosscheck", str(tmp_path / "result.csv"),
+        [str(harness_binary()), "crosscheck", str(tmp_path / "result.csv"),
          str(tmp_path / "reference.csv"), "--out", str(report), "--quiet"],
         capture_output=True, text=True, timeout=60,
     )

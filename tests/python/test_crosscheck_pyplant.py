@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import fmu
+from conftest import harness_binary, fmu
 
 REPO = Path(__file__).resolve().parents[2]
 CASES = REPO / "crosscheck"
@@ -32,25 +32,8 @@ KNOWN_RUST_DIFFERENCES = {
     # Empty: the valve flows at PWM edges and the lift-off time now agree (both plants
     # report the last segment's valves and integrate the lift-off indicator with RK4).
 }
-DEFAULT_STOP = 4.0
-
-KNOWN_RUST_DIFFERENCES = {
-    # Rust reports the valve flows at t_end with open_fraction(t_end), i.e. the state after
-    # a PWM edge, decided by the rounding of (t - t_start)/T_pwm; the Python plant (and
-    # the fix) report the last segment's valves (left limit, like every other output).
-    "flat_switching": {"mdot_in", "mdot_out"},
-    "classB_switching": {"mdot_in", "mdot_out"},
-    # Rust counts whole RK4 substeps whose first stage is lifted; the Python plant (and
-    # the fix) integrate the lift-off indicator with the RK4 weights, like the air totals.
-    "flat_bump_lift_off": {"lift_off_time"},
-}
 
 
-def harness_bin() -> Path:
-    path = Path(os.environ.get("HARNESS", REPO / "target" / "release" / "harness"))
-    if not path.exists():
-        pytest.fail(f"{path} is missing: build it with scripts/package (or set HARNESS)")
-    return path
 
 
 def start_values(case_dir: Path):
@@ -63,7 +46,7 @@ def crosscheck(case: str, tmp_path: Path, env_extra: dict):
     report = tmp_path / f"{case}.csv"
     env = {k: v for k, v in os.environ.items() if k not in ("MRD_PYTHON", "VIRTUAL_ENV")}
     env.update(env_extra)
-    cmd = [str(harness_bin()), "crosscheck", str(fmu("mrd_aas_plant")), str(fmu("pyplant")),
+    cmd = [str(harness_binary()), "crosscheck", str(fmu("mrd_aas_plant")), str(fmu("pyplant")),
            "--inputs", str(case_dir / "mrd_aas_plant_in.csv"),
            "--stop", str(STOP.get(case, DEFAULT_STOP)), "--out", str(report),
            "--start-values", *start_values(case_dir)]

@@ -25,22 +25,12 @@ sys.path.insert(0, str(REPO / "python"))
 from cosim import expr as cexpr  # noqa: E402
 from cosim.csvout import format_real  # noqa: E402
 from cosim.master import run as run_fmpy  # noqa: E402
+from conftest import harness_binary  # noqa: E402
 
 SCENARIOS = REPO / "scenarios"
 TOL = 1e-9
 
 
-def harness_binary() -> Path:
-    candidates = []
-    if os.environ.get("CARGO_TARGET_DIR"):
-        candidates.append(Path(os.environ["CARGO_TARGET_DIR"]) / "release" / "harness")
-    candidates.append(REPO / "target" / "release" / "harness")
-    for c in candidates:
-        if c.is_file():
-            return c
-    pytest.fail("the harness binary is missing (looked for "
-                + ", ".join(str(c) for c in candidates)
-                + "): build it with `cargo build --release -p harness` (scripts/test does)")
 
 
 def need_fmus():

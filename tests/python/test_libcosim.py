@@ -37,7 +37,8 @@ import subprocess
 import time
 from pathlib import Path
 
-from test_fmpy_master import REPO, harness_binary, need_fmus
+from conftest import harness_binary
+from test_fmpy_master import REPO, need_fmus
 
 from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType  # noqa: E402
 from libcosimpy.CosimExecution import CosimExecution  # noqa: E402

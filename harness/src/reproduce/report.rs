@@ -1510,133 +1510,47 @@ fn additions(w: &mut W) {
     let _ = writeln!(w.md,
         "Each addition changed alone on the run where it matters; \"without\" is the paper's law (for the \
          measurement filter, the default: no filter), \"with\" the addition (for the filter a first-order \
-         low-pass on x1 and x2 at {MEAS_FILTER_HZ} Hz, below the body mode). Rows marked *verdict* are \
-         the measures of the verdict table that the addition changes.\n");
+         low-pass on x1 and x2 at {MEAS_FILTER_HZ} Hz, below the body mode). The last column applies the \
+         claim's bound (verdict table) to both values: where it reads \"fails -> meets\" or \"meets -> \
+         fails\", the addition changes that verdict's test.\n");
     let mut rows: Vec<Vec<String>> = Vec::new();
-    let push = |rows: &mut Vec<Vec<String>>,
-                add: &str,
-                measure: &str,
-                off_run: &str,
-                off: String,
-                on_run: &str,
-                on: String| {
+    // One row: the sources off and on, and optionally the claim's bound applied to both.
+    let mut row = |w: &mut W,
+                   add: &str,
+                   measure: &str,
+                   off_run: &str,
+                   off: Src,
+                   on_run: &str,
+                   on: Src,
+                   decimals: usize,
+                   missing: &str,
+                   bound: Option<(&str, &dyn Fn(f64) -> bool)>| {
+        let test = bound.map_or(String::new(), |(what, pred)| {
+            let t = |s: &Src| match w.n.value(s) {
+                Some(v) if pred(v) => "meets",
+                Some(_) => "fails",
+                None if missing == "never" => "fails",
+                None => "?",
+            };
+            let (a, b) = (t(&off), t(&on));
+            if a == b {
+                format!("{a} {what} either way")
+            } else {
+                format!("{a} -> {b} {what}")
+            }
+        });
+        let a = w.n.cell_or(off, decimals, missing);
+        let b = w.n.cell_or(on, decimals, missing);
         rows.push(vec![
             add.to_string(),
             measure.to_string(),
             format!("`{off_run}`"),
-            off,
+            a,
             format!("`{on_run}`"),
-            on,
+            b,
+            test,
         ]);
     };
-    // sign_width
-    for (base, off) in [
-        ("table3_adaptive_flat", "table3_adaptive_flat__sign0"),
-        ("table3_adaptive", "table3_adaptive__sign0"),
-    ] {
-        let a = w.n.cell(sum(off, p_window(0, "raw", 0, "rmse_mm")), 3);
-        let b = w.n.cell(sum(base, p_window(0, "raw", 0, "rmse_mm")), 3);
-        push(
-            &mut rows,
-            "sign_width 2 mm (paper: sign(x1))",
-            "RMSE of e1 0-5 s (mm)",
-            off,
-            a,
-            base,
-            b,
-        );
-    }
-    let beats = |run: &str, base: &str| {
-        let mut v = Vec::new();
-        for k in 0..5 {
-            v.push(sum(run, p_window(0, "raw", k, "rmse_mm")));
-            v.push(sum(base, p_window(0, "raw", k, "rmse_mm")));
-        }
-        calc_of(Op::CountLess, v)
-    };
-    let a =
-        w.n.cell(beats("table3_adaptive_flat__sign0", "table3_hmpc_flat"), 0);
-    let b =
-        w.n.cell(beats("table3_adaptive_flat", "table3_hmpc_flat"), 0);
-    push(
-        &mut rows,
-        "",
-        "*verdict*: windows with a smaller RMSE than hmpc (flat), of 5",
-        "table3_adaptive_flat__sign0",
-        a,
-        "table3_adaptive_flat",
-        b,
-    );
-    // static-balance start
-    let (off, on) = (
-        "table3_adaptive_flat__no_static_start",
-        "table3_adaptive_flat",
-    );
-    let a = w.n.cell(sum(off, p_window(0, "raw", 0, "rmse_mm")), 3);
-    let b = w.n.cell(sum(on, p_window(0, "raw", 0, "rmse_mm")), 3);
-    push(
-        &mut rows,
-        "static-balance start (paper: m_s_hat0 = 330 kg)",
-        "RMSE of e1 0-5 s (mm)",
-        off,
-        a,
-        on,
-        b,
-    );
-    let a = w.n.cell(sum(off, p_window(0, "raw", 0, "max_abs_mm")), 2);
-    let b = w.n.cell(sum(on, p_window(0, "raw", 0, "max_abs_mm")), 2);
-    push(&mut rows, "", "largest abs(e1) 0-5 s (mm)", off, a, on, b);
-    let a = w.n.cell(
-        calc_of(
-            Op::Scale { factor: 1e3 },
-            vec![sum(off, "/metrics/air/windows_inflated_kg/0/value")],
-        ),
-        2,
-    );
-    let b = w.n.cell(
-        calc_of(
-            Op::Scale { factor: 1e3 },
-            vec![sum(on, "/metrics/air/windows_inflated_kg/0/value")],
-        ),
-        2,
-    );
-    push(&mut rows, "", "air inflated 0-5 s (g)", off, a, on, b);
-    let (off, on) = ("fig6a_tau3_flat__no_static_start", "fig6a_tau3_flat");
-    let a = w.n.cell_or(sum(off, p_event(0, "raw", 0)), 2, "never");
-    let b = w.n.cell_or(sum(on, p_event(0, "raw", 0)), 2, "never");
-    push(
-        &mut rows,
-        "",
-        "*verdict*: fig6a convergence after t = 0 (s)",
-        off,
-        a,
-        on,
-        b,
-    );
-    let a = w.n.cell(sum(off, p_mass(0, "max_abs_error_after_kg")), 2);
-    let b = w.n.cell(sum(on, p_mass(0, "max_abs_error_after_kg")), 2);
-    push(
-        &mut rows,
-        "",
-        "*verdict*: fig6a stage 1 mass-estimate error from 2 s (kg)",
-        off,
-        a,
-        on,
-        b,
-    );
-    // anti-windup
-    let (off, on) = ("fig6a_tau3_flat__no_anti_windup", "fig6a_tau3_flat");
-    let a = w.n.cell(sum(off, p_whole(0, "raw")), 3);
-    let b = w.n.cell(sum(on, p_whole(0, "raw")), 3);
-    push(
-        &mut rows,
-        "anti-windup (paper: none)",
-        "fig6a tau3 flat: RMSE of e1 (mm)",
-        off,
-        a,
-        on,
-        b,
-    );
     let mass = |w: &W, run: &str| {
         calc_of(
             Op::Max,
@@ -1645,18 +1559,6 @@ fn additions(w: &mut W) {
                 .collect(),
         )
     };
-    let (ma, mb) = (mass(w, off), mass(w, on));
-    let a = w.n.cell(ma, 2);
-    let b = w.n.cell(mb, 2);
-    push(
-        &mut rows,
-        "",
-        "*verdict*: fig6a tau3 flat: largest mass-estimate error (kg)",
-        off,
-        a,
-        on,
-        b,
-    );
     let settled = |w: &W, run: &str| {
         calc_of(
             Op::CountPresent,
@@ -1665,108 +1567,290 @@ fn additions(w: &mut W) {
                 .collect(),
         )
     };
-    let (sa, sb) = (settled(w, off), settled(w, on));
-    let a = w.n.cell(sa, 0);
-    let b = w.n.cell(sb, 0);
-    push(
-        &mut rows,
+    let beats = |run: &str, base: &str| {
+        let mut v = Vec::new();
+        for k in 0..5 {
+            v.push(sum(run, p_window(0, "raw", k, "rmse_mm")));
+            v.push(sum(base, p_window(0, "raw", k, "rmse_mm")));
+        }
+        calc_of(Op::CountLess, v)
+    };
+    let conv = |x: f64| x <= CONVERGE_S;
+    let mass_ok = |x: f64| x <= MASS_BOUND_KG;
+    let all5 = |x: f64| x == 5.0;
+    let all4 = |x: f64| x == 4.0;
+
+    // sign_width
+    for (base, off) in [
+        ("table3_adaptive_flat", "table3_adaptive_flat__sign0"),
+        ("table3_adaptive", "table3_adaptive__sign0"),
+    ] {
+        row(
+            w,
+            if base == "table3_adaptive_flat" {
+                "sign_width 2 mm (paper: sign(x1))"
+            } else {
+                ""
+            },
+            &format!("{base}: RMSE of e1 0-5 s (mm)"),
+            off,
+            sum(off, p_window(0, "raw", 0, "rmse_mm")),
+            base,
+            sum(base, p_window(0, "raw", 0, "rmse_mm")),
+            3,
+            "-",
+            None,
+        );
+    }
+    row(
+        w,
         "",
-        "*verdict*: fig6a tau3 flat: transients at t1..t4 settled within 1 mm, of 4",
+        "Table 3 flat: windows with a smaller RMSE than hmpc, of 5",
+        "table3_adaptive_flat__sign0",
+        beats("table3_adaptive_flat__sign0", "table3_hmpc_flat"),
+        "table3_adaptive_flat",
+        beats("table3_adaptive_flat", "table3_hmpc_flat"),
+        0,
+        "-",
+        Some(("the every-window claim", &all5)),
+    );
+    // static-balance start
+    let (off, on) = (
+        "table3_adaptive_flat__no_static_start",
+        "table3_adaptive_flat",
+    );
+    row(
+        w,
+        "static-balance start (paper: m_s_hat0 = 330 kg)",
+        "Table 3 flat: RMSE of e1 0-5 s (mm)",
         off,
-        a,
+        sum(off, p_window(0, "raw", 0, "rmse_mm")),
         on,
-        b,
+        sum(on, p_window(0, "raw", 0, "rmse_mm")),
+        3,
+        "-",
+        None,
+    );
+    row(
+        w,
+        "",
+        "Table 3 flat: largest abs(e1) 0-5 s (mm)",
+        off,
+        sum(off, p_window(0, "raw", 0, "max_abs_mm")),
+        on,
+        sum(on, p_window(0, "raw", 0, "max_abs_mm")),
+        2,
+        "-",
+        None,
+    );
+    row(
+        w,
+        "",
+        "Table 3 flat: air inflated 0-5 s (g)",
+        off,
+        calc_of(
+            Op::Scale { factor: 1e3 },
+            vec![sum(off, "/metrics/air/windows_inflated_kg/0/value")],
+        ),
+        on,
+        calc_of(
+            Op::Scale { factor: 1e3 },
+            vec![sum(on, "/metrics/air/windows_inflated_kg/0/value")],
+        ),
+        2,
+        "-",
+        None,
+    );
+    let (off, on) = ("fig6a_tau3_flat__no_static_start", "fig6a_tau3_flat");
+    row(
+        w,
+        "",
+        "fig6a tau3 flat: convergence after t = 0 (s)",
+        off,
+        sum(off, p_event(0, "raw", 0)),
+        on,
+        sum(on, p_event(0, "raw", 0)),
+        2,
+        "never",
+        Some(("the 2 s bound", &conv)),
+    );
+    row(
+        w,
+        "",
+        "fig6a tau3 flat: stage 1 mass-estimate error from 2 s (kg)",
+        off,
+        sum(off, p_mass(0, "max_abs_error_after_kg")),
+        on,
+        sum(on, p_mass(0, "max_abs_error_after_kg")),
+        2,
+        "-",
+        Some(("the 0.5 kg bound", &mass_ok)),
+    );
+    // anti-windup
+    let (off, on) = ("fig6a_tau3_flat__no_anti_windup", "fig6a_tau3_flat");
+    row(
+        w,
+        "anti-windup (paper: none)",
+        "fig6a tau3 flat: RMSE of e1 (mm)",
+        off,
+        sum(off, p_whole(0, "raw")),
+        on,
+        sum(on, p_whole(0, "raw")),
+        3,
+        "-",
+        None,
+    );
+    let (ma, mb) = (mass(w, off), mass(w, on));
+    row(
+        w,
+        "",
+        "fig6a tau3 flat: largest mass-estimate error from 2 s into a stage (kg)",
+        off,
+        ma,
+        on,
+        mb,
+        2,
+        "-",
+        Some(("the 0.5 kg bound", &mass_ok)),
+    );
+    let (sa, sb) = (settled(w, off), settled(w, on));
+    row(
+        w,
+        "",
+        "fig6a tau3 flat: transients at t1..t4 settled within 1 mm, of 4",
+        off,
+        sa,
+        on,
+        sb,
+        0,
+        "-",
+        Some(("the 1 mm claim", &all4)),
     );
     let (off, on) = (
         "table3_adaptive_flat__no_anti_windup",
         "table3_adaptive_flat",
     );
-    let a = w.n.cell(sum(off, p_whole(0, "raw")), 3);
-    let b = w.n.cell(sum(on, p_whole(0, "raw")), 3);
-    push(
-        &mut rows,
+    row(
+        w,
         "",
-        "Table 3 adaptive flat: RMSE of e1 (mm)",
+        "Table 3 flat: RMSE of e1 (mm)",
         off,
-        a,
+        sum(off, p_whole(0, "raw")),
         on,
-        b,
+        sum(on, p_whole(0, "raw")),
+        3,
+        "-",
+        None,
+    );
+    row(
+        w,
+        "",
+        "Table 3 flat: windows with a smaller RMSE than hmpc, of 5",
+        off,
+        beats(off, "table3_hmpc_flat"),
+        on,
+        beats(on, "table3_hmpc_flat"),
+        0,
+        "-",
+        Some(("the every-window claim", &all5)),
     );
     // measurement filter (the addition is the variant here)
     for base in ["table3_adaptive", "fig6a_tau3"] {
         let on = format!("{base}__meas_filter");
-        let a = w.n.cell(air_total_g(base), 2);
-        let b = w.n.cell(air_total_g(&on), 2);
-        push(
-            &mut rows,
-            if base == "table3_adaptive" {
-                "measurement filter (paper: none)"
-            } else {
-                ""
-            },
+        let first = if base == "table3_adaptive" {
+            "measurement filter (paper: none)"
+        } else {
+            ""
+        };
+        row(
+            w,
+            first,
             &format!("{base} road B: air inflated + deflated (g)"),
             base,
-            a,
+            air_total_g(base),
             &on,
-            b,
+            air_total_g(&on),
+            2,
+            "-",
+            None,
         );
-        let a = w.n.cell(sum(base, p_whole(0, "raw")), 2);
-        let b = w.n.cell(sum(&on, p_whole(0, "raw")), 2);
-        push(
-            &mut rows,
+        row(
+            w,
             "",
             &format!("{base} road B: RMSE of e1 (mm)"),
             base,
-            a,
+            sum(base, p_whole(0, "raw")),
             &on,
-            b,
+            sum(&on, p_whole(0, "raw")),
+            2,
+            "-",
+            None,
         );
-        let a = w.n.cell(sum(base, p_whole(0, "lowpass")), 2);
-        let b = w.n.cell(sum(&on, p_whole(0, "lowpass")), 2);
-        push(
-            &mut rows,
+        row(
+            w,
             "",
             &format!("{base} road B: RMSE of e1, 0.5 Hz low-pass (mm)"),
             base,
-            a,
+            sum(base, p_whole(0, "lowpass")),
             &on,
-            b,
+            sum(&on, p_whole(0, "lowpass")),
+            2,
+            "-",
+            None,
         );
-        let a = w.n.cell(sum(base, P_ACCEL), 3);
-        let b = w.n.cell(sum(&on, P_ACCEL), 3);
-        push(
-            &mut rows,
+        row(
+            w,
             "",
             &format!("{base} road B: RMS body acceleration (m/s^2)"),
             base,
-            a,
+            sum(base, P_ACCEL),
             &on,
-            b,
+            sum(&on, P_ACCEL),
+            3,
+            "-",
+            None,
         );
     }
-    let mass = |w: &W, run: &str| {
-        calc_of(
-            Op::Max,
-            (0..w.count(run, "/metrics/mass/stages"))
-                .map(|s| sum(run, p_mass(s, "max_abs_error_after_kg")))
-                .collect(),
-        )
-    };
     let (ma, mb) = (mass(w, "fig6a_tau3"), mass(w, "fig6a_tau3__meas_filter"));
-    let a = w.n.cell(ma, 2);
-    let b = w.n.cell(mb, 2);
-    push(
-        &mut rows,
+    row(
+        w,
         "",
-        "*verdict*: fig6a_tau3 road B: largest mass-estimate error (kg)",
+        "fig6a_tau3 road B: largest mass-estimate error from 2 s into a stage (kg)",
         "fig6a_tau3",
-        a,
+        ma,
         "fig6a_tau3__meas_filter",
-        b,
+        mb,
+        2,
+        "-",
+        Some(("the 0.5 kg bound", &mass_ok)),
+    );
+    let (ta, tb) = (
+        mass(w, "table3_adaptive"),
+        mass(w, "table3_adaptive__meas_filter"),
+    );
+    row(
+        w,
+        "",
+        "table3_adaptive road B: largest mass-estimate error from 2 s (kg)",
+        "table3_adaptive",
+        ta,
+        "table3_adaptive__meas_filter",
+        tb,
+        2,
+        "-",
+        Some(("the 0.5 kg bound", &mass_ok)),
     );
     table(
         &mut w.md,
-        &["addition", "measure", "without", "value", "with", "value"],
+        &[
+            "addition",
+            "measure",
+            "without",
+            "value",
+            "with",
+            "value",
+            "claim's bound, without -> with",
+        ],
         &rows,
     );
 }
