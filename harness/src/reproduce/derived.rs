@@ -51,7 +51,35 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
     let paper: Option<Vec<f64>> = tr
         .get("plant.F_d_tanh")
         .map(|ft| (0..fd.len()).map(|k| fd[k] - ft[k]).collect());
+    // Inside and outside the deflection range of the bench's training strokes (what the
+    // network was fitted on).
+    let strokes = suspension::training::StrokeSet::Training.strokes();
+    let lo = strokes
+        .iter()
+        .map(|s| s.mid - s.amplitude)
+        .fold(f64::INFINITY, f64::min);
+    let hi = strokes
+        .iter()
+        .map(|s| s.mid + s.amplitude)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let split = tr.get("plant.delta").map(|d| {
+        let inside: Vec<f64> = (0..fd.len())
+            .filter(|&k| d[k] >= lo && d[k] <= hi)
+            .map(|k| with_net[k])
+            .collect();
+        let outside: Vec<f64> = (0..fd.len())
+            .filter(|&k| !(d[k] >= lo && d[k] <= hi))
+            .map(|k| with_net[k])
+            .collect();
+        json!({
+            "bench_range_mm": [lo * 1e3, hi * 1e3],
+            "inside_max_abs_n": max_abs(&inside),
+            "outside_max_abs_n": max_abs(&outside),
+            "outside_share_percent": 100.0 * outside.len() as f64 / fd.len().max(1) as f64,
+        })
+    });
     out["damper_model_error"] = json!({
+        "by_bench_range": split,
         "tanh_plus_network": error_stats(&with_net, tr),
         "tanh_alone": error_stats(&model_only, tr),
         "paper_sign_tanh": paper.as_deref().map(|p| error_stats(p, tr)),

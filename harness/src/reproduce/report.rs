@@ -306,14 +306,46 @@ fn header(w: &mut W, ctx: &Ctx) {
         net["neurons"],
         if net["all_weights_zero"].as_bool() == Some(true) { "**all weights zero (untrained)**: F_delta_hat starts at 0 and only the online adaptation moves it" } else { "trained weights" },
         s(&net["description"]));
-    md.push_str(
+    // The set-up as the runs' summaries state it (not as this text assumes it).
+    let distinct = |f: &dyn Fn(&Value) -> Option<String>| -> String {
+        let mut v: Vec<String> = ctx.runs.values().filter_map(|r| f(&r.summary)).collect();
+        v.sort();
+        v.dedup();
+        if v.is_empty() {
+            "-".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    let step = distinct(&|s| s["step"].as_f64().map(|x| format!("{} ms", x * 1e3)));
+    let coupling = distinct(&|s| {
+        Some(format!(
+            "{} ({})",
+            s["coupling"]["scheme"].as_str()?,
+            s["coupling"]["order"]
+                .as_array()?
+                .iter()
+                .filter_map(Value::as_str)
+                .collect::<Vec<_>>()
+                .join(" then ")
+        ))
+    });
+    let plant_param = |name: &'static str| {
+        move |s: &Value| -> Option<String> {
+            let v = &s["fmus"][0]["parameters"][name];
+            Some(v.as_str().map_or_else(|| v.to_string(), str::to_string))
+        }
+    };
+    let seeds = distinct(&plant_param("road_seed"));
+    let roads = distinct(&plant_param("road_class"));
+    let init = distinct(&plant_param("init_mode"));
+    let _ = writeln!(md,
         "- Scenarios: the 36 files of `scenarios/` (see `scenarios/README.md`) run unchanged, plus the \
-         variants and plant-only runs listed at the end; every run: 1 ms communication step, \
-         Gauss-Seidel coupling with the controller first, plant RK4 with its default 0.1 ms substep, \
-         road seed 1 (ISO 8608 class B, or flat), disturbance 0.018 cos(0.01 t) bar/s, damper 0 A, \
-         plant started in static equilibrium. The runs here record fewer variables than the files' \
-         default (`record` list in each run's `scenario.json`); recording does not change results.\n",
-    );
+         variants and plant-only runs listed at the end. As their summaries state: communication step {step}; \
+         coupling {coupling}; road class {roads}, road seed {seeds}; plant initialization {init}. The \
+         scenario files set the disturbance 0.018 cos(0.01 t) bar/s (the plant-only runs: none) and \
+         leave the damper at 0 A. The runs record fewer variables than the files' default (`record` list \
+         in each run's `scenario.json`); recording does not change results.");
     md.push_str(
         "- Metrics (scenarios.md section 3, computed by the master): e1 = controlled height - x_d, \
          with x_d the controller's shaped reference; settle band 1 mm; RT = first time after which \
@@ -321,7 +353,7 @@ fn header(w: &mut W, ctx: &Ctx) {
          time from an event until |e1| stays within the band to the next event; on road runs also a \
          second view of e1 low-pass filtered at 0.5 Hz (zero-phase Butterworth).\n",
     );
-    let _ = writeln!(md, "- Per-run results (CSV, summary, the effective scenario) are in the runs folder of the invocation; their summaries are copied to `report/runs/`.");
+    let _ = writeln!(md, "- Per-run results (CSV, summary, the effective scenario `scenario.json` that `harness run` repeats) are in the runs folder of the invocation (default `out/reproduce/<run>/`); their summaries and derived metrics are copied to `report/runs/`.");
     let _ = writeln!(md, "- {TIMING_MARK}\n");
     let _ = ctx.threads;
 }
@@ -345,6 +377,20 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
                 lp: String,
                 v: Option<Verdict>,
                 reason: &str| {
+        // On the paper-literal connection the road also moves x1 = z_s with the hills.
+        let literal_note = if literal
+            && matches!(
+                v,
+                Some(Verdict::HoldsOnlyWithoutRoad | Verdict::DoesNotHold)
+            )
+            && road != "n/a"
+        {
+            "; with z_s as x1 the controller also follows the road's long hills (R8)"
+        } else {
+            ""
+        };
+        let reason = format!("{reason}{literal_note}");
+        let reason = reason.trim_start_matches("; ");
         rows.push(vec![
             claim.to_string(),
             measure.to_string(),
@@ -485,7 +531,7 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             &mut rows,
             out,
             "",
-            "worst convergence time (s)",
+            "worst convergence time (s; 0: never outside the 1 mm band)",
             &runs,
             cells.0,
             cells.1,
@@ -766,19 +812,40 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             w.ok(&fm, |x| x <= FORCE_BOUND_N),
             w.ok(&rm, |x| x <= FORCE_BOUND_N),
         );
-        let at_reversal = [("fig6a_tau3_flat"), ("fig6a_tau3")].iter().all(|r| {
-            w.n.value(&f8(r, "tanh_plus_network", "at_delta_dot_m_s"))
-                .is_some_and(|v| v.abs() < 0.02)
-        });
         let reduces = matches!(
             (w.n.value(&f8("fig6a_tau3", "tanh_plus_network", "rms_n")), w.n.value(&f8("fig6a_tau3", "tanh_alone", "rms_n"))),
             (Some(a), Some(b)) if a < b
         );
+        // Where do the peaks sit? Inside or outside the bench strokes' deflection range,
+        // and at which deflection rate.
+        let g = |w: &W, r: &str, f: &str| {
+            w.n.value(&der(r, format!("/damper_model_error/by_bench_range/{f}")))
+        };
+        let range_cause = |w: &W, r: &str| matches!((g(w, r, "inside_max_abs_n"), g(w, r, "outside_max_abs_n")), (Some(i), Some(o)) if i <= FORCE_BOUND_N && o > FORCE_BOUND_N);
+        let reversal = |w: &W, r: &str| {
+            w.n.value(&f8(r, "tanh_plus_network", "at_delta_dot_m_s"))
+                .is_some_and(|v| v.abs() < 0.02)
+        };
+        let mut parts: Vec<String> = Vec::new();
+        if !reduces {
+            parts.push("the network's F_delta_hat does not lower the error: on the road the RMS error is larger with it than without (R4)".into());
+        } else {
+            parts.push("the network lowers the error (RMS row, R4) but not its peaks".into());
+        }
+        for (r, label) in [
+            ("fig6a_tau3_flat", "without road"),
+            ("fig6a_tau3", "on the road"),
+        ] {
+            if range_cause(w, r) {
+                parts.push(format!("{label} the error stays within 20 N while the deflection is inside the training strokes' range and peaks where it leaves it after the load changes: the network extrapolates (range rows)"));
+            } else if reversal(w, r) {
+                parts.push(format!("{label} the largest error sits at a deflection-rate reversal (rate row): the seal friction's memory, which no function of (x, v, I) can follow"));
+            }
+        }
+        let reason_text = parts.join("; ");
         let reason = match verdict {
             Verdict::Holds => "",
-            _ if reduces && at_reversal => "the network's F_delta_hat lowers the error (RMS row, R4) but not its peaks, which sit at deflection-rate reversals (rate row): the seal friction's memory, which no function of (x, v, I) can follow",
-            _ if reduces => "the network's F_delta_hat lowers the error (RMS row, R4) but not its peaks (rate row: where they occur)",
-            _ => "the network's F_delta_hat (online adaptation of the shipped weights) does not lower the error: on the road the RMS error is larger with it than without (R4)",
+            _ => reason_text.as_str(),
         };
         let cells = (w.n.cell(fm, 1), w.n.cell(rm, 1));
         push(
@@ -828,6 +895,28 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             None,
             "",
         );
+        let split =
+            |run: &str, f: &str| der(run, format!("/damper_model_error/by_bench_range/{f}"));
+        let range = w
+            .runs
+            .get("fig6a_tau3")
+            .and_then(|r| {
+                let a = r
+                    .derived
+                    .pointer("/damper_model_error/by_bench_range/bench_range_mm")?
+                    .as_array()?
+                    .clone();
+                Some(format!("{:.0} to {:.0} mm", a[0].as_f64()?, a[1].as_f64()?))
+            })
+            .unwrap_or_else(|| "?".into());
+        for (f, what, d) in [
+            ("inside_max_abs_n", format!("the same where the deflection is inside the training strokes' range, {range} (N)"), 1),
+            ("outside_max_abs_n", "... and where it is outside that range (N)".to_string(), 1),
+            ("outside_share_percent", "share of the run outside that range (%)".to_string(), 1),
+        ] {
+            let cells = (w.n.cell(split("fig6a_tau3_flat", f), d), w.n.cell(split("fig6a_tau3", f), d));
+            push(&mut rows, out, "", &what, "fig6a_tau3", cells.0, cells.1, "n/a".into(), None, "");
+        }
         let cells = (
             w.n.cell(f8("fig6a_tau3_flat", "tanh_alone", "max_abs_n"), 1),
             w.n.cell(f8("fig6a_tau3", "tanh_alone", "max_abs_n"), 1),
@@ -972,11 +1061,12 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
     if !literal {
         w.md.push_str(
             "Verdict rule: **holds** if the measure meets the paper's bound on the flat road and on \
-             road class B (raw height), **holds only without road** if only on the flat road, **does \
-             not hold** if not even there. The low-pass column is the second view of scenarios.md \
+             road class B (raw height), **holds only without road** if only on the flat road, **holds on \
+             road B, not without road** for a comparison that goes the paper's way only on the road, \
+             **does not hold** otherwise. The low-pass column is the second view of scenarios.md \
              section 3, shown but not used for the verdict. R1..R8 point at the measured reasons below. \
              For scale: on class B the passive suspension (valves shut) already deflects several \
-             millimetres RMS, far above the paper's 1 mm band (see \"Road motion without control\").\n\n",
+             millimetres RMS, far above the paper's 1 mm band (the last rows of the table, and \"Road motion without control\").\n\n",
         );
     }
     table(
