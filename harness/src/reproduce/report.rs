@@ -103,6 +103,7 @@ impl Verdict {
 pub struct VerdictRow {
     pub claim: String,
     pub connection: String,
+    pub runs: String,
     pub measure: String,
     pub without_road: String,
     pub with_road: String,
@@ -210,21 +211,24 @@ pub fn write(ctx: &Ctx, numbers: &mut Numbers) -> Report {
     figures(&mut w, ctx);
     runs_list(&mut w, ctx);
 
+    // The console summary: verdict first, the claim last (not cut).
     let mut console = String::new();
     let _ = writeln!(
         console,
-        "{:<62} {:<12} {:<14} {:<14} verdict",
-        "claim", "connection", "without road", "with road"
+        "{:<34} {:<13} {:<24} {:>9} {:>9}  claim [measure]",
+        "verdict", "connection", "runs", "no road", "road B"
     );
     for v in &verdicts {
         let _ = writeln!(
             console,
-            "{:<62} {:<12} {:<14} {:<14} {}",
-            truncate(&format!("{} [{}]", v.claim, v.measure), 62),
+            "{:<34} {:<13} {:<24} {:>9} {:>9}  {} [{}]",
+            v.verdict.text(),
             v.connection,
+            v.runs,
             v.without_road,
             v.with_road,
-            v.verdict.text()
+            v.claim,
+            truncate(&v.measure, 70)
         );
     }
     Report {
@@ -417,6 +421,7 @@ fn verdict_table(w: &mut W, literal: bool, quick: bool, out: &mut Vec<VerdictRow
             out.push(VerdictRow {
                 claim,
                 connection: conn.to_string(),
+                runs: runs.to_string(),
                 measure: measure.to_string(),
                 without_road: flat,
                 with_road: road,
