@@ -61,7 +61,9 @@ fn instantiate_raw(
 fn refuses_bad_instantiation_arguments_and_says_why() {
     let f = osc();
     let res = f.resource_uri();
-    let cases: [(&str, Option<&str>, c_int, Option<&str>, &str); 5] = [
+    // (case, instance name, fmu type, GUID, expected log text)
+    type Case<'a> = (&'a str, Option<&'a str>, c_int, Option<&'a str>, &'a str);
+    let cases: [Case; 5] = [
         (
             "NULL GUID",
             Some("a"),

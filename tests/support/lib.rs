@@ -3,7 +3,13 @@
 //!
 //! These tests deliberately do not use the project's export layer or importer: they see
 //! the FMU exactly as a foreign C host would.
-#![allow(non_snake_case, clippy::missing_safety_doc)]
+// The helpers hand FMU handles (raw pointers) straight to the FMU under test, whose
+// job it is to check them; that is what these tests exercise.
+#![allow(
+    non_snake_case,
+    clippy::missing_safety_doc,
+    clippy::not_unsafe_ptr_arg_deref
+)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
