@@ -526,25 +526,11 @@ fn every_function_in_every_state_follows_the_standard_table() {
     let donor_sink = LogSink::default();
     let donor = f.ready("donor", &donor_sink, None);
     let mut donor_state: *mut c_void = null_mut();
-    let mut donor_bytes = Vec::new();
-    unsafe {
-        assert_eq!((f.fmi.fmi2GetFMUstate)(donor, &mut donor_state), OK);
-        let mut n = 0;
-        assert_eq!(
-            (f.fmi.fmi2SerializedFMUstateSize)(donor, donor_state, &mut n),
-            OK
-        );
-        donor_bytes.resize(n, 0u8);
-        assert_eq!(
-            (f.fmi.fmi2SerializeFMUstate)(
-                donor,
-                donor_state,
-                donor_bytes.as_mut_ptr() as *mut c_char,
-                n
-            ),
-            OK
-        );
-    }
+    assert_eq!(
+        unsafe { (f.fmi.fmi2GetFMUstate)(donor, &mut donor_state) },
+        OK
+    );
+    let donor_bytes = f.serialize_state(donor, donor_state);
     // A bystander instance stepped between every call must not notice anything.
     let by_sink = LogSink::default();
     let bystander = f.ready("bystander", &by_sink, None);
@@ -903,30 +889,14 @@ fn fmu_state_restore_and_serialization_are_bit_identical() {
     assert_eq!(after(c), first, "set state, step again");
 
     // Serialize, free everything, deserialize into a fresh instance.
-    let mut n = 0;
-    let mut bytes;
-    unsafe {
-        assert_eq!((f.fmi.fmi2SerializedFMUstateSize)(c, st, &mut n), OK);
-        bytes = vec![0u8; n];
-        assert_eq!(
-            (f.fmi.fmi2SerializeFMUstate)(c, st, bytes.as_mut_ptr() as *mut c_char, n),
-            OK
-        );
-        assert_eq!((f.fmi.fmi2FreeFMUstate)(c, &mut st), OK);
-        assert!(st.is_null());
-    }
+    let bytes = f.serialize_state(c, st);
+    let n = bytes.len();
+    assert_eq!(unsafe { (f.fmi.fmi2FreeFMUstate)(c, &mut st) }, OK);
+    assert!(st.is_null());
     f.free(c);
     let sink2 = LogSink::default();
     let fresh = f.instantiate("fresh", &sink2);
-    let mut st2: *mut c_void = null_mut();
-    unsafe {
-        assert_eq!(
-            (f.fmi.fmi2DeSerializeFMUstate)(fresh, bytes.as_ptr() as *const c_char, n, &mut st2),
-            OK
-        );
-        assert_eq!((f.fmi.fmi2SetFMUstate)(fresh, st2), OK);
-        (f.fmi.fmi2FreeFMUstate)(fresh, &mut st2);
-    }
+    assert_eq!(f.restore_serialized(fresh, &bytes), OK);
     assert_eq!(after(fresh), first, "deserialized into a fresh instance");
     // Damaged bytes are refused with a reason.
     for damaged in [&bytes[..n / 2], &bytes[1..]] {

@@ -2,7 +2,7 @@
 //! state on the real physics (road table, hysteresis, coil lag), as a host sees them.
 
 use mrd_aas::*;
-use std::ffi::{c_char, c_void};
+use std::ffi::c_void;
 use std::ptr::null_mut;
 
 fn plant() -> Fmu {
@@ -122,29 +122,12 @@ fn fmu_state_on_the_real_plant_is_bit_identical() {
     let first = run(c);
     assert_eq!(unsafe { (f.fmi.fmi2SetFMUstate)(c, st) }, OK);
     assert_eq!(run(c), first);
-    let mut n = 0;
-    let mut bytes = Vec::new();
-    unsafe {
-        assert_eq!((f.fmi.fmi2SerializedFMUstateSize)(c, st, &mut n), OK);
-        bytes.resize(n, 0u8);
-        assert_eq!(
-            (f.fmi.fmi2SerializeFMUstate)(c, st, bytes.as_mut_ptr() as *mut c_char, n),
-            OK
-        );
-        (f.fmi.fmi2FreeFMUstate)(c, &mut st);
-    }
+    let bytes = f.serialize_state(c, st);
+    unsafe { (f.fmi.fmi2FreeFMUstate)(c, &mut st) };
     f.free(c);
     let sink2 = LogSink::default();
     let fresh = f.instantiate("fresh", &sink2);
-    let mut st2: *mut c_void = null_mut();
-    unsafe {
-        assert_eq!(
-            (f.fmi.fmi2DeSerializeFMUstate)(fresh, bytes.as_ptr() as *const c_char, n, &mut st2),
-            OK
-        );
-        assert_eq!((f.fmi.fmi2SetFMUstate)(fresh, st2), OK);
-        (f.fmi.fmi2FreeFMUstate)(fresh, &mut st2);
-    }
+    assert_eq!(f.restore_serialized(fresh, &bytes), OK);
     assert_eq!(run(fresh), first);
     f.free(fresh);
 }

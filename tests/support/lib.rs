@@ -369,6 +369,41 @@ impl Fmu {
         unsafe { (self.fmi.fmi2DoStep)(c, t, h, 1) }
     }
 
+    /// The bytes of FMU state `st` (fmi2SerializedFMUstateSize + fmi2SerializeFMUstate).
+    pub fn serialize_state(&self, c: Component, st: *mut c_void) -> Vec<u8> {
+        let mut n = 0;
+        unsafe {
+            assert_eq!((self.fmi.fmi2SerializedFMUstateSize)(c, st, &mut n), OK);
+            let mut bytes = vec![0u8; n];
+            assert_eq!(
+                (self.fmi.fmi2SerializeFMUstate)(c, st, bytes.as_mut_ptr() as *mut c_char, n),
+                OK
+            );
+            bytes
+        }
+    }
+
+    /// Deserializes `bytes` and sets the state into `c`; returns the first status that is
+    /// not OK, or OK. The temporary FMU state is freed.
+    pub fn restore_serialized(&self, c: Component, bytes: &[u8]) -> Status {
+        let mut st: *mut c_void = std::ptr::null_mut();
+        unsafe {
+            let s = (self.fmi.fmi2DeSerializeFMUstate)(
+                c,
+                bytes.as_ptr() as *const c_char,
+                bytes.len(),
+                &mut st,
+            );
+            if s != OK {
+                assert!(st.is_null(), "a refused state must not be handed out");
+                return s;
+            }
+            let s = (self.fmi.fmi2SetFMUstate)(c, st);
+            (self.fmi.fmi2FreeFMUstate)(c, &mut st);
+            s
+        }
+    }
+
     pub fn free(&self, c: Component) {
         unsafe { (self.fmi.fmi2FreeInstance)(c) }
     }
