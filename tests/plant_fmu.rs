@@ -12,7 +12,7 @@ fn plant() -> Fmu {
 #[test]
 fn bad_inputs_are_refused_or_clamped_and_the_last_state_stays_readable() {
     let f = plant();
-    let outs = [f.vr("z_s"), f.vr("p"), f.vr("duty_inflate")];
+    let outs = [f.vr("z_s"), f.vr("p")];
     // (input, value, expected status, text the log must contain)
     let cases: [(&str, f64, Status, &str); 6] = [
         ("duty_inflate", 1.5, WARNING, "'duty_inflate' = 1.5"),
@@ -28,7 +28,7 @@ fn bad_inputs_are_refused_or_clamped_and_the_last_state_stays_readable() {
         for k in 0..10 {
             assert_eq!(f.do_step(c, k as f64 * 1e-3, 1e-3), OK);
         }
-        let (_, before) = f.get_real(c, &outs[..2]);
+        let (_, before) = f.get_real(c, &outs);
         assert_eq!(
             f.set_real(c, &[f.vr(name)], &[value]),
             expected,
@@ -41,14 +41,17 @@ fn bad_inputs_are_refused_or_clamped_and_the_last_state_stays_readable() {
         );
         let (s, after) = f.get_real(c, &outs);
         assert_eq!(s, OK);
-        assert_eq!(
-            &after[..2],
-            before.as_slice(),
-            "state changed by a refused value"
-        );
+        assert_eq!(after, before, "state changed by a refused value");
         if expected == WARNING {
-            // Clamped into [0, 1] and the run goes on.
-            assert!((0.0..=1.0).contains(&after[2]) || name != "duty_inflate");
+            // Clamped to the nearest end of [0, 1] (read back from the input itself),
+            // and the run goes on.
+            let (_, held) = f.get_real(c, &[f.vr(name)]);
+            assert_eq!(
+                held[0],
+                value.clamp(0.0, 1.0),
+                "{name} = {value} held as {}",
+                held[0]
+            );
             assert_eq!(f.do_step(c, 0.01, 1e-3), OK);
         }
         f.free(c);
