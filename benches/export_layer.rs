@@ -31,6 +31,18 @@ fn main() {
             k += 1;
         }
     };
+    // `EXPORT_LAYER_ITERATIONS=n`: run n iterations and stop, for an instruction count
+    // (`valgrind --tool=callgrind`), which does not depend on the machine's load.
+    if let Some(n) = std::env::var("EXPORT_LAYER_ITERATIONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
+        iteration(n);
+        println!("{n} iterations");
+        assert!(sink_value.is_finite());
+        f.free(c);
+        return;
+    }
     iteration(100_000); // warm up
     let batch = 100_000u64;
     let mut samples: Vec<f64> = (0..31)

@@ -31,6 +31,53 @@ fn fail<M: Model>(inst: &mut Instance<M>, message: &str) -> fmi2Status {
     FMI2_ERROR
 }
 
+/// Logs `message` and returns fmi2Error, leaving the instance as it was (for a refusal
+/// that changed nothing, such as a damaged serialized state).
+#[cold]
+#[inline(never)]
+fn refuse<M: Model>(inst: &Instance<M>, message: &str) -> fmi2Status {
+    inst.error(message);
+    FMI2_ERROR
+}
+
+#[cold]
+#[inline(never)]
+fn illegal<M: Model>(inst: &mut Instance<M>, function: &str) -> fmi2Status {
+    if inst.state == State::Fatal {
+        // After fmi2Fatal only fmi2FreeInstance is allowed; logging may be unsafe too.
+        return FMI2_ERROR;
+    }
+    let msg = format!(
+        "{function}: illegal call sequence: not allowed in state {}",
+        inst.state.name()
+    );
+    fail(inst, &msg)
+}
+
+#[cold]
+#[inline(never)]
+fn trace<M: Model>(inst: &Instance<M>, function: &str) {
+    let msg = format!("{function} in state {}", inst.state.name());
+    inst.log.log(FMI2_OK, LOG_CALLS, &msg);
+}
+
+#[cold]
+#[inline(never)]
+fn panicked<M: Model>(
+    inst: &mut Instance<M>,
+    function: &str,
+    payload: Box<dyn std::any::Any + Send>,
+) -> fmi2Status {
+    // The model's invariants may be broken: nothing but fmi2FreeInstance after this.
+    let msg = format!(
+        "{function}: internal error (panic caught): {}",
+        crate::panic::describe(&*payload)
+    );
+    let _ = catch_unwind(AssertUnwindSafe(|| inst.error(&msg)));
+    inst.state = State::Fatal;
+    FMI2_FATAL
+}
+
 /// Runs `body` on the instance behind `c` if the current state is in `mask`.
 ///
 /// # Safety
@@ -39,7 +86,7 @@ fn fail<M: Model>(inst: &mut Instance<M>, message: &str) -> fmi2Status {
 #[inline(always)]
 unsafe fn call<M: Model>(
     c: fmi2Component,
-    function: &str,
+    function: &'static str,
     mask: u16,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
@@ -49,31 +96,15 @@ unsafe fn call<M: Model>(
     // SAFETY: per this function's contract `c` is a live `Instance<M>` used by one thread.
     let inst = unsafe { &mut *(c as *mut Instance<M>) };
     if inst.state as u16 & mask == 0 {
-        if inst.state == State::Fatal {
-            // After fmi2Fatal only fmi2FreeInstance is allowed; logging may be unsafe too.
-            return FMI2_ERROR;
-        }
-        let msg = format!(
-            "{function}: illegal call sequence: not allowed in state {}",
-            inst.state.name()
-        );
-        return fail(inst, &msg);
+        return illegal(inst, function);
     }
-    inst.trace(|| format!("{function} in state {}", inst.state.name()));
+    if inst.log.calls {
+        trace(inst, function);
+    }
+    let _in_call = crate::panic::Guard::enter();
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(status) => status,
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            // The model's invariants may be broken: nothing but fmi2FreeInstance after this.
-            let msg = format!("{function}: internal error (panic caught): {what}");
-            let _ = catch_unwind(AssertUnwindSafe(|| inst.error(&msg)));
-            inst.state = State::Fatal;
-            FMI2_FATAL
-        }
+        Err(panic) => panicked(inst, function, panic),
     }
 }
 
@@ -131,7 +162,8 @@ pub unsafe fn instantiate<M: Model>(
             return std::ptr::null_mut();
         }
         let name = Instance::<M>::c_str(instance_name).unwrap_or_default();
-        let info = M::info();
+        let info = &M::INFO;
+        crate::panic::install();
         let log = HostLogger::new(
             functions.logger,
             functions.component_environment,
@@ -364,107 +396,184 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
 
 // ---------------------------------------------------------------- get / set
 
+/// `fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`: one generic path for every numeric
+/// type. A single value with call logging off takes the fast path (no loop, no message).
+///
 /// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
-pub unsafe fn get_real<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        get::<M, f64>(
-            c,
-            "fmi2GetReal",
-            BaseType::Real,
-            vr,
-            n,
-            value,
-            |a, m| match a {
-                Access::Real { get, .. } => get(m),
-                _ => unreachable!("index holds only Real rows"),
-            },
-        )
-    }
-}
-
-/// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
-pub unsafe fn get_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        get::<M, i32>(
-            c,
-            "fmi2GetInteger",
-            BaseType::Integer,
-            vr,
-            n,
-            value,
-            |a, m| match a {
-                Access::Integer { get, .. } => get(m),
-                _ => unreachable!("index holds only Integer rows"),
-            },
-        )
-    }
-}
-
-/// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
-pub unsafe fn get_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        get::<M, i32>(
-            c,
-            "fmi2GetBoolean",
-            BaseType::Boolean,
-            vr,
-            n,
-            value,
-            |a, m| match a {
-                Access::Boolean { get, .. } => get(m) as i32,
-                _ => unreachable!("index holds only Boolean rows"),
-            },
-        )
-    }
-}
-
-/// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
+/// See [`call`]; `vr` and `value` are NULL or point to `n` elements.
 #[inline(always)]
-unsafe fn get<M: Model, T>(
+pub unsafe fn get<M: Model, T: Scalar>(
     c: fmi2Component,
-    function: &'static str,
-    t: BaseType,
     vr: *const fmi2ValueReference,
     n: usize,
-    value: *mut T,
-    read: impl Fn(&Access<M>, &M) -> T,
+    value: *mut T::Ffi,
 ) -> fmi2Status {
     unsafe {
-        call::<M>(c, function, mask::GET, |inst| {
-            let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(value, n)) else {
-                return fail(
-                    inst,
-                    &format!("{function}: vr or value is NULL with nvr = {n}"),
-                );
-            };
-            for (v, o) in vrs.iter().zip(out.iter_mut()) {
-                match inst.row(function, t, *v) {
-                    Ok(row) => *o = read(&inst.vars[row].access, &inst.model),
-                    Err(e) => return fail(inst, &e),
+        call::<M>(c, T::GET, mask::GET, |inst| {
+            if n == 1 && !vr.is_null() && !value.is_null() {
+                if let Some(slot) = T::slots(&inst.slots).get(*vr as usize) {
+                    *value = (slot.get)(&inst.model).to_ffi();
+                    return FMI2_OK;
                 }
             }
-            FMI2_OK
+            get_many::<M, T>(inst, vr, n, value)
         })
     }
+}
+
+/// # Safety
+/// `vr` and `value` are NULL or point to `n` elements.
+#[inline(never)]
+unsafe fn get_many<M: Model, T: Scalar>(
+    inst: &mut Instance<M>,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut T::Ffi,
+) -> fmi2Status {
+    let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(value, n) }) else {
+        return null_arrays(inst, T::GET, n);
+    };
+    let slots = T::slots(&inst.slots);
+    for (&v, o) in vrs.iter().zip(out.iter_mut()) {
+        match slots.get(v as usize) {
+            Some(slot) => *o = (slot.get)(&inst.model).to_ffi(),
+            None => return unknown_vr(inst, T::GET, T::TYPE, v),
+        }
+    }
+    FMI2_OK
+}
+
+#[cold]
+#[inline(never)]
+fn null_arrays<M: Model>(inst: &mut Instance<M>, function: &str, n: usize) -> fmi2Status {
+    fail(
+        inst,
+        &format!("{function}: vr or value is NULL with nvr = {n}"),
+    )
+}
+
+#[cold]
+#[inline(never)]
+fn unknown_vr<M: Model>(
+    inst: &mut Instance<M>,
+    function: &str,
+    t: BaseType,
+    vr: u32,
+) -> fmi2Status {
+    fail(
+        inst,
+        &format!("{function}: unknown {t:?} value reference {vr}"),
+    )
+}
+
+#[cold]
+#[inline(never)]
+fn not_settable<M: Model>(inst: &mut Instance<M>, function: &str, row: u32) -> fmi2Status {
+    let e = inst.not_settable_message(function, row as usize);
+    fail(inst, &e)
+}
+
+#[cold]
+#[inline(never)]
+fn not_acceptable<M: Model>(
+    inst: &mut Instance<M>,
+    function: &str,
+    row: u32,
+    shown: &dyn std::fmt::Display,
+) -> fmi2Status {
+    let name = inst.vars[row as usize].name;
+    fail(
+        inst,
+        &format!("{function}: variable '{name}' = {shown}: not finite"),
+    )
+}
+
+/// A setter's warning or refusal: logged with the function, the variable and the value.
+/// Returns the status for this value (OK, Warning or Error).
+#[cold]
+#[inline(never)]
+fn set_outcome<M: Model>(
+    inst: &mut Instance<M>,
+    function: &str,
+    row: u32,
+    shown: &dyn std::fmt::Display,
+    outcome: SetOutcome,
+) -> fmi2Status {
+    let name = inst.vars[row as usize].name;
+    match outcome {
+        SetOutcome::Accepted => FMI2_OK,
+        SetOutcome::Warning(w) => {
+            inst.warning(&format!("{function}: variable '{name}' = {shown}: {w}"));
+            FMI2_WARNING
+        }
+        SetOutcome::Refused(e) => fail(
+            inst,
+            &format!("{function}: variable '{name}' = {shown}: {e}"),
+        ),
+    }
+}
+
+/// Sets one value: the checks every setter makes, then the model's setter.
+#[inline(always)]
+fn set_one<M: Model, T: Scalar>(inst: &mut Instance<M>, vr: u32, x: T) -> fmi2Status {
+    let Some(slot) = T::slots(&inst.slots).get(vr as usize) else {
+        return unknown_vr(inst, T::SET, T::TYPE, vr);
+    };
+    let row = slot.row;
+    let (Some(set), true) = (slot.set, slot.settable_in & inst.state as u16 != 0) else {
+        return not_settable(inst, T::SET, row);
+    };
+    if !x.is_acceptable() {
+        return not_acceptable(inst, T::SET, row, &x);
+    }
+    match set(&mut inst.model, x) {
+        SetOutcome::Accepted => FMI2_OK,
+        other => set_outcome(inst, T::SET, row, &x, other),
+    }
+}
+
+/// `fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`.
+///
+/// # Safety
+/// See [`call`]; `vr` and `value` are NULL or point to `n` elements.
+#[inline(always)]
+pub unsafe fn set<M: Model, T: Scalar>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const T::Ffi,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, T::SET, mask::SET, |inst| {
+            if n == 1 && !vr.is_null() && !value.is_null() {
+                return set_one(inst, *vr, T::from_ffi(*value));
+            }
+            set_many::<M, T>(inst, vr, n, value)
+        })
+    }
+}
+
+/// # Safety
+/// `vr` and `value` are NULL or point to `n` elements.
+#[inline(never)]
+unsafe fn set_many<M: Model, T: Scalar>(
+    inst: &mut Instance<M>,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const T::Ffi,
+) -> fmi2Status {
+    let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(value, n) }) else {
+        return null_arrays(inst, T::SET, n);
+    };
+    let mut status = FMI2_OK;
+    for (&v, &x) in vrs.iter().zip(vals) {
+        match set_one(inst, v, T::from_ffi(x)) {
+            FMI2_OK => {}
+            FMI2_WARNING => status = FMI2_WARNING,
+            refused => return refused,
+        }
+    }
+    status
 }
 
 /// # Safety
@@ -478,175 +587,22 @@ pub unsafe fn get_string<M: Model>(
     unsafe {
         call::<M>(c, "fmi2GetString", mask::GET, |inst| {
             let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(value, n)) else {
-                return fail(
-                    inst,
-                    &format!("fmi2GetString: vr or value is NULL with nvr = {n}"),
-                );
+                return null_arrays(inst, "fmi2GetString", n);
             };
             // The returned pointers stay valid until the next call on this instance.
             let mut buffer = Vec::with_capacity(n);
-            for v in vrs {
-                let row = match inst.row("fmi2GetString", BaseType::String, *v) {
-                    Ok(r) => r,
-                    Err(e) => return fail(inst, &e),
+            for &v in vrs {
+                let Some(slot) = inst.slots.string.get(v as usize) else {
+                    return unknown_vr(inst, "fmi2GetString", BaseType::String, v);
                 };
-                let Access::String { get, .. } = &inst.vars[row].access else {
-                    unreachable!("index holds only String rows")
-                };
-                buffer.push(CString::new(get(&inst.model).replace('\0', " ")).unwrap_or_default());
+                let s = (slot.get)(&inst.model).replace('\0', " ");
+                buffer.push(CString::new(s).unwrap_or_default());
             }
             for (o, s) in out.iter_mut().zip(&buffer) {
                 *o = s.as_ptr();
             }
             inst.string_buffer = buffer;
             FMI2_OK
-        })
-    }
-}
-
-/// Applies one setter result: logs warnings, turns refusals into a message.
-#[cold]
-fn apply<M: Model>(
-    inst: &mut Instance<M>,
-    function: &str,
-    row: usize,
-    shown: &dyn std::fmt::Display,
-    result: SetResult,
-    warned: &mut bool,
-) -> Result<(), String> {
-    let name = inst.vars[row].name;
-    match result {
-        Ok(None) => Ok(()),
-        Ok(Some(w)) => {
-            inst.warning(&format!("{function}: variable '{name}' = {shown}: {w}"));
-            *warned = true;
-            Ok(())
-        }
-        Err(e) => Err(format!("{function}: variable '{name}' = {shown}: {e}")),
-    }
-}
-
-/// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
-pub unsafe fn set_real<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        set::<M, f64>(
-            c,
-            "fmi2SetReal",
-            BaseType::Real,
-            vr,
-            n,
-            value,
-            |inst, row, x| {
-                if !x.is_finite() {
-                    return Err("not finite".to_string());
-                }
-                match inst.vars[row].access {
-                    Access::Real { set: Some(f), .. } => f(&mut inst.model, x),
-                    _ => unreachable!("checked settable Real"),
-                }
-            },
-        )
-    }
-}
-
-/// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
-pub unsafe fn set_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        set::<M, i32>(
-            c,
-            "fmi2SetInteger",
-            BaseType::Integer,
-            vr,
-            n,
-            value,
-            |inst, row, x| match inst.vars[row].access {
-                Access::Integer { set: Some(f), .. } => f(&mut inst.model, x),
-                _ => unreachable!("checked settable Integer"),
-            },
-        )
-    }
-}
-
-/// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
-pub unsafe fn set_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        set::<M, i32>(
-            c,
-            "fmi2SetBoolean",
-            BaseType::Boolean,
-            vr,
-            n,
-            value,
-            |inst, row, x| match inst.vars[row].access {
-                Access::Boolean { set: Some(f), .. } => f(&mut inst.model, x != FMI2_FALSE),
-                _ => unreachable!("checked settable Boolean"),
-            },
-        )
-    }
-}
-
-/// # Safety
-/// See [`call`]; `vr` and `value` point to `n` elements.
-#[inline(always)]
-unsafe fn set<M: Model, T: Copy + std::fmt::Display>(
-    c: fmi2Component,
-    function: &'static str,
-    t: BaseType,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    value: *const T,
-    write: impl Fn(&mut Instance<M>, usize, T) -> SetResult,
-) -> fmi2Status {
-    unsafe {
-        call::<M>(c, function, mask::SET, |inst| {
-            let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
-                return fail(
-                    inst,
-                    &format!("{function}: vr or value is NULL with nvr = {n}"),
-                );
-            };
-            let mut warned = false;
-            for (v, &x) in vrs.iter().zip(vals) {
-                let row = match inst.row(function, t, *v) {
-                    Ok(row) => row,
-                    Err(e) => return fail(inst, &e),
-                };
-                if !inst.is_settable_now(row) {
-                    let e = inst.not_settable_message(function, row);
-                    return fail(inst, &e);
-                }
-                match write(inst, row, x) {
-                    Ok(None) => {}
-                    other => {
-                        if let Err(e) = apply(inst, function, row, &x, other, &mut warned) {
-                            return fail(inst, &e);
-                        }
-                    }
-                }
-            }
-            if warned {
-                FMI2_WARNING
-            } else {
-                FMI2_OK
-            }
         })
     }
 }
@@ -659,54 +615,35 @@ pub unsafe fn set_string<M: Model>(
     n: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
+    const F: &str = "fmi2SetString";
     unsafe {
-        call::<M>(c, "fmi2SetString", mask::SET, |inst| {
+        call::<M>(c, F, mask::SET, |inst| {
             let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
-                return fail(
-                    inst,
-                    &format!("fmi2SetString: vr or value is NULL with nvr = {n}"),
-                );
+                return null_arrays(inst, F, n);
             };
-            let mut warned = false;
-            for (v, &p) in vrs.iter().zip(vals) {
-                let outcome = inst
-                    .row("fmi2SetString", BaseType::String, *v)
-                    .and_then(|row| {
-                        if inst.is_settable_now(row) {
-                            Ok(row)
-                        } else {
-                            Err(inst.not_settable_message("fmi2SetString", row))
-                        }
-                    })
-                    .and_then(|row| {
-                        let Some(s) = Instance::<M>::c_str(p) else {
-                            return Err(format!(
-                                "fmi2SetString: variable '{}': value is NULL",
-                                inst.vars[row].name
-                            ));
-                        };
-                        let r = match inst.vars[row].access {
-                            Access::String { set: Some(f), .. } => f(&mut inst.model, &s),
-                            _ => unreachable!("checked settable String"),
-                        };
-                        apply(
-                            inst,
-                            "fmi2SetString",
-                            row,
-                            &format!("'{s}'"),
-                            r,
-                            &mut warned,
-                        )
-                    });
-                if let Err(e) = outcome {
-                    return fail(inst, &e);
+            let mut status = FMI2_OK;
+            for (&v, &p) in vrs.iter().zip(vals) {
+                let Some(slot) = inst.slots.string.get(v as usize) else {
+                    return unknown_vr(inst, F, BaseType::String, v);
+                };
+                let row = slot.row;
+                let (Some(set), true) = (slot.set, slot.settable_in & inst.state as u16 != 0)
+                else {
+                    return not_settable(inst, F, row);
+                };
+                let Some(s) = Instance::<M>::c_str(p) else {
+                    let name = inst.vars[row as usize].name;
+                    return fail(inst, &format!("{F}: variable '{name}': value is NULL"));
+                };
+                let shown = format!("'{s}'");
+                let outcome = set(&mut inst.model, &s);
+                match set_outcome(inst, F, row, &shown, outcome) {
+                    FMI2_OK => {}
+                    FMI2_WARNING => status = FMI2_WARNING,
+                    refused => return refused,
                 }
             }
-            if warned {
-                FMI2_WARNING
-            } else {
-                FMI2_OK
-            }
+            status
         })
     }
 }
@@ -778,8 +715,13 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
                 return fail(inst, "fmi2SerializedFMUstateSize: FMUstate or size is NULL");
             }
             let snap = &*(state as *const Snapshot<M>);
-            *size = crate::state::serialize::<M>(snap).len();
-            FMI2_OK
+            match crate::state::serialize::<M>(snap) {
+                Ok(data) => {
+                    *size = data.len();
+                    FMI2_OK
+                }
+                Err(e) => fail(inst, &format!("fmi2SerializedFMUstateSize: {e}")),
+            }
         })
     }
 }
@@ -800,7 +742,10 @@ pub unsafe fn serialize_fmu_state<M: Model>(
                     "fmi2SerializeFMUstate: FMUstate or serializedState is NULL",
                 );
             }
-            let data = crate::state::serialize::<M>(&*(state as *const Snapshot<M>));
+            let data = match crate::state::serialize::<M>(&*(state as *const Snapshot<M>)) {
+                Ok(data) => data,
+                Err(e) => return fail(inst, &format!("fmi2SerializeFMUstate: {e}")),
+            };
             if size < data.len() {
                 return fail(
                     inst,
@@ -844,7 +789,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                     }
                     FMI2_OK
                 }
-                Err(e) => fail(inst, &format!("fmi2DeSerializeFMUstate: {e}")),
+                // The instance keeps the state it had: nothing was restored.
+                Err(e) => refuse(inst, &format!("fmi2DeSerializeFMUstate: {e}")),
             }
         })
     }

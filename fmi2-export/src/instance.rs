@@ -125,6 +125,14 @@ pub const LAYER_LOG_CATEGORIES: [(&str, &str); 5] = [
     (LOG_CALLS, "Every FMI function call (verbose)"),
 ];
 
+/// `fmi2SetDebugLogging` named a category the FMU does not declare.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown log category '{name}' (declared: {declared})")]
+pub struct UnknownCategory {
+    pub name: String,
+    pub declared: String,
+}
+
 /// The host's logger and the enabled categories. Copied at instantiation: the caller's
 /// callback struct may be gone after `fmi2Instantiate` returns.
 pub struct HostLogger {
@@ -177,7 +185,7 @@ impl HostLogger {
     }
 
     /// `fmi2SetDebugLogging`: with no categories, switch all; else the named ones.
-    pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), String> {
+    pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), UnknownCategory> {
         if names.is_empty() {
             for (_, enabled) in &mut self.categories {
                 *enabled = on;
@@ -196,10 +204,10 @@ impl HostLogger {
                 None => {
                     let known: Vec<&str> =
                         self.categories.iter().map(|(n, _)| n.as_str()).collect();
-                    return Err(format!(
-                        "unknown log category '{n}' (declared: {})",
-                        known.join(", ")
-                    ));
+                    return Err(UnknownCategory {
+                        name: n.clone(),
+                        declared: known.join(", "),
+                    });
                 }
             }
         }
@@ -293,53 +301,164 @@ impl Clock {
     }
 }
 
-/// Index of the variable table per base type: value reference -> row.
-pub struct VariableIndex {
-    pub real: Vec<usize>,
-    pub integer: Vec<usize>,
-    pub boolean: Vec<usize>,
-    pub string: Vec<usize>,
+/// One variable of one base type, as the hot path reads it: the accessors and the states
+/// it may be set in, in a dense array indexed by value reference.
+pub struct Slot<M, T> {
+    pub get: fn(&M) -> T,
+    pub set: Option<fn(&mut M, T) -> SetOutcome>,
+    /// States (bits) in which the variable may be set.
+    pub settable_in: u16,
+    /// Row in the variable table (for names in messages).
+    pub row: u32,
 }
 
-impl VariableIndex {
-    pub fn new<M>(vars: &[Variable<M>]) -> Self {
-        let mut idx = VariableIndex {
+/// String variables (their getters return owned strings, their setters borrow).
+pub struct StringSlot<M> {
+    pub get: fn(&M) -> String,
+    pub set: Option<fn(&mut M, &str) -> SetOutcome>,
+    pub settable_in: u16,
+    pub row: u32,
+}
+
+/// The variable table per base type, value reference -> slot.
+pub struct Slots<M> {
+    pub real: Vec<Slot<M, f64>>,
+    pub integer: Vec<Slot<M, i32>>,
+    pub boolean: Vec<Slot<M, bool>>,
+    pub string: Vec<StringSlot<M>>,
+}
+
+impl<M> Slots<M> {
+    pub fn new(vars: &[Variable<M>]) -> Self {
+        let mut s = Slots {
             real: vec![],
             integer: vec![],
             boolean: vec![],
             string: vec![],
         };
         for (i, v) in vars.iter().enumerate() {
-            idx.of_mut(v.access.base_type()).push(i);
+            let settable_in = settable_states(v);
+            let row = i as u32;
+            match v.access {
+                Access::Real { get, set } => s.real.push(Slot {
+                    get,
+                    set,
+                    settable_in,
+                    row,
+                }),
+                Access::Integer { get, set } => s.integer.push(Slot {
+                    get,
+                    set,
+                    settable_in,
+                    row,
+                }),
+                Access::Boolean { get, set } => s.boolean.push(Slot {
+                    get,
+                    set,
+                    settable_in,
+                    row,
+                }),
+                Access::String { get, set } => s.string.push(StringSlot {
+                    get,
+                    set,
+                    settable_in,
+                    row,
+                }),
+            }
         }
-        idx
-    }
-    #[inline(always)]
-    pub fn of(&self, t: BaseType) -> &[usize] {
-        match t {
-            BaseType::Real => &self.real,
-            BaseType::Integer => &self.integer,
-            BaseType::Boolean => &self.boolean,
-            BaseType::String => &self.string,
-        }
-    }
-    fn of_mut(&mut self, t: BaseType) -> &mut Vec<usize> {
-        match t {
-            BaseType::Real => &mut self.real,
-            BaseType::Integer => &mut self.integer,
-            BaseType::Boolean => &mut self.boolean,
-            BaseType::String => &mut self.string,
-        }
-    }
-    /// The value reference of row `row` (its position among variables of its type).
-    pub fn value_reference(&self, t: BaseType, row: usize) -> u32 {
-        self.of(t).iter().position(|&r| r == row).unwrap_or(0) as u32
+        s
     }
 }
 
-#[cold]
-fn unknown_vr(function: &str, t: BaseType, vr: u32) -> String {
-    format!("{function}: unknown {t:?} value reference {vr}")
+/// Value references are positions among the variables of one base type, in table order.
+pub fn value_references<M>(vars: &[Variable<M>]) -> Vec<u32> {
+    let mut next = [0u32; 4];
+    vars.iter()
+        .map(|v| {
+            let i = v.access.base_type() as usize;
+            next[i] += 1;
+            next[i] - 1
+        })
+        .collect()
+}
+
+/// A numeric FMI type: how its values cross the C ABI and where its slots are. One
+/// generic get/set path serves every type (as Reference-FMUs' `GET_VARIABLES(T)`).
+pub trait Scalar: Copy + std::fmt::Display + 'static {
+    /// The C type of a value (`fmi2Boolean` is an int).
+    type Ffi: Copy;
+    const TYPE: BaseType;
+    const GET: &'static str;
+    const SET: &'static str;
+    fn to_ffi(self) -> Self::Ffi;
+    fn from_ffi(x: Self::Ffi) -> Self;
+    fn slots<M>(s: &Slots<M>) -> &[Slot<M, Self>];
+    /// Whether the layer accepts the value at all (a Real must be finite).
+    #[inline(always)]
+    fn is_acceptable(self) -> bool {
+        true
+    }
+}
+
+impl Scalar for f64 {
+    type Ffi = fmi2Real;
+    const TYPE: BaseType = BaseType::Real;
+    const GET: &'static str = "fmi2GetReal";
+    const SET: &'static str = "fmi2SetReal";
+    #[inline(always)]
+    fn to_ffi(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn from_ffi(x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    fn slots<M>(s: &Slots<M>) -> &[Slot<M, f64>] {
+        &s.real
+    }
+    #[inline(always)]
+    fn is_acceptable(self) -> bool {
+        self.is_finite()
+    }
+}
+
+impl Scalar for i32 {
+    type Ffi = fmi2Integer;
+    const TYPE: BaseType = BaseType::Integer;
+    const GET: &'static str = "fmi2GetInteger";
+    const SET: &'static str = "fmi2SetInteger";
+    #[inline(always)]
+    fn to_ffi(self) -> i32 {
+        self
+    }
+    #[inline(always)]
+    fn from_ffi(x: i32) -> i32 {
+        x
+    }
+    #[inline(always)]
+    fn slots<M>(s: &Slots<M>) -> &[Slot<M, i32>] {
+        &s.integer
+    }
+}
+
+impl Scalar for bool {
+    type Ffi = fmi2Boolean;
+    const TYPE: BaseType = BaseType::Boolean;
+    const GET: &'static str = "fmi2GetBoolean";
+    const SET: &'static str = "fmi2SetBoolean";
+    #[inline(always)]
+    fn to_ffi(self) -> fmi2Boolean {
+        self as fmi2Boolean
+    }
+    #[inline(always)]
+    fn from_ffi(x: fmi2Boolean) -> bool {
+        x != FMI2_FALSE
+    }
+    #[inline(always)]
+    fn slots<M>(s: &Slots<M>) -> &[Slot<M, bool>] {
+        &s.boolean
+    }
 }
 
 /// The layer's state that travels with an FMU state snapshot.
@@ -354,22 +473,21 @@ pub struct Snapshot<M> {
     pub terminated: bool,
 }
 
+/// One FMU instance. The fields the per-step calls read come first.
 pub struct Instance<M: Model> {
-    pub model: M,
-    pub vars: Vec<Variable<M>>,
-    pub index: VariableIndex,
     pub state: State,
+    pub terminated: bool,
     pub log: HostLogger,
-    pub resources: Option<PathBuf>,
     pub clock: Clock,
-    pub start_time: f64,
     pub stop_time: Option<f64>,
     pub last_successful_time: f64,
-    pub terminated: bool,
+    pub slots: Slots<M>,
+    pub model: M,
+    pub start_time: f64,
+    pub vars: Vec<Variable<M>>,
+    pub resources: Option<PathBuf>,
     /// Strings handed out by `fmi2GetString` live here until the next call.
     pub string_buffer: Vec<CString>,
-    /// Per row, the states (bits) in which the variable may be set.
-    pub settable_in: Vec<u16>,
 }
 
 /// The states in which a variable may be set (standard 4.2.4, footnotes 1-3 of the
@@ -394,32 +512,30 @@ pub fn settable_states<M>(v: &Variable<M>) -> u16 {
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(log: HostLogger, resources: Option<PathBuf>) -> Result<Self, String> {
+    pub fn new(log: HostLogger, resources: Option<PathBuf>) -> Result<Self, ModelError> {
         let mut model = M::new_default();
         model.load_resources(resources.as_deref(), &mut ModelLog { host: &log })?;
         let vars = M::variables();
-        let index = VariableIndex::new(&vars);
-        let settable_in = vars.iter().map(settable_states).collect();
+        let slots = Slots::new(&vars);
         Ok(Instance {
-            model,
-            vars,
-            index,
             state: State::Instantiated,
+            terminated: false,
             log,
-            resources,
             clock: Clock::new(0.0),
-            start_time: 0.0,
             stop_time: None,
             last_successful_time: 0.0,
-            terminated: false,
+            slots,
+            model,
+            start_time: 0.0,
+            vars,
+            resources,
             string_buffer: Vec::new(),
-            settable_in,
         })
     }
 
     /// `fmi2Reset`: exactly like a fresh instance (the model is rebuilt from its defaults
     /// and its resources read again), keeping the host's logger settings.
-    pub fn reset(&mut self) -> Result<(), String> {
+    pub fn reset(&mut self) -> Result<(), ModelError> {
         let mut model = M::new_default();
         model.load_resources(self.resources.as_deref(), &mut ModelLog { host: &self.log })?;
         self.model = model;
@@ -460,31 +576,6 @@ impl<M: Model> Instance<M> {
     }
     pub fn warning(&self, message: &str) {
         self.log.log(FMI2_WARNING, LOG_STATUS_WARNING, message);
-    }
-    #[inline(always)]
-    pub fn trace(&self, message: impl FnOnce() -> String) {
-        if self.log.calls {
-            self.trace_now(message());
-        }
-    }
-    #[cold]
-    fn trace_now(&self, message: String) {
-        self.log.log(FMI2_OK, LOG_CALLS, &message);
-    }
-
-    /// The row of value reference `vr` of type `t`, or an error naming the function.
-    #[inline]
-    pub fn row(&self, function: &str, t: BaseType, vr: u32) -> Result<usize, String> {
-        match self.index.of(t).get(vr as usize) {
-            Some(&row) => Ok(row),
-            None => Err(unknown_vr(function, t, vr)),
-        }
-    }
-
-    /// Whether the variable in `row` may be set in the current state.
-    #[inline]
-    pub fn is_settable_now(&self, row: usize) -> bool {
-        self.settable_in[row] & self.state as u16 != 0
     }
 
     /// Why the variable in `row` may not be set now.

@@ -5,15 +5,23 @@
 //! value-reference dispatch, FMU state, panic containment and the XML. One invocation of
 //! [`export_fmi2!`] in the model's cdylib emits the 34 C symbols.
 
+/// The raw C-ABI functions behind the `export_fmi2!` shims: unsafe, generic over the
+/// model, not an API to call from Rust.
+#[doc(hidden)]
 pub mod api;
 pub mod ffi;
 pub mod instance;
 pub mod model;
+#[doc(hidden)]
+pub mod panic;
 pub mod state;
+pub mod table;
 pub mod uri;
 pub mod xml;
 
+pub use instance::Scalar;
 pub use model::*;
+pub use state::StateError;
 pub use xml::{model_description, print_model_description};
 
 /// Emits the 34 `fmi2*` co-simulation symbols for the model type `$model`, each a
@@ -98,7 +106,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { api::get_real::<M>(c, vr, n, v) }
+                unsafe { api::get::<M, f64>(c, vr, n, v) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetInteger(
@@ -107,7 +115,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe { api::get_integer::<M>(c, vr, n, v) }
+                unsafe { api::get::<M, i32>(c, vr, n, v) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBoolean(
@@ -116,7 +124,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut fmi2Boolean,
             ) -> fmi2Status {
-                unsafe { api::get_boolean::<M>(c, vr, n, v) }
+                unsafe { api::get::<M, bool>(c, vr, n, v) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetString(
@@ -134,7 +142,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const fmi2Real,
             ) -> fmi2Status {
-                unsafe { api::set_real::<M>(c, vr, n, v) }
+                unsafe { api::set::<M, f64>(c, vr, n, v) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetInteger(
@@ -143,7 +151,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const fmi2Integer,
             ) -> fmi2Status {
-                unsafe { api::set_integer::<M>(c, vr, n, v) }
+                unsafe { api::set::<M, i32>(c, vr, n, v) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetBoolean(
@@ -152,7 +160,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const fmi2Boolean,
             ) -> fmi2Status {
-                unsafe { api::set_boolean::<M>(c, vr, n, v) }
+                unsafe { api::set::<M, bool>(c, vr, n, v) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetString(

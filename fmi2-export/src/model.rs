@@ -1,6 +1,7 @@
 //! What a model provides to the export layer: its identity, its variable table and its
 //! physics callbacks. Nothing here knows about C; `api.rs` does the FFI.
 
+use serde::{de::DeserializeOwned, Serialize};
 use std::path::Path;
 
 /// FMI 2.0 causality of a variable.
@@ -32,28 +33,96 @@ pub enum Initial {
     Calculated,
 }
 
-/// Result of a setter: `Ok(None)` accepted, `Ok(Some(msg))` accepted with a warning (for
-/// example a clamped value), `Err(msg)` refused. Messages name the value; the layer adds
-/// the function and the variable name.
-pub type SetResult = Result<Option<String>, String>;
+/// Why a model refused something: a value, a combination of parameters, a resource, a
+/// restored state. The message names the thing and the value; the layer adds the FMI
+/// function and the variable name when it logs it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ModelError(pub String);
+
+impl ModelError {
+    pub fn new(reason: impl std::fmt::Display) -> Self {
+        ModelError(reason.to_string())
+    }
+}
+
+impl From<String> for ModelError {
+    fn from(s: String) -> Self {
+        ModelError(s)
+    }
+}
+
+impl From<&str> for ModelError {
+    fn from(s: &str) -> Self {
+        ModelError(s.to_string())
+    }
+}
+
+/// What a setter did with a value. `Accepted` is the hot path and allocates nothing.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[must_use]
+pub enum SetOutcome {
+    /// Stored as given.
+    Accepted,
+    /// Stored, but changed or doubtful (for example clamped): returned as fmi2Warning.
+    Warning(String),
+    /// Not stored: returned as fmi2Error, the variable keeps its value.
+    Refused(ModelError),
+}
+
+impl SetOutcome {
+    pub fn refused(reason: impl std::fmt::Display) -> Self {
+        SetOutcome::Refused(ModelError::new(reason))
+    }
+    pub fn is_refused(&self) -> bool {
+        matches!(self, SetOutcome::Refused(_))
+    }
+    /// `Accepted` -> `Ok(None)`, `Warning(w)` -> `Ok(Some(w))`, `Refused(e)` -> `Err(e)`.
+    pub fn into_result(self) -> Result<Option<String>, ModelError> {
+        match self {
+            SetOutcome::Accepted => Ok(None),
+            SetOutcome::Warning(w) => Ok(Some(w)),
+            SetOutcome::Refused(e) => Err(e),
+        }
+    }
+}
+
+impl<E: std::fmt::Display> From<Result<(), E>> for SetOutcome {
+    fn from(r: Result<(), E>) -> Self {
+        match r {
+            Ok(()) => SetOutcome::Accepted,
+            Err(e) => SetOutcome::refused(e),
+        }
+    }
+}
+
+impl<E: std::fmt::Display> From<Result<Option<String>, E>> for SetOutcome {
+    fn from(r: Result<Option<String>, E>) -> Self {
+        match r {
+            Ok(None) => SetOutcome::Accepted,
+            Ok(Some(w)) => SetOutcome::Warning(w),
+            Err(e) => SetOutcome::refused(e),
+        }
+    }
+}
 
 /// How the layer reads and writes one variable of a model `M`.
 pub enum Access<M> {
     Real {
         get: fn(&M) -> f64,
-        set: Option<fn(&mut M, f64) -> SetResult>,
+        set: Option<fn(&mut M, f64) -> SetOutcome>,
     },
     Integer {
         get: fn(&M) -> i32,
-        set: Option<fn(&mut M, i32) -> SetResult>,
+        set: Option<fn(&mut M, i32) -> SetOutcome>,
     },
     Boolean {
         get: fn(&M) -> bool,
-        set: Option<fn(&mut M, bool) -> SetResult>,
+        set: Option<fn(&mut M, bool) -> SetOutcome>,
     },
     String {
         get: fn(&M) -> String,
-        set: Option<fn(&mut M, &str) -> SetResult>,
+        set: Option<fn(&mut M, &str) -> SetOutcome>,
     },
 }
 
@@ -98,6 +167,10 @@ pub struct Variable<M> {
     pub initial: Option<Initial>,
     /// Unit name for Real variables (declared in `<UnitDefinitions>`).
     pub unit: Option<&'static str>,
+    /// Valid range of a Real variable: written as `min`/`max` into the model description
+    /// and enforced by the layer before the setter runs.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
     pub access: Access<M>,
     /// Names of the inputs this output depends on directly within one step
     /// (direct feedthrough). Empty: depends on none.
@@ -119,6 +192,8 @@ impl<M> Variable<M> {
             variability,
             initial: None,
             unit: None,
+            min: None,
+            max: None,
             access: Access::Real { get, set: None },
             depends_on: &[],
         }
@@ -164,6 +239,12 @@ impl<M> Variable<M> {
         self.unit = Some(unit);
         self
     }
+    /// The valid range of a Real variable (either end optional).
+    pub fn range(mut self, min: Option<f64>, max: Option<f64>) -> Self {
+        self.min = min;
+        self.max = max;
+        self
+    }
     pub fn initial(mut self, initial: Initial) -> Self {
         self.initial = Some(initial);
         self
@@ -173,25 +254,25 @@ impl<M> Variable<M> {
         self
     }
     /// Makes a Real variable settable.
-    pub fn set_real(mut self, f: fn(&mut M, f64) -> SetResult) -> Self {
+    pub fn set_real(mut self, f: fn(&mut M, f64) -> SetOutcome) -> Self {
         if let Access::Real { set, .. } = &mut self.access {
             *set = Some(f);
         }
         self
     }
-    pub fn set_integer(mut self, f: fn(&mut M, i32) -> SetResult) -> Self {
+    pub fn set_integer(mut self, f: fn(&mut M, i32) -> SetOutcome) -> Self {
         if let Access::Integer { set, .. } = &mut self.access {
             *set = Some(f);
         }
         self
     }
-    pub fn set_boolean(mut self, f: fn(&mut M, bool) -> SetResult) -> Self {
+    pub fn set_boolean(mut self, f: fn(&mut M, bool) -> SetOutcome) -> Self {
         if let Access::Boolean { set, .. } = &mut self.access {
             *set = Some(f);
         }
         self
     }
-    pub fn set_string(mut self, f: fn(&mut M, &str) -> SetResult) -> Self {
+    pub fn set_string(mut self, f: fn(&mut M, &str) -> SetOutcome) -> Self {
         if let Access::String { set, .. } = &mut self.access {
             *set = Some(f);
         }
@@ -219,6 +300,7 @@ pub struct ModelInfo {
 
 /// Outcome of one `fmi2DoStep`.
 #[derive(Debug, Clone, PartialEq)]
+#[must_use]
 pub enum StepOutcome {
     Ok,
     /// Step done; the message is logged with `fmi2Warning`.
@@ -230,7 +312,7 @@ pub enum StepOutcome {
         last_successful_time: f64,
     },
     /// The model cannot go on. Its last good state stays readable.
-    Error(String),
+    Error(ModelError),
 }
 
 /// Messages a model sends to the host during a callback (routed through the host's
@@ -246,13 +328,15 @@ pub trait Log {
 
 /// A model the layer can export as an FMI 2.0 Co-Simulation FMU.
 ///
-/// `Clone` gives `fmi2GetFMUstate`; `serialize_state`/`deserialize_state` give
-/// `fmi2SerializeFMUstate`. Both must restore every internal buffer so that a restored
-/// instance continues bit-identically.
-pub trait Model: Sized + Clone + Send + 'static {
-    fn info() -> ModelInfo;
+/// `Clone` gives `fmi2GetFMUstate`; serde gives `fmi2SerializeFMUstate` (the layer owns
+/// the byte format). Both must capture every internal buffer so that a restored instance
+/// continues bit-identically.
+pub trait Model: Sized + Clone + Send + Serialize + DeserializeOwned + 'static {
+    /// Identity and capabilities, written into modelDescription.xml.
+    const INFO: ModelInfo;
 
-    /// The variable table. Value references are assigned per base type in table order.
+    /// The variable table (build it with [`variables!`](crate::variables)). Value
+    /// references are assigned per base type in table order.
     fn variables() -> Vec<Variable<Self>>;
 
     /// A fresh model with every parameter and input at its default. No I/O.
@@ -264,7 +348,7 @@ pub trait Model: Sized + Clone + Send + 'static {
         &mut self,
         _resources: Option<&Path>,
         _log: &mut dyn Log,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         Ok(())
     }
 
@@ -274,17 +358,22 @@ pub trait Model: Sized + Clone + Send + 'static {
         _start_time: f64,
         _stop_time: Option<f64>,
         _tolerance: Option<f64>,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         Ok(())
     }
 
     /// `fmi2ExitInitializationMode`: parameters and start values are final; compute the
     /// initial state and the initial outputs.
-    fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String>;
+    fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Log)
+        -> Result<(), ModelError>;
 
     /// Advance from `t` to `t + h` (both from the layer's integer step counter).
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> StepOutcome;
 
-    fn serialize_state(&self) -> Vec<u8>;
-    fn deserialize_state(bytes: &[u8]) -> Result<Self, String>;
+    /// Checks a model state decoded by `fmi2DeSerializeFMUstate` before it is accepted
+    /// (the layer has already checked its own fields). Default: every decoded value is
+    /// acceptable.
+    fn check_restored(&self) -> Result<(), ModelError> {
+        Ok(())
+    }
 }

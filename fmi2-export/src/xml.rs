@@ -1,9 +1,10 @@
 //! modelDescription.xml, generated from the variable table (the single source of truth).
 //! Deterministic: no date, so the checked-in file can be compared byte for byte.
 
-use crate::instance::{VariableIndex, LAYER_LOG_CATEGORIES};
+use crate::instance::{value_references, LAYER_LOG_CATEGORIES};
 use crate::model::*;
-use std::fmt::Write;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
+use quick_xml::Writer;
 
 /// Checks the table against the FMI 2.0 rules a generator can get wrong, so a bad row
 /// fails at build/test time rather than in a user's tool.
@@ -74,21 +75,6 @@ fn has_start<M>(v: &Variable<M>) -> bool {
             effective_initial(v),
             Some(Initial::Exact) | Some(Initial::Approx)
         )
-}
-
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for ch in s.chars() {
-        match ch {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 /// A Real as text that parses back to the same bits.
@@ -170,163 +156,260 @@ pub fn base_unit(name: &str) -> Option<BaseUnit> {
     Some((exps, factor))
 }
 
-fn base_unit_element(name: &str) -> Option<String> {
+/// The `<BaseUnit>` attributes of a unit name, or `None` when it is not SI-parsable.
+fn base_unit_attributes(name: &str) -> Option<Vec<(&'static str, String)>> {
     let (exps, factor) = base_unit(name)?;
-    let mut attrs: Vec<String> = BASE_NAMES
+    let mut attrs: Vec<(&'static str, String)> = BASE_NAMES
         .iter()
         .zip(exps)
         .filter(|(_, e)| *e != 0)
-        .map(|(n, e)| format!("{n}=\"{e}\""))
+        .map(|(n, e)| (*n, e.to_string()))
         .collect();
     if factor != 1.0 {
-        attrs.push(format!("factor=\"{}\"", real(factor)));
+        attrs.push(("factor", real(factor)));
     }
-    Some(format!("<BaseUnit {}/>", attrs.join(" ")).replace("<BaseUnit />", "<BaseUnit/>"))
+    Some(attrs)
 }
 
-fn start_attr<M>(v: &Variable<M>, m: &M) -> String {
+fn start_value<M>(v: &Variable<M>, m: &M) -> Option<String> {
     if !has_start(v) {
-        return String::new();
+        return None;
     }
-    let value = match &v.access {
+    Some(match &v.access {
         Access::Real { get, .. } => real(get(m)),
         Access::Integer { get, .. } => get(m).to_string(),
         Access::Boolean { get, .. } => get(m).to_string(),
-        Access::String { get, .. } => escape(&get(m)),
-    };
-    format!(" start=\"{value}\"")
+        Access::String { get, .. } => get(m),
+    })
+}
+
+fn causality_name(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    }
+}
+
+fn variability_name(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+fn initial_name(i: Initial) -> &'static str {
+    match i {
+        Initial::Exact => "exact",
+        Initial::Approx => "approx",
+        Initial::Calculated => "calculated",
+    }
+}
+
+type XmlWriter = Writer<Vec<u8>>;
+
+/// An element with one attribute per line (the layout of the checked-in files).
+fn element_on_lines<'a>(
+    w: &'a mut XmlWriter,
+    name: &'a str,
+    attrs: &[(&str, &str)],
+) -> quick_xml::writer::ElementWriter<'a, Vec<u8>> {
+    let mut e = w.create_element(name);
+    for a in attrs {
+        e = e.new_line().with_attribute(*a);
+    }
+    e
+}
+
+/// An element written on one line: `<name a="..">` / `<name a=".."/>`.
+fn start<'a>(name: &'a str, attrs: &[(&str, &str)]) -> BytesStart<'a> {
+    let mut e = BytesStart::new(name);
+    for a in attrs {
+        e.push_attribute(*a);
+    }
+    e
+}
+
+/// Keeps the next element on the current line (quick-xml breaks lines before elements).
+fn same_line(w: &mut XmlWriter) -> std::io::Result<()> {
+    w.write_event(Event::Text(BytesText::new("")))
 }
 
 /// The complete modelDescription.xml of model `M`.
 pub fn model_description<M: Model>() -> String {
-    let info = M::info();
+    let info = &M::INFO;
     let vars = M::variables();
     if let Err(e) = check_table(&vars) {
         panic!("variable table of {}: {e}", info.model_identifier);
     }
-    let index = VariableIndex::new(&vars);
+    // Writing into a Vec cannot fail.
+    write_model_description::<M>(info, &vars).expect("XML into memory")
+}
+
+fn write_model_description<M: Model>(
+    info: &ModelInfo,
+    vars: &[Variable<M>],
+) -> std::io::Result<String> {
+    let vrs = value_references(vars);
     let defaults = M::new_default();
-    let mut x = String::new();
-    let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
-    let _ = writeln!(
-        x,
-        "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"{}\"\n  guid=\"{}\"\n  description=\"{}\"\n  author=\"{}\"\n  version=\"{}\"\n  generationTool=\"fmi2-export (mrd-aas)\"\n  variableNamingConvention=\"flat\"\n  numberOfEventIndicators=\"0\">",
-        escape(info.model_name),
-        escape(info.guid),
-        escape(info.description),
-        escape(info.author),
-        escape(info.version)
-    );
-    let _ = writeln!(
-        x,
-        "  <CoSimulation\n    modelIdentifier=\"{}\"\n    needsExecutionTool=\"false\"\n    canHandleVariableCommunicationStepSize=\"true\"\n    canInterpolateInputs=\"false\"\n    maxOutputDerivativeOrder=\"0\"\n    canRunAsynchronuously=\"false\"\n    canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    canGetAndSetFMUstate=\"true\"\n    canSerializeFMUstate=\"true\"\n    providesDirectionalDerivative=\"false\"/>",
-        info.model_identifier
-    );
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+    element_on_lines(
+        &mut w,
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0"),
+            ("modelName", info.model_name),
+            ("guid", info.guid),
+            ("description", info.description),
+            ("author", info.author),
+            ("version", info.version),
+            ("generationTool", "fmi2-export (mrd-aas)"),
+            ("variableNamingConvention", "flat"),
+            ("numberOfEventIndicators", "0"),
+        ],
+    )
+    .write_inner_content(|w| {
+        element_on_lines(
+            w,
+            "CoSimulation",
+            &[
+                ("modelIdentifier", info.model_identifier),
+                ("needsExecutionTool", "false"),
+                ("canHandleVariableCommunicationStepSize", "true"),
+                ("canInterpolateInputs", "false"),
+                ("maxOutputDerivativeOrder", "0"),
+                ("canRunAsynchronuously", "false"),
+                ("canBeInstantiatedOnlyOncePerProcess", "false"),
+                ("canNotUseMemoryManagementFunctions", "true"),
+                ("canGetAndSetFMUstate", "true"),
+                ("canSerializeFMUstate", "true"),
+                ("providesDirectionalDerivative", "false"),
+            ],
+        )
+        .write_empty()?;
+        write_units(w, vars)?;
+        w.create_element("LogCategories").write_inner_content(|w| {
+            for (name, desc) in LAYER_LOG_CATEGORIES.iter().chain(info.extra_log_categories) {
+                w.write_event(Event::Empty(start(
+                    "Category",
+                    &[("name", name), ("description", desc)],
+                )))?;
+            }
+            Ok(())
+        })?;
+        let (t0, t1, dt) = (
+            real(info.default_start),
+            real(info.default_stop),
+            real(info.default_step),
+        );
+        w.write_event(Event::Empty(start(
+            "DefaultExperiment",
+            &[("startTime", &t0), ("stopTime", &t1), ("stepSize", &dt)],
+        )))?;
+        w.create_element("ModelVariables")
+            .write_inner_content(|w| {
+                for (i, v) in vars.iter().enumerate() {
+                    write_variable(w, i, vrs[i], v, &defaults)?;
+                }
+                Ok(())
+            })?;
+        write_model_structure(w, vars)
+    })?;
+    let mut text = String::from_utf8(w.into_inner()).expect("UTF-8 from UTF-8 input");
+    text.push('\n');
+    Ok(text)
+}
+
+fn write_units<M>(w: &mut XmlWriter, vars: &[Variable<M>]) -> std::io::Result<()> {
     let mut units: Vec<&str> = vars.iter().filter_map(|v| v.unit).collect();
     units.sort_unstable();
     units.dedup();
-    if !units.is_empty() {
-        let _ = writeln!(x, "  <UnitDefinitions>");
-        for u in &units {
-            match base_unit_element(u) {
-                Some(b) => {
-                    let _ = writeln!(x, "    <Unit name=\"{}\">{b}</Unit>", escape(u));
-                }
-                None => {
-                    let _ = writeln!(x, "    <Unit name=\"{}\"/>", escape(u));
+    if units.is_empty() {
+        return Ok(());
+    }
+    w.create_element("UnitDefinitions")
+        .write_inner_content(|w| {
+            for u in &units {
+                match base_unit_attributes(u) {
+                    Some(attrs) => {
+                        let attrs: Vec<(&str, &str)> =
+                            attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
+                        w.write_event(Event::Start(start("Unit", &[("name", u)])))?;
+                        same_line(w)?;
+                        w.write_event(Event::Empty(start("BaseUnit", &attrs)))?;
+                        same_line(w)?;
+                        w.write_event(Event::End(BytesEnd::new("Unit")))?;
+                    }
+                    None => w.write_event(Event::Empty(start("Unit", &[("name", u)])))?,
                 }
             }
+            Ok(())
+        })?;
+    Ok(())
+}
+
+fn write_variable<M>(
+    w: &mut XmlWriter,
+    i: usize,
+    vr: u32,
+    v: &Variable<M>,
+    defaults: &M,
+) -> std::io::Result<()> {
+    w.write_event(Event::Comment(BytesText::from_escaped(format!(
+        " {} ",
+        i + 1
+    ))))?;
+    let vr = vr.to_string();
+    let mut attrs = vec![
+        ("name", v.name),
+        ("valueReference", vr.as_str()),
+        ("description", v.description),
+        ("causality", causality_name(v.causality)),
+        ("variability", variability_name(v.variability)),
+    ];
+    if let Some(i) = v.initial {
+        attrs.push(("initial", initial_name(i)));
+    }
+    w.write_event(Event::Start(start("ScalarVariable", &attrs)))?;
+    let start_value = start_value(v, defaults);
+    let (min, max) = (v.min.map(real), v.max.map(real));
+    let mut type_attrs: Vec<(&str, &str)> = Vec::new();
+    let type_name = match v.access.base_type() {
+        BaseType::Real => {
+            if let Some(u) = v.unit {
+                type_attrs.push(("unit", u));
+            }
+            if let Some(x) = &min {
+                type_attrs.push(("min", x));
+            }
+            if let Some(x) = &max {
+                type_attrs.push(("max", x));
+            }
+            "Real"
         }
-        let _ = writeln!(x, "  </UnitDefinitions>");
+        BaseType::Integer => "Integer",
+        BaseType::Boolean => "Boolean",
+        BaseType::String => "String",
+    };
+    if let Some(s) = &start_value {
+        type_attrs.push(("start", s));
     }
-    let _ = writeln!(x, "  <LogCategories>");
-    for (name, desc) in LAYER_LOG_CATEGORIES.iter().chain(info.extra_log_categories) {
-        let _ = writeln!(
-            x,
-            "    <Category name=\"{}\" description=\"{}\"/>",
-            escape(name),
-            escape(desc)
-        );
-    }
-    let _ = writeln!(x, "  </LogCategories>");
-    let _ = writeln!(
-        x,
-        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
-        real(info.default_start),
-        real(info.default_stop),
-        real(info.default_step)
-    );
-    let _ = writeln!(x, "  <ModelVariables>");
-    for (i, v) in vars.iter().enumerate() {
-        let t = v.access.base_type();
-        let vr = index.value_reference(t, i);
-        let causality = match v.causality {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-            Causality::Independent => "independent",
-        };
-        let variability = match v.variability {
-            Variability::Constant => "constant",
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Discrete => "discrete",
-            Variability::Continuous => "continuous",
-        };
-        let initial = match v.initial {
-            Some(Initial::Exact) => " initial=\"exact\"",
-            Some(Initial::Approx) => " initial=\"approx\"",
-            Some(Initial::Calculated) => " initial=\"calculated\"",
-            None => "",
-        };
-        let _ = writeln!(
-            x,
-            "    <!-- {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{causality}\" variability=\"{variability}\"{initial}>",
-            i + 1,
-            escape(v.name),
-            escape(v.description)
-        );
-        let start = start_attr(v, &defaults);
-        let elem = match t {
-            BaseType::Real => {
-                let unit = v
-                    .unit
-                    .map(|u| format!(" unit=\"{}\"", escape(u)))
-                    .unwrap_or_default();
-                format!("<Real{unit}{start}/>")
-            }
-            BaseType::Integer => format!("<Integer{start}/>"),
-            BaseType::Boolean => format!("<Boolean{start}/>"),
-            BaseType::String => format!("<String{start}/>"),
-        };
-        let _ = writeln!(x, "      {elem}\n    </ScalarVariable>");
-    }
-    let _ = writeln!(x, "  </ModelVariables>");
-    let _ = writeln!(x, "  <ModelStructure>");
+    w.write_event(Event::Empty(start(type_name, &type_attrs)))?;
+    w.write_event(Event::End(BytesEnd::new("ScalarVariable")))
+}
+
+fn write_model_structure<M>(w: &mut XmlWriter, vars: &[Variable<M>]) -> std::io::Result<()> {
     let position = |name: &str| vars.iter().position(|v| v.name == name).map(|p| p + 1);
     let outputs: Vec<usize> = (0..vars.len())
         .filter(|&i| vars[i].causality == Causality::Output)
         .collect();
-    if !outputs.is_empty() {
-        let _ = writeln!(x, "    <Outputs>");
-        for &i in &outputs {
-            let deps: Vec<String> = vars[i]
-                .depends_on
-                .iter()
-                .filter_map(|d| position(d))
-                .map(|p| p.to_string())
-                .collect();
-            let _ = writeln!(
-                x,
-                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
-                i + 1,
-                deps.join(" ")
-            );
-        }
-        let _ = writeln!(x, "    </Outputs>");
-    }
     let initial_unknowns: Vec<usize> = (0..vars.len())
         .filter(|&i| {
             let v = &vars[i];
@@ -338,17 +421,40 @@ pub fn model_description<M: Model>() -> String {
                 || (v.causality == Causality::CalculatedParameter)
         })
         .collect();
-    if !initial_unknowns.is_empty() {
-        let _ = writeln!(x, "    <InitialUnknowns>");
-        for &i in &initial_unknowns {
-            // No `dependencies` attribute: may depend on every known (inputs, parameters).
-            let _ = writeln!(x, "      <Unknown index=\"{}\"/>", i + 1);
-        }
-        let _ = writeln!(x, "    </InitialUnknowns>");
-    }
-    let _ = writeln!(x, "  </ModelStructure>");
-    let _ = writeln!(x, "</fmiModelDescription>");
-    x
+    w.create_element("ModelStructure")
+        .write_inner_content(|w| {
+            if !outputs.is_empty() {
+                w.create_element("Outputs").write_inner_content(|w| {
+                    for &i in &outputs {
+                        let deps: Vec<String> = vars[i]
+                            .depends_on
+                            .iter()
+                            .filter_map(|d| position(d))
+                            .map(|p| p.to_string())
+                            .collect();
+                        let (index, deps) = ((i + 1).to_string(), deps.join(" "));
+                        w.write_event(Event::Empty(start(
+                            "Unknown",
+                            &[("index", &index), ("dependencies", &deps)],
+                        )))?;
+                    }
+                    Ok(())
+                })?;
+            }
+            if !initial_unknowns.is_empty() {
+                w.create_element("InitialUnknowns")
+                    .write_inner_content(|w| {
+                        for &i in &initial_unknowns {
+                            // No `dependencies`: may depend on every known (inputs, parameters).
+                            let index = (i + 1).to_string();
+                            w.write_event(Event::Empty(start("Unknown", &[("index", &index)])))?;
+                        }
+                        Ok(())
+                    })?;
+            }
+            Ok(())
+        })?;
+    Ok(())
 }
 
 /// Prints the model description to stdout: the body of each FMU's

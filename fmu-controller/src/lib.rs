@@ -12,7 +12,7 @@
 //! computed from its own state at `t` (no extra lag); a Jacobi master adds one step.
 
 use fmi2_export::{
-    Causality, Log, Model, ModelInfo, SetResult, StepOutcome, Variability, Variable,
+    variables, Log, Model, ModelError, ModelInfo, SetOutcome, StepOutcome, Variable,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -61,248 +61,150 @@ impl ControllerFmu {
     }
 }
 
-fn finite(name: &str, v: f64) -> Result<f64, String> {
-    if v.is_finite() {
-        Ok(v)
+/// Validation hook of an Integer parameter held as a `usize` in `lo..=hi`.
+fn count_in<const LO: i32, const HI: i32>(name: &'static str, v: &mut i32) -> SetOutcome {
+    if (LO..=HI).contains(v) {
+        SetOutcome::Accepted
     } else {
-        Err(format!("{name} = {v} is not finite"))
+        SetOutcome::refused(format!("{name} = {v} is outside {LO}..={HI}"))
     }
 }
 
-type V = Variable<ControllerFmu>;
-
-/// A Real parameter bound to a field of `ControllerParams`.
-macro_rules! param {
-    ($name:literal, $unit:expr, $desc:literal, $($f:ident).+) => {
-        with_unit(
-            V::real($name, Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.$($f).+)
-                .describe($desc)
-                .set_real(|m: &mut ControllerFmu, v: f64| -> SetResult {
-                    m.params.$($f).+ = finite($name, v)?;
-                    m.refresh_initial_outputs();
-                    Ok(None)
-                }),
-            $unit,
-        )
-    };
-}
-
-/// A Boolean parameter bound to a field of `ControllerParams`.
-macro_rules! flag {
-    ($name:literal, $desc:literal, $($f:ident).+) => {
-        V::boolean($name, Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.$($f).+)
-            .describe($desc)
-            .set_boolean(|m: &mut ControllerFmu, v: bool| -> SetResult {
-                m.params.$($f).+ = v;
-                Ok(None)
-            })
-    };
-}
-
-/// A Real input bound to a field of `ControllerInputs`.
-macro_rules! input {
-    ($name:literal, $unit:literal, $desc:literal, $f:ident) => {
-        V::real(
-            $name,
-            Causality::Input,
-            Variability::Continuous,
-            |m: &ControllerFmu| m.inputs.$f,
-        )
-        .describe($desc)
-        .unit($unit)
-        .set_real(|m: &mut ControllerFmu, v: f64| -> SetResult {
-            m.inputs.$f = finite(concat!("input ", $name), v)?;
-            Ok(None)
-        })
-    };
-}
-
-/// A Real output read from the controller's outputs.
-macro_rules! output {
-    ($name:literal, $unit:expr, $desc:literal, $f:ident) => {
-        with_unit(
-            V::real(
-                $name,
-                Causality::Output,
-                Variability::Continuous,
-                |m: &ControllerFmu| m.outputs().$f,
-            )
-            .describe($desc),
-            $unit,
-        )
-    };
-}
-
-fn with_unit(v: V, unit: &'static str) -> V {
-    if unit.is_empty() {
-        v
-    } else {
-        v.unit(unit)
-    }
-}
-
-fn set_usize(name: &str, v: i32, lo: usize, hi: usize) -> Result<usize, String> {
-    if v >= lo as i32 && v <= hi as i32 {
-        Ok(v as usize)
-    } else {
-        Err(format!("{name} = {v} is outside {lo}..={hi}"))
-    }
+/// A String option's parser with the allowed names in its refusal.
+fn option<T>(
+    parse: fn(&str) -> Option<T>,
+    allowed: &'static str,
+) -> impl Fn(&str) -> Result<T, String> {
+    move |s| parse(s).ok_or_else(|| format!("unknown value \"{s}\"; allowed: {allowed}"))
 }
 
 impl Model for ControllerFmu {
-    fn info() -> ModelInfo {
-        ModelInfo {
-            model_name: "MRD-AAS ride-height controller",
-            model_identifier: "mrd_aas_controller",
-            guid: "{a6b5c93c-0c58-419b-8d66-18ead862b617}",
-            description: "Ride-height controller for a quarter car with an active air spring and an MR damper: \
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "MRD-AAS ride-height controller",
+        model_identifier: "mrd_aas_controller",
+        guid: "{a6b5c93c-0c58-419b-8d66-18ead862b617}",
+        description:
+            "Ride-height controller for a quarter car with an active air spring and an MR damper: \
 the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of \
 Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). \
 Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: \
 the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json \
 (6x9x4 Gaussian grid) is trained by `harness train` on the damper test-bench data of the plant's \
 default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false).",
-            author: "mrd-aas project",
-            version: "0.1.0",
-            default_start: 0.0,
-            default_stop: 20.0,
-            default_step: 1e-3,
-            extra_log_categories: &[],
-        }
-    }
+        author: "mrd-aas project",
+        version: env!("CARGO_PKG_VERSION"),
+        default_start: 0.0,
+        default_stop: 20.0,
+        default_step: 1e-3,
+        extra_log_categories: &[],
+    };
 
-    fn variables() -> Vec<V> {
-        vec![
+    fn variables() -> Vec<Variable<Self>> {
+        variables![ControllerFmu;
             // Inputs.
-            input!("x1", "m", "Measured body height from the design position (up positive; the ride-height sensor's deflection in the default connection)", x1),
-            input!("x2", "m/s", "Measured vertical velocity matching x1", x2),
-            input!("x3", "bar", "Measured air-spring pressure, absolute (must be > 0)", x3),
-            input!("height_setpoint", "m", "Requested height; it may jump, the controller shapes it with the fourth-order filter (omega_ref)", height_setpoint),
-            input!("x_d_in", "m", "Desired height, used only with reference_mode = direct", x_d),
-            input!("x_d_dot_in", "m/s", "First derivative of x_d_in (reference_mode = direct)", x_d_dot),
-            input!("x_d_ddot_in", "m/s2", "Second derivative of x_d_in (reference_mode = direct)", x_d_ddot),
-            input!("x_d_dddot_in", "m/s3", "Third derivative of x_d_in (reference_mode = direct)", x_d_dddot),
-            input!("air_temperature", "K", "Measured spring air temperature, used only with use_air_temperature = true", air_temperature),
+            [input Real "x1" in "m", "Measured body height from the design position (up positive; the ride-height sensor's deflection in the default connection)", inputs.x1],
+            [input Real "x2" in "m/s", "Measured vertical velocity matching x1", inputs.x2],
+            [input Real "x3" in "bar", "Measured air-spring pressure, absolute (must be > 0)", inputs.x3],
+            [input Real "height_setpoint" in "m", "Requested height; it may jump, the controller shapes it with the fourth-order filter (omega_ref)", inputs.height_setpoint],
+            [input Real "x_d_in" in "m", "Desired height, used only with reference_mode = direct", inputs.x_d],
+            [input Real "x_d_dot_in" in "m/s", "First derivative of x_d_in (reference_mode = direct)", inputs.x_d_dot],
+            [input Real "x_d_ddot_in" in "m/s2", "Second derivative of x_d_in (reference_mode = direct)", inputs.x_d_ddot],
+            [input Real "x_d_dddot_in" in "m/s3", "Third derivative of x_d_in (reference_mode = direct)", inputs.x_d_dddot],
+            [input Real "air_temperature" in "K", "Measured spring air temperature, used only with use_air_temperature = true", inputs.air_temperature],
             // Law selection and options.
-            V::string("law", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.law.name().to_string())
-                .describe("Control law: adaptive (the paper's RBF-NN backstepping), hmpc (hybrid-MPC surrogate of the paper's baseline), pi (PI with dead band)")
-                .set_string(|m: &mut ControllerFmu, s: &str| -> SetResult {
-                    m.params.law = Law::parse(s).ok_or_else(|| format!("unknown law \"{s}\"; allowed: {}", Law::NAMES))?;
-                    Ok(None)
-                }),
-            V::string("reference_mode", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.reference_mode.name().to_string())
-                .describe("Reference source: filter (height_setpoint through 1/(s/omega_ref+1)^4) or direct (inputs x_d_in .. x_d_dddot_in)")
-                .set_string(|m: &mut ControllerFmu, s: &str| -> SetResult {
-                    m.params.reference_mode = ReferenceMode::parse(s).ok_or_else(|| format!("unknown reference_mode \"{s}\"; allowed: filter, direct"))?;
-                    Ok(None)
-                }),
-            V::boolean("network_enabled", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.network_enabled)
-                .describe("Use the RBF network term F_delta_hat (network from resources/rbf_network.json); false: the law without it")
-                .set_boolean(|m: &mut ControllerFmu, v: bool| -> SetResult {
-                    m.network_enabled = v;
-                    Ok(None)
-                }),
+            [parameter String "law", "Control law: adaptive (the paper's RBF-NN backstepping), hmpc (hybrid-MPC surrogate of the paper's baseline), pi (PI with dead band)",
+                params.law, show = Law::name, parse = option(Law::parse, Law::NAMES)],
+            [parameter String "reference_mode", "Reference source: filter (height_setpoint through 1/(s/omega_ref+1)^4) or direct (inputs x_d_in .. x_d_dddot_in)",
+                params.reference_mode, show = ReferenceMode::name, parse = option(ReferenceMode::parse, "filter, direct")],
+            [parameter Boolean "network_enabled", "Use the RBF network term F_delta_hat (network from resources/rbf_network.json); false: the law without it",
+                network_enabled],
             // Controller's model of the suspension.
-            param!("A_as", "m2", "Air-spring effective area", a_as),
-            param!("h0", "m", "Air-spring design height (model volume A_as*(h0 + x1))", h0),
-            param!("p_atm", "bar", "Atmospheric pressure", p_atm),
-            param!("s_p", "Pa/bar", "Pascal per bar", s_p),
-            param!("g", "m/s2", "Gravity", g),
-            param!("gamma", "", "Ratio of specific heats of air", gas.gamma),
-            param!("R", "J/(kg.K)", "Specific gas constant of air", gas.r),
-            param!("f1", "N/A", "Tanh damper model: yield force slope f = f1*I + f2", damper.f1),
-            param!("f2", "N", "Tanh damper model: yield force at 0 A", damper.f2),
-            param!("a1", "s/(m.A)", "Tanh damper model: alpha = a1*I + a2", damper.a1),
-            param!("a2", "s/m", "Tanh damper model: alpha at 0 A", damper.a2),
-            param!("b1", "1/A", "Tanh damper model: beta = b1*I + b2", damper.b1),
-            param!("b2", "", "Tanh damper model: beta at 0 A", damper.b2),
-            param!("c1", "N.s/(m.A)", "Tanh damper model: c = c1*I + c2", damper.c1),
-            param!("c2", "N.s/m", "Tanh damper model: viscous coefficient at 0 A", damper.c2),
-            param!("I_damper", "A", "Damper coil current I: passed to the damper_current output and used by the damper model and the network input (0 A in the paper's runs)", damper_current),
-            param!("sign_width", "m", "x_w of s(x1) = tanh(x1/x_w) in the damper model; 0 gives the paper's sign(x1)", sign_width),
-            flag!("damper_rate_position_term", "Include beta*s'(x1)*x2 in the damper force rate (exact derivative of the smoothed model); false: velocity part only, as printed in the spec", damper_rate_position_term),
+            [parameter Real "A_as" in "m2", "Air-spring effective area", params.a_as, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "h0" in "m", "Air-spring design height (model volume A_as*(h0 + x1))", params.h0, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "p_atm" in "bar", "Atmospheric pressure", params.p_atm, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "s_p" in "Pa/bar", "Pascal per bar", params.s_p, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "g" in "m/s2", "Gravity", params.g, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "gamma", "Ratio of specific heats of air", params.gas.gamma, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "R" in "J/(kg.K)", "Specific gas constant of air", params.gas.r, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "f1" in "N/A", "Tanh damper model: yield force slope f = f1*I + f2", params.damper.f1, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "f2" in "N", "Tanh damper model: yield force at 0 A", params.damper.f2, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "a1" in "s/(m.A)", "Tanh damper model: alpha = a1*I + a2", params.damper.a1, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "a2" in "s/m", "Tanh damper model: alpha at 0 A", params.damper.a2, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "b1" in "1/A", "Tanh damper model: beta = b1*I + b2", params.damper.b1, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "b2", "Tanh damper model: beta at 0 A", params.damper.b2, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "c1" in "N.s/(m.A)", "Tanh damper model: c = c1*I + c2", params.damper.c1, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "c2" in "N.s/m", "Tanh damper model: viscous coefficient at 0 A", params.damper.c2, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "I_damper" in "A", "Damper coil current I: passed to the damper_current output and used by the damper model and the network input (0 A in the paper's runs)", params.damper_current, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "sign_width" in "m", "x_w of s(x1) = tanh(x1/x_w) in the damper model; 0 gives the paper's sign(x1)", params.sign_width, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Boolean "damper_rate_position_term", "Include beta*s'(x1)*x2 in the damper force rate (exact derivative of the smoothed model); false: velocity part only, as printed in the spec", params.damper_rate_position_term],
             // Valve model.
-            param!("P_r", "bar", "Reservoir pressure, absolute (controller's valve model)", p_reservoir),
-            param!("T_s", "K", "Reservoir air temperature", t_supply),
-            param!("T_nom", "K", "Nominal spring air temperature (deflation conversion, quasi-static hmpc)", t_nominal),
-            param!("C_q", "", "Valve discharge coefficient", orifice.c_q),
-            param!("S_x", "m2", "Valve orifice area", orifice.area),
-            param!("r_lam", "", "Pressure ratio above which the orifice law blends linearly to zero flow", orifice.r_lam),
+            [parameter Real "P_r" in "bar", "Reservoir pressure, absolute (controller's valve model)", params.p_reservoir, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "T_s" in "K", "Reservoir air temperature", params.t_supply, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "T_nom" in "K", "Nominal spring air temperature (deflation conversion, quasi-static hmpc)", params.t_nominal, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "C_q", "Valve discharge coefficient", params.orifice.c_q, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "S_x" in "m2", "Valve orifice area", params.orifice.area, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "r_lam", "Pressure ratio above which the orifice law blends linearly to zero flow", params.orifice.r_lam, then = ControllerFmu::refresh_initial_outputs],
             // Reference and measurement filter.
-            param!("omega_ref", "rad/s", "Corner frequency of the fourth-order setpoint filter", omega_ref),
-            param!("ref_rate_limit", "m/s", "Rate limit on the setpoint before the filter (0: off)", ref_rate_limit),
-            flag!("ref_start_at_measured", "Start the setpoint filter at the first measured height (bumpless start); false: at the setpoint", ref_start_at_measured),
-            param!("meas_filter_hz", "Hz", "Cut-off of the first-order low-pass on x1 and x2 (0: off)", meas_filter_hz),
+            [parameter Real "omega_ref" in "rad/s", "Corner frequency of the fourth-order setpoint filter", params.omega_ref, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "ref_rate_limit" in "m/s", "Rate limit on the setpoint before the filter (0: off)", params.ref_rate_limit, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Boolean "ref_start_at_measured", "Start the setpoint filter at the first measured height (bumpless start); false: at the setpoint", params.ref_start_at_measured],
+            [parameter Real "meas_filter_hz" in "Hz", "Cut-off of the first-order low-pass on x1 and x2 (0: off)", params.meas_filter_hz, then = ControllerFmu::refresh_initial_outputs],
             // Adaptive law.
-            param!("k1", "", "Backstepping gain k1 (Table 2)", k1),
-            param!("k2", "", "Backstepping gain k2 (Table 2)", k2),
-            param!("k3", "", "Backstepping gain k3 (Table 2)", k3),
-            param!("alpha_c", "", "Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)", alpha_c),
-            param!("eps_r", "", "Robust term's epsilon_r (residual bound 0.2785*eps_r)", eps_r),
-            param!("d_max", "bar/s", "Bound of the pressure disturbance used by the robust term", d_max),
-            param!("tau_k", "s", "Delay compensator horizon: z_a = integral of u over the last tau_k (0: off)", tau_k),
-            param!("lambda", "", "Mass estimator gain (SI), w_hat' = lambda*e2*S", lambda),
-            param!("rho", "1/kg", "Smoothing of the projection of w_hat = 1/m_s_hat", rho),
-            param!("m_min", "kg", "Lower bound of the sprung-mass estimate", m_min),
-            param!("m_max", "kg", "Upper bound of the sprung-mass estimate", m_max),
-            flag!("static_balance_start", "Start m_s_hat from the static balance A_as*s_p*(x3 - p_atm)/g at the first step (car at rest); false: from m_s_hat0", static_balance_start),
-            param!("m_s_hat0", "kg", "Start value of m_s_hat when static_balance_start is false; also the nominal mass of hmpc then", m_s_hat0),
-            flag!("adaptation", "Online adaptation of the network weights, W_hat' = -gamma_w*e2*h/m_min", adaptation),
-            param!("gamma_w", "", "Network weight adaptation gain gamma_w", gamma_w),
-            flag!("anti_windup", "Hold the integral e_n (adaptive) or the PI integral while a duty is clipped at 1", anti_windup),
-            flag!("use_air_temperature", "Use the air_temperature input for the heat-flow estimate and the deflation conversion; false: Qdot_hat = 0 and T = T_nom", use_air_temperature),
-            param!("h_heat", "W/(m2.K)", "Heat transfer coefficient for Qdot_hat (use_air_temperature)", h_heat),
-            param!("A_heat", "m2", "Heat exchange surface for Qdot_hat (use_air_temperature)", heat_area),
-            param!("T_amb", "K", "Ambient temperature for Qdot_hat (use_air_temperature)", t_ambient),
+            [parameter Real "k1", "Backstepping gain k1 (Table 2)", params.k1, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "k2", "Backstepping gain k2 (Table 2)", params.k2, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "k3", "Backstepping gain k3 (Table 2)", params.k3, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "alpha_c", "Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)", params.alpha_c, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "eps_r", "Robust term's epsilon_r (residual bound 0.2785*eps_r)", params.eps_r, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "d_max" in "bar/s", "Bound of the pressure disturbance used by the robust term", params.d_max, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "tau_k" in "s", "Delay compensator horizon: z_a = integral of u over the last tau_k (0: off)", params.tau_k, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "lambda", "Mass estimator gain (SI), w_hat' = lambda*e2*S", params.lambda, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "rho" in "1/kg", "Smoothing of the projection of w_hat = 1/m_s_hat", params.rho, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "m_min" in "kg", "Lower bound of the sprung-mass estimate", params.m_min, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "m_max" in "kg", "Upper bound of the sprung-mass estimate", params.m_max, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Boolean "static_balance_start", "Start m_s_hat from the static balance A_as*s_p*(x3 - p_atm)/g at the first step (car at rest); false: from m_s_hat0", params.static_balance_start],
+            [parameter Real "m_s_hat0" in "kg", "Start value of m_s_hat when static_balance_start is false; also the nominal mass of hmpc then", params.m_s_hat0, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Boolean "adaptation", "Online adaptation of the network weights, W_hat' = -gamma_w*e2*h/m_min", params.adaptation],
+            [parameter Real "gamma_w", "Network weight adaptation gain gamma_w", params.gamma_w, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Boolean "anti_windup", "Hold the integral e_n (adaptive) or the PI integral while a duty is clipped at 1", params.anti_windup],
+            [parameter Boolean "use_air_temperature", "Use the air_temperature input for the heat-flow estimate and the deflation conversion; false: Qdot_hat = 0 and T = T_nom", params.use_air_temperature],
+            [parameter Real "h_heat" in "W/(m2.K)", "Heat transfer coefficient for Qdot_hat (use_air_temperature)", params.h_heat, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "A_heat" in "m2", "Heat exchange surface for Qdot_hat (use_air_temperature)", params.heat_area, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "T_amb" in "K", "Ambient temperature for Qdot_hat (use_air_temperature)", params.t_ambient, then = ControllerFmu::refresh_initial_outputs],
             // hmpc.
-            V::integer("hmpc_N", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.hmpc_horizon as i32)
-                .describe("hmpc horizon N in samples (3^N mode sequences, at most 10)")
-                .set_integer(|m: &mut ControllerFmu, v: i32| -> SetResult {
-                    m.params.hmpc_horizon = set_usize("hmpc_N", v, 1, MAX_HORIZON)?;
-                    Ok(None)
-                }),
-            param!("T_mpc", "s", "hmpc sample time", t_mpc),
-            param!("hmpc_q", "1/m2", "hmpc weight of the squared height error", hmpc_q),
-            param!("hmpc_r", "", "hmpc weight of an open valve per sample", hmpc_r),
-            param!("hmpc_s", "", "hmpc weight of a mode change", hmpc_s),
-            V::string("hmpc_model", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.hmpc_model.name().to_string())
-                .describe("hmpc prediction model: body_mode (nominal mass, adiabatic spring, linear damper) or quasi_static (height from the air mass at the load pressure; no body dynamics)")
-                .set_string(|m: &mut ControllerFmu, s: &str| -> SetResult {
-                    m.params.hmpc_model = HmpcModel::parse(s).ok_or_else(|| format!("unknown hmpc_model \"{s}\"; allowed: body_mode, quasi_static"))?;
-                    Ok(None)
-                }),
-            V::integer("hmpc_substeps", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.hmpc_substeps as i32)
-                .describe("hmpc integration substeps per sample of the body-mode prediction")
-                .set_integer(|m: &mut ControllerFmu, v: i32| -> SetResult {
-                    m.params.hmpc_substeps = set_usize("hmpc_substeps", v, 1, 1000)?;
-                    Ok(None)
-                }),
+            [parameter Integer "hmpc_N", "hmpc horizon N in samples (3^N mode sequences, at most 10)",
+                params.hmpc_horizon, check = count_in::<1, { MAX_HORIZON as i32 }>],
+            [parameter Real "T_mpc" in "s", "hmpc sample time", params.t_mpc, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "hmpc_q" in "1/m2", "hmpc weight of the squared height error", params.hmpc_q, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "hmpc_r", "hmpc weight of an open valve per sample", params.hmpc_r, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "hmpc_s", "hmpc weight of a mode change", params.hmpc_s, then = ControllerFmu::refresh_initial_outputs],
+            [parameter String "hmpc_model", "hmpc prediction model: body_mode (nominal mass, adiabatic spring, linear damper) or quasi_static (height from the air mass at the load pressure; no body dynamics)",
+                params.hmpc_model, show = HmpcModel::name, parse = option(HmpcModel::parse, "body_mode, quasi_static")],
+            [parameter Integer "hmpc_substeps", "hmpc integration substeps per sample of the body-mode prediction",
+                params.hmpc_substeps, check = count_in::<1, 1000>],
             // pi.
-            param!("pi_kp", "1/m", "pi: duty per metre of height error", pi_kp),
-            param!("pi_ki", "1/(m.s)", "pi: duty per metre-second of integrated error", pi_ki),
-            param!("pi_dead_band", "m", "pi: dead band on |e1| (valves shut, integral held)", pi_dead_band),
+            [parameter Real "pi_kp" in "1/m", "pi: duty per metre of height error", params.pi_kp, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "pi_ki" in "1/(m.s)", "pi: duty per metre-second of integrated error", params.pi_ki, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "pi_dead_band" in "m", "pi: dead band on |e1| (valves shut, integral held)", params.pi_dead_band, then = ControllerFmu::refresh_initial_outputs],
             // Outputs.
-            output!("duty_inflate", "", "Duty cycle of the inflating valve (reservoir to spring), 0..1", duty_inflate),
-            output!("duty_deflate", "", "Duty cycle of the deflating valve (spring to atmosphere), 0..1; never both non-zero", duty_deflate),
-            output!("damper_current", "A", "Damper current command (the damper_current parameter)", damper_current),
-            output!("u", "bar/s", "Pressure-rate command (hmpc, pi: the rate their duties give by the valve model)", u),
-            output!("x_d", "m", "Shaped desired height", x_d),
-            output!("x_d_dot", "m/s", "First derivative of x_d", x_d_dot),
-            output!("x_d_ddot", "m/s2", "Second derivative of x_d", x_d_ddot),
-            output!("x_d_dddot", "m/s3", "Third derivative of x_d", x_d_dddot),
-            output!("e1", "m", "Height error x1 - x_d", e1),
-            output!("e2", "", "Second backstepping error e2 = e1' + k1*eta + xi (adaptive)", e2),
-            output!("e3", "", "Third backstepping error (adaptive)", e3),
-            output!("m_s_hat", "kg", "Sprung-mass estimate 1/p(w_hat) (hmpc, pi: the nominal mass)", m_s_hat),
-            output!("F_delta_hat", "N", "Network estimate of the damper force the tanh model misses", f_delta_hat),
-            output!("z_a", "bar", "Delay compensator: integral of u over the last tau_k", z_a),
-            output!("e_n", "m.s", "Integral of e1 (adaptive) or the PI integral", e_n),
-            output!("F_damper_model", "N", "Tanh model damper force at the measured state", f_damper_model),
-            output!("mdot_des", "kg/s", "Demanded air-mass rate (positive into the spring)", mdot_des),
-            V::boolean("duty_saturated", Causality::Output, Variability::Discrete, |m: &ControllerFmu| m.outputs().duty_saturated)
-                .describe("A duty was clipped at 1 in the last step"),
-            V::integer("mode", Causality::Output, Variability::Discrete, |m: &ControllerFmu| m.outputs().mode)
-                .describe("Valve mode of the last step: +1 inflate, 0 hold, -1 deflate"),
+            [output Real "duty_inflate", "Duty cycle of the inflating valve (reservoir to spring), 0..1", |m| m.outputs().duty_inflate],
+            [output Real "duty_deflate", "Duty cycle of the deflating valve (spring to atmosphere), 0..1; never both non-zero", |m| m.outputs().duty_deflate],
+            [output Real "damper_current" in "A", "Damper current command (the damper_current parameter)", |m| m.outputs().damper_current],
+            [output Real "u" in "bar/s", "Pressure-rate command (hmpc, pi: the rate their duties give by the valve model)", |m| m.outputs().u],
+            [output Real "x_d" in "m", "Shaped desired height", |m| m.outputs().x_d],
+            [output Real "x_d_dot" in "m/s", "First derivative of x_d", |m| m.outputs().x_d_dot],
+            [output Real "x_d_ddot" in "m/s2", "Second derivative of x_d", |m| m.outputs().x_d_ddot],
+            [output Real "x_d_dddot" in "m/s3", "Third derivative of x_d", |m| m.outputs().x_d_dddot],
+            [output Real "e1" in "m", "Height error x1 - x_d", |m| m.outputs().e1],
+            [output Real "e2", "Second backstepping error e2 = e1' + k1*eta + xi (adaptive)", |m| m.outputs().e2],
+            [output Real "e3", "Third backstepping error (adaptive)", |m| m.outputs().e3],
+            [output Real "m_s_hat" in "kg", "Sprung-mass estimate 1/p(w_hat) (hmpc, pi: the nominal mass)", |m| m.outputs().m_s_hat],
+            [output Real "F_delta_hat" in "N", "Network estimate of the damper force the tanh model misses", |m| m.outputs().f_delta_hat],
+            [output Real "z_a" in "bar", "Delay compensator: integral of u over the last tau_k", |m| m.outputs().z_a],
+            [output Real "e_n" in "m.s", "Integral of e1 (adaptive) or the PI integral", |m| m.outputs().e_n],
+            [output Real "F_damper_model" in "N", "Tanh model damper force at the measured state", |m| m.outputs().f_damper_model],
+            [output Real "mdot_des" in "kg/s", "Demanded air-mass rate (positive into the spring)", |m| m.outputs().mdot_des],
+            [output Boolean "duty_saturated", "A duty was clipped at 1 in the last step", |m| m.outputs().duty_saturated],
+            [output Integer "mode", "Valve mode of the last step: +1 inflate, 0 hold, -1 deflate", |m| m.outputs().mode],
         ]
     }
 
@@ -327,12 +229,12 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
         &mut self,
         resources: Option<&Path>,
         log: &mut dyn Log,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         let dir = resources.ok_or_else(|| {
-            format!("no fmuResourceLocation given: the controller reads its network from <resources>/{NETWORK_FILE}")
+            ModelError::new(format!("no fmuResourceLocation given: the controller reads its network from <resources>/{NETWORK_FILE}"))
         })?;
         let path = dir.join(NETWORK_FILE);
-        let net = RbfNetwork::load(&path).map_err(|e| e.to_string())?;
+        let net = RbfNetwork::load(&path).map_err(ModelError::new)?;
         let untrained = net.weights().iter().all(|&w| w == 0.0);
         log.info(&format!(
             "network {}: {} neurons{}; {}",
@@ -349,15 +251,19 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
         Ok(())
     }
 
-    fn exit_initialization(&mut self, _start_time: f64, log: &mut dyn Log) -> Result<(), String> {
+    fn exit_initialization(
+        &mut self,
+        _start_time: f64,
+        log: &mut dyn Log,
+    ) -> Result<(), ModelError> {
         let network = if self.network_enabled {
             Some(self.network.clone().ok_or_else(|| {
-                format!("network_enabled is true but no network was loaded from <resources>/{NETWORK_FILE}")
+                ModelError::new(format!("network_enabled is true but no network was loaded from <resources>/{NETWORK_FILE}"))
             })?)
         } else {
             None
         };
-        let mut c = Controller::new(self.params.clone(), network).map_err(|e| e.to_string())?;
+        let mut c = Controller::new(self.params.clone(), network).map_err(ModelError::new)?;
         // Initial outputs show the start estimate from the inputs set in initialization.
         // Inputs that are not valid yet are not an error here: the first step checks
         // (and samples) the inputs the master has set by then.
@@ -383,16 +289,8 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
                 }
                 StepOutcome::Ok
             }
-            Err(e) => StepOutcome::Error(format!("t = {t} s: {e}")),
+            Err(e) => StepOutcome::Error(ModelError::new(format!("t = {t} s: {e}"))),
         }
-    }
-
-    fn serialize_state(&self) -> Vec<u8> {
-        bincode::serialize(self).expect("controller state serialises")
-    }
-
-    fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
-        bincode::deserialize(bytes).map_err(|e| format!("controller state: {e}"))
     }
 }
 

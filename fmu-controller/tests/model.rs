@@ -38,7 +38,7 @@ fn var(name: &str) -> Variable<ControllerFmu> {
 
 fn set_real(m: &mut ControllerFmu, name: &str, v: f64) -> Result<Option<String>, String> {
     match var(name).access {
-        Access::Real { set: Some(s), .. } => s(m, v),
+        Access::Real { set: Some(s), .. } => s(m, v).into_result().map_err(|e| e.to_string()),
         _ => panic!("{name} is not a settable Real"),
     }
 }
@@ -52,7 +52,7 @@ fn get_real(m: &ControllerFmu, name: &str) -> f64 {
 
 fn set_string(m: &mut ControllerFmu, name: &str, v: &str) -> Result<Option<String>, String> {
     match var(name).access {
-        Access::String { set: Some(s), .. } => s(m, v),
+        Access::String { set: Some(s), .. } => s(m, v).into_result().map_err(|e| e.to_string()),
         _ => panic!("{name} is not a settable String"),
     }
 }
@@ -81,12 +81,16 @@ fn missing_network_file_is_an_error_naming_the_file() {
     let mut m = ControllerFmu::new_default();
     let e = m
         .load_resources(Some(&dir), &mut Collect::default())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains(&dir.join(NETWORK_FILE).display().to_string()) && e.contains("cannot read"),
         "{e}"
     );
-    let e = m.load_resources(None, &mut Collect::default()).unwrap_err();
+    let e = m
+        .load_resources(None, &mut Collect::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains(NETWORK_FILE), "{e}");
 }
 
@@ -100,7 +104,8 @@ fn malformed_network_file_is_an_error_naming_the_file_and_field() {
     std::fs::write(&path, &good[..good.len() - 40]).unwrap();
     let e = m
         .load_resources(Some(&dir), &mut Collect::default())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains(&path.display().to_string()) && e.contains("truncated") && e.contains("weights"),
         "{e}"
@@ -111,7 +116,8 @@ fn malformed_network_file_is_an_error_naming_the_file_and_field() {
     std::fs::write(&path, v.to_string()).unwrap();
     let e = m
         .load_resources(Some(&dir), &mut Collect::default())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains(&path.display().to_string()) && e.contains("widths[5]"),
         "{e}"
@@ -122,14 +128,14 @@ fn malformed_network_file_is_an_error_naming_the_file_and_field() {
 fn non_finite_input_is_refused_naming_the_input() {
     let mut m = ready();
     for name in ["x1", "x2", "x3", "height_setpoint"] {
-        let e = set_real(&mut m, name, f64::NAN).unwrap_err();
+        let e = set_real(&mut m, name, f64::NAN).unwrap_err().to_string();
         assert!(e.contains(name) && e.contains("NaN"), "{e}");
     }
     // A pressure that is finite but impossible fails the step, naming the input.
     m.exit_initialization(0.0, &mut Collect::default()).unwrap();
     set_real(&mut m, "x3", -2.0).unwrap();
     match m.do_step(0.0, 1e-3, &mut Collect::default()) {
-        StepOutcome::Error(e) => assert!(e.contains("x3") && e.contains("-2"), "{e}"),
+        StepOutcome::Error(e) => assert!(e.0.contains("x3") && e.0.contains("-2"), "{e}"),
         other => panic!("expected an error, got {other:?}"),
     }
 }
@@ -137,13 +143,14 @@ fn non_finite_input_is_refused_naming_the_input() {
 #[test]
 fn unknown_law_and_bad_parameters_are_named() {
     let mut m = ready();
-    let e = set_string(&mut m, "law", "lqr").unwrap_err();
+    let e = set_string(&mut m, "law", "lqr").unwrap_err().to_string();
     assert!(e.contains("lqr") && e.contains("adaptive, hmpc, pi"), "{e}");
     set_string(&mut m, "law", "hmpc").unwrap();
     set_real(&mut m, "m_min", 400.0).unwrap();
     let e = m
         .exit_initialization(0.0, &mut Collect::default())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("m_max") && e.contains("m_min"), "{e}");
 }
 
@@ -162,7 +169,7 @@ fn variable_table_is_valid_and_outputs_have_no_direct_feedthrough() {
         }
     }
     let xml = fmi2_export::model_description::<ControllerFmu>();
-    assert!(xml.contains(ControllerFmu::info().guid) && xml.contains("mrd_aas_controller"));
+    assert!(xml.contains(ControllerFmu::INFO.guid) && xml.contains("mrd_aas_controller"));
 }
 
 fn drive(m: &mut ControllerFmu, from: usize, to: usize) -> Vec<u64> {
@@ -197,15 +204,15 @@ fn state_save_and_restore_continue_bit_identically() {
         m.exit_initialization(0.0, &mut Collect::default()).unwrap();
         drive(&mut m, 0, 400);
         let copy = m.clone();
-        let bytes = m.serialize_state();
+        let bytes = fmi2_export::state::encode_model(&m).unwrap();
         let reference = drive(&mut m, 400, 800);
         let mut from_copy = copy;
-        let mut from_bytes = ControllerFmu::deserialize_state(&bytes).unwrap();
+        let mut from_bytes = fmi2_export::state::decode_model::<ControllerFmu>(&bytes).unwrap();
         assert!(drive(&mut from_copy, 400, 800) == reference, "{law}: clone");
         assert!(
             drive(&mut from_bytes, 400, 800) == reference,
             "{law}: serialized"
         );
     }
-    assert!(ControllerFmu::deserialize_state(&[1, 2, 3]).is_err());
+    assert!(fmi2_export::state::decode_model::<ControllerFmu>(&[1, 2, 3]).is_err());
 }

@@ -89,78 +89,37 @@ fn nan_outputs() -> PlantOutputs {
     }
 }
 
-/// A Real parameter stored at `params.<field path>`, checked on its own when set.
-macro_rules! real_parameter {
-    ($name:literal, $unit:literal, $desc:literal, $($field:tt)+) => {
-        Variable::real($name, Causality::Parameter, Variability::Fixed, |s: &PlantFmu| s.params.$($field)+)
-            .describe($desc)
-            .unit($unit)
-            .set_real(|s, v| {
-                check_real_parameter($name, v).map_err(|e| e.to_string())?;
-                s.params.$($field)+ = v;
-                Ok(None)
-            })
-    };
+/// Validation hook of every Real parameter: the plant's own per-parameter check.
+fn parameter(name: &'static str, v: &mut f64) -> SetOutcome {
+    check_real_parameter(name, *v).into()
 }
 
-/// A String parameter holding one of a named enum's values.
-macro_rules! option_parameter {
-    ($name:literal, $ty:ty, $desc:literal, $field:ident) => {
-        Variable::string(
-            $name,
-            Causality::Parameter,
-            Variability::Fixed,
-            |s: &PlantFmu| s.params.$field.as_str().to_string(),
-        )
-        .describe($desc)
-        .set_string(|s, v| {
-            s.params.$field = <$ty>::parse(v).map_err(|e| e.to_string())?;
-            Ok(None)
-        })
-    };
+/// Validation hook of every Real input: non-finite and out-of-domain values are refused,
+/// duties and the current are clamped with a warning.
+fn input(name: &'static str, v: &mut f64) -> SetOutcome {
+    match check_input(name, *v) {
+        Ok((value, warning)) => {
+            *v = value;
+            match warning {
+                None => SetOutcome::Accepted,
+                Some(w) => SetOutcome::Warning(w),
+            }
+        }
+        Err(e) => SetOutcome::refused(e),
+    }
 }
 
-/// A Real input: non-finite and out-of-domain values are refused, duties and the current
-/// are clamped with a warning.
-macro_rules! input {
-    ($name:literal, $unit:literal, $desc:literal, $field:ident) => {
-        Variable::real(
-            $name,
-            Causality::Input,
-            Variability::Continuous,
-            |s: &PlantFmu| s.inputs.$field,
-        )
-        .describe($desc)
-        .unit($unit)
-        .set_real(|s, v| {
-            let (value, warning) = check_input($name, v).map_err(|e| e.to_string())?;
-            s.inputs.$field = value;
-            Ok(warning)
-        })
-    };
-}
-
-/// A Real output read from the plant's outputs.
-macro_rules! output {
-    ($name:literal, $unit:literal, $desc:literal, $field:ident) => {
-        Variable::real(
-            $name,
-            Causality::Output,
-            Variability::Continuous,
-            |s: &PlantFmu| s.outputs().$field,
-        )
-        .describe($desc)
-        .unit($unit)
-    };
-}
-
-fn int_parameter_error(name: &str, value: i32, reason: &str) -> String {
-    format!("parameter {name} = {value}: {reason}")
+/// Validation hook of an Integer parameter with a lower bound.
+fn at_least<const MIN: i32>(name: &'static str, v: &mut i32) -> SetOutcome {
+    if *v < MIN {
+        SetOutcome::refused(format!("parameter {name} = {v}: must be >= {MIN}"))
+    } else {
+        SetOutcome::Accepted
+    }
 }
 
 impl Model for PlantFmu {
-    fn info() -> ModelInfo {
-        ModelInfo {
+    const INFO: ModelInfo = ModelInfo {
             model_name: "mrd_aas_plant",
             model_identifier: "mrd_aas_plant",
             guid: "{064b36ef-db5c-43fb-a781-67ff48809b68}",
@@ -172,196 +131,115 @@ impl Model for PlantFmu {
             default_stop: 20.0,
             default_step: 1e-3,
             extra_log_categories: &[],
-        }
-    }
+        };
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::*;
-        use Variability::*;
-        vec![
+        variables![PlantFmu;
             // --- air spring ---
-            real_parameter!("A_as", "m2", "Effective area of the air spring (Table 2)", a_as),
-            real_parameter!("h0", "m", "Spring height at the design position (Table 2 z0, meaning assumed): V = A_as (h0 + delta)", h0),
-            real_parameter!(
-                "h_min_spring",
-                "m",
-                "Minimum spring height (bump stop): a step that takes h0 + delta below it fails with fmi2Error",
-                h_min_spring
-            ),
-            real_parameter!("h_heat", "W/(m2.K)", "Heat transfer coefficient to the ambient (Table 2 A_heat)", h_heat),
-            real_parameter!("A_heat_surf", "m2", "Heat exchange surface (assumed equal to A_as)", a_heat_surf),
-            real_parameter!("gamma", "1", "Ratio of specific heats of air", gas.gamma),
-            real_parameter!("R", "J/(kg.K)", "Specific gas constant of air", gas.r),
-            real_parameter!("g", "m/s2", "Gravity", g),
-            real_parameter!("p_atm", "bar", "Atmospheric pressure (absolute)", p_atm_bar),
-            real_parameter!("p0", "bar", "Initial spring pressure (absolute), used when init_mode = given_pressure", p0_bar),
-            option_parameter!(
-                "init_mode",
-                InitMode,
-                "Initial air mass: static_equilibrium (pressure from the force balance at the initial m_s, body at rest) \
-                 or given_pressure (p0)",
-                init_mode
-            ),
-            real_parameter!("T_amb", "K", "Ambient temperature, also the initial air temperature", t_amb),
+            [parameter Real "A_as" in "m2", "Effective area of the air spring (Table 2)", params.a_as, check = parameter],
+            [parameter Real "h0" in "m", "Spring height at the design position (Table 2 z0, meaning assumed): V = A_as (h0 + delta)", params.h0, check = parameter],
+            [parameter Real "h_min_spring" in "m", "Minimum spring height (bump stop): a step that takes h0 + delta below it fails with fmi2Error", params.h_min_spring, check = parameter],
+            [parameter Real "h_heat" in "W/(m2.K)", "Heat transfer coefficient to the ambient (Table 2 A_heat)", params.h_heat, check = parameter],
+            [parameter Real "A_heat_surf" in "m2", "Heat exchange surface (assumed equal to A_as)", params.a_heat_surf, check = parameter],
+            [parameter Real "gamma" in "1", "Ratio of specific heats of air", params.gas.gamma, check = parameter],
+            [parameter Real "R" in "J/(kg.K)", "Specific gas constant of air", params.gas.r, check = parameter],
+            [parameter Real "g" in "m/s2", "Gravity", params.g, check = parameter],
+            [parameter Real "p_atm" in "bar", "Atmospheric pressure (absolute)", params.p_atm_bar, check = parameter],
+            [parameter Real "p0" in "bar", "Initial spring pressure (absolute), used when init_mode = given_pressure", params.p0_bar, check = parameter],
+            [parameter String "init_mode", "Initial air mass: static_equilibrium (pressure from the force balance at the initial m_s, body at rest) \
+                 or given_pressure (p0)", params.init_mode, show = InitMode::as_str, parse = InitMode::parse],
+            [parameter Real "T_amb" in "K", "Ambient temperature, also the initial air temperature", params.t_amb, check = parameter],
             // --- valves ---
-            real_parameter!("P_r", "bar", "Reservoir (supply) pressure, absolute (assumed)", p_reservoir_bar),
-            real_parameter!("T_s", "K", "Supply air temperature (assumed)", t_supply),
-            real_parameter!("C_q", "1", "Discharge coefficient of both valves (Table 2)", valve.c_q),
-            real_parameter!("S_x", "m2", "Orifice area of both valves (Table 2)", valve.area),
-            real_parameter!(
-                "r_lam",
-                "1",
-                "Pressure ratio above which the unchoked flow law is replaced by a linear blend to 0 at r = 1",
-                valve.r_lam
-            ),
-            option_parameter!(
-                "valve_mode",
-                ValveMode,
-                "Valve model: averaged (flow = duty x open flow) or switching (open for duty x T_pwm at the start of each \
-                 PWM period; the solver lands on the edges)",
-                valve_mode
-            ),
-            real_parameter!("T_pwm", "s", "PWM period of the switching valves (assumed)", t_pwm),
+            [parameter Real "P_r" in "bar", "Reservoir (supply) pressure, absolute (assumed)", params.p_reservoir_bar, check = parameter],
+            [parameter Real "T_s" in "K", "Supply air temperature (assumed)", params.t_supply, check = parameter],
+            [parameter Real "C_q" in "1", "Discharge coefficient of both valves (Table 2)", params.valve.c_q, check = parameter],
+            [parameter Real "S_x" in "m2", "Orifice area of both valves (Table 2)", params.valve.area, check = parameter],
+            [parameter Real "r_lam" in "1", "Pressure ratio above which the unchoked flow law is replaced by a linear blend to 0 at r = 1", params.valve.r_lam, check = parameter],
+            [parameter String "valve_mode", "Valve model: averaged (flow = duty x open flow) or switching (open for duty x T_pwm at the start of each \
+                 PWM period; the solver lands on the edges)", params.valve_mode, show = ValveMode::as_str, parse = ValveMode::parse],
+            [parameter Real "T_pwm" in "s", "PWM period of the switching valves (assumed)", params.t_pwm, check = parameter],
             // --- masses and tire ---
-            real_parameter!("m_u", "kg", "Unsprung mass (Table 2)", m_u),
-            real_parameter!(
-                "m_s_design",
-                "kg",
-                "Design sprung mass: the static tire load is (m_s_design + m_u) g and z_s = 0 at it (assumed)",
-                m_s_design
-            ),
-            real_parameter!("k_t", "N/m", "Tire radial stiffness (assumed)", k_t),
-            real_parameter!("c_t", "N.s/m", "Tire radial damping (assumed)", c_t),
+            [parameter Real "m_u" in "kg", "Unsprung mass (Table 2)", params.m_u, check = parameter],
+            [parameter Real "m_s_design" in "kg", "Design sprung mass: the static tire load is (m_s_design + m_u) g and z_s = 0 at it (assumed)", params.m_s_design, check = parameter],
+            [parameter Real "k_t" in "N/m", "Tire radial stiffness (assumed)", params.k_t, check = parameter],
+            [parameter Real "c_t" in "N.s/m", "Tire radial damping (assumed)", params.c_t, check = parameter],
             // --- MR damper ---
-            option_parameter!(
-                "damper_model",
-                DamperModel,
-                "MR damper model: tanh (the paper's eq. 3-4 with the commanded current), smooth_hysteretic (default \
-                 true damper: saturation, accumulator, seal friction, coil lag) or bouc_wen (h_int capped at 5e-5 s)",
-                damper_model
-            ),
-            real_parameter!("f1", "N/A", "Damper yield force per ampere (Table 2)", damper_tanh.f1),
-            real_parameter!("f2", "N", "Damper yield force at 0 A (Table 2)", damper_tanh.f2),
-            real_parameter!("a1", "s/(m.A)", "tanh velocity gain per ampere (Table 2)", damper_tanh.a1),
-            real_parameter!("a2", "s/m", "tanh velocity gain at 0 A (Table 2)", damper_tanh.a2),
-            real_parameter!("b1", "1/A", "tanh displacement gain per ampere (Table 2)", damper_tanh.b1),
-            real_parameter!("b2", "1", "tanh displacement gain at 0 A (Table 2)", damper_tanh.b2),
-            real_parameter!("c1", "N.s/(m.A)", "Viscous coefficient per ampere (Table 2)", damper_tanh.c1),
-            real_parameter!("c2", "N.s/m", "Viscous coefficient at 0 A (Table 2)", damper_tanh.c2),
-            real_parameter!("I_sat", "A", "Saturation current of the magnetic circuit (smooth_hysteretic)", i_sat),
-            real_parameter!("r_alpha", "1", "Velocity-gain ratio of the smooth model", r_alpha),
-            real_parameter!("x_w", "m", "Width of the smooth displacement transition (replaces sign(delta))", x_w),
-            real_parameter!("k_acc", "N/m", "Gas accumulator stiffness of the damper", k_acc),
-            real_parameter!("F_f", "N", "Seal friction force", f_friction),
-            real_parameter!("x_f", "m", "Seal friction pre-sliding displacement", x_f),
-            real_parameter!("eta_c", "1/s", "Coil lag rate of the effective current", eta_c),
-            real_parameter!("A_bw", "1", "Bouc-Wen A", a_bw),
-            real_parameter!("z_max", "m", "Bouc-Wen saturation displacement", z_max),
-            real_parameter!("beta_bw", "1/m2", "Bouc-Wen beta", beta_bw),
-            real_parameter!("gamma_bw", "1/m2", "Bouc-Wen gamma", gamma_bw),
+            [parameter String "damper_model", "MR damper model: tanh (the paper's eq. 3-4 with the commanded current), smooth_hysteretic (default \
+                 true damper: saturation, accumulator, seal friction, coil lag) or bouc_wen (h_int capped at 5e-5 s)", params.damper_model, show = DamperModel::as_str, parse = DamperModel::parse],
+            [parameter Real "f1" in "N/A", "Damper yield force per ampere (Table 2)", params.damper_tanh.f1, check = parameter],
+            [parameter Real "f2" in "N", "Damper yield force at 0 A (Table 2)", params.damper_tanh.f2, check = parameter],
+            [parameter Real "a1" in "s/(m.A)", "tanh velocity gain per ampere (Table 2)", params.damper_tanh.a1, check = parameter],
+            [parameter Real "a2" in "s/m", "tanh velocity gain at 0 A (Table 2)", params.damper_tanh.a2, check = parameter],
+            [parameter Real "b1" in "1/A", "tanh displacement gain per ampere (Table 2)", params.damper_tanh.b1, check = parameter],
+            [parameter Real "b2" in "1", "tanh displacement gain at 0 A (Table 2)", params.damper_tanh.b2, check = parameter],
+            [parameter Real "c1" in "N.s/(m.A)", "Viscous coefficient per ampere (Table 2)", params.damper_tanh.c1, check = parameter],
+            [parameter Real "c2" in "N.s/m", "Viscous coefficient at 0 A (Table 2)", params.damper_tanh.c2, check = parameter],
+            [parameter Real "I_sat" in "A", "Saturation current of the magnetic circuit (smooth_hysteretic)", params.i_sat, check = parameter],
+            [parameter Real "r_alpha" in "1", "Velocity-gain ratio of the smooth model", params.r_alpha, check = parameter],
+            [parameter Real "x_w" in "m", "Width of the smooth displacement transition (replaces sign(delta))", params.x_w, check = parameter],
+            [parameter Real "k_acc" in "N/m", "Gas accumulator stiffness of the damper", params.k_acc, check = parameter],
+            [parameter Real "F_f" in "N", "Seal friction force", params.f_friction, check = parameter],
+            [parameter Real "x_f" in "m", "Seal friction pre-sliding displacement", params.x_f, check = parameter],
+            [parameter Real "eta_c" in "1/s", "Coil lag rate of the effective current", params.eta_c, check = parameter],
+            [parameter Real "A_bw" in "1", "Bouc-Wen A", params.a_bw, check = parameter],
+            [parameter Real "z_max" in "m", "Bouc-Wen saturation displacement", params.z_max, check = parameter],
+            [parameter Real "beta_bw" in "1/m2", "Bouc-Wen beta", params.beta_bw, check = parameter],
+            [parameter Real "gamma_bw" in "1/m2", "Bouc-Wen gamma", params.gamma_bw, check = parameter],
             // --- road ---
-            option_parameter!(
-                "road_class",
-                RoadClass,
-                "ISO 8608 road class: flat, A, B, C, D, E, F, G or H (harmonic superposition, profile 0 at the start)",
-                road_class
-            ),
-            Variable::integer("road_seed", Parameter, Fixed, |s: &PlantFmu| s.params.road_seed as i32)
-                .describe("Seed of the SplitMix64 phase generator of the road (>= 0)")
-                .set_integer(|s, v| {
-                    if v < 0 {
-                        return Err(int_parameter_error("road_seed", v, "must be >= 0"));
-                    }
-                    s.params.road_seed = v as u64;
-                    Ok(None)
-                }),
-            Variable::integer("N_road", Parameter, Fixed, |s: &PlantFmu| s.params.n_road as i32)
-                .describe("Number of spatial frequencies of the road (>= 2, both ends of [n_min, n_max] included)")
-                .set_integer(|s, v| {
-                    if v < 2 {
-                        return Err(int_parameter_error("N_road", v, "must be >= 2"));
-                    }
-                    s.params.n_road = v as u32;
-                    Ok(None)
-                }),
-            real_parameter!("n_min", "1/m", "Lowest spatial frequency of the road (cycles/m)", n_min),
-            real_parameter!("n_max", "1/m", "Highest spatial frequency of the road (cycles/m)", n_max),
-            real_parameter!("n0", "1/m", "Reference spatial frequency of ISO 8608 (cycles/m)", n0),
-            real_parameter!(
-                "road_knot_spacing",
-                "m",
-                "Knot spacing of the precomputed road table (cubic Hermite between knots)",
-                road_knot_spacing
-            ),
-            real_parameter!("v", "km/h", "Vehicle speed (>= 0): travelled distance x = v (t - t_start)", speed_kmh),
+            [parameter String "road_class", "ISO 8608 road class: flat, A, B, C, D, E, F, G or H (harmonic superposition, profile 0 at the start)", params.road_class, show = RoadClass::as_str, parse = RoadClass::parse],
+            [parameter Integer "road_seed", "Seed of the SplitMix64 phase generator of the road (>= 0)",
+                params.road_seed, check = at_least::<0>],
+            [parameter Integer "N_road",
+                "Number of spatial frequencies of the road (>= 2, both ends of [n_min, n_max] included)",
+                params.n_road, check = at_least::<2>],
+            [parameter Real "n_min" in "1/m", "Lowest spatial frequency of the road (cycles/m)", params.n_min, check = parameter],
+            [parameter Real "n_max" in "1/m", "Highest spatial frequency of the road (cycles/m)", params.n_max, check = parameter],
+            [parameter Real "n0" in "1/m", "Reference spatial frequency of ISO 8608 (cycles/m)", params.n0, check = parameter],
+            [parameter Real "road_knot_spacing" in "m", "Knot spacing of the precomputed road table (cubic Hermite between knots)", params.road_knot_spacing, check = parameter],
+            [parameter Real "v" in "km/h", "Vehicle speed (>= 0): travelled distance x = v (t - t_start)", params.speed_kmh, check = parameter],
             // --- integration ---
-            real_parameter!(
-                "h_int",
-                "s",
-                "RK4 internal step; each fmi2DoStep takes ceil(h/h_int) equal substeps (capped at 5e-5 s for bouc_wen)",
-                h_int
-            ),
-            Variable::real("h_int_effective", CalculatedParameter, Fixed, |s: &PlantFmu| s.h_int_effective())
-                .describe("RK4 internal step actually used (h_int, capped for bouc_wen)")
-                .unit("s"),
+            [parameter Real "h_int" in "s", "RK4 internal step; each fmi2DoStep takes ceil(h/h_int) equal substeps (capped at 5e-5 s for bouc_wen)", params.h_int, check = parameter],
+            [calculated Real "h_int_effective" in "s", "RK4 internal step actually used (h_int, capped for bouc_wen)",
+                |s| s.h_int_effective()],
             // --- inputs ---
-            input!("m_s", "kg", "Sprung mass (> 0), e.g. the payload stages", m_s),
-            input!(
-                "duty_inflate",
-                "1",
-                "PWM duty of the inflation valve in [0, 1] (clamped with a warning)",
-                duty_inflate
-            ),
-            input!(
-                "duty_deflate",
-                "1",
-                "PWM duty of the deflation valve in [0, 1] (clamped with a warning)",
-                duty_deflate
-            ),
-            input!("damper_current", "A", "Commanded MR damper coil current (>= 0; negative is clamped to 0)", damper_current),
-            input!("d_n", "bar/s", "Pressure disturbance added to dp/dt of the spring", d_n),
-            input!("z_r_ext", "m", "Additive road height (bumps, a recorded profile), held over each step", z_r_ext),
+            [input Real "m_s" in "kg", "Sprung mass (> 0), e.g. the payload stages", inputs.m_s, check = input],
+            [input Real "duty_inflate" in "1", "PWM duty of the inflation valve in [0, 1] (clamped with a warning)", inputs.duty_inflate, check = input],
+            [input Real "duty_deflate" in "1", "PWM duty of the deflation valve in [0, 1] (clamped with a warning)", inputs.duty_deflate, check = input],
+            [input Real "damper_current" in "A", "Commanded MR damper coil current (>= 0; negative is clamped to 0)", inputs.damper_current, check = input],
+            [input Real "d_n" in "bar/s", "Pressure disturbance added to dp/dt of the spring", inputs.d_n, check = input],
+            [input Real "z_r_ext" in "m", "Additive road height (bumps, a recorded profile), held over each step", inputs.z_r_ext, check = input],
             // --- outputs ---
-            output!("z_s", "m", "Body displacement from the design static position (up positive)", z_s),
-            output!("v_s", "m/s", "Body velocity", v_s),
-            output!("a_s", "m/s2", "Body acceleration (ride comfort), with the inputs of the last step", a_s),
-            output!("z_u", "m", "Wheel displacement", z_u),
-            output!("v_u", "m/s", "Wheel velocity", v_u),
-            output!("a_u", "m/s2", "Wheel acceleration", a_u),
-            output!("delta", "m", "Suspension deflection z_s - z_u (extension positive): the ride-height sensor", delta),
-            output!("delta_dot", "m/s", "Suspension deflection rate", delta_dot),
-            output!("p", "bar", "Air spring pressure (absolute)", p_bar),
-            output!("T", "K", "Air temperature in the spring", temperature),
-            output!("m_a", "kg", "Air mass in the spring", m_a),
-            output!("V", "m3", "Air spring volume", volume),
-            output!("spring_height", "m", "Air spring height h0 + delta", spring_height),
-            output!("F_as", "N", "Air spring force A_as (p - p_atm)", f_as),
-            output!("F_d", "N", "MR damper force of the plant's damper model (positive resists extension)", f_d),
-            output!("F_tire", "N", "Tire force (>= 0: the tire cannot pull)", f_tire),
-            output!("z_r", "m", "Road height under the wheel (profile + z_r_ext)", z_r),
-            output!("zr_dot", "m/s", "Road height rate under the wheel", zr_dot),
-            output!("mdot_in", "kg/s", "Mass flow through the inflation valve", mdot_in),
-            output!("mdot_out", "kg/s", "Mass flow through the deflation valve", mdot_out),
-            output!("mdot_dist", "kg/s", "Equivalent mass flow of the pressure disturbance d_n", mdot_dist),
-            output!("Qdot", "W", "Heat flow from the ambient into the air", qdot),
-            output!(
-                "F_d_tanh",
-                "N",
-                "The paper's tanh damper model at the current state and commanded current (the controller's nominal model)",
-                f_d_tanh
-            ),
-            Variable::real("F_d_error", Output, Continuous, |s: &PlantFmu| {
-                let o = s.outputs();
-                o.f_d - o.f_d_tanh
-            })
-            .describe("Damper modelling error F_d - F_d_tanh (what the controller's network learns)")
-            .unit("N"),
-            output!("lift_off_time", "s", "Total time with the wheel off the road", lift_off_time),
-            output!("zeta", "1", "Damper hysteresis state (seal friction zeta_f, or Bouc-Wen zeta in m)", zeta),
-            output!("i_eff", "A", "Effective damper coil current (first-order lag of damper_current)", i_eff),
-            output!("air_inflated", "kg", "Total air mass inflated since the start (air use)", air_inflated),
-            output!("air_deflated", "kg", "Total air mass deflated since the start (air use)", air_deflated),
-            output!("distance", "m", "Travelled distance since the start", distance),
+            [output Real "z_s" in "m", "Body displacement from the design static position (up positive)", |s| s.outputs().z_s],
+            [output Real "v_s" in "m/s", "Body velocity", |s| s.outputs().v_s],
+            [output Real "a_s" in "m/s2", "Body acceleration (ride comfort), with the inputs of the last step", |s| s.outputs().a_s],
+            [output Real "z_u" in "m", "Wheel displacement", |s| s.outputs().z_u],
+            [output Real "v_u" in "m/s", "Wheel velocity", |s| s.outputs().v_u],
+            [output Real "a_u" in "m/s2", "Wheel acceleration", |s| s.outputs().a_u],
+            [output Real "delta" in "m", "Suspension deflection z_s - z_u (extension positive): the ride-height sensor", |s| s.outputs().delta],
+            [output Real "delta_dot" in "m/s", "Suspension deflection rate", |s| s.outputs().delta_dot],
+            [output Real "p" in "bar", "Air spring pressure (absolute)", |s| s.outputs().p_bar],
+            [output Real "T" in "K", "Air temperature in the spring", |s| s.outputs().temperature],
+            [output Real "m_a" in "kg", "Air mass in the spring", |s| s.outputs().m_a],
+            [output Real "V" in "m3", "Air spring volume", |s| s.outputs().volume],
+            [output Real "spring_height" in "m", "Air spring height h0 + delta", |s| s.outputs().spring_height],
+            [output Real "F_as" in "N", "Air spring force A_as (p - p_atm)", |s| s.outputs().f_as],
+            [output Real "F_d" in "N", "MR damper force of the plant's damper model (positive resists extension)", |s| s.outputs().f_d],
+            [output Real "F_tire" in "N", "Tire force (>= 0: the tire cannot pull)", |s| s.outputs().f_tire],
+            [output Real "z_r" in "m", "Road height under the wheel (profile + z_r_ext)", |s| s.outputs().z_r],
+            [output Real "zr_dot" in "m/s", "Road height rate under the wheel", |s| s.outputs().zr_dot],
+            [output Real "mdot_in" in "kg/s", "Mass flow through the inflation valve", |s| s.outputs().mdot_in],
+            [output Real "mdot_out" in "kg/s", "Mass flow through the deflation valve", |s| s.outputs().mdot_out],
+            [output Real "mdot_dist" in "kg/s", "Equivalent mass flow of the pressure disturbance d_n", |s| s.outputs().mdot_dist],
+            [output Real "Qdot" in "W", "Heat flow from the ambient into the air", |s| s.outputs().qdot],
+            [output Real "F_d_tanh" in "N", "The paper's tanh damper model at the current state and commanded current (the controller's nominal model)", |s| s.outputs().f_d_tanh],
+            [output Real "F_d_error" in "N", "Damper modelling error F_d - F_d_tanh (what the controller's network learns)",
+                |s| { let o = s.outputs(); o.f_d - o.f_d_tanh }],
+            [output Real "lift_off_time" in "s", "Total time with the wheel off the road", |s| s.outputs().lift_off_time],
+            [output Real "zeta" in "1", "Damper hysteresis state (seal friction zeta_f, or Bouc-Wen zeta in m)", |s| s.outputs().zeta],
+            [output Real "i_eff" in "A", "Effective damper coil current (first-order lag of damper_current)", |s| s.outputs().i_eff],
+            [output Real "air_inflated" in "kg", "Total air mass inflated since the start (air use)", |s| s.outputs().air_inflated],
+            [output Real "air_deflated" in "kg", "Total air mass deflated since the start (air use)", |s| s.outputs().air_deflated],
+            [output Real "distance" in "m", "Travelled distance since the start", |s| s.outputs().distance],
         ]
     }
 
@@ -374,16 +252,22 @@ impl Model for PlantFmu {
         start_time: f64,
         stop_time: Option<f64>,
         _tolerance: Option<f64>,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         if !start_time.is_finite() {
-            return Err(format!("startTime = {start_time} must be finite"));
+            return Err(ModelError::new(format!(
+                "startTime = {start_time} must be finite"
+            )));
         }
         self.start_time = start_time;
         self.stop_time = stop_time;
         Ok(())
     }
 
-    fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String> {
+    fn exit_initialization(
+        &mut self,
+        start_time: f64,
+        log: &mut dyn Log,
+    ) -> Result<(), ModelError> {
         self.start_time = start_time;
         let plant = Plant::new(
             self.params.clone(),
@@ -391,7 +275,7 @@ impl Model for PlantFmu {
             start_time,
             self.stop_time,
         )
-        .map_err(|e| e.to_string())?;
+        .map_err(ModelError::new)?;
         for note in plant.notices() {
             log.info(note);
         }
@@ -417,18 +301,8 @@ impl Model for PlantFmu {
             Ok(warnings) if warnings.is_empty() => StepOutcome::Ok,
             Ok(warnings) => StepOutcome::Warning(warnings.join("; ")),
             // The plant keeps its state of t: readable, but the run cannot go on.
-            Err(e) => StepOutcome::Error(e.to_string()),
+            Err(e) => StepOutcome::Error(ModelError::new(e)),
         }
-    }
-
-    fn serialize_state(&self) -> Vec<u8> {
-        // Serializing plain data into a Vec cannot fail.
-        bincode::serialize(self).expect("bincode serialization of the plant FMU state")
-    }
-
-    fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
-        bincode::deserialize(bytes)
-            .map_err(|e| format!("not a serialized mrd_aas_plant state: {e}"))
     }
 }
 

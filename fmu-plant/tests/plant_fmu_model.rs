@@ -1,7 +1,10 @@
 //! The plant FMU at the level of the `Model` trait: variable table, bad-value rules,
 //! initialization, stepping, and state save/restore.
 
-use fmi2_export::{Access, Causality, Log, Model, SetResult, StepOutcome, Variable};
+use fmi2_export::{Access, Causality, Log, Model, StepOutcome, Variable};
+
+/// A setter's outcome as a result, the error as its message.
+type SetResult = Result<Option<String>, String>;
 use mrd_aas_plant::PlantFmu;
 use suspension::plant::{PlantInputs, PlantParams};
 
@@ -29,7 +32,7 @@ fn var(name: &str) -> Variable<PlantFmu> {
 
 fn set_real(m: &mut PlantFmu, name: &str, x: f64) -> SetResult {
     match var(name).access {
-        Access::Real { set: Some(f), .. } => f(m, x),
+        Access::Real { set: Some(f), .. } => f(m, x).into_result().map_err(|e| e.to_string()),
         _ => panic!("{name} is not a settable Real"),
     }
 }
@@ -43,14 +46,14 @@ fn get_real(m: &PlantFmu, name: &str) -> f64 {
 
 fn set_string(m: &mut PlantFmu, name: &str, s: &str) -> SetResult {
     match var(name).access {
-        Access::String { set: Some(f), .. } => f(m, s),
+        Access::String { set: Some(f), .. } => f(m, s).into_result().map_err(|e| e.to_string()),
         _ => panic!("{name} is not a settable String"),
     }
 }
 
 fn set_integer(m: &mut PlantFmu, name: &str, x: i32) -> SetResult {
     match var(name).access {
-        Access::Integer { set: Some(f), .. } => f(m, x),
+        Access::Integer { set: Some(f), .. } => f(m, x).into_result().map_err(|e| e.to_string()),
         _ => panic!("{name} is not a settable Integer"),
     }
 }
@@ -128,7 +131,7 @@ fn the_table_is_valid_and_complete() {
         assert_eq!(get_real(&m, name).to_bits(), value.to_bits(), "{name}");
     }
     assert_eq!(get_real(&m, "m_s"), PlantInputs::default().m_s);
-    assert_eq!(PlantFmu::info().model_identifier, "mrd_aas_plant");
+    assert_eq!(PlantFmu::INFO.model_identifier, "mrd_aas_plant");
     let xml = fmi2_export::xml::model_description::<PlantFmu>();
     assert!(xml.contains("name=\"p\"") && xml.contains("unit=\"bar\""));
 }
@@ -159,7 +162,7 @@ fn bad_inputs_are_refused_or_clamped_by_name_and_value() {
         ("damper_current", f64::NAN, "NaN"),
     ] {
         let before = get_real(&m, name);
-        let err = set_real(&mut m, name, value).unwrap_err();
+        let err = set_real(&mut m, name, value).unwrap_err().to_string();
         assert!(err.contains(name) && err.contains(text), "{name}: {err}");
         assert_eq!(
             get_real(&m, name).to_bits(),
@@ -191,7 +194,7 @@ fn bad_parameters_are_refused_by_name_and_value() {
         ("A_as", f64::NAN, "NaN"),
         ("gamma", 1.0, "gamma = 1"),
     ] {
-        let err = set_real(&mut m, name, value).unwrap_err();
+        let err = set_real(&mut m, name, value).unwrap_err().to_string();
         assert!(err.contains(name) && err.contains(text), "{name}: {err}");
     }
     for (name, value) in [
@@ -200,7 +203,7 @@ fn bad_parameters_are_refused_by_name_and_value() {
         ("valve_mode", "pwm"),
         ("init_mode", "zero"),
     ] {
-        let err = set_string(&mut m, name, value).unwrap_err();
+        let err = set_string(&mut m, name, value).unwrap_err().to_string();
         assert!(
             err.contains(name) && err.contains(&format!("{value:?}")) && err.contains("allowed"),
             "{err}"
@@ -209,15 +212,18 @@ fn bad_parameters_are_refused_by_name_and_value() {
     set_string(&mut m, "road_class", "C").unwrap();
     set_string(&mut m, "damper_model", "bouc_wen").unwrap();
     assert_eq!(m.params.road_class.as_str(), "C");
-    let err = set_integer(&mut m, "road_seed", -3).unwrap_err();
+    let err = set_integer(&mut m, "road_seed", -3)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("road_seed") && err.contains("-3"), "{err}");
-    let err = set_integer(&mut m, "N_road", 1).unwrap_err();
+    let err = set_integer(&mut m, "N_road", 1).unwrap_err().to_string();
     assert!(err.contains("N_road") && err.contains("= 1"), "{err}");
     // A combination that is only wrong as a whole is refused at initialization.
     set_real(&mut m, "h_min_spring", 0.3).unwrap();
     let err = m
         .exit_initialization(0.0, &mut TestLog::default())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("h_min_spring") && err.contains("0.3"), "{err}");
     assert!(m.plant.is_none());
 }
@@ -252,7 +258,7 @@ fn leaving_the_physical_domain_is_an_error_and_the_last_good_state_stays_readabl
         match step(&mut m, k) {
             StepOutcome::Ok => {}
             StepOutcome::Error(msg) => {
-                last = Some((msg, before));
+                last = Some((msg.to_string(), before));
                 break;
             }
             other => panic!("{other:?}"),
@@ -267,7 +273,7 @@ fn leaving_the_physical_domain_is_an_error_and_the_last_good_state_stays_readabl
     assert!(get_real(&m, "z_s").is_finite());
 }
 
-fn real_setter(name: &str) -> fn(&mut PlantFmu, f64) -> SetResult {
+fn real_setter(name: &str) -> fn(&mut PlantFmu, f64) -> fmi2_export::SetOutcome {
     match var(name).access {
         Access::Real { set: Some(f), .. } => f,
         _ => panic!("{name}"),
@@ -289,8 +295,10 @@ fn drive(m: &mut PlantFmu, from: u64, to: u64) -> Vec<Vec<u64>> {
     (from..to)
         .map(|k| {
             let duty = if (k / 100) % 2 == 0 { 0.7 } else { 0.0 };
-            set_duty(m, duty).unwrap();
-            set_current(m, (k % 300) as f64 / 100.0).unwrap();
+            set_duty(m, duty).into_result().unwrap();
+            set_current(m, (k % 300) as f64 / 100.0)
+                .into_result()
+                .unwrap();
             assert_eq!(step(m, k), StepOutcome::Ok);
             getters.iter().map(|g| g(m).to_bits()).collect()
         })
@@ -305,12 +313,12 @@ fn saved_states_continue_bit_identically() {
         });
         drive(&mut m, 0, 250);
         let cloned = m.clone();
-        let bytes = m.serialize_state();
+        let bytes = fmi2_export::state::encode_model(&m).unwrap();
         let reference = drive(&mut m, 250, 600);
         let mut from_clone = cloned;
         assert_eq!(drive(&mut from_clone, 250, 600), reference);
-        let mut from_bytes = PlantFmu::deserialize_state(&bytes).unwrap();
+        let mut from_bytes = fmi2_export::state::decode_model::<PlantFmu>(&bytes).unwrap();
         assert_eq!(drive(&mut from_bytes, 250, 600), reference);
     }
-    assert!(PlantFmu::deserialize_state(&[1, 2, 3]).is_err());
+    assert!(fmi2_export::state::decode_model::<PlantFmu>(&[1, 2, 3]).is_err());
 }

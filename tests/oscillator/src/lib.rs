@@ -79,115 +79,57 @@ impl Oscillator {
     }
 }
 
-fn positive(name: &str, x: f64) -> SetResult {
-    if x > 0.0 {
-        Ok(None)
+fn positive(name: &str, x: &mut f64) -> SetOutcome {
+    if *x > 0.0 {
+        SetOutcome::Accepted
     } else {
-        Err(format!("{name} must be positive"))
+        SetOutcome::refused(format!("{name} must be positive"))
+    }
+}
+
+fn not_negative(name: &str, x: &mut f64) -> SetOutcome {
+    if *x >= 0.0 {
+        SetOutcome::Accepted
+    } else {
+        SetOutcome::refused(format!("{name} must not be negative"))
     }
 }
 
 impl Model for Oscillator {
-    fn info() -> ModelInfo {
-        ModelInfo {
-            model_name: "oscillator",
-            model_identifier: "oscillator",
-            guid: "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
-            description: "Damped oscillator m x'' + c x' + k x = F with an exact step; tests the FMI export layer",
-            author: "mrd-aas project",
-            version: env!("CARGO_PKG_VERSION"),
-            default_start: 0.0,
-            default_stop: 10.0,
-            default_step: 1e-3,
-            extra_log_categories: &[],
-        }
-    }
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "oscillator",
+        model_identifier: "oscillator",
+        guid: "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
+        description: "Damped oscillator m x'' + c x' + k x = F with an exact step; tests the FMI export layer",
+        author: "mrd-aas project",
+        version: env!("CARGO_PKG_VERSION"),
+        default_start: 0.0,
+        default_stop: 10.0,
+        default_step: 1e-3,
+        extra_log_categories: &[],
+    };
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::*;
-        use Variability::*;
-        vec![
-            Variable::real("m", Parameter, Fixed, |s: &Self| s.mass)
-                .describe("Mass")
-                .unit("kg")
-                .set_real(|s, x| {
-                    positive("m", x)?;
-                    s.mass = x;
-                    Ok(None)
-                }),
-            Variable::real("k", Parameter, Fixed, |s: &Self| s.stiffness)
-                .describe("Spring stiffness")
-                .unit("N/m")
-                .set_real(|s, x| {
-                    positive("k", x)?;
-                    s.stiffness = x;
-                    Ok(None)
-                }),
-            Variable::real("c", Parameter, Fixed, |s: &Self| s.damping)
-                .describe("Damping coefficient (underdamped only: c^2 < 4 k m)")
-                .unit("N.s/m")
-                .set_real(|s, x| {
-                    if x < 0.0 {
-                        return Err("c must not be negative".into());
-                    }
-                    s.damping = x;
-                    Ok(None)
-                }),
-            Variable::real("x0", Parameter, Fixed, |s: &Self| s.x0)
-                .describe("Initial position")
-                .unit("m")
-                .set_real(|s, x| {
-                    s.x0 = x;
-                    Ok(None)
-                }),
-            Variable::real("v0", Parameter, Fixed, |s: &Self| s.v0)
-                .describe("Initial velocity")
-                .unit("m/s")
-                .set_real(|s, x| {
-                    s.v0 = x;
-                    Ok(None)
-                }),
-            Variable::real("x_limit", Parameter, Tunable, |s: &Self| s.x_limit)
-                .describe("Test hook: a step that would end with |x| > x_limit returns fmi2Discard")
-                .unit("m")
-                .set_real(|s, x| {
-                    positive("x_limit", x)?;
-                    s.x_limit = x;
-                    Ok(None)
-                }),
-            Variable::boolean("panic_in_step", Parameter, Tunable, |s: &Self| {
-                s.panic_in_step
-            })
-            .describe("Test hook: panic inside fmi2DoStep (the layer must catch it)")
-            .set_boolean(|s, b| {
-                s.panic_in_step = b;
-                Ok(None)
-            }),
-            Variable::string("label", Parameter, Fixed, |s: &Self| s.label.clone())
-                .describe("Free text, to test string variables")
-                .set_string(|s, v| {
-                    s.label = v.to_string();
-                    Ok(None)
-                }),
-            Variable::real("F", Input, Continuous, |s: &Self| s.force)
-                .describe("External force, held over each step")
-                .unit("N")
-                .set_real(|s, x| {
-                    s.force = x;
-                    Ok(None)
-                }),
-            Variable::real("x", Output, Continuous, |s: &Self| s.x)
-                .describe("Position")
-                .unit("m"),
-            Variable::real("v", Output, Continuous, |s: &Self| s.v)
-                .describe("Velocity")
-                .unit("m/s"),
-            Variable::real("a", Output, Continuous, Self::acceleration)
-                .describe("Acceleration at the current state and input (direct feedthrough of F)")
-                .unit("m/s2")
-                .depends_on(&["F"]),
-            Variable::integer("steps", Output, Discrete, |s: &Self| s.steps)
-                .describe("Number of completed steps"),
+        variables![Oscillator;
+            [parameter Real "m" in "kg", "Mass", mass, check = positive],
+            [parameter Real "k" in "N/m", "Spring stiffness", stiffness, check = positive],
+            [parameter Real "c" in "N.s/m", "Damping coefficient (underdamped only: c^2 < 4 k m)",
+                damping, check = not_negative],
+            [parameter Real "x0" in "m", "Initial position", x0],
+            [parameter Real "v0" in "m/s", "Initial velocity", v0],
+            [tunable Real "x_limit" in "m",
+                "Test hook: a step that would end with |x| > x_limit returns fmi2Discard",
+                x_limit, check = positive],
+            [tunable Boolean "panic_in_step",
+                "Test hook: panic inside fmi2DoStep (the layer must catch it)", panic_in_step],
+            [parameter String "label", "Free text, to test string variables", label],
+            [input Real "F" in "N", "External force, held over each step", force],
+            [output Real "x" in "m", "Position", |s| s.x],
+            [output Real "v" in "m/s", "Velocity", |s| s.v],
+            [output Real "a" in "m/s2",
+                "Acceleration at the current state and input (direct feedthrough of F)",
+                |s| s.acceleration(), depends ["F"]],
+            [output Integer "steps", "Number of completed steps", |s| s.steps],
         ]
     }
 
@@ -195,12 +137,12 @@ impl Model for Oscillator {
         Self::default()
     }
 
-    fn exit_initialization(&mut self, _start: f64, _log: &mut dyn Log) -> Result<(), String> {
+    fn exit_initialization(&mut self, _start: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         if self.damping * self.damping >= 4.0 * self.stiffness * self.mass {
-            return Err(format!(
+            return Err(ModelError::new(format!(
                 "c = {} is not underdamped for k = {} and m = {} (c^2 must be < 4 k m)",
                 self.damping, self.stiffness, self.mass
-            ));
+            )));
         }
         self.x = self.x0;
         self.v = self.v0;
@@ -234,14 +176,6 @@ impl Model for Oscillator {
         self.v = v;
         self.steps += 1;
         StepOutcome::Ok
-    }
-
-    fn serialize_state(&self) -> Vec<u8> {
-        bincode::serialize(self).expect("plain data always serializes")
-    }
-
-    fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
-        bincode::deserialize(bytes).map_err(|e| format!("oscillator state: {e}"))
     }
 }
 

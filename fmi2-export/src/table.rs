@@ -1,0 +1,232 @@
+//! The variable-table dialect every FMU of the project writes its table in:
+//! [`variables!`](crate::variables). One row per variable; the row says what the
+//! variable is (kind, type, name, unit, description), where it lives in the model, and how
+//! a value is checked before it is stored. The layer derives the value references, the
+//! start values (read back from `Model::new_default()`) and the XML from the same rows.
+//!
+//! ```text
+//! variables![Model;
+//!     // settable Real: kind is parameter (fixed), tunable or input
+//!     [parameter Real "A_as" in "m2", "Effective area", params.a_as,
+//!         min = 0.01, max = 1.0,              // optional: into the XML, enforced when set
+//!         check = my_check,                   // optional: fn(&str, &mut f64) -> SetOutcome
+//!         then = Model::refresh],             // optional: fn(&mut Model) after storing
+//!     [input Real "m_s" in "kg", "Sprung mass", inputs.m_s, check = input_check],
+//!     // read-only: kind is output or calculated (calculatedParameter)
+//!     [output Real "z_s" in "m", "Body displacement", |s| s.outputs().z_s],
+//!     [output Real "a" in "m/s2", "Acceleration", |s| s.acceleration(), depends ["F"]],
+//!     // Integer fields of any integer type, checked as i32
+//!     [parameter Integer "N_road", "Frequencies", params.n_road, check = at_least_2],
+//!     [output Integer "mode", "Valve mode", |s| s.mode],
+//!     [parameter Boolean "adaptation", "Adapt the weights", params.adaptation],
+//!     [output Boolean "saturated", "Duty clipped", |s| s.saturated],
+//!     // String: an option (an enum shown and parsed by name) or free text
+//!     [parameter String "law", "Control law", params.law, show = Law::name, parse = parse_law],
+//!     [parameter String "label", "Free text", label],
+//! ]
+//! ```
+
+use crate::model::SetOutcome;
+
+/// A Real that is not finite is never stored.
+#[inline(always)]
+pub fn finite(name: &str, v: f64) -> Option<SetOutcome> {
+    if v.is_finite() {
+        None
+    } else {
+        Some(not_finite(name, v))
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn not_finite(name: &str, v: f64) -> SetOutcome {
+    SetOutcome::refused(format!("{name} = {v} is not finite"))
+}
+
+/// The declared range of a Real, checked before the model's own check.
+#[inline(always)]
+pub fn in_range(name: &str, v: f64, min: Option<f64>, max: Option<f64>) -> Option<SetOutcome> {
+    let below = min.is_some_and(|lo| v < lo);
+    let above = max.is_some_and(|hi| v > hi);
+    if below || above {
+        Some(out_of_range(name, v, min, max))
+    } else {
+        None
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn out_of_range(name: &str, v: f64, min: Option<f64>, max: Option<f64>) -> SetOutcome {
+    let lo = min.map_or("-inf".to_string(), |x| x.to_string());
+    let hi = max.map_or("inf".to_string(), |x| x.to_string());
+    SetOutcome::refused(format!(
+        "{name} = {v} is outside the valid range [{lo}, {hi}]"
+    ))
+}
+
+/// An Integer that does not fit the model's field type.
+#[cold]
+#[inline(never)]
+pub fn does_not_fit(name: &str, v: i32) -> SetOutcome {
+    SetOutcome::refused(format!("{name} = {v} is out of range for this variable"))
+}
+
+/// An option's name that the model's parser refused.
+#[cold]
+#[inline(never)]
+pub fn bad_option(name: &str, reason: impl std::fmt::Display) -> SetOutcome {
+    SetOutcome::refused(format!("{name}: {reason}"))
+}
+
+/// Builds a model's variable table from rows; see the [module docs](crate::table).
+#[macro_export]
+macro_rules! variables {
+    ($M:ty; $([$($row:tt)*]),* $(,)?) => {
+        vec![$($crate::variable!($M; $($row)*)),*]
+    };
+}
+
+/// One row of [`variables!`]; not meant to be called on its own.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! variable {
+    // ------------------------------------------------------------------ Real, settable
+    ($M:ty; $kind:ident Real $name:literal $(in $unit:literal)?, $desc:literal, $($field:ident).+
+        $(, min = $min:expr)? $(, max = $max:expr)? $(, check = $check:expr)? $(, then = $then:expr)?) => {{
+        let (causality, variability) = $crate::variable!(@kind $kind);
+        const MIN: Option<f64> = $crate::variable!(@opt $($min)?);
+        const MAX: Option<f64> = $crate::variable!(@opt $($max)?);
+        $crate::Variable::real($name, causality, variability, |m: &$M| m.$($field).+)
+            .describe($desc)
+            $(.unit($unit))?
+            .range(MIN, MAX)
+            .set_real(|m: &mut $M, v: f64| {
+                if let Some(refused) = $crate::table::finite($name, v) {
+                    return refused;
+                }
+                if let Some(refused) = $crate::table::in_range($name, v, MIN, MAX) {
+                    return refused;
+                }
+                #[allow(unused_mut)]
+                let mut v = v;
+                let outcome = $crate::variable!(@check $name, v $(, $check)?);
+                if outcome.is_refused() {
+                    return outcome;
+                }
+                m.$($field).+ = v;
+                $(($then)(m);)?
+                outcome
+            })
+    }};
+    // ------------------------------------------------------------------ Integer, settable
+    ($M:ty; $kind:ident Integer $name:literal, $desc:literal, $($field:ident).+
+        $(, check = $check:expr)? $(, then = $then:expr)?) => {{
+        let (causality, variability) = $crate::variable!(@kind $kind);
+        $crate::Variable::integer($name, causality, variability, |m: &$M| m.$($field).+ as i32)
+            .describe($desc)
+            .set_integer(|m: &mut $M, v: i32| {
+                #[allow(unused_mut)]
+                let mut v = v;
+                let outcome = $crate::variable!(@check $name, v $(, $check)?);
+                if outcome.is_refused() {
+                    return outcome;
+                }
+                match ::core::convert::TryFrom::try_from(v) {
+                    Ok(x) => m.$($field).+ = x,
+                    Err(_) => return $crate::table::does_not_fit($name, v),
+                }
+                $(($then)(m);)?
+                outcome
+            })
+    }};
+    // ------------------------------------------------------------------ Boolean, settable
+    ($M:ty; $kind:ident Boolean $name:literal, $desc:literal, $($field:ident).+ $(, then = $then:expr)?) => {{
+        let (causality, variability) = $crate::variable!(@kind $kind);
+        $crate::Variable::boolean($name, causality, variability, |m: &$M| m.$($field).+)
+            .describe($desc)
+            .set_boolean(|m: &mut $M, v: bool| {
+                m.$($field).+ = v;
+                $(($then)(m);)?
+                $crate::SetOutcome::Accepted
+            })
+    }};
+    // ------------------------------------------------------------------ String option
+    ($M:ty; $kind:ident String $name:literal, $desc:literal, $($field:ident).+,
+        show = $show:expr, parse = $parse:expr $(, then = $then:expr)?) => {{
+        let (causality, variability) = $crate::variable!(@kind $kind);
+        $crate::Variable::string($name, causality, variability, |m: &$M| ($show)(&m.$($field).+).to_string())
+            .describe($desc)
+            .set_string(|m: &mut $M, v: &str| {
+                match ($parse)(v) {
+                    Ok(x) => m.$($field).+ = x,
+                    Err(e) => return $crate::table::bad_option($name, e),
+                }
+                $(($then)(m);)?
+                $crate::SetOutcome::Accepted
+            })
+    }};
+    // ------------------------------------------------------------------ String, free text
+    ($M:ty; $kind:ident String $name:literal, $desc:literal, $($field:ident).+ $(, then = $then:expr)?) => {{
+        let (causality, variability) = $crate::variable!(@kind $kind);
+        $crate::Variable::string($name, causality, variability, |m: &$M| m.$($field).+.clone())
+            .describe($desc)
+            .set_string(|m: &mut $M, v: &str| {
+                m.$($field).+ = v.to_string();
+                $(($then)(m);)?
+                $crate::SetOutcome::Accepted
+            })
+    }};
+    // ------------------------------------------------------------------ read-only
+    ($M:ty; $kind:ident Real $name:literal $(in $unit:literal)?, $desc:literal, |$s:ident| $get:expr
+        $(, depends [$($input:literal),* $(,)?])?) => {{
+        let (causality, variability) = $crate::variable!(@kind $kind);
+        $crate::Variable::real($name, causality, variability, |$s: &$M| $get)
+            .describe($desc)
+            $(.unit($unit))?
+            $(.depends_on(&[$($input),*]))?
+    }};
+    ($M:ty; $kind:ident Integer $name:literal, $desc:literal, |$s:ident| $get:expr
+        $(, depends [$($input:literal),* $(,)?])?) => {{
+        let (causality, _) = $crate::variable!(@kind $kind);
+        $crate::Variable::integer($name, causality, $crate::Variability::Discrete, |$s: &$M| $get)
+            .describe($desc)
+            $(.depends_on(&[$($input),*]))?
+    }};
+    ($M:ty; $kind:ident Boolean $name:literal, $desc:literal, |$s:ident| $get:expr
+        $(, depends [$($input:literal),* $(,)?])?) => {{
+        let (causality, _) = $crate::variable!(@kind $kind);
+        $crate::Variable::boolean($name, causality, $crate::Variability::Discrete, |$s: &$M| $get)
+            .describe($desc)
+            $(.depends_on(&[$($input),*]))?
+    }};
+    // ------------------------------------------------------------------ helpers
+    (@kind parameter) => {
+        ($crate::Causality::Parameter, $crate::Variability::Fixed)
+    };
+    (@kind tunable) => {
+        ($crate::Causality::Parameter, $crate::Variability::Tunable)
+    };
+    (@kind input) => {
+        ($crate::Causality::Input, $crate::Variability::Continuous)
+    };
+    (@kind output) => {
+        ($crate::Causality::Output, $crate::Variability::Continuous)
+    };
+    (@kind calculated) => {
+        ($crate::Causality::CalculatedParameter, $crate::Variability::Fixed)
+    };
+    (@opt) => {
+        None
+    };
+    (@opt $x:expr) => {
+        Some($x)
+    };
+    (@check $name:literal, $v:ident) => {
+        $crate::SetOutcome::Accepted
+    };
+    (@check $name:literal, $v:ident, $check:expr) => {
+        ($check)($name, &mut $v)
+    };
+}
