@@ -101,7 +101,6 @@ unsafe fn call<M: Model>(
     if inst.log.calls {
         trace(inst, function);
     }
-    let _in_call = crate::panic::Guard::enter();
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(status) => status,
         Err(panic) => panicked(inst, function, panic),
@@ -152,7 +151,10 @@ pub unsafe fn instantiate<M: Model>(
     _visible: fmi2Boolean,
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    crate::panic::install();
+    // Counted from here, so a panic while the instance is created is silenced too.
+    let alive = crate::panic::Alive::new();
+    let result = catch_unwind(AssertUnwindSafe(move || {
         if functions.is_null() {
             return std::ptr::null_mut();
         }
@@ -163,7 +165,6 @@ pub unsafe fn instantiate<M: Model>(
         }
         let name = Instance::<M>::c_str(instance_name).unwrap_or_default();
         let info = &M::INFO;
-        crate::panic::install();
         let log = HostLogger::new(
             functions.logger,
             functions.component_environment,
@@ -207,7 +208,7 @@ pub unsafe fn instantiate<M: Model>(
                 Err(e) => return refuse(format!("fmuResourceLocation: {e}")),
             },
         };
-        match Instance::<M>::new(log, resources) {
+        match Instance::<M>::new(log, resources, alive) {
             Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
             Err(e) => {
                 // `log` moved into the failed constructor; log through a fresh one.
@@ -872,65 +873,98 @@ pub unsafe fn do_step<M: Model>(
     unsafe {
         call::<M>(c, "fmi2DoStep", mask::DO_STEP, |inst| {
             let (t, h) = (current_communication_point, communication_step_size);
-            if !(h > 0.0 && h.is_finite()) {
-                return fail(
-                    inst,
-                    &format!("fmi2DoStep: communicationStepSize = {h} must be positive and finite"),
-                );
+            // `h > 0 && h < inf` also refuses NaN, in two compares.
+            if !(h > 0.0 && h < f64::INFINITY) {
+                return bad_step_size(inst, h);
             }
-            if !t.is_finite() || !inst.clock.matches(t, h) {
-                return fail(
-                    inst,
-                    &format!(
-                        "fmi2DoStep: currentCommunicationPoint = {t} does not match the FMU's time {}",
-                        inst.clock.now()
-                    ),
-                );
+            let now = inst.clock.now();
+            if !(t.abs() < f64::INFINITY) || !inst.clock.matches_at(now, t, h) {
+                return bad_communication_point(inst, t, now);
             }
-            let next = inst.clock.advanced(h);
+            let next = inst.clock.advanced_from(now, h);
             let end = next.now();
             if let Some(stop) = inst.stop_time {
                 if end > stop + Clock::REL_TOL * h {
-                    return fail(
-                        inst,
-                        &format!("fmi2DoStep: step from t = {t} by h = {h} ends past the stop time {stop}"),
-                    );
+                    return past_stop_time(inst, t, h, stop);
                 }
             }
-            let now = inst.clock.now();
             let outcome = {
                 let Instance { model, log, .. } = &mut *inst;
                 model.do_step(now, next.step, &mut ModelLog { host: log })
             };
-            match outcome {
-                StepOutcome::Ok => {
-                    inst.clock = next;
-                    inst.last_successful_time = end;
-                    FMI2_OK
-                }
-                StepOutcome::Warning(w) => {
-                    inst.clock = next;
-                    inst.last_successful_time = end;
-                    inst.warning(&format!("fmi2DoStep at t = {t}: {w}"));
-                    FMI2_WARNING
-                }
-                StepOutcome::Discard {
-                    message,
-                    last_successful_time,
-                } => {
-                    inst.last_successful_time = last_successful_time;
-                    inst.terminated = true;
-                    inst.state = State::StepFailed;
-                    inst.log.log(
-                        FMI2_DISCARD,
-                        LOG_STATUS_DISCARD,
-                        &format!("fmi2DoStep at t = {t}: {message}"),
-                    );
-                    FMI2_DISCARD
-                }
-                StepOutcome::Error(e) => fail(inst, &format!("fmi2DoStep at t = {t}: {e}")),
+            if let StepOutcome::Ok = outcome {
+                inst.clock = next;
+                inst.last_successful_time = end;
+                return FMI2_OK;
             }
+            step_not_ok(inst, t, next, end, outcome)
         })
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn bad_step_size<M: Model>(inst: &mut Instance<M>, h: f64) -> fmi2Status {
+    fail(
+        inst,
+        &format!("fmi2DoStep: communicationStepSize = {h} must be positive and finite"),
+    )
+}
+
+#[cold]
+#[inline(never)]
+fn bad_communication_point<M: Model>(inst: &mut Instance<M>, t: f64, now: f64) -> fmi2Status {
+    fail(
+        inst,
+        &format!("fmi2DoStep: currentCommunicationPoint = {t} does not match the FMU's time {now}"),
+    )
+}
+
+#[cold]
+#[inline(never)]
+fn past_stop_time<M: Model>(inst: &mut Instance<M>, t: f64, h: f64, stop: f64) -> fmi2Status {
+    fail(
+        inst,
+        &format!("fmi2DoStep: step from t = {t} by h = {h} ends past the stop time {stop}"),
+    )
+}
+
+#[cold]
+#[inline(never)]
+fn step_not_ok<M: Model>(
+    inst: &mut Instance<M>,
+    t: f64,
+    next: Clock,
+    end: f64,
+    outcome: StepOutcome,
+) -> fmi2Status {
+    match outcome {
+        StepOutcome::Ok => {
+            inst.clock = next;
+            inst.last_successful_time = end;
+            FMI2_OK
+        }
+        StepOutcome::Warning(w) => {
+            inst.clock = next;
+            inst.last_successful_time = end;
+            inst.warning(&format!("fmi2DoStep at t = {t}: {w}"));
+            FMI2_WARNING
+        }
+        StepOutcome::Discard {
+            message,
+            last_successful_time,
+        } => {
+            inst.last_successful_time = last_successful_time;
+            inst.terminated = true;
+            inst.state = State::StepFailed;
+            inst.log.log(
+                FMI2_DISCARD,
+                LOG_STATUS_DISCARD,
+                &format!("fmi2DoStep at t = {t}: {message}"),
+            );
+            FMI2_DISCARD
+        }
+        StepOutcome::Error(e) => fail(inst, &format!("fmi2DoStep at t = {t}: {e}")),
     }
 }
 

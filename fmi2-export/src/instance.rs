@@ -271,8 +271,13 @@ impl Clock {
             k: 0,
         }
     }
+    /// Largest step count whose time is exact (`k` as f64 is exact below 2^53).
+    pub const MAX_STEPS: u64 = 1 << 53;
+
+    #[inline(always)]
     pub fn now(&self) -> f64 {
-        self.base + self.k as f64 * self.step
+        // `k < 2^53`, so through i64 (one instruction) is the same value as `k as f64`.
+        self.base + (self.k as i64) as f64 * self.step
     }
     /// Relative tolerance for "same step size" and "same communication point".
     pub const REL_TOL: f64 = 1e-6;
@@ -280,12 +285,21 @@ impl Clock {
     /// Whether a master's communication point `t` is this clock's time within tolerance
     /// (masters send 0.0010000000000012 or 0.0009999999985 for 1 ms).
     pub fn matches(&self, t: f64, h: f64) -> bool {
-        let now = self.now();
+        self.matches_at(self.now(), t, h)
+    }
+    /// [`Clock::matches`] with `now` already computed.
+    #[inline(always)]
+    pub fn matches_at(&self, now: f64, t: f64, h: f64) -> bool {
         (t - now).abs()
             <= Self::REL_TOL * h.abs().max(self.step.abs()) + 4.0 * f64::EPSILON * now.abs()
     }
     /// The end time of a step of size `h` from now, and the clock after it.
     pub fn advanced(&self, h: f64) -> Clock {
+        self.advanced_from(self.now(), h)
+    }
+    /// [`Clock::advanced`] with `now` already computed.
+    #[inline(always)]
+    pub fn advanced_from(&self, now: f64, h: f64) -> Clock {
         if self.k > 0 && (h - self.step).abs() <= Self::REL_TOL * self.step {
             Clock {
                 k: self.k + 1,
@@ -293,7 +307,7 @@ impl Clock {
             }
         } else {
             Clock {
-                base: self.now(),
+                base: now,
                 step: h,
                 k: 1,
             }
@@ -488,6 +502,8 @@ pub struct Instance<M: Model> {
     pub resources: Option<PathBuf>,
     /// Strings handed out by `fmi2GetString` live here until the next call.
     pub string_buffer: Vec<CString>,
+    /// Counts this instance for the panic hook.
+    _alive: crate::panic::Alive,
 }
 
 /// The states in which a variable may be set (standard 4.2.4, footnotes 1-3 of the
@@ -512,7 +528,11 @@ pub fn settable_states<M>(v: &Variable<M>) -> u16 {
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(log: HostLogger, resources: Option<PathBuf>) -> Result<Self, ModelError> {
+    pub fn new(
+        log: HostLogger,
+        resources: Option<PathBuf>,
+        alive: crate::panic::Alive,
+    ) -> Result<Self, ModelError> {
         let mut model = M::new_default();
         model.load_resources(resources.as_deref(), &mut ModelLog { host: &log })?;
         let vars = M::variables();
@@ -530,6 +550,7 @@ impl<M: Model> Instance<M> {
             vars,
             resources,
             string_buffer: Vec::new(),
+            _alive: alive,
         })
     }
 

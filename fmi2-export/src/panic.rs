@@ -2,14 +2,21 @@
 //! (`catch_unwind`) and turns it into fmi2Fatal with a log line; this hook keeps the
 //! default hook from printing the message and a backtrace first.
 //!
-//! The hook is installed once per library (a cdylib carries its own copy of std, so it
-//! sees only this FMU's panics), on the first `fmi2Instantiate`. It silences a panic only
-//! while the panicking thread is inside a layer call (`Guard`); any other panic goes to
-//! the hook that was installed before, so a Rust program that links the model as a
-//! library keeps its own panic reports. The location is kept in a thread-local `Cell`
-//! without a destructor, so the hook does not keep an unloaded library alive.
+//! The hook is installed once per library, on the first `fmi2Instantiate`, and chains
+//! to the hook it replaces. It silences a panic while an instance of this library is
+//! alive or being created ([`Alive`]); otherwise the previous hook reports it. In a cdylib
+//! (the FMU as shipped) the library carries its own copy of std, whose hook sees only this
+//! FMU's code, and every such panic happens inside a call on an instance: all of them are
+//! silenced and logged through the FMU logger by the layer. A Rust program that links the
+//! model as a library keeps its own panic reports while no instance is alive. (Deciding
+//! per call, with a thread-local "inside a call" flag, would cost a `__tls_get_addr` call
+//! on every FMI call of a shared library: a third of the export layer's budget.)
+//!
+//! The location is kept in a thread-local `Cell` of plain bytes, with no destructor, so
+//! the hook does not keep an unloaded library alive.
 
 use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Once;
 
 /// Where a panic happened: the tail of the file name (no heap: a `Cell` of plain bytes
@@ -22,8 +29,10 @@ struct Where {
     column: u32,
 }
 
+/// Instances of this library alive or being created.
+static ALIVE: AtomicUsize = AtomicUsize::new(0);
+
 thread_local! {
-    static DEPTH: Cell<u32> = const { Cell::new(0) };
     static LOCATION: Cell<Option<Where>> = const { Cell::new(None) };
 }
 
@@ -34,7 +43,7 @@ pub fn install() {
     INSTALL.call_once(|| {
         let previous = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
-            if DEPTH.with(Cell::get) > 0 {
+            if ALIVE.load(Ordering::Relaxed) > 0 {
                 let at = info.location().map(|l| {
                     let tail = l.file().as_bytes();
                     let tail = &tail[tail.len().saturating_sub(80)..];
@@ -55,21 +64,25 @@ pub fn install() {
     });
 }
 
-/// Marks the current thread as inside a layer call for as long as it lives.
-pub struct Guard(());
+/// One instance alive (or being created): while any exists, panics are silenced.
+pub struct Alive(());
 
-impl Guard {
-    #[inline(always)]
-    pub fn enter() -> Guard {
-        DEPTH.with(|d| d.set(d.get() + 1));
-        Guard(())
+impl Alive {
+    pub fn new() -> Alive {
+        ALIVE.fetch_add(1, Ordering::Relaxed);
+        Alive(())
     }
 }
 
-impl Drop for Guard {
-    #[inline(always)]
+impl Default for Alive {
+    fn default() -> Self {
+        Alive::new()
+    }
+}
+
+impl Drop for Alive {
     fn drop(&mut self) {
-        DEPTH.with(|d| d.set(d.get().saturating_sub(1)));
+        ALIVE.fetch_sub(1, Ordering::Relaxed);
     }
 }
 

@@ -206,6 +206,13 @@ pub fn deserialize<M: Model>(data: &[u8]) -> Result<Snapshot<M>, StateError> {
             "must be 0 before the first step and positive after it",
         ));
     }
+    if clock.k >= Clock::MAX_STEPS {
+        return Err(field(
+            "clock step count",
+            clock.k,
+            "is beyond the exact range of step counts (2^53)",
+        ));
+    }
     if clock.k > 0 && matches!(state, State::Instantiated | State::InitializationMode) {
         return Err(field(
             "clock step count",
