@@ -19,6 +19,9 @@ pub mod table;
 pub mod uri;
 pub mod xml;
 
+#[cfg(test)]
+mod tests;
+
 pub use instance::Scalar;
 pub use model::*;
 pub use state::StateError;

@@ -3,20 +3,21 @@
 //! default hook from printing the message and a backtrace first.
 //!
 //! The hook is installed once per library, on the first `fmi2Instantiate`, and chains
-//! to the hook it replaces. It silences a panic while an instance of this library is
-//! alive or being created ([`Alive`]); otherwise the previous hook reports it. In a cdylib
-//! (the FMU as shipped) the library carries its own copy of std, whose hook sees only this
-//! FMU's code, and every such panic happens inside a call on an instance: all of them are
-//! silenced and logged through the FMU logger by the layer. A Rust program that links the
-//! model as a library keeps its own panic reports while no instance is alive. (Deciding
-//! per call, with a thread-local "inside a call" flag, would cost a `__tls_get_addr` call
-//! on every FMI call of a shared library: a third of the export layer's budget.)
+//! to the hook it replaces. While an instance of this library is alive or being created
+//! ([`Alive`]) it records where a panic happened, for the layer's log line. It keeps the
+//! report off stderr only when the library is a shared object (the FMU as shipped, found
+//! through `/proc/self/maps` at install): a cdylib carries its own copy of std, whose hook
+//! sees only this FMU's code, and every panic there happens inside a call on an instance.
+//! Linked into a Rust program as a library, the previous hook still reports every panic
+//! (a test's failed assertion must stay visible). Deciding per call, with a thread-local
+//! "inside a call" flag, would cost a `__tls_get_addr` call on every FMI call of a shared
+//! library: a third of the export layer's budget.
 //!
 //! The location is kept in a thread-local `Cell` of plain bytes, with no destructor, so
 //! the hook does not keep an unloaded library alive.
 
 use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Once;
 
 /// Where a panic happened: the tail of the file name (no heap: a `Cell` of plain bytes
@@ -28,6 +29,9 @@ struct Where {
     line: u32,
     column: u32,
 }
+
+/// Whether this library is a shared object of its own (then its panics stay off stderr).
+static SILENCE: AtomicBool = AtomicBool::new(false);
 
 /// Instances of this library alive or being created.
 static ALIVE: AtomicUsize = AtomicUsize::new(0);
@@ -41,6 +45,7 @@ static INSTALL: Once = Once::new();
 /// Installs the hook (once; later calls do nothing). Thread-safe.
 pub fn install() {
     INSTALL.call_once(|| {
+        SILENCE.store(!linked_into_the_executable(), Ordering::Relaxed);
         let previous = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
             if ALIVE.load(Ordering::Relaxed) > 0 {
@@ -57,11 +62,43 @@ pub fn install() {
                     }
                 });
                 LOCATION.with(|c| c.set(at));
+                if !SILENCE.load(Ordering::Relaxed) {
+                    previous(info);
+                }
             } else {
                 previous(info);
             }
         }));
     });
+}
+
+/// Whether this code lives in the program's executable rather than in a shared object.
+/// Unknown (no `/proc`): treated as a shared object, the FMU as shipped.
+fn linked_into_the_executable() -> bool {
+    let here = install as usize;
+    let (Ok(maps), Ok(exe)) = (
+        std::fs::read_to_string("/proc/self/maps"),
+        std::env::current_exe(),
+    ) else {
+        return false;
+    };
+    for line in maps.lines() {
+        // start-end perms offset dev inode path
+        let mut fields = line.split_whitespace();
+        let Some((lo, hi)) = fields.next().and_then(|r| r.split_once('-')) else {
+            continue;
+        };
+        let (Ok(lo), Ok(hi)) = (usize::from_str_radix(lo, 16), usize::from_str_radix(hi, 16))
+        else {
+            continue;
+        };
+        if (lo..hi).contains(&here) {
+            return fields
+                .nth(4)
+                .is_some_and(|path| std::path::Path::new(path) == exe);
+        }
+    }
+    false
 }
 
 /// One instance alive (or being created): while any exists, panics are silenced.
