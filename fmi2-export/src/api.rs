@@ -878,7 +878,7 @@ pub unsafe fn do_step<M: Model>(
                 return bad_step_size(inst, h);
             }
             let now = inst.clock.now();
-            if !(t.abs() < f64::INFINITY) || !inst.clock.matches_at(now, t, h) {
+            if !t.is_finite() || !inst.clock.matches_at(now, t, h) {
                 return bad_communication_point(inst, t, now);
             }
             let next = inst.clock.advanced_from(now, h);

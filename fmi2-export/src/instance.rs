@@ -414,66 +414,70 @@ pub trait Scalar: Copy + std::fmt::Display + 'static {
     }
 }
 
-impl Scalar for f64 {
-    type Ffi = fmi2Real;
-    const TYPE: BaseType = BaseType::Real;
-    const GET: &'static str = "fmi2GetReal";
-    const SET: &'static str = "fmi2SetReal";
-    #[inline(always)]
-    fn to_ffi(self) -> f64 {
-        self
-    }
-    #[inline(always)]
-    fn from_ffi(x: f64) -> f64 {
-        x
-    }
-    #[inline(always)]
-    fn slots<M>(s: &Slots<M>) -> &[Slot<M, f64>] {
-        &s.real
-    }
-    #[inline(always)]
-    fn is_acceptable(self) -> bool {
-        self.is_finite()
-    }
+/// `Scalar` for a Rust type, its C type and conversions, its slots and its functions.
+macro_rules! scalar {
+    ($t:ty, $ffi:ty, $base:ident, $slots:ident, $get:literal, $set:literal,
+     |$x:ident| $to:expr, |$y:ident| $from:expr $(, acceptable |$z:ident| $ok:expr)?) => {
+        impl Scalar for $t {
+            type Ffi = $ffi;
+            const TYPE: BaseType = BaseType::$base;
+            const GET: &'static str = $get;
+            const SET: &'static str = $set;
+            #[inline(always)]
+            fn to_ffi(self) -> $ffi {
+                let $x = self;
+                $to
+            }
+            #[inline(always)]
+            fn from_ffi($y: $ffi) -> $t {
+                $from
+            }
+            #[inline(always)]
+            fn slots<M>(s: &Slots<M>) -> &[Slot<M, $t>] {
+                &s.$slots
+            }
+            $(
+                #[inline(always)]
+                fn is_acceptable(self) -> bool {
+                    let $z = self;
+                    $ok
+                }
+            )?
+        }
+    };
 }
 
-impl Scalar for i32 {
-    type Ffi = fmi2Integer;
-    const TYPE: BaseType = BaseType::Integer;
-    const GET: &'static str = "fmi2GetInteger";
-    const SET: &'static str = "fmi2SetInteger";
-    #[inline(always)]
-    fn to_ffi(self) -> i32 {
-        self
-    }
-    #[inline(always)]
-    fn from_ffi(x: i32) -> i32 {
-        x
-    }
-    #[inline(always)]
-    fn slots<M>(s: &Slots<M>) -> &[Slot<M, i32>] {
-        &s.integer
-    }
-}
-
-impl Scalar for bool {
-    type Ffi = fmi2Boolean;
-    const TYPE: BaseType = BaseType::Boolean;
-    const GET: &'static str = "fmi2GetBoolean";
-    const SET: &'static str = "fmi2SetBoolean";
-    #[inline(always)]
-    fn to_ffi(self) -> fmi2Boolean {
-        self as fmi2Boolean
-    }
-    #[inline(always)]
-    fn from_ffi(x: fmi2Boolean) -> bool {
-        x != FMI2_FALSE
-    }
-    #[inline(always)]
-    fn slots<M>(s: &Slots<M>) -> &[Slot<M, bool>] {
-        &s.boolean
-    }
-}
+scalar!(
+    f64,
+    fmi2Real,
+    Real,
+    real,
+    "fmi2GetReal",
+    "fmi2SetReal",
+    |x| x,
+    |y| y,
+    acceptable | z | z.is_finite()
+);
+scalar!(
+    i32,
+    fmi2Integer,
+    Integer,
+    integer,
+    "fmi2GetInteger",
+    "fmi2SetInteger",
+    |x| x,
+    |y| y
+);
+scalar!(
+    bool,
+    fmi2Boolean,
+    Boolean,
+    boolean,
+    "fmi2GetBoolean",
+    "fmi2SetBoolean",
+    |x| x as fmi2Boolean,
+    |y| y != FMI2_FALSE
+);
 
 /// The layer's state that travels with an FMU state snapshot.
 #[derive(Clone)]

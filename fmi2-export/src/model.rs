@@ -326,6 +326,23 @@ pub trait Log {
     fn category(&mut self, category: &str, message: &str);
 }
 
+/// A [`Log`] that keeps every message as `info: ..`, `warning: ..` or `<category>: ..`:
+/// for tests of a model's callbacks without a host.
+#[derive(Debug, Default, Clone)]
+pub struct MemoryLog(pub Vec<String>);
+
+impl Log for MemoryLog {
+    fn info(&mut self, message: &str) {
+        self.0.push(format!("info: {message}"));
+    }
+    fn warning(&mut self, message: &str) {
+        self.0.push(format!("warning: {message}"));
+    }
+    fn category(&mut self, category: &str, message: &str) {
+        self.0.push(format!("{category}: {message}"));
+    }
+}
+
 /// A model the layer can export as an FMI 2.0 Co-Simulation FMU.
 ///
 /// `Clone` gives `fmi2GetFMUstate`; serde gives `fmi2SerializeFMUstate` (the layer owns

@@ -75,7 +75,7 @@ pub fn install() {
 /// Whether this code lives in the program's executable rather than in a shared object.
 /// Unknown (no `/proc`): treated as a shared object, the FMU as shipped.
 fn linked_into_the_executable() -> bool {
-    let here = install as usize;
+    let here = install as fn() as usize;
     let (Ok(maps), Ok(exe)) = (
         std::fs::read_to_string("/proc/self/maps"),
         std::env::current_exe(),

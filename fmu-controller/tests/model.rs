@@ -1,23 +1,11 @@
 //! The controller FMU at the Model-trait level: the network file, input checks, the
 //! variable table and bit-identical state save/restore.
-use fmi2_export::{Access, Causality, Log, Model, StepOutcome, Variable};
+use fmi2_export::{Access, Causality, Model, StepOutcome, Variable};
 use mrd_aas_controller::{ControllerFmu, NETWORK_FILE};
 use std::path::{Path, PathBuf};
 use suspension::rbf::RbfNetwork;
 
-#[derive(Default)]
-struct Collect(Vec<String>);
-impl Log for Collect {
-    fn info(&mut self, m: &str) {
-        self.0.push(format!("info: {m}"));
-    }
-    fn warning(&mut self, m: &str) {
-        self.0.push(format!("warning: {m}"));
-    }
-    fn category(&mut self, c: &str, m: &str) {
-        self.0.push(format!("{c}: {m}"));
-    }
-}
+use fmi2_export::MemoryLog as Collect;
 
 fn shipped_resources() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")

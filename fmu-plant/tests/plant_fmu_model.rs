@@ -1,27 +1,14 @@
 //! The plant FMU at the level of the `Model` trait: variable table, bad-value rules,
 //! initialization, stepping, and state save/restore.
 
-use fmi2_export::{Access, Causality, Log, Model, StepOutcome, Variable};
+use fmi2_export::{Access, Causality, Model, StepOutcome, Variable};
 
 /// A setter's outcome as a result, the error as its message.
 type SetResult = Result<Option<String>, String>;
 use mrd_aas_plant::PlantFmu;
 use suspension::plant::{PlantInputs, PlantParams};
 
-#[derive(Default)]
-struct TestLog(Vec<String>);
-
-impl Log for TestLog {
-    fn info(&mut self, message: &str) {
-        self.0.push(format!("info: {message}"));
-    }
-    fn warning(&mut self, message: &str) {
-        self.0.push(format!("warning: {message}"));
-    }
-    fn category(&mut self, category: &str, message: &str) {
-        self.0.push(format!("{category}: {message}"));
-    }
-}
+use fmi2_export::MemoryLog as TestLog;
 
 fn var(name: &str) -> Variable<PlantFmu> {
     PlantFmu::variables()
