@@ -409,14 +409,41 @@ pub unsafe fn get<M: Model, T: Scalar>(
     n: usize,
     value: *mut T::Ffi,
 ) -> fmi2Status {
-    unsafe {
-        call::<M>(c, T::GET, mask::GET, |inst| {
-            if n == 1 && !vr.is_null() && !value.is_null() {
+    if n == 1 && !c.is_null() && !vr.is_null() && !value.is_null() {
+        // SAFETY: per this function's contract `c` is a live `Instance<M>` used by one
+        // thread; `vr` and `value` point to one element each.
+        unsafe {
+            let inst = &*(c as *const Instance<M>);
+            if inst.state as u16 & mask::GET != 0 && !inst.log.calls {
                 if let Some(slot) = T::slots(&inst.slots).get(*vr as usize) {
-                    *value = (slot.get)(&inst.model).to_ffi();
-                    return FMI2_OK;
+                    let (get, model) = (slot.get, &inst.model);
+                    return match catch_unwind(AssertUnwindSafe(|| get(model))) {
+                        Ok(x) => {
+                            *value = x.to_ffi();
+                            FMI2_OK
+                        }
+                        Err(panic) => panicked(&mut *(c as *mut Instance<M>), T::GET, panic),
+                    };
                 }
             }
+        }
+    }
+    unsafe { get_checked::<M, T>(c, vr, n, value) }
+}
+
+/// The general path of [`get`]: any number of values, call logging, every check.
+///
+/// # Safety
+/// See [`get`].
+#[inline(never)]
+unsafe fn get_checked<M: Model, T: Scalar>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut T::Ffi,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, T::GET, mask::GET, |inst| {
             get_many::<M, T>(inst, vr, n, value)
         })
     }
@@ -533,7 +560,8 @@ fn set_one<M: Model, T: Scalar>(inst: &mut Instance<M>, vr: u32, x: T) -> fmi2St
     }
 }
 
-/// `fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`.
+/// `fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`. A single value with call logging
+/// off that the setter accepts as given takes the fast path.
 ///
 /// # Safety
 /// See [`call`]; `vr` and `value` are NULL or point to `n` elements.
@@ -544,11 +572,46 @@ pub unsafe fn set<M: Model, T: Scalar>(
     n: usize,
     value: *const T::Ffi,
 ) -> fmi2Status {
+    if n == 1 && !c.is_null() && !vr.is_null() && !value.is_null() {
+        // SAFETY: per this function's contract `c` is a live `Instance<M>` used by one
+        // thread; `vr` and `value` point to one element each.
+        unsafe {
+            let inst = &mut *(c as *mut Instance<M>);
+            let state = inst.state as u16;
+            if state & mask::SET != 0 && !inst.log.calls {
+                if let Some(slot) = T::slots(&inst.slots).get(*vr as usize) {
+                    let x = T::from_ffi(*value);
+                    if let (Some(set), true, true) =
+                        (slot.set, slot.settable_in & state != 0, x.is_acceptable())
+                    {
+                        let row = slot.row;
+                        let model = &mut inst.model;
+                        return match catch_unwind(AssertUnwindSafe(|| set(model, x))) {
+                            Ok(SetOutcome::Accepted) => FMI2_OK,
+                            Ok(other) => set_outcome(inst, T::SET, row, &x, other),
+                            Err(panic) => panicked(inst, T::SET, panic),
+                        };
+                    }
+                }
+            }
+        }
+    }
+    unsafe { set_checked::<M, T>(c, vr, n, value) }
+}
+
+/// The general path of [`set`]: any number of values, call logging, every check.
+///
+/// # Safety
+/// See [`set`].
+#[inline(never)]
+unsafe fn set_checked<M: Model, T: Scalar>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const T::Ffi,
+) -> fmi2Status {
     unsafe {
         call::<M>(c, T::SET, mask::SET, |inst| {
-            if n == 1 && !vr.is_null() && !value.is_null() {
-                return set_one(inst, *vr, T::from_ffi(*value));
-            }
             set_many::<M, T>(inst, vr, n, value)
         })
     }
