@@ -444,3 +444,119 @@ fn a_second_invocation_writes_the_same_report() {
     assert_eq!(sa["numbers"], sb["numbers"]);
     assert_eq!(sa["verdicts"], sb["verdicts"]);
 }
+
+/// The report rendered again from a written report folder's runs, bench and provenance:
+/// (REPORT.md with the timing line of `timing`, numbers, verdicts, console).
+fn render_from(dir: &Path, quick_stop: Option<f64>) -> (String, Value, Value, String) {
+    use harness::reproduce::{exec::RunData, numbers, plan, report, traces::Traces};
+    let summary = read_json(&dir.join("summary.json"));
+    let bench = read_json(&dir.join("bench.json"));
+    let specs = plan::runs();
+    let mut runs = std::collections::BTreeMap::new();
+    for s in &specs {
+        let p = |f: &str| dir.join("runs").join(format!("{}.{f}.json", s.name));
+        if !p("summary").is_file() {
+            continue;
+        }
+        let data = RunData {
+            spec: s.clone(),
+            summary: read_json(&p("summary")),
+            derived: read_json(&p("derived")),
+            traces: Traces::default(),
+            dir: PathBuf::new(),
+            seconds: 0.0,
+        };
+        runs.insert(s.name.clone(), data);
+    }
+    let figures: Vec<String> = summary["figures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    let sources = numbers::Sources {
+        runs: runs
+            .iter()
+            .map(|(k, r)| (k.clone(), (&r.summary, &r.derived)))
+            .collect(),
+        bench: &bench,
+    };
+    let mut nums = numbers::Numbers::new(sources);
+    let ctx = report::Ctx {
+        runs: &runs,
+        specs: &specs,
+        bench: &bench,
+        provenance: &summary["provenance"],
+        quick_stop,
+        figures: &figures,
+        threads: 2,
+    };
+    let rep = report::write(&ctx, &mut nums);
+    let old = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    let timing = old
+        .lines()
+        .find(|l| l.starts_with(&format!("- {}", report::TIMING_PREFIX)))
+        .expect("a timing line")[2..]
+        .to_string();
+    (
+        rep.markdown.replace(report::TIMING_MARK, &timing),
+        through_text(&rep.entries),
+        through_text(&rep.verdicts),
+        rep.console,
+    )
+}
+
+/// Through JSON text, as summary.json holds it, so floats compare as the file has them.
+fn through_text(v: &impl serde::Serialize) -> Value {
+    serde_json::from_str(&serde_json::to_string(v).unwrap()).unwrap()
+}
+
+#[test]
+fn the_checked_in_runs_render_the_checked_in_report() {
+    let dir = harness::package::workspace_root().join("report");
+    let summary = read_json(&dir.join("summary.json"));
+    let (md, numbers, verdicts, _) = render_from(&dir, summary["quick_stop_s"].as_f64());
+    let old = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    if md != old {
+        let line = md
+            .lines()
+            .zip(old.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or(md.lines().count().min(old.lines().count()));
+        panic!(
+            "REPORT.md differs from line {}:\nrendered: {:?}\nchecked in: {:?}",
+            line + 1,
+            md.lines().nth(line),
+            old.lines().nth(line)
+        );
+    }
+    assert_eq!(numbers, summary["numbers"], "recorded numbers");
+    assert_eq!(verdicts, summary["verdicts"], "verdicts");
+}
+
+/// Development aid: renders the folders of `REPORT_RENDER_FROM` (`dir[,dir...]`) in full
+/// and quick mode into `REPORT_RENDER_OUT`, to diff two versions of the renderer.
+#[test]
+#[ignore]
+fn render_into_a_folder() {
+    let out = PathBuf::from(std::env::var("REPORT_RENDER_OUT").unwrap());
+    std::fs::create_dir_all(&out).unwrap();
+    for (i, d) in std::env::var("REPORT_RENDER_FROM")
+        .unwrap()
+        .split(',')
+        .enumerate()
+    {
+        for (tag, q) in [("full", None), ("quick", Some(2.0))] {
+            let (md, n, v, c) = render_from(Path::new(d), q);
+            let base = out.join(format!("{i}.{tag}"));
+            std::fs::write(base.with_extension(format!("{tag}.md")), md).unwrap();
+            std::fs::write(
+                base.with_extension(format!("{tag}.json")),
+                serde_json::to_string_pretty(&serde_json::json!({"numbers": n, "verdicts": v}))
+                    .unwrap(),
+            )
+            .unwrap();
+            std::fs::write(base.with_extension(format!("{tag}.console")), c).unwrap();
+        }
+    }
+}
