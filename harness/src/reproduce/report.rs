@@ -71,7 +71,11 @@ impl Verdict {
         }
     }
     fn name(self) -> String {
-        serde_json::to_value(self).expect("serializes").as_str().unwrap_or("").to_string()
+        serde_json::to_value(self)
+            .expect("serializes")
+            .as_str()
+            .unwrap_or("")
+            .to_string()
     }
 }
 
@@ -191,7 +195,9 @@ fn walk(doc: &Value, pointer: &str, strict: bool) -> Result<Option<f64>, String>
 impl Reg {
     fn run(&self, run: &str) -> Result<Option<&(Value, Value, bool)>, Error> {
         if !self.planned.contains(run) {
-            return Err(fail(format!("report: unknown run `{run}` (not in the plan)")));
+            return Err(fail(format!(
+                "report: unknown run `{run}` (not in the plan)"
+            )));
         }
         Ok(self.runs.get(run))
     }
@@ -199,7 +205,11 @@ impl Reg {
     fn value(&self, src: &Src) -> Result<Option<f64>, Error> {
         self.check(src)?;
         let sources = Sources {
-            runs: self.runs.iter().map(|(k, (s, d, _))| (k.clone(), (s, d))).collect(),
+            runs: self
+                .runs
+                .iter()
+                .map(|(k, (s, d, _))| (k.clone(), (s, d)))
+                .collect(),
             bench: &self.bench,
         };
         Ok(sources.value(src))
@@ -227,7 +237,9 @@ impl Reg {
     fn pointer_len(&self, run: &str, file: &str, pointer: &str) -> Result<usize, Error> {
         Ok(self.run(run)?.map_or(0, |(s, d, _)| {
             let doc = if file == "summary" { s } else { d };
-            doc.pointer(pointer).and_then(Value::as_array).map_or(0, Vec::len)
+            doc.pointer(pointer)
+                .and_then(Value::as_array)
+                .map_or(0, Vec::len)
         }))
     }
     /// The cell text of `x` (a key, or a text printed as it is), recorded if `record`.
@@ -235,14 +247,21 @@ impl Reg {
         let Some(Key(src)) = x.downcast_object_ref::<Key>() else {
             return match x.as_str() {
                 Some(s) => Ok(s.to_string()),
-                None => Err(fail(format!("report: a cell is neither a key nor a text: {x}"))),
+                None => Err(fail(format!(
+                    "report: a cell is neither a key nor a text: {x}"
+                ))),
             };
         };
         Ok(match self.value(src)? {
             Some(v) if v.is_finite() => {
                 let text = format(v, decimals);
                 if record {
-                    let entry = Entry { text: text.clone(), value: v, decimals, source: src.clone() };
+                    let entry = Entry {
+                        text: text.clone(),
+                        value: v,
+                        decimals,
+                        source: src.clone(),
+                    };
                     self.entries.lock().expect("not poisoned").push(entry);
                 }
                 text
@@ -272,118 +291,185 @@ fn environment(reg: &Arc<Reg>) -> Environment<'static> {
     for file in ["summary", "derived"] {
         let r = reg.clone();
         let name = if file == "summary" { "sum" } else { "der" };
-        env.add_function(name, move |run: String, pointer: String| -> Result<J, Error> {
-            r.run(&run)?;
-            Ok(J::from_object(Key(run_src(file, run, pointer))))
-        });
+        env.add_function(
+            name,
+            move |run: String, pointer: String| -> Result<J, Error> {
+                r.run(&run)?;
+                Ok(J::from_object(Key(run_src(file, run, pointer))))
+            },
+        );
     }
-    env.add_function("bench", |pointer: String| J::from_object(Key(Src::Bench { pointer })));
+    env.add_function("bench", |pointer: String| {
+        J::from_object(Key(Src::Bench { pointer }))
+    });
     env.add_function("paper", |what: String, value: f64| {
         J::from_object(Key(Src::Paper { what, value }))
     });
-    env.add_function("calc", |op: String, inputs: Vec<J>, kw: Kwargs| -> Result<J, Error> {
-        let op = match op.as_str() {
-            "improvement" => Op::Improvement,
-            "max" => Op::Max,
-            "max_present" => Op::MaxPresent,
-            "max_abs" => Op::MaxAbs,
-            "count_le" => Op::CountLe { limit: kw.get("limit")? },
-            "count_present" => Op::CountPresent,
-            "sum" => Op::Sum,
-            "scale" => Op::Scale { factor: kw.get("factor")? },
-            "count_less" => Op::CountLess,
-            other => return Err(fail(format!("report: unknown calculation `{other}`"))),
-        };
-        kw.assert_all_used()?;
-        let inputs = inputs.iter().map(key).collect::<Result<_, _>>()?;
-        Ok(J::from_object(Key(Src::Calc { op, inputs })))
-    });
+    env.add_function(
+        "calc",
+        |op: String, inputs: Vec<J>, kw: Kwargs| -> Result<J, Error> {
+            let op = match op.as_str() {
+                "improvement" => Op::Improvement,
+                "max" => Op::Max,
+                "max_present" => Op::MaxPresent,
+                "max_abs" => Op::MaxAbs,
+                "count_le" => Op::CountLe {
+                    limit: kw.get("limit")?,
+                },
+                "count_present" => Op::CountPresent,
+                "sum" => Op::Sum,
+                "scale" => Op::Scale {
+                    factor: kw.get("factor")?,
+                },
+                "count_less" => Op::CountLess,
+                other => return Err(fail(format!("report: unknown calculation `{other}`"))),
+            };
+            kw.assert_all_used()?;
+            let inputs = inputs.iter().map(key).collect::<Result<_, _>>()?;
+            Ok(J::from_object(Key(Src::Calc { op, inputs })))
+        },
+    );
     let r = reg.clone();
     env.add_function("value", move |k: J| -> Result<J, Error> {
         Ok(r.value(&key(&k)?)?.map_or(J::from(()), J::from))
     });
     let r = reg.clone();
-    env.add_function("cell", move |x: J, decimals: usize, missing: Option<String>| {
-        r.text(&x, decimals, missing.as_deref().unwrap_or("-"), true)
+    env.add_function(
+        "cell",
+        move |x: J, decimals: usize, missing: Option<String>| {
+            r.text(&x, decimals, missing.as_deref().unwrap_or("-"), true)
+        },
+    );
+    let r = reg.clone();
+    env.add_function("has", move |run: String| {
+        Ok::<_, Error>(r.run(&run)?.is_some())
     });
     let r = reg.clone();
-    env.add_function("has", move |run: String| Ok::<_, Error>(r.run(&run)?.is_some()));
-    let r = reg.clone();
-    env.add_function("count", move |run: String, pointer: String, file: Option<String>| {
-        r.pointer_len(&run, file.as_deref().unwrap_or("summary"), &pointer)
-    });
+    env.add_function(
+        "count",
+        move |run: String, pointer: String, file: Option<String>| {
+            r.pointer_len(&run, file.as_deref().unwrap_or("summary"), &pointer)
+        },
+    );
     // The JSON at `pointer` of "bench" or "<run>.summary" / "<run>.derived" (none if absent).
     let r = reg.clone();
-    env.add_function("json", move |doc: String, pointer: String| -> Result<J, Error> {
-        let d = match doc.rsplit_once('.') {
-            _ if doc == "bench" => Some(&r.bench),
-            Some((run, file @ ("summary" | "derived"))) => {
-                r.run(run)?.map(|(s, d, _)| if file == "summary" { s } else { d })
-            }
-            _ => return Err(fail(format!("report: unknown document `{doc}`"))),
-        };
-        Ok(J::from_serialize(d.and_then(|d| d.pointer(&pointer))))
-    });
+    env.add_function(
+        "json",
+        move |doc: String, pointer: String| -> Result<J, Error> {
+            let d = match doc.rsplit_once('.') {
+                _ if doc == "bench" => Some(&r.bench),
+                Some((run, file @ ("summary" | "derived"))) => {
+                    r.run(run)?
+                        .map(|(s, d, _)| if file == "summary" { s } else { d })
+                }
+                _ => return Err(fail(format!("report: unknown document `{doc}`"))),
+            };
+            Ok(J::from_serialize(d.and_then(|d| d.pointer(&pointer))))
+        },
+    );
     // Bench keys `pattern` at the indices of the bench array at `over`.
     let r = reg.clone();
-    env.add_function("bench_series", move |pattern: String, kw: Kwargs| -> Result<Vec<J>, Error> {
-        let over: String = kw.get("over")?;
-        kw.assert_all_used()?;
-        let n = r.bench.pointer(&over).and_then(Value::as_array).map_or(0, Vec::len);
-        Ok((0..n).map(|k| J::from_object(Key(Src::Bench { pointer: pattern.replace("{}", &k.to_string()) }))).collect())
-    });
+    env.add_function(
+        "bench_series",
+        move |pattern: String, kw: Kwargs| -> Result<Vec<J>, Error> {
+            let over: String = kw.get("over")?;
+            kw.assert_all_used()?;
+            let n = r
+                .bench
+                .pointer(&over)
+                .and_then(Value::as_array)
+                .map_or(0, Vec::len);
+            Ok((0..n)
+                .map(|k| {
+                    J::from_object(Key(Src::Bench {
+                        pointer: pattern.replace("{}", &k.to_string()),
+                    }))
+                })
+                .collect())
+        },
+    );
     // Keys `pattern` ("{}": the index) in each run that has data, at the indices `idx`
     // or `from`.. the length of the summary's array at `over`.
     let r = reg.clone();
-    env.add_function("series", move |runs: Vec<String>, pattern: String, kw: Kwargs| {
-        let file = if kw.get::<Option<String>>("file")?.as_deref() == Some("derived") { "derived" } else { "summary" };
-        let (idx, over, from) = (kw.get::<Option<Vec<usize>>>("idx")?, kw.get::<Option<String>>("over")?, kw.get::<Option<usize>>("from")?);
-        kw.assert_all_used()?;
-        let mut out = Vec::new();
-        for run in runs {
-            if r.run(&run)?.is_none() {
-                continue;
-            }
-            let ks = match (&idx, &over) {
-                (Some(i), _) => i.clone(),
-                (None, Some(o)) => (from.unwrap_or(0)..r.pointer_len(&run, "summary", o)?).collect(),
-                (None, None) => return Err(fail("report: series needs idx or over")),
+    env.add_function(
+        "series",
+        move |runs: Vec<String>, pattern: String, kw: Kwargs| {
+            let file = if kw.get::<Option<String>>("file")?.as_deref() == Some("derived") {
+                "derived"
+            } else {
+                "summary"
             };
-            for k in ks {
-                out.push(J::from_object(Key(run_src(file, run.clone(), pattern.replace("{}", &k.to_string())))));
+            let (idx, over, from) = (
+                kw.get::<Option<Vec<usize>>>("idx")?,
+                kw.get::<Option<String>>("over")?,
+                kw.get::<Option<usize>>("from")?,
+            );
+            kw.assert_all_used()?;
+            let mut out = Vec::new();
+            for run in runs {
+                if r.run(&run)?.is_none() {
+                    continue;
+                }
+                let ks = match (&idx, &over) {
+                    (Some(i), _) => i.clone(),
+                    (None, Some(o)) => {
+                        (from.unwrap_or(0)..r.pointer_len(&run, "summary", o)?).collect()
+                    }
+                    (None, None) => return Err(fail("report: series needs idx or over")),
+                };
+                for k in ks {
+                    out.push(J::from_object(Key(run_src(
+                        file,
+                        run.clone(),
+                        pattern.replace("{}", &k.to_string()),
+                    ))));
+                }
             }
-        }
-        Ok(out)
-    });
+            Ok(out)
+        },
+    );
     // Keys `pattern` of runs a and b interleaved (a1, b1, a2, ...), at indices below the
     // length of a's array at `over` if given.
     let r = reg.clone();
-    env.add_function("pairs", move |a: String, b: String, pattern: String, idx: Vec<usize>, over: Option<String>| {
-        let n = match &over {
-            Some(o) => r.pointer_len(&a, "summary", o)?,
-            None => usize::MAX,
-        };
-        let mut out = Vec::new();
-        for k in idx.into_iter().filter(|k| *k < n) {
-            for run in [&a, &b] {
-                r.run(run)?;
-                out.push(J::from_object(Key(run_src("summary", run.clone(), pattern.replace("{}", &k.to_string())))));
+    env.add_function(
+        "pairs",
+        move |a: String, b: String, pattern: String, idx: Vec<usize>, over: Option<String>| {
+            let n = match &over {
+                Some(o) => r.pointer_len(&a, "summary", o)?,
+                None => usize::MAX,
+            };
+            let mut out = Vec::new();
+            for k in idx.into_iter().filter(|k| *k < n) {
+                for run in [&a, &b] {
+                    r.run(run)?;
+                    out.push(J::from_object(Key(run_src(
+                        "summary",
+                        run.clone(),
+                        pattern.replace("{}", &k.to_string()),
+                    ))));
+                }
             }
-        }
-        Ok::<_, Error>(out)
-    });
+            Ok::<_, Error>(out)
+        },
+    );
     // Every pair present and |x - y| <= rel * max(|x|, floor).
     let r = reg.clone();
-    env.add_function("all_close", move |xs: Vec<J>, ys: Vec<J>, rel: f64, floor: f64| {
-        let mut all = xs.len() == ys.len();
-        for (x, y) in xs.iter().zip(&ys) {
-            all &= matches!((r.value(&key(x)?)?, r.value(&key(y)?)?),
+    env.add_function(
+        "all_close",
+        move |xs: Vec<J>, ys: Vec<J>, rel: f64, floor: f64| {
+            let mut all = xs.len() == ys.len();
+            for (x, y) in xs.iter().zip(&ys) {
+                all &= matches!((r.value(&key(x)?)?, r.value(&key(y)?)?),
                 (Some(e), Some(q)) if (e - q).abs() <= rel * e.abs().max(floor));
-        }
-        Ok::<_, Error>(all)
-    });
+            }
+            Ok::<_, Error>(all)
+        },
+    );
     env.add_function("each", |pattern: String, values: Vec<String>| {
-        values.iter().map(|v| pattern.replace("{}", v)).collect::<Vec<_>>()
+        values
+            .iter()
+            .map(|v| pattern.replace("{}", v))
+            .collect::<Vec<_>>()
     });
     // A number as Rust prints it (2 for 2.0), where the prose states a setting.
     // Fixed decimals as Rust prints them (a setting in the prose, not a recorded number).
@@ -396,34 +482,49 @@ fn environment(reg: &Arc<Reg>) -> Environment<'static> {
 }
 
 fn eval(env: &Environment, expr: &str, ctx: &BTreeMap<String, J>) -> Result<J, Error> {
-    env.compile_expression(expr)?.eval(ctx).map_err(|e| fail(format!("report: `{expr}`: {e:#}")))
+    env.compile_expression(expr)?
+        .eval(ctx)
+        .map_err(|e| fail(format!("report: `{expr}`: {e:#}")))
 }
 
 /// The verdict tables' rows from `claims.toml`, per connection.
-fn claim_rows(env: &Environment, reg: &Reg, quick: bool, claims: &str) -> Result<(Vec<J>, Vec<VerdictRow>), Error> {
-    let claims: Claims = toml::from_str(claims).map_err(|e| fail(format!("report/claims.toml: {e}")))?;
+fn claim_rows(
+    env: &Environment,
+    reg: &Reg,
+    quick: bool,
+    claims: &str,
+) -> Result<(Vec<J>, Vec<VerdictRow>), Error> {
+    let claims: Claims =
+        toml::from_str(claims).map_err(|e| fail(format!("report/claims.toml: {e}")))?;
     let mut tables = Vec::new();
     let mut verdicts: Vec<VerdictRow> = Vec::new();
     for (conn, c) in [("ride-height", ""), ("paper-literal", "_literal")] {
         let literal = !c.is_empty();
         let mut rows = Vec::new();
-        for claim in claims.claim.iter().filter(|k| !(literal && k.ride_height_only)) {
+        for claim in claims
+            .claim
+            .iter()
+            .filter(|k| !(literal && k.ride_height_only))
+        {
             let base = BTreeMap::from([
                 ("c".to_string(), J::from(c)),
                 ("literal".to_string(), J::from(literal)),
                 ("claim_id".to_string(), J::from(claim.id.as_str())),
             ]);
             let bindings: Vec<Option<(String, J)>> = match claim.each.iter().next() {
-                Some((k, toml::Value::Array(vs))) => {
-                    vs.iter().map(|v| Some((k.clone(), J::from_serialize(v)))).collect()
-                }
+                Some((k, toml::Value::Array(vs))) => vs
+                    .iter()
+                    .map(|v| Some((k.clone(), J::from_serialize(v))))
+                    .collect(),
                 _ => vec![None],
             };
             for b in bindings {
                 let mut ctx = base.clone();
                 ctx.extend(b);
                 for (name, expr) in &claim.lets {
-                    let expr = expr.as_str().ok_or_else(|| fail(format!("{}: let {name} is not text", claim.id)))?;
+                    let expr = expr
+                        .as_str()
+                        .ok_or_else(|| fail(format!("{}: let {name} is not text", claim.id)))?;
                     let v = eval(env, expr, &ctx)?;
                     ctx.insert(name.clone(), v);
                 }
@@ -433,22 +534,41 @@ fn claim_rows(env: &Environment, reg: &Reg, quick: bool, claims: &str) -> Result
                     }
                 }
                 for row in &claim.row {
-                    let cells = row.cells.iter().map(|e| eval(env, e, &ctx)).collect::<Result<Vec<_>, _>>()?;
-                    let texts = cells.iter().map(|x| reg.text(x, row.decimals, &row.missing, false)).collect::<Result<Vec<_>, _>>()?;
+                    let cells = row
+                        .cells
+                        .iter()
+                        .map(|e| eval(env, e, &ctx))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    let texts = cells
+                        .iter()
+                        .map(|x| reg.text(x, row.decimals, &row.missing, false))
+                        .collect::<Result<Vec<_>, _>>()?;
                     let test = |x: &J| -> Result<Option<bool>, Error> {
-                        let (Some(rule), Ok(k)) = (&row.rule, key(x)) else { return Ok(None) };
-                        let Some(v) = reg.value(&k)? else { return Ok(None) };
+                        let (Some(rule), Ok(k)) = (&row.rule, key(x)) else {
+                            return Ok(None);
+                        };
+                        let Some(v) = reg.value(&k)? else {
+                            return Ok(None);
+                        };
                         let mut c = ctx.clone();
                         c.insert("x".into(), J::from(v));
                         Ok(Some(eval(env, rule, &c)?.is_true()))
                     };
                     let verdict = match (&row.verdict, &row.rule) {
-                        (Some(e), _) => Some(Verdict::deserialize(serde_json::Value::String(eval(env, e, &ctx)?.to_string())).map_err(|e| fail(format!("{}: verdict: {e}", claim.id)))?),
+                        (Some(e), _) => Some(
+                            Verdict::deserialize(serde_json::Value::String(
+                                eval(env, e, &ctx)?.to_string(),
+                            ))
+                            .map_err(|e| fail(format!("{}: verdict: {e}", claim.id)))?,
+                        ),
                         (None, Some(_)) => Some(Verdict::of(test(&cells[0])?, test(&cells[1])?)),
                         (None, None) => None,
                     };
                     let mut c = ctx.clone();
-                    c.insert("verdict".into(), J::from(verdict.map_or(String::new(), Verdict::name)));
+                    c.insert(
+                        "verdict".into(),
+                        J::from(verdict.map_or(String::new(), Verdict::name)),
+                    );
                     let mut reason = String::new();
                     for [when, text] in &row.reasons {
                         if eval(env, when, &c)?.is_true() {
@@ -456,17 +576,34 @@ fn claim_rows(env: &Environment, reg: &Reg, quick: bool, claims: &str) -> Result
                             break;
                         }
                     }
-                    if literal && matches!(verdict, Some(Verdict::HoldsOnlyWithoutRoad | Verdict::DoesNotHold)) && texts[1] != "n/a" {
+                    if literal
+                        && matches!(
+                            verdict,
+                            Some(Verdict::HoldsOnlyWithoutRoad | Verdict::DoesNotHold)
+                        )
+                        && texts[1] != "n/a"
+                    {
                         reason.push_str(&claims.literal_note);
                     }
                     let reason = reason.trim_start_matches("; ").to_string();
-                    let default_claim = if verdict.is_some() { claim.statement.as_str() } else { "" };
+                    let default_claim = if verdict.is_some() {
+                        claim.statement.as_str()
+                    } else {
+                        ""
+                    };
                     let text = env.render_str(row.claim.as_deref().unwrap_or(default_claim), &c)?;
-                    let (measure, runs) = (env.render_str(&row.measure, &c)?, env.render_str(&row.runs, &c)?);
+                    let (measure, runs) = (
+                        env.render_str(&row.measure, &c)?,
+                        env.render_str(&row.runs, &c)?,
+                    );
                     let shown = verdict.map(|v| if quick { Verdict::NotMeasured } else { v });
                     if let Some(v) = shown {
                         verdicts.push(VerdictRow {
-                            claim: if text.is_empty() { verdicts.last().map_or(String::new(), |r| r.claim.clone()) } else { text.clone() },
+                            claim: if text.is_empty() {
+                                verdicts.last().map_or(String::new(), |r| r.claim.clone())
+                            } else {
+                                text.clone()
+                            },
                             connection: conn.to_string(),
                             runs: runs.clone(),
                             measure: measure.clone(),
@@ -493,13 +630,26 @@ fn distinct(ctx: &Ctx, f: impl Fn(&Value) -> Option<String>) -> String {
     let mut v: Vec<String> = ctx.runs.values().filter_map(|r| f(&r.summary)).collect();
     v.sort();
     v.dedup();
-    if v.is_empty() { "-".to_string() } else { v.join(", ") }
+    if v.is_empty() {
+        "-".to_string()
+    } else {
+        v.join(", ")
+    }
 }
 
 pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, Error> {
     let reg = Arc::new(Reg {
         planned: ctx.specs.iter().map(|s| s.name.clone()).collect(),
-        runs: ctx.runs.iter().map(|(k, r)| (k.clone(), (r.summary.clone(), r.derived.clone(), r.complete()))).collect(),
+        runs: ctx
+            .runs
+            .iter()
+            .map(|(k, r)| {
+                (
+                    k.clone(),
+                    (r.summary.clone(), r.derived.clone(), r.complete()),
+                )
+            })
+            .collect(),
         bench: ctx.bench.clone(),
         entries: Mutex::new(Vec::new()),
     });
@@ -507,7 +657,10 @@ pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, Error> {
     // A folder with edited copies of the two files, to try them without a rebuild.
     let (template, claims) = match std::env::var_os("HARNESS_REPORT_TEMPLATES") {
         Some(dir) => {
-            let read = |f: &str| std::fs::read_to_string(std::path::Path::new(&dir).join(f)).map_err(|e| fail(format!("{f}: {e}")));
+            let read = |f: &str| {
+                std::fs::read_to_string(std::path::Path::new(&dir).join(f))
+                    .map_err(|e| fail(format!("{f}: {e}")))
+            };
             (read("report.md.j2")?, read("claims.toml")?)
         }
         None => (TEMPLATE.to_string(), CLAIMS.to_string()),
@@ -529,21 +682,47 @@ pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, Error> {
         roads => distinct(ctx, plant("road_class")),
         init => distinct(ctx, plant("init_mode")),
     };
-    let specs: Vec<J> = ctx.specs.iter().map(|s| minijinja::context! {
-        name => s.name, scenario => s.file_label(), changes => s.changes_label(),
-        complete => ctx.runs.get(&s.name).map(RunData::complete),
-    }).collect();
+    let specs: Vec<J> = ctx
+        .specs
+        .iter()
+        .map(|s| {
+            minijinja::context! {
+                name => s.name, scenario => s.file_label(), changes => s.changes_label(),
+                complete => ctx.runs.get(&s.name).map(RunData::complete),
+            }
+        })
+        .collect();
     let markdown = env.render_str(&template, minijinja::context! {
         prov => J::from_serialize(ctx.provenance), bench_doc => J::from_serialize(ctx.bench),
         quick_stop => ctx.quick_stop.map(|t| t.to_string()), figures => ctx.figures,
         setup, specs, tables, timing_mark => TIMING_MARK, meas_filter_hz => MEAS_FILTER_HZ.to_string(),
     })?;
-    numbers.entries.append(&mut reg.entries.lock().expect("not poisoned"));
-    let mut console = format!("{:<34} {:<13} {:<24} {:>9} {:>9}  claim [measure]\n", "verdict", "connection", "runs", "no road", "road B");
+    numbers
+        .entries
+        .append(&mut reg.entries.lock().expect("not poisoned"));
+    let mut console = format!(
+        "{:<34} {:<13} {:<24} {:>9} {:>9}  claim [measure]\n",
+        "verdict", "connection", "runs", "no road", "road B"
+    );
     for v in &verdicts {
-        let _ = writeln!(console, "{:<34} {:<13} {:<24} {:>9} {:>9}  {} [{}]", v.verdict.text(), v.connection, v.runs, v.without_road, v.with_road, v.claim, truncate(&v.measure, 70));
+        let _ = writeln!(
+            console,
+            "{:<34} {:<13} {:<24} {:>9} {:>9}  {} [{}]",
+            v.verdict.text(),
+            v.connection,
+            v.runs,
+            v.without_road,
+            v.with_road,
+            v.claim,
+            truncate(&v.measure, 70)
+        );
     }
-    Ok(Report { markdown, entries: std::mem::take(&mut numbers.entries), verdicts, console })
+    Ok(Report {
+        markdown,
+        entries: std::mem::take(&mut numbers.entries),
+        verdicts,
+        console,
+    })
 }
 
 /// [`try_write`]; an error here is a fault of the template or the claims table (both are
