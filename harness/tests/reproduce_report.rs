@@ -445,12 +445,16 @@ fn a_second_invocation_writes_the_same_report() {
     assert_eq!(sa["verdicts"], sb["verdicts"]);
 }
 
-/// The report rendered again from a written report folder's runs, bench and provenance:
-/// (REPORT.md with the timing line of `timing`, numbers, verdicts, console).
-fn render_from(dir: &Path, quick_stop: Option<f64>) -> (String, Value, Value, String) {
-    use harness::reproduce::{exec::RunData, numbers, plan, report, traces::Traces};
-    let summary = read_json(&dir.join("summary.json"));
-    let bench = read_json(&dir.join("bench.json"));
+/// A written report folder read back: its summary, bench results and runs.
+struct Written {
+    summary: Value,
+    bench: Value,
+    specs: Vec<harness::reproduce::plan::RunSpec>,
+    runs: std::collections::BTreeMap<String, harness::reproduce::exec::RunData>,
+}
+
+fn read_written(dir: &Path) -> Written {
+    use harness::reproduce::{exec::RunData, plan, traces::Traces};
     let specs = plan::runs();
     let mut runs = std::collections::BTreeMap::new();
     for s in &specs {
@@ -468,30 +472,56 @@ fn render_from(dir: &Path, quick_stop: Option<f64>) -> (String, Value, Value, St
         };
         runs.insert(s.name.clone(), data);
     }
-    let figures: Vec<String> = summary["figures"]
+    Written {
+        summary: read_json(&dir.join("summary.json")),
+        bench: read_json(&dir.join("bench.json")),
+        specs,
+        runs,
+    }
+}
+
+/// The report of `w` from a template and a claims table.
+fn render_written(
+    w: &Written,
+    quick_stop: Option<f64>,
+    template: &str,
+    claims: &str,
+) -> Result<harness::reproduce::report::Report, String> {
+    use harness::reproduce::{numbers, report};
+    let figures: Vec<String> = w.summary["figures"]
         .as_array()
         .unwrap()
         .iter()
         .map(|f| f.as_str().unwrap().to_string())
         .collect();
     let sources = numbers::Sources {
-        runs: runs
+        runs: w
+            .runs
             .iter()
             .map(|(k, r)| (k.clone(), (&r.summary, &r.derived)))
             .collect(),
-        bench: &bench,
+        bench: &w.bench,
     };
     let mut nums = numbers::Numbers::new(sources);
     let ctx = report::Ctx {
-        runs: &runs,
-        specs: &specs,
-        bench: &bench,
-        provenance: &summary["provenance"],
+        runs: &w.runs,
+        specs: &w.specs,
+        bench: &w.bench,
+        provenance: &w.summary["provenance"],
         quick_stop,
         figures: &figures,
         threads: 2,
     };
-    let rep = report::write(&ctx, &mut nums);
+    report::render(&ctx, &mut nums, template, claims)
+}
+
+/// The report rendered again from a written report folder's runs, bench and provenance:
+/// (REPORT.md with the folder's timing line, numbers, verdicts, console).
+fn render_from(dir: &Path, quick_stop: Option<f64>) -> (String, Value, Value, String) {
+    use harness::reproduce::report;
+    let w = read_written(dir);
+    let rep = render_written(&w, quick_stop, report::TEMPLATE, report::CLAIMS)
+        .unwrap_or_else(|e| panic!("{e}"));
     let old = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
     let timing = old
         .lines()
@@ -504,6 +534,115 @@ fn render_from(dir: &Path, quick_stop: Option<f64>) -> (String, Value, Value, St
         through_text(&rep.verdicts),
         rep.console,
     )
+}
+
+fn checked_in() -> Written {
+    read_written(&harness::package::workspace_root().join("report"))
+}
+
+#[test]
+fn a_template_naming_a_key_the_registry_lacks_is_an_error_naming_it() {
+    use harness::reproduce::report::{CLAIMS, TEMPLATE};
+    let w = checked_in();
+    let good = "{{ cell(sum('fig6a_tau3', '/metrics/tracking/0/raw/rmse_mm'), 2) }}";
+    let rep = render_written(&w, None, good, CLAIMS).unwrap();
+    let expected = w.runs["fig6a_tau3"].summary["metrics"]["tracking"][0]["raw"]["rmse_mm"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(rep.markdown, format(expected, 2));
+    for (bad, key) in [
+        (
+            "{{ cell(sum('fig6a_tau3', '/metrics/tracking/0/raw/rmse_mmm'), 2) }}",
+            "rmse_mmm",
+        ),
+        (
+            "{{ cell(sum('fig6a_tau4', '/metrics/tracking/0/raw/rmse_mm'), 2) }}",
+            "fig6a_tau4",
+        ),
+        (
+            "{{ cell(der('valve_authority', '/valvez/inflate_mean_rate_mm_s'), 1) }}",
+            "valvez",
+        ),
+        (
+            "{{ cell(bench('/sets/held_outt/tanh/0/rms_n'), 1) }}",
+            "held_outt",
+        ),
+    ] {
+        let e = render_written(&w, None, bad, CLAIMS)
+            .err()
+            .unwrap_or_else(|| panic!("{bad}: rendered"));
+        assert!(e.contains(key), "{bad}: the error does not name {key}: {e}");
+    }
+    // A name the template never defined is an error too, not a blank.
+    assert!(render_written(&w, None, "{{ cell(no_such_number, 2) }}", CLAIMS).is_err());
+    // The same in the claims table.
+    let claims = CLAIMS.replacen("/valves/deflate_mean_rate_mm_s", "/valves/deflate_rate", 1);
+    let e = render_written(&w, None, TEMPLATE, &claims)
+        .err()
+        .expect("claims with a bad key");
+    assert!(e.contains("deflate_rate"), "{e}");
+    // An index past the end of an array (a run stopped early) is a missing value: "-".
+    let past = "{{ cell(sum('fig6a_tau3', '/metrics/tracking/0/raw/windows/99/rmse_mm'), 2) }}";
+    assert_eq!(
+        render_written(&w, None, past, CLAIMS).unwrap().markdown,
+        "-"
+    );
+}
+
+#[test]
+fn a_verdict_flips_when_its_number_crosses_the_bound() {
+    use harness::reproduce::report::{Verdict, CLAIMS, TEMPLATE};
+    // The Fig. 8 claim: max abs(F_d - F_tanh - F_delta_hat) within 20 N, flat and road B.
+    let verdict = |flat: f64, road: f64| -> Verdict {
+        let mut w = checked_in();
+        for (run, v) in [("fig6a_tau3_flat", flat), ("fig6a_tau3", road)] {
+            let d = &mut w.runs.get_mut(run).unwrap().derived;
+            d["damper_model_error"]["tanh_plus_network"]["max_abs_n"] = serde_json::json!(v);
+        }
+        let rep = render_written(&w, None, TEMPLATE, CLAIMS).unwrap();
+        let row = rep
+            .verdicts
+            .iter()
+            .find(|r| r.claim.contains("under delays up to 30 ms"))
+            .expect("the Fig. 8 claim");
+        assert_eq!(row.without_road, format(flat, 1));
+        row.verdict
+    };
+    assert_eq!(verdict(19.9, 19.9), Verdict::Holds);
+    assert_eq!(verdict(20.0, 20.0), Verdict::Holds);
+    assert_eq!(verdict(19.9, 20.1), Verdict::HoldsOnlyWithoutRoad);
+    assert_eq!(verdict(20.1, 19.9), Verdict::HoldsOnlyWithRoad);
+    assert_eq!(verdict(20.1, 20.1), Verdict::DoesNotHold);
+    // A count rule: Table 3's every-window claim needs all 5 windows.
+    let mut w = checked_in();
+    let rmse = |w: &mut Written, run: &str, k: usize, v: f64| {
+        let s = &mut w.runs.get_mut(run).unwrap().summary;
+        s["metrics"]["tracking"][0]["raw"]["windows"][k]["rmse_mm"] = serde_json::json!(v);
+    };
+    for k in 0..5 {
+        for suffix in ["", "_flat"] {
+            rmse(&mut w, &format!("table3_adaptive{suffix}"), k, 1.0);
+            rmse(&mut w, &format!("table3_hmpc{suffix}"), k, 2.0);
+        }
+    }
+    let every = |w: &Written| {
+        let rep = render_written(w, None, TEMPLATE, CLAIMS).unwrap();
+        let r = rep
+            .verdicts
+            .iter()
+            .find(|r| {
+                r.connection == "ride-height" && r.claim.starts_with("Table 3: the proposed law")
+            })
+            .expect("the every-window claim")
+            .clone();
+        (r.without_road, r.with_road, r.verdict)
+    };
+    assert_eq!(every(&w), ("5".into(), "5".into(), Verdict::Holds));
+    rmse(&mut w, "table3_adaptive", 2, 2.5);
+    assert_eq!(
+        every(&w),
+        ("5".into(), "4".into(), Verdict::HoldsOnlyWithoutRoad)
+    );
 }
 
 /// Through JSON text, as summary.json holds it, so floats compare as the file has them.

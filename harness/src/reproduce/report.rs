@@ -20,8 +20,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::sync::{Arc, Mutex};
 
-const TEMPLATE: &str = include_str!("report/report.md.j2");
-const CLAIMS: &str = include_str!("report/claims.toml");
+pub const TEMPLATE: &str = include_str!("report/report.md.j2");
+pub const CLAIMS: &str = include_str!("report/claims.toml");
 
 /// The line that holds the timing: the only line that differs between two invocations.
 pub const TIMING_PREFIX: &str = "Wall time:";
@@ -637,7 +637,28 @@ fn distinct(ctx: &Ctx, f: impl Fn(&Value) -> Option<String>) -> String {
     }
 }
 
-pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, Error> {
+/// REPORT.md from the shipped template and claims table.
+pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, String> {
+    render(ctx, numbers, TEMPLATE, CLAIMS)
+}
+
+/// REPORT.md from a template and a claims table (the shipped ones, or edited copies in a
+/// test); an error names the template line and the key or name it lacks.
+pub fn render(
+    ctx: &Ctx,
+    numbers: &mut Numbers,
+    template: &str,
+    claims: &str,
+) -> Result<Report, String> {
+    render_inner(ctx, numbers, template, claims).map_err(|e| format!("{e:#}"))
+}
+
+fn render_inner(
+    ctx: &Ctx,
+    numbers: &mut Numbers,
+    template: &str,
+    claims: &str,
+) -> Result<Report, Error> {
     let reg = Arc::new(Reg {
         planned: ctx.specs.iter().map(|s| s.name.clone()).collect(),
         runs: ctx
@@ -654,18 +675,7 @@ pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, Error> {
         entries: Mutex::new(Vec::new()),
     });
     let env = environment(&reg);
-    // A folder with edited copies of the two files, to try them without a rebuild.
-    let (template, claims) = match std::env::var_os("HARNESS_REPORT_TEMPLATES") {
-        Some(dir) => {
-            let read = |f: &str| {
-                std::fs::read_to_string(std::path::Path::new(&dir).join(f))
-                    .map_err(|e| fail(format!("{f}: {e}")))
-            };
-            (read("report.md.j2")?, read("claims.toml")?)
-        }
-        None => (TEMPLATE.to_string(), CLAIMS.to_string()),
-    };
-    let (tables, verdicts) = claim_rows(&env, &reg, ctx.quick_stop.is_some(), &claims)?;
+    let (tables, verdicts) = claim_rows(&env, &reg, ctx.quick_stop.is_some(), claims)?;
     let plant = |name: &'static str| {
         move |s: &Value| {
             let v = &s["fmus"][0]["parameters"][name];
@@ -692,7 +702,7 @@ pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, Error> {
             }
         })
         .collect();
-    let markdown = env.render_str(&template, minijinja::context! {
+    let markdown = env.render_str(template, minijinja::context! {
         prov => J::from_serialize(ctx.provenance), bench_doc => J::from_serialize(ctx.bench),
         quick_stop => ctx.quick_stop.map(|t| t.to_string()), figures => ctx.figures,
         setup, specs, tables, timing_mark => TIMING_MARK, meas_filter_hz => MEAS_FILTER_HZ.to_string(),
@@ -728,7 +738,7 @@ pub fn try_write(ctx: &Ctx, numbers: &mut Numbers) -> Result<Report, Error> {
 /// [`try_write`]; an error here is a fault of the template or the claims table (both are
 /// built in and rendered by the tests), so it stops the program with its message.
 pub fn write(ctx: &Ctx, numbers: &mut Numbers) -> Report {
-    try_write(ctx, numbers).unwrap_or_else(|e| panic!("{e:#}"))
+    try_write(ctx, numbers).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn truncate(s: &str, n: usize) -> String {
