@@ -16,6 +16,7 @@ pub mod reference;
 use crate::damper_tanh::TanhDamper;
 use crate::gas::{Gas, G, PA_PER_BAR, P_ATM_PA};
 use crate::orifice::Orifice;
+use crate::ranges::{controller_range, Range};
 use crate::rbf::RbfNetwork;
 use adaptive::{AdaptiveState, Measured};
 use duty::ValveModel;
@@ -255,10 +256,10 @@ impl Default for ControllerParams {
 pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
-    /// Checks every parameter; the message names the parameter and its value.
-    pub fn validate(&self) -> Result<(), String> {
-        let finite = [
-            ("a_as", self.a_as),
+    /// Every Real parameter by its FMU name.
+    pub fn real_fields(&self) -> [(&'static str, f64); 49] {
+        [
+            ("A_as", self.a_as),
             ("h0", self.h0),
             ("p_atm", self.p_atm),
             ("s_p", self.s_p),
@@ -273,7 +274,7 @@ impl ControllerParams {
             ("b2", self.damper.b2),
             ("c1", self.damper.c1),
             ("c2", self.damper.c2),
-            ("damper_current", self.damper_current),
+            ("I_damper", self.damper_current),
             ("sign_width", self.sign_width),
             ("P_r", self.p_reservoir),
             ("T_s", self.t_supply),
@@ -298,7 +299,7 @@ impl ControllerParams {
             ("m_s_hat0", self.m_s_hat0),
             ("gamma_w", self.gamma_w),
             ("h_heat", self.h_heat),
-            ("heat_area", self.heat_area),
+            ("A_heat", self.heat_area),
             ("T_amb", self.t_ambient),
             ("T_mpc", self.t_mpc),
             ("hmpc_q", self.hmpc_q),
@@ -307,63 +308,19 @@ impl ControllerParams {
             ("pi_kp", self.pi_kp),
             ("pi_ki", self.pi_ki),
             ("pi_dead_band", self.pi_dead_band),
-        ];
-        for (name, v) in finite {
-            if !v.is_finite() {
-                return Err(format!("parameter {name} = {v} is not finite"));
-            }
+        ]
+    }
+
+    /// Checks every parameter against `crate::ranges::CONTROLLER_RANGES` and against each
+    /// other; the message names the parameter (by FMU name) and its value.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in self.real_fields() {
+            check_real_parameter(name, v)?;
         }
-        let positive = [
-            ("a_as", self.a_as),
-            ("h0", self.h0),
-            ("p_atm", self.p_atm),
-            ("s_p", self.s_p),
-            ("g", self.g),
-            ("R", self.gas.r),
-            ("P_r", self.p_reservoir),
-            ("T_s", self.t_supply),
-            ("T_nom", self.t_nominal),
-            ("C_q", self.orifice.c_q),
-            ("S_x", self.orifice.area),
-            ("omega_ref", self.omega_ref),
-            ("eps_r", self.eps_r),
-            ("rho", self.rho),
-            ("m_min", self.m_min),
-            ("m_s_hat0", self.m_s_hat0),
-            ("T_mpc", self.t_mpc),
-        ];
-        for (name, v) in positive {
-            if v <= 0.0 {
-                return Err(format!("parameter {name} = {v} must be > 0"));
-            }
-        }
-        let non_negative = [
-            ("damper_current", self.damper_current),
-            ("sign_width", self.sign_width),
-            ("ref_rate_limit", self.ref_rate_limit),
-            ("meas_filter_hz", self.meas_filter_hz),
-            ("k1", self.k1),
-            ("k2", self.k2),
-            ("k3", self.k3),
-            ("alpha_c", self.alpha_c),
-            ("d_max", self.d_max),
-            ("tau_k", self.tau_k),
-            ("lambda", self.lambda),
-            ("gamma_w", self.gamma_w),
-            ("h_heat", self.h_heat),
-            ("heat_area", self.heat_area),
-            ("hmpc_q", self.hmpc_q),
-            ("hmpc_r", self.hmpc_r),
-            ("hmpc_s", self.hmpc_s),
-            ("pi_kp", self.pi_kp),
-            ("pi_ki", self.pi_ki),
-            ("pi_dead_band", self.pi_dead_band),
-        ];
-        for (name, v) in non_negative {
-            if v < 0.0 {
-                return Err(format!("parameter {name} = {v} must be >= 0"));
-            }
-        }
+        // usize to i64 saturates: a huge value stays out of range.
+        let int = |v: usize| i64::try_from(v).unwrap_or(i64::MAX);
+        check_integer_parameter("hmpc_N", int(self.hmpc_horizon))?;
+        check_integer_parameter("hmpc_substeps", int(self.hmpc_substeps))?;
         if self.gas.gamma <= 1.0 {
             return Err(format!("parameter gamma = {} must be > 1", self.gas.gamma));
         }
@@ -384,19 +341,6 @@ impl ControllerParams {
                 "parameter rho = {} must be much smaller than 1/m_max = {}",
                 self.rho,
                 1.0 / self.m_max
-            ));
-        }
-        if self.hmpc_horizon == 0 || self.hmpc_horizon > hmpc::MAX_HORIZON {
-            return Err(format!(
-                "parameter hmpc_horizon = {} must be in 1..={}",
-                self.hmpc_horizon,
-                hmpc::MAX_HORIZON
-            ));
-        }
-        if self.hmpc_substeps == 0 || self.hmpc_substeps > 1000 {
-            return Err(format!(
-                "parameter hmpc_substeps = {} must be in 1..=1000",
-                self.hmpc_substeps
             ));
         }
         Ok(())
@@ -420,6 +364,53 @@ impl ControllerParams {
     pub fn static_balance_mass(&self, x3: f64) -> f64 {
         self.a_as * self.s_p * (x3 - self.p_atm) / self.g
     }
+}
+
+fn range_violation(kind: &str, name: &str, value: String, range: &Range) -> String {
+    format!(
+        "{kind} {name} = {value} must lie in {} ({})",
+        range.describe(),
+        range.why
+    )
+}
+
+/// Checks one Real parameter of the controller on its own (by FMU name): finite and
+/// within its range of `crate::ranges::CONTROLLER_RANGES`.
+pub fn check_real_parameter(name: &str, value: f64) -> Result<(), String> {
+    let range = controller_range(name)
+        .ok_or_else(|| format!("parameter {name} = {value}: not a controller parameter"))?;
+    if !value.is_finite() {
+        return Err(format!("parameter {name} = {value} is not finite"));
+    }
+    if !range.contains(value) {
+        return Err(range_violation("parameter", name, value.to_string(), range));
+    }
+    Ok(())
+}
+
+/// Checks one Integer parameter of the controller (`hmpc_N`, `hmpc_substeps`).
+pub fn check_integer_parameter(name: &str, value: i64) -> Result<(), String> {
+    let range = controller_range(name)
+        .ok_or_else(|| format!("parameter {name} = {value}: not a controller parameter"))?;
+    // Exact: the bounds are small integers.
+    if (value as f64) < range.min || (value as f64) > range.max {
+        return Err(range_violation("parameter", name, value.to_string(), range));
+    }
+    Ok(())
+}
+
+/// Checks one input of the controller (by FMU name): finite and within its range of
+/// `crate::ranges::CONTROLLER_RANGES`.
+pub fn check_input(name: &str, value: f64) -> Result<(), String> {
+    let range = controller_range(name)
+        .ok_or_else(|| format!("input {name} = {value}: not a controller input"))?;
+    if !value.is_finite() {
+        return Err(format!("input {name} = {value} is not finite"));
+    }
+    if !range.contains(value) {
+        return Err(range_violation("input", name, value.to_string(), range));
+    }
+    Ok(())
 }
 
 /// Inputs held over one controller step.
@@ -595,10 +586,10 @@ impl Controller {
             ("x2", i.x2, true),
             ("x3", i.x3, true),
             ("height_setpoint", i.height_setpoint, true),
-            ("x_d", i.x_d, direct),
-            ("x_d_dot", i.x_d_dot, direct),
-            ("x_d_ddot", i.x_d_ddot, direct),
-            ("x_d_dddot", i.x_d_dddot, direct),
+            ("x_d_in", i.x_d, direct),
+            ("x_d_dot_in", i.x_d_dot, direct),
+            ("x_d_ddot_in", i.x_d_ddot, direct),
+            ("x_d_dddot_in", i.x_d_dddot, direct),
             (
                 "air_temperature",
                 i.air_temperature,
@@ -606,23 +597,9 @@ impl Controller {
             ),
         ];
         for (name, v, used) in checked {
-            if used && !v.is_finite() {
-                return Err(ControlError::Input(format!(
-                    "input {name} = {v} is not finite"
-                )));
+            if used {
+                check_input(name, v).map_err(ControlError::Input)?;
             }
-        }
-        if i.x3 <= 0.0 {
-            return Err(ControlError::Input(format!(
-                "input x3 = {} bar must be > 0 (absolute pressure)",
-                i.x3
-            )));
-        }
-        if self.params.use_air_temperature && i.air_temperature <= 0.0 {
-            return Err(ControlError::Input(format!(
-                "input air_temperature = {} K must be > 0",
-                i.air_temperature
-            )));
         }
         Ok(())
     }

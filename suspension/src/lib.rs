@@ -10,5 +10,6 @@ pub mod damper_tanh;
 pub mod gas;
 pub mod orifice;
 pub mod plant;
+pub mod ranges;
 pub mod rbf;
 pub mod training;

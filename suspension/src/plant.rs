@@ -16,8 +16,8 @@ pub mod valves;
 
 pub use error::PlantError;
 pub use params::{
-    check_input, check_real_parameter, DamperModel, InitMode, PlantInputs, PlantParams, RoadClass,
-    ValveMode,
+    check_input, check_integer_parameter, check_real_parameter, DamperModel, InitMode, PlantInputs,
+    PlantParams, RoadClass, ValveMode,
 };
 pub use quarter_car::{Plant, PlantOutputs, RateReport, State};
 pub use road::{Road, SplitMix64};

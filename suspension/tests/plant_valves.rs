@@ -73,7 +73,7 @@ fn substeps_include_every_pwm_edge() {
         let mut seen = 0;
         for k in 0..steps {
             let t = k as f64 * comm_h;
-            let grid = plant.substep_times(t, comm_h, &inputs);
+            let grid = plant.substep_times(t, comm_h, &inputs).unwrap();
             assert_eq!(grid[0], t);
             assert_eq!(*grid.last().unwrap(), t + comm_h);
             for w in grid.windows(2) {

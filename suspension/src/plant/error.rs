@@ -14,7 +14,7 @@ pub enum PlantError {
     BadInput {
         name: &'static str,
         value: f64,
-        reason: &'static str,
+        reason: String,
     },
     /// A state left the physical domain during a step; the plant keeps the state it had
     /// at `last_good_time` (the start of the step).
@@ -27,6 +27,19 @@ pub enum PlantError {
     TimeMismatch { requested: f64, plant_time: f64 },
     /// The step size is not a positive finite number.
     BadStepSize { h: f64 },
+    /// The step needs more RK4 substeps than one call may take
+    /// (`crate::ranges::MAX_SUBSTEPS_PER_STEP`); refused before any work.
+    StepTooLong {
+        h: f64,
+        /// Substeps the step would need (an upper bound in switching mode).
+        substeps: f64,
+        h_int: f64,
+        max: u64,
+    },
+    /// `t + h` rounds to `t`: the step is below the time resolution at `t`.
+    StepBelowResolution { t: f64, h: f64 },
+    /// A saved plant state that no plant can have produced.
+    BadState { what: String },
 }
 
 impl fmt::Display for PlantError {
@@ -61,6 +74,22 @@ impl fmt::Display for PlantError {
             PlantError::BadStepSize { h } => {
                 write!(f, "step size h = {h}: must be a positive finite number")
             }
+            PlantError::StepTooLong {
+                h,
+                substeps,
+                h_int,
+                max,
+            } => write!(
+                f,
+                "step size h = {h} s needs {substeps:e} RK4 substeps of h_int = {h_int} s; \
+                 one step may take at most {max} (plant.md section 7): use a shorter \
+                 communication step or a larger h_int"
+            ),
+            PlantError::StepBelowResolution { t, h } => write!(
+                f,
+                "step size h = {h} s is below the time resolution at t = {t} s (t + h == t)"
+            ),
+            PlantError::BadState { what } => write!(f, "not a state of this plant: {what}"),
         }
     }
 }

@@ -7,6 +7,7 @@ use super::error::PlantError;
 use crate::damper_tanh::TanhDamper;
 use crate::gas::{Gas, G};
 use crate::orifice::Orifice;
+use crate::ranges::{plant_range, OutOfRange, Range};
 use serde::{Deserialize, Serialize};
 
 /// MR damper model of the plant (plant.md section 4).
@@ -371,13 +372,7 @@ impl PlantParams {
                 &format!("must lie in ({rc}, 1): the blend replaces the unchoked law near r = 1"),
             ));
         }
-        if self.n_road < 2 {
-            return Err(PlantError::BadParameter {
-                name: "N_road",
-                value: self.n_road.to_string(),
-                reason: "must be >= 2 (both ends of the band are included)".into(),
-            });
-        }
+        check_integer_parameter("N_road", i64::from(self.n_road))?;
         if self.n_max <= self.n_min {
             return Err(bad("n_max", self.n_max, "must be above n_min"));
         }
@@ -385,44 +380,44 @@ impl PlantParams {
     }
 }
 
-/// Real parameters that may be 0 (all others must be > 0).
-const NON_NEGATIVE: &[&str] = &[
-    "h_heat",
-    "A_heat_surf",
-    "C_q",
-    "S_x",
-    "c_t",
-    "k_acc",
-    "F_f",
-    "v",
-    "f1",
-    "f2",
-    "a1",
-    "a2",
-    "b1",
-    "b2",
-    "c1",
-    "c2",
-];
+/// The range of a plant variable that has one (every Real and Integer parameter and
+/// every input of `crate::ranges::PLANT_RANGES`).
+fn range_of(name: &str) -> Option<&'static Range> {
+    plant_range(name)
+}
 
-/// Checks one Real parameter on its own (by FMU name): finite, and > 0 or >= 0. The
-/// checks between parameters are in `PlantParams::validate`.
+/// Checks one Real parameter on its own (by FMU name): finite and within its range of
+/// `crate::ranges::PLANT_RANGES`. The checks between parameters are in
+/// `PlantParams::validate`.
 pub fn check_real_parameter(name: &'static str, value: f64) -> Result<(), PlantError> {
-    if !value.is_finite() {
-        return Err(bad(name, value, "must be finite"));
+    let Some(range) = range_of(name) else {
+        return Err(bad(name, value, "is not a Real parameter of the plant"));
+    };
+    match range.violation(value) {
+        Some(reason) => Err(bad(name, value, &reason)),
+        None => Ok(()),
     }
-    if NON_NEGATIVE.contains(&name) {
-        if value < 0.0 {
-            return Err(bad(name, value, "must be >= 0"));
-        }
-    } else if value <= 0.0 {
-        return Err(bad(name, value, "must be > 0"));
+}
+
+/// Checks one Integer parameter (`N_road`, `road_seed`) on its own, as the FMU receives
+/// it: within its range of `crate::ranges::PLANT_RANGES`.
+pub fn check_integer_parameter(name: &'static str, value: i64) -> Result<(), PlantError> {
+    let Some(range) = range_of(name) else {
+        return Err(PlantError::BadParameter {
+            name,
+            value: value.to_string(),
+            reason: "is not an Integer parameter of the plant".into(),
+        });
+    };
+    // Exact: the bounds and any i64 of this size are integers below 2^53.
+    if (value as f64) < range.min || (value as f64) > range.max {
+        return Err(PlantError::BadParameter {
+            name,
+            value: value.to_string(),
+            reason: format!("must lie in {} ({})", range.describe(), range.why),
+        });
     }
-    match name {
-        "gamma" if value <= 1.0 => Err(bad(name, value, "must be > 1")),
-        "r_lam" if value >= 1.0 => Err(bad(name, value, "must be < 1")),
-        _ => Ok(()),
-    }
+    Ok(())
 }
 
 /// The plant's inputs, held constant over a communication step (zero-order hold).
@@ -455,39 +450,44 @@ impl Default for PlantInputs {
     }
 }
 
-/// Checks one input by its FMU name. `Ok(Some(msg))`: accepted after clamping to the
-/// returned value; `Err`: refused.
+/// Checks one input by its FMU name against its range of `crate::ranges::PLANT_RANGES`.
+/// `Ok((v, Some(msg)))`: accepted after clamping to `v` (a duty outside [0, 1], a
+/// negative current); `Err`: refused (non-finite, or outside a range that is not clamped).
 pub fn check_input(name: &'static str, value: f64) -> Result<(f64, Option<String>), PlantError> {
+    let refused = |reason: String| PlantError::BadInput {
+        name,
+        value,
+        reason,
+    };
+    let Some(range) = range_of(name) else {
+        return Err(refused("is not an input of the plant".into()));
+    };
     if !value.is_finite() {
-        return Err(PlantError::BadInput {
-            name,
-            value,
-            reason: "must be finite",
-        });
+        return Err(refused("must be finite".into()));
     }
-    match name {
-        "m_s" if value <= 0.0 => Err(PlantError::BadInput {
-            name,
-            value,
-            reason: "sprung mass must be > 0",
-        }),
-        "duty_inflate" | "duty_deflate" if !(0.0..=1.0).contains(&value) => {
-            let clamped = value.clamp(0.0, 1.0);
-            Ok((
-                clamped,
-                Some(format!(
-                    "input {name} = {value} is outside [0, 1]; clamped to {clamped}"
-                )),
-            ))
-        }
-        "damper_current" if value < 0.0 => Ok((
-            0.0,
-            Some(format!(
-                "input damper_current = {value} A is negative; clamped to 0"
-            )),
+    if range.contains(value) {
+        return Ok((value, None));
+    }
+    let clamp = match range.out_of_range {
+        OutOfRange::Clamp => true,
+        OutOfRange::ClampBelow => value < range.min,
+        OutOfRange::Refuse => false,
+    };
+    if !clamp {
+        return Err(refused(format!(
+            "must lie in {} ({})",
+            range.describe(),
+            range.why
+        )));
+    }
+    let clamped = range.clamp(value);
+    Ok((
+        clamped,
+        Some(format!(
+            "input {name} = {value} is outside {}; clamped to {clamped}",
+            range.describe()
         )),
-        _ => Ok((value, None)),
-    }
+    ))
 }
 
 impl PlantInputs {

@@ -9,6 +9,7 @@ use super::road::Road;
 use super::tire;
 use super::valves::{self, ValveOrifice};
 use crate::gas::PA_PER_BAR;
+use crate::ranges::MAX_SUBSTEPS_PER_STEP;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -250,9 +251,31 @@ impl TryFrom<PlantSnapshot> for Plant {
     type Error = PlantError;
     fn try_from(s: PlantSnapshot) -> Result<Self, PlantError> {
         s.params.validate()?;
+        let bad = |what: String| Err(PlantError::BadState { what });
+        // Everything else follows from the parameters: a state that disagrees was not
+        // saved by this plant (and would bypass the checks made when it was built).
+        if s.derived != Derived::new(&s.params) {
+            return bad("its derived constants do not match its parameters".into());
+        }
+        if !(s.t_start.is_finite() && s.time.is_finite() && s.time >= s.t_start) {
+            return bad(format!("time {} s with start time {} s", s.time, s.t_start));
+        }
+        if !(s.lift_off_time.is_finite() && s.lift_off_time >= 0.0) {
+            return bad(format!("lift_off_time = {}", s.lift_off_time));
+        }
+        if s.inputs.validated().is_err() {
+            return bad("its inputs are out of range".into());
+        }
         let mut road = Road::new(&s.params);
+        if s.road_knots > road.knot_capacity() {
+            return bad(format!(
+                "a road table of {} knots (at most {})",
+                s.road_knots,
+                road.knot_capacity()
+            ));
+        }
         road.build_knots(s.road_knots);
-        Ok(Plant {
+        let plant = Plant {
             params: s.params,
             derived: s.derived,
             road: Arc::new(road),
@@ -263,13 +286,23 @@ impl TryFrom<PlantSnapshot> for Plant {
             inputs: s.inputs,
             outputs: s.outputs,
             notices: s.notices,
-        })
+        };
+        if let Err(what) = plant.check_domain(&plant.x) {
+            return bad(what);
+        }
+        Ok(plant)
     }
 }
 
 /// Number of equal substeps for a span: `ceil(span / h_int)` after rounding the ratio
 /// with a relative tolerance (a master's `h = 0.0010000000000012` is 10 substeps of 1e-4).
+/// Callers bound it first ([`Plant::step`] refuses more than `MAX_SUBSTEPS_PER_STEP`).
 pub fn substep_count(span: f64, h_int: f64) -> usize {
+    substep_count_f64(span, h_int) as usize
+}
+
+/// [`substep_count`] as a float (>= 1, not cast), to bound the work before doing it.
+fn substep_count_f64(span: f64, h_int: f64) -> f64 {
     let r = span / h_int;
     let nearest = r.round();
     let n = if nearest >= 1.0 && (r - nearest).abs() <= TIME_RTOL * nearest {
@@ -277,7 +310,7 @@ pub fn substep_count(span: f64, h_int: f64) -> usize {
     } else {
         r.ceil()
     };
-    (n as usize).max(1)
+    n.max(1.0)
 }
 
 impl Plant {
@@ -328,7 +361,17 @@ impl Plant {
         }
         let mut road = Road::new(&params);
         if let Some(horizon) = horizon {
-            road.ensure_covered(derived.speed * horizon);
+            let distance = derived.speed * horizon;
+            road.ensure_covered(distance);
+            if distance > road.covered() && !road.is_flat() {
+                notices.push(format!(
+                    "the road table covers {} m of the run's {distance} m (at most {} knots); \
+                     beyond it the road is the exact sum of its {} harmonics (slower)",
+                    road.covered(),
+                    road.knot_capacity(),
+                    params.n_road
+                ));
+            }
         }
         let z_r0 = road.eval(0.0).0 + u.z_r_ext;
 
@@ -431,6 +474,10 @@ impl Plant {
         }
         let (u, warnings) = inputs.validated()?;
         let t_end = t + h;
+        if t_end <= t {
+            return Err(PlantError::StepBelowResolution { t, h });
+        }
+        self.check_work(h, &u)?;
         let x_end = self.derived.speed * (t_end - self.t_start);
         if x_end >= self.road.covered() && !self.road.is_flat() {
             Arc::make_mut(&mut self.road).ensure_covered(x_end);
@@ -468,10 +515,46 @@ impl Plant {
         Ok(warnings)
     }
 
+    /// Refuses a step that needs more than [`MAX_SUBSTEPS_PER_STEP`] substeps, before
+    /// any allocation: `ceil(h/h_int)`, plus in switching mode one per PWM segment (at
+    /// most 3 edges per period of each of the two valves: a bound, not a count).
+    fn check_work(&self, h: f64, u: &PlantInputs) -> Result<(), PlantError> {
+        let h_int = self.derived.h_int;
+        let mut substeps = substep_count_f64(h, h_int);
+        if self.params.valve_mode == ValveMode::Switching {
+            let switching = [u.duty_inflate, u.duty_deflate]
+                .iter()
+                .filter(|d| **d > 0.0 && **d < 1.0)
+                .count() as f64;
+            if switching > 0.0 {
+                substeps += (1.0 + switching) * (h / self.params.t_pwm + 4.0) + 1.0;
+            }
+        }
+        if !(substeps <= MAX_SUBSTEPS_PER_STEP as f64) {
+            return Err(PlantError::StepTooLong {
+                h,
+                substeps,
+                h_int,
+                max: MAX_SUBSTEPS_PER_STEP,
+            });
+        }
+        Ok(())
+    }
+
     /// The substep boundaries `step(t, h, inputs)` uses, from `t` to `t + h` inclusive.
-    /// In switching mode every PWM edge inside the step is one of them.
-    pub fn substep_times(&self, t: f64, h: f64, inputs: &PlantInputs) -> Vec<f64> {
+    /// In switching mode every PWM edge inside the step is one of them. Refused like the
+    /// step when it would need too many.
+    pub fn substep_times(
+        &self,
+        t: f64,
+        h: f64,
+        inputs: &PlantInputs,
+    ) -> Result<Vec<f64>, PlantError> {
         let u = inputs.validated().map(|v| v.0).unwrap_or(*inputs);
+        if !(h.is_finite() && h > 0.0) {
+            return Err(PlantError::BadStepSize { h });
+        }
+        self.check_work(h, &u)?;
         let mut bounds = vec![t];
         if self.params.valve_mode == ValveMode::Switching {
             bounds.extend(self.pwm_edges(t, h, &u));
@@ -484,7 +567,7 @@ impl Plant {
             times.extend((1..n).map(|j| w[0] + j as f64 * hs));
             times.push(w[1]);
         }
-        times
+        Ok(times)
     }
 
     /// State derivatives and intermediate quantities at time `t` for the current state,

@@ -2,6 +2,7 @@
 //! precomputed knot table and cubic Hermite interpolation the plant evaluates.
 
 use super::params::PlantParams;
+use crate::ranges::{MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS};
 use std::f64::consts::PI;
 
 /// SplitMix64, the phase generator of the spec (an independent implementation must
@@ -59,7 +60,8 @@ impl Road {
             return road;
         }
         let n = params.n_road as usize;
-        let dn = (params.n_max - params.n_min) / (n - 1) as f64;
+        // `validate` keeps N_road >= 2; the guard only keeps a bad call from dividing by 0.
+        let dn = (params.n_max - params.n_min) / n.saturating_sub(1).max(1) as f64;
         let mut rng = SplitMix64::new(params.road_seed);
         for i in 0..n {
             let ni = params.n_min + i as f64 * dn;
@@ -114,11 +116,19 @@ impl Road {
         self.knots.len()
     }
 
-    /// Builds the table up to `count` knots (no-op for a flat road).
+    /// Most knots this road's table may hold: [`MAX_ROAD_KNOTS`], fewer when `N_road`
+    /// makes each knot costly (at most [`MAX_ROAD_TABLE_TERMS`] cosines to build).
+    pub fn knot_capacity(&self) -> usize {
+        MAX_ROAD_KNOTS.min(MAX_ROAD_TABLE_TERMS / self.amplitude.len().max(1))
+    }
+
+    /// Builds the table up to `count` knots, at most [`Self::knot_capacity`] (no-op for
+    /// a flat road).
     pub fn build_knots(&mut self, count: usize) {
         if self.is_flat() {
             return;
         }
+        let count = count.min(self.knot_capacity());
         self.knots.reserve(count.saturating_sub(self.knots.len()));
         for k in self.knots.len()..count {
             let (z, dz) = self.exact(k as f64 * self.dx);
@@ -126,29 +136,34 @@ impl Road {
         }
     }
 
-    /// Extends the table so that it covers `[0, x_max]` (plus a knot of margin).
+    /// Extends the table so that it covers `[0, x_max]` (plus a knot of margin), as far
+    /// as its capacity allows; beyond that `eval` sums the harmonics.
     pub fn ensure_covered(&mut self, x_max: f64) {
-        if self.is_flat() || x_max < self.covered() {
+        if self.is_flat() || !(x_max >= self.covered()) || self.knots.len() >= self.knot_capacity()
+        {
             return;
         }
-        let needed = (x_max / self.dx).ceil() as usize + 2;
+        // Saturating float-to-int cast, then clamped to the capacity by `build_knots`.
+        let needed = ((x_max / self.dx).ceil() as usize).saturating_add(2);
         // Grow at least geometrically so that lazy extension costs O(total).
         self.build_knots(needed.max(self.knots.len() * 3 / 2).max(16));
     }
 
     /// Table height and slope at `x` (cubic Hermite between knots). Beyond the table
-    /// it falls back to the exact sum (callers extend the table first).
+    /// (not extended yet, or past its capacity) it falls back to the exact sum.
     #[inline]
     pub fn eval(&self, x: f64) -> (f64, f64) {
         if self.is_flat() {
             return (0.0, 0.0);
         }
         let u = x * self.inv_dx;
-        // Truncation is floor for u >= 0 (and cheaper than a libm call).
-        let i = u as usize;
-        if !(u >= 0.0 && i + 1 < self.knots.len()) {
+        // Compared as floats before the cast, so no distance (huge, NaN) can index past
+        // the table: u in [0, len - 1) gives i + 1 < len.
+        if !(u >= 0.0 && u < self.knots.len().saturating_sub(1) as f64) {
             return self.exact(x);
         }
+        // Truncation is floor for u >= 0 (and cheaper than a libm call).
+        let i = u as usize;
         let s = u - i as f64;
         let [z0, d0] = self.knots[i];
         let [z1, d1] = self.knots[i + 1];
