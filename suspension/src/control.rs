@@ -509,6 +509,9 @@ struct MeasurementFilter {
 /// bit-identical save and restore (the network's weights adapt online and are part of it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Controller {
+    /// Checked when a saved controller is read back: a crafted state cannot bring in a
+    /// parameter `new` would refuse (an hmpc horizon past the solver's arrays, ...).
+    #[serde(deserialize_with = "checked_params")]
     params: ControllerParams,
     network: Option<RbfNetwork>,
     steps: u64,
@@ -522,6 +525,12 @@ pub struct Controller {
     /// Scratch for the network basis (recomputed every step).
     #[serde(skip)]
     basis: Vec<f64>,
+}
+
+fn checked_params<'de, D: serde::Deserializer<'de>>(d: D) -> Result<ControllerParams, D::Error> {
+    let params = ControllerParams::deserialize(d)?;
+    params.validate().map_err(serde::de::Error::custom)?;
+    Ok(params)
 }
 
 impl Controller {

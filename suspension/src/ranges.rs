@@ -199,18 +199,22 @@ const MASS_WHY: &str = "a quarter of anything from a light car to a heavy truck"
 
 /// Most RK4 substeps one `fmi2DoStep` may take (plant.md section 7: `ceil(h/h_int)`
 /// substeps, plus one per PWM segment in switching mode): 100 s of simulated time at the
-/// default `h_int`, about a second of CPU. A longer step is refused before any work, so
-/// one call is bounded whatever `h` the host sends.
+/// default `h_int`, about 1.5 s of CPU on the road table (measured: 0.3 s for the 2e5
+/// substeps of a 20 s class B run). A longer step is refused before any work, so one
+/// call is bounded whatever `h` the host sends.
 pub const MAX_SUBSTEPS_PER_STEP: u64 = 1_000_000;
 
-/// Most knots of the plant's road table (16 bytes each: 64 MiB, 21 km at the default
-/// 5 mm spacing). Beyond the table the road is the exact sum of its harmonics (slower,
-/// the same profile within the table's interpolation error).
+/// Most knots of the plant's road table (16 bytes each: 64 MiB). Beyond the table the
+/// road is the exact sum of its harmonics (slower: `N_road` cosines per evaluation; the
+/// same profile within the table's interpolation error, below 1e-9 m on class B).
 pub const MAX_ROAD_KNOTS: usize = 1 << 22;
 
-/// Most cosine terms (knots x `N_road`) the road table may cost to build, so a large
-/// `N_road` shortens the table instead of stalling initialization (about 10 s of CPU).
-pub const MAX_ROAD_TABLE_TERMS: usize = 1 << 30;
+/// Most cosine terms (knots x `N_road`) the road table may cost to build, so that
+/// building it is bounded (about 2.5 s of CPU at the 73 ns per term measured for the
+/// 20 s class B table) and a large `N_road` shortens the table instead of stalling a
+/// call: 167,772 knots at the default `N_road` = 200, 839 m at 5 mm (the shipped
+/// scenarios need at most 556 m: 20 s at 100 km/h).
+pub const MAX_ROAD_TABLE_TERMS: usize = 1 << 25;
 
 /// Parameters and inputs of the plant (plant.md sections 8-9), by FMU name.
 pub const PLANT_RANGES: &[Range] = &[
