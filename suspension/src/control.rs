@@ -16,7 +16,7 @@ pub mod reference;
 use crate::damper_tanh::TanhDamper;
 use crate::gas::{Gas, G, PA_PER_BAR, P_ATM_PA};
 use crate::orifice::Orifice;
-use crate::ranges::{controller_range, Range};
+use crate::ranges::{controller_range, Range, MAX_CONTROLLER_STEP};
 use crate::rbf::RbfNetwork;
 use adaptive::{AdaptiveState, Measured};
 use duty::ValveModel;
@@ -657,9 +657,10 @@ impl Controller {
     /// One controller step of length `h` (s) with the inputs held over it. On error the
     /// controller's state is that of the last good step (its outputs stay readable).
     pub fn step(&mut self, inputs: &ControllerInputs, h: f64) -> Result<(), ControlError> {
-        if !(h.is_finite() && h > 0.0) {
+        if !(h > 0.0 && h <= MAX_CONTROLLER_STEP) {
             return Err(ControlError::Input(format!(
-                "step size h = {h} s must be > 0"
+                "step size h = {h} s must lie in (0, {MAX_CONTROLLER_STEP}] s: the \
+                 controller advances its integrals once per step"
             )));
         }
         self.check_inputs(inputs)?;

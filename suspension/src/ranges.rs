@@ -204,6 +204,11 @@ const MASS_WHY: &str = "a quarter of anything from a light car to a heavy truck"
 /// call is bounded whatever `h` the host sends.
 pub const MAX_SUBSTEPS_PER_STEP: u64 = 1_000_000;
 
+/// Longest controller step, s: the laws are sampled (every integral, filter and
+/// estimator advances once per `fmi2DoStep` by explicit Euler or an exact decay), so a
+/// longer step is no control, and one of 1e300 s would blow every state up to inf/NaN.
+pub const MAX_CONTROLLER_STEP: f64 = 1.0;
+
 /// Most knots of the plant's road table (16 bytes each: 64 MiB). Beyond the table the
 /// road is the exact sum of its harmonics (slower: `N_road` cosines per evaluation; the
 /// same profile within the table's interpolation error, below 1e-9 m on class B).
