@@ -75,3 +75,98 @@ fn an_unknown_law_is_refused_naming_the_allowed_ones() {
     }
     f.free(c);
 }
+
+/// Issue 16 through the C ABI: out-of-range values and steps answered with fmi2Error
+/// within 1 s, with a log line naming the variable and the value.
+mod issue16 {
+    use super::*;
+    use std::time::{Duration, Instant};
+
+    fn assert_refused(
+        what: &str,
+        status: Status,
+        took: Duration,
+        sink: &LogSink,
+        needles: &[&str],
+    ) {
+        let lines = sink.take();
+        assert_eq!(status, ERROR, "{what}: {lines:?}");
+        assert!(took < Duration::from_secs(1), "{what}: took {took:?}");
+        assert!(
+            lines
+                .iter()
+                .any(|l| needles.iter().all(|n| l.message.contains(n))),
+            "{what}: no line with {needles:?} in {lines:?}"
+        );
+    }
+
+    #[test]
+    fn an_out_of_range_parameter_is_refused_by_the_setter_or_at_initialization() {
+        let f = Fmu::open("mrd_aas_controller");
+        for (name, value, text) in [("tau_k", 1e6, "1000000"), ("T_mpc", 1e-300, "0.000")] {
+            let sink = LogSink::default();
+            let c = f.instantiate("range", &sink);
+            let start = Instant::now();
+            let mut s = f.set_real(c, &[f.vr(name)], &[value]);
+            if s == OK {
+                s = f.initialize(c, None);
+            }
+            assert_refused(
+                name,
+                s,
+                start.elapsed(),
+                &sink,
+                &[name, text, "must lie in"],
+            );
+            f.free(c);
+        }
+    }
+
+    #[test]
+    fn an_out_of_range_measurement_is_refused_by_the_setter_or_the_step() {
+        let f = Fmu::open("mrd_aas_controller");
+        let sink = LogSink::default();
+        let c = f.ready("x3", &sink, None);
+        sink.take();
+        let start = Instant::now();
+        let mut s = f.set_real(c, &[f.vr("x3")], &[1e9]);
+        if s == OK {
+            s = f.do_step(c, 0.0, 1e-3);
+        }
+        assert_refused(
+            "x3",
+            s,
+            start.elapsed(),
+            &sink,
+            &["x3", "1000000000", "must lie in"],
+        );
+        f.free(c);
+    }
+
+    #[test]
+    fn a_step_of_1e300_s_is_refused_and_the_last_outputs_stay_readable() {
+        let f = Fmu::open("mrd_aas_controller");
+        let sink = LogSink::default();
+        let c = f.ready("big_h", &sink, None);
+        assert_eq!(f.set_real(c, &[f.vr("x3")], &[5.1]), OK);
+        assert_eq!(f.do_step(c, 0.0, 1e-3), OK, "{:?}", sink.take());
+        sink.take();
+        let start = Instant::now();
+        let s = f.do_step(c, 1e-3, 1e300);
+        assert_refused(
+            "h = 1e300",
+            s,
+            start.elapsed(),
+            &sink,
+            &["step size h = 1", "(0, 1] s"],
+        );
+        // After fmi2Error the outputs of the last good step stay readable, and fmi2Reset
+        // brings the instance back.
+        let (st, m) = f.get_real(c, &[f.vr("m_s_hat")]);
+        assert_eq!(st, OK);
+        assert!(m[0].is_finite(), "{m:?}");
+        // SAFETY: `c` is a live instance of `f`.
+        assert_eq!(unsafe { (f.fmi.fmi2Reset)(c) }, OK, "{:?}", sink.take());
+        f.free(c);
+    }
+}

@@ -134,3 +134,133 @@ fn fmu_state_on_the_real_plant_is_bit_identical() {
     assert_eq!(run(fresh), first);
     f.free(fresh);
 }
+
+/// Issue 16 D1-D3 through the C ABI: each attack answered with fmi2Error (never fatal,
+/// never a panic or an abort) within 1 s, with a log line naming the variable and the
+/// value, and the instance still usable (or, for an initialization refused, freeable).
+mod issue16 {
+    use super::*;
+    use std::time::{Duration, Instant};
+
+    const LIMIT: Duration = Duration::from_secs(1);
+
+    fn set_integer(f: &Fmu, c: Component, name: &str, v: i32) -> Status {
+        let vr = f.vr(name);
+        // SAFETY: `c` is a live instance of `f`, and both pointers reference one element.
+        unsafe { (f.fmi.fmi2SetInteger)(c, &vr, 1, &v) }
+    }
+
+    /// `what` returned `status` within `LIMIT` and the log has a line with every needle.
+    fn assert_refused(
+        what: &str,
+        status: Status,
+        took: Duration,
+        sink: &LogSink,
+        needles: &[&str],
+    ) {
+        let lines = sink.take();
+        assert_eq!(status, ERROR, "{what}: {lines:?}");
+        assert!(took < LIMIT, "{what}: took {took:?}");
+        assert!(
+            lines
+                .iter()
+                .any(|l| needles.iter().all(|n| l.message.contains(n))),
+            "{what}: no line with {needles:?} in {lines:?}"
+        );
+    }
+
+    #[test]
+    fn huge_n_road_is_refused_before_the_road_is_built() {
+        let f = plant();
+        for n in [2_147_483_647, 100_000_000] {
+            let sink = LogSink::default();
+            let c = f.instantiate("n_road", &sink);
+            let start = Instant::now();
+            // Refused by the setter, or at the latest when the plant is built.
+            let mut s = set_integer(&f, c, "N_road", n);
+            if s == OK {
+                s = f.initialize(c, Some(20.0));
+            }
+            let value = n.to_string();
+            assert_refused(
+                "N_road",
+                s,
+                start.elapsed(),
+                &sink,
+                &["N_road", &value, "10000"],
+            );
+            f.free(c);
+        }
+    }
+
+    #[test]
+    fn out_of_range_reals_are_refused_when_set() {
+        let f = plant();
+        for (name, value, text) in [
+            ("v", 1e6, "'v' = 1000000"),
+            ("h_int", 1e-300, "'h_int' = 0.000"),
+            ("road_knot_spacing", 1e-300, "'road_knot_spacing' = 0.000"),
+        ] {
+            let sink = LogSink::default();
+            let c = f.instantiate("range", &sink);
+            let start = Instant::now();
+            let s = f.set_real(c, &[f.vr(name)], &[value]);
+            assert_refused(name, s, start.elapsed(), &sink, &[text, "must lie in"]);
+            f.free(c);
+        }
+    }
+
+    #[test]
+    fn a_step_of_1e6_s_on_road_b_is_refused_without_allocating_the_35_gb_table() {
+        let f = plant();
+        let sink = LogSink::default();
+        // No stop time: the master may step anywhere, and the table grows with the run.
+        let c = f.ready("big_h", &sink, None);
+        assert_eq!(f.do_step(c, 0.0, 1e-3), OK);
+        sink.take();
+        let rss = rss_kb();
+        let start = Instant::now();
+        let s = f.do_step(c, 1e-3, 1e6);
+        assert_refused(
+            "h = 1e6",
+            s,
+            start.elapsed(),
+            &sink,
+            &["h = 1000000 s", "1000000"],
+        );
+        // The 35 GB table would show; 100 MB leaves room for the allocator.
+        let grown = rss_kb().saturating_sub(rss);
+        assert!(grown < 100_000, "resident memory grew by {grown} kB");
+        // The last good state stays readable, and fmi2Reset brings the instance back.
+        let (st, z) = f.get_real(c, &[f.vr("z_s")]);
+        assert_eq!(st, OK);
+        assert!(z[0].is_finite(), "{z:?}");
+        // SAFETY: `c` is a live instance of `f`.
+        assert_eq!(unsafe { (f.fmi.fmi2Reset)(c) }, OK, "{:?}", sink.take());
+        f.free(c);
+    }
+
+    #[test]
+    fn steps_of_1e300_s_are_refused_on_a_flat_road_without_stop_time_and_on_road_b() {
+        let f = plant();
+        for road in ["flat", "B"] {
+            let sink = LogSink::default();
+            let c = f.instantiate("inf_h", &sink);
+            assert_eq!(f.set_string(c, "road_class", road), OK);
+            assert_eq!(f.initialize(c, None), OK, "{:?}", sink.take());
+            sink.take();
+            let start = Instant::now();
+            let s = f.do_step(c, 0.0, 1e300);
+            assert_refused(
+                road,
+                s,
+                start.elapsed(),
+                &sink,
+                &["step size h = 1", "RK4 substeps"],
+            );
+            let (st, _) = f.get_real(c, &[f.vr("z_s")]);
+            assert_eq!(st, OK, "{road}");
+            f.free(c);
+        }
+    }
+}
