@@ -213,7 +213,11 @@ fn no_number_a_step_is_given_makes_a_law_panic() {
                     8 => i.air_temperature = awkward(k),
                     _ => {}
                 }
-                let h = if k % 3 == 0 { awkward(k + 1) } else { 1e-3 };
+                let h = if k.is_multiple_of(3) {
+                    awkward(k + 1)
+                } else {
+                    1e-3
+                };
                 // Compared as bytes: bitwise for NaN, without the basis scratch.
                 let before = bincode::serialize(&c).unwrap();
                 if c.step(&i, h).is_err() {

@@ -394,8 +394,12 @@ fn no_number_a_step_is_given_makes_the_plant_panic() {
                 5 => i.z_r_ext = awkward(k),
                 _ => {}
             }
-            let h = if k % 3 == 0 { awkward(k + 1) } else { 1e-3 };
-            let t = if k % 11 == 0 {
+            let h = if k.is_multiple_of(3) {
+                awkward(k + 1)
+            } else {
+                1e-3
+            };
+            let t = if k.is_multiple_of(11) {
                 awkward(k + 2)
             } else {
                 p.time()

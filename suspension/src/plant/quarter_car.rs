@@ -530,7 +530,7 @@ impl Plant {
                 substeps += (1.0 + switching) * (h / self.params.t_pwm + 4.0) + 1.0;
             }
         }
-        if !(substeps <= MAX_SUBSTEPS_PER_STEP as f64) {
+        if substeps.is_nan() || substeps > MAX_SUBSTEPS_PER_STEP as f64 {
             return Err(PlantError::StepTooLong {
                 h,
                 substeps,

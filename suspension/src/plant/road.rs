@@ -139,7 +139,10 @@ impl Road {
     /// Extends the table so that it covers `[0, x_max]` (plus a knot of margin), as far
     /// as its capacity allows; beyond that `eval` sums the harmonics.
     pub fn ensure_covered(&mut self, x_max: f64) {
-        if self.is_flat() || !(x_max >= self.covered()) || self.knots.len() >= self.knot_capacity()
+        if self.is_flat()
+            || x_max.is_nan()
+            || x_max < self.covered()
+            || self.knots.len() >= self.knot_capacity()
         {
             return;
         }
