@@ -85,8 +85,10 @@ pub fn pwm_edges(t: f64, h: f64, t_start: f64, t_pwm: f64, duties: &[f64], tol: 
     if active.is_empty() {
         return edges;
     }
-    let k0 = ((t - t_start) / t_pwm).floor() as i64 - 1;
-    let k1 = ((t + h - t_start) / t_pwm).floor() as i64 + 1;
+    // Saturating: a period index beyond i64 (a time of 1e15 s at T_pwm = 1e-4 s) must not
+    // overflow. The caller bounds h / T_pwm, so the loop below is short.
+    let k0 = (((t - t_start) / t_pwm).floor() as i64).saturating_sub(1);
+    let k1 = (((t + h - t_start) / t_pwm).floor() as i64).saturating_add(1);
     for k in k0..=k1 {
         let base = k as f64;
         let mut candidates = vec![t_start + base * t_pwm];
