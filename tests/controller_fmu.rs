@@ -80,25 +80,7 @@ fn an_unknown_law_is_refused_naming_the_allowed_ones() {
 /// within 1 s, with a log line naming the variable and the value.
 mod issue16 {
     use super::*;
-    use std::time::{Duration, Instant};
-
-    fn assert_refused(
-        what: &str,
-        status: Status,
-        took: Duration,
-        sink: &LogSink,
-        needles: &[&str],
-    ) {
-        let lines = sink.take();
-        assert_eq!(status, ERROR, "{what}: {lines:?}");
-        assert!(took < Duration::from_secs(1), "{what}: took {took:?}");
-        assert!(
-            lines
-                .iter()
-                .any(|l| needles.iter().all(|n| l.message.contains(n))),
-            "{what}: no line with {needles:?} in {lines:?}"
-        );
-    }
+    use std::time::Instant;
 
     #[test]
     fn an_out_of_range_parameter_is_refused_by_the_setter_or_at_initialization() {

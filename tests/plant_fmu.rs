@@ -140,33 +140,12 @@ fn fmu_state_on_the_real_plant_is_bit_identical() {
 /// value, and the instance still usable (or, for an initialization refused, freeable).
 mod issue16 {
     use super::*;
-    use std::time::{Duration, Instant};
-
-    const LIMIT: Duration = Duration::from_secs(1);
+    use std::time::Instant;
 
     fn set_integer(f: &Fmu, c: Component, name: &str, v: i32) -> Status {
         let vr = f.vr(name);
         // SAFETY: `c` is a live instance of `f`, and both pointers reference one element.
         unsafe { (f.fmi.fmi2SetInteger)(c, &vr, 1, &v) }
-    }
-
-    /// `what` returned `status` within `LIMIT` and the log has a line with every needle.
-    fn assert_refused(
-        what: &str,
-        status: Status,
-        took: Duration,
-        sink: &LogSink,
-        needles: &[&str],
-    ) {
-        let lines = sink.take();
-        assert_eq!(status, ERROR, "{what}: {lines:?}");
-        assert!(took < LIMIT, "{what}: took {took:?}");
-        assert!(
-            lines
-                .iter()
-                .any(|l| needles.iter().all(|n| l.message.contains(n))),
-            "{what}: no line with {needles:?} in {lines:?}"
-        );
     }
 
     #[test]

@@ -432,3 +432,26 @@ pub fn rss_kb() -> u64 {
         .and_then(|v| v.parse().ok())
         .unwrap()
 }
+
+/// Issue 16's contract for a refused call: `what` returned fmi2Error within 1 s and the
+/// log has a line holding every needle (the variable, the value, the range).
+pub fn assert_refused(
+    what: &str,
+    status: Status,
+    took: std::time::Duration,
+    sink: &LogSink,
+    needles: &[&str],
+) {
+    let lines = sink.take();
+    assert_eq!(status, ERROR, "{what}: {lines:?}");
+    assert!(
+        took < std::time::Duration::from_secs(1),
+        "{what}: took {took:?}"
+    );
+    assert!(
+        lines
+            .iter()
+            .any(|l| needles.iter().all(|n| l.message.contains(n))),
+        "{what}: no line with {needles:?} in {lines:?}"
+    );
+}
