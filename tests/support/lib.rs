@@ -11,6 +11,8 @@
     clippy::not_unsafe_ptr_arg_deref
 )]
 
+pub mod fmi_seq;
+
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -30,12 +32,13 @@ pub fn workspace_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `target/fmu/<id>.fmu`, or a panic that says how to make it.
+/// `target/fmu/<id>.fmu` (or `$MRD_AAS_FMU_DIR/<id>.fmu`: scripts/sanitize points the
+/// suites at instrumented builds), or a panic that says how to make it.
 pub fn fmu_path(id: &str) -> PathBuf {
-    let p = workspace_root()
-        .join("target")
-        .join("fmu")
-        .join(format!("{id}.fmu"));
+    let dir = std::env::var_os("MRD_AAS_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target").join("fmu"));
+    let p = dir.join(format!("{id}.fmu"));
     assert!(
         p.exists(),
         "{} is missing: run `cargo run -p harness -- package` first (the README's test command does)",

@@ -1,0 +1,13 @@
+//! FMI call sequences decoded from bytes on the packaged oscillator FMU (C ABI).
+#![no_main]
+mod common;
+use libfuzzer_sys::fuzz_target;
+use mrd_aas::fmi_seq::Runner;
+use std::sync::OnceLock;
+
+static RUNNER: OnceLock<Runner> = OnceLock::new();
+
+fuzz_target!(|data: &[u8]| {
+    let runner = RUNNER.get_or_init(|| Runner::new("oscillator", &["panic_in_step"], &[]));
+    common::run(runner, data);
+});

@@ -1,0 +1,70 @@
+//! State-machine test through the C ABI: random FMI 2.0 call sequences on each packaged
+//! FMU, checked against the standard's co-simulation state table (the oracle is in
+//! `tests/support/fmi_seq.rs`, shared with the fuzz targets in `fuzz/`).
+//!
+//! `FMI_SEQ_CASES` overrides the number of sequences per FMU (default 10,000).
+
+use mrd_aas::fmi_seq::{decode, Runner};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, FileFailurePersistence, TestRunner};
+
+fn cases() -> u32 {
+    std::env::var("FMI_SEQ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10_000)
+}
+
+/// Runs `cases()` random sequences of up to 48 calls on `id`; fails with the shrunk
+/// sequence and what the FMU did wrong.
+fn sequences(id: &str, excluded: &[&str], profiles: &[&[(&str, &str)]]) {
+    let runner = Runner::new(id, excluded, profiles);
+    let config = Config {
+        cases: cases(),
+        failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
+        // Deterministic: the same sequences on every run (proptest's fixed seed).
+        rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha,
+        ..Config::default()
+    };
+    let mut tr = TestRunner::new_with_rng(
+        config,
+        proptest::test_runner::TestRng::from_seed(
+            proptest::test_runner::RngAlgorithm::ChaCha,
+            &[7u8; 32],
+        ),
+    );
+    let started = std::time::Instant::now();
+    let result = tr.run(&prop::collection::vec(any::<u8>(), 0..400), |bytes| {
+        let ops = decode(&bytes, 48);
+        let findings = runner.run(&ops);
+        prop_assert!(
+            findings.is_empty(),
+            "{id}: {findings:#?}\nsequence: {ops:#?}"
+        );
+        Ok(())
+    });
+    eprintln!(
+        "{id}: {} sequences in {:.1} s",
+        cases(),
+        started.elapsed().as_secs_f64()
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+#[test]
+fn oscillator_call_sequences_follow_the_state_table() {
+    // `panic_in_step` is the test FMU's deliberate panic (tested in conformance.rs).
+    sequences("oscillator", &["panic_in_step"], &[]);
+}
+
+#[test]
+fn plant_call_sequences_follow_the_state_table() {
+    sequences("mrd_aas_plant", &[], mrd_aas::fmi_seq::PLANT_PROFILES);
+}
+
+#[test]
+fn controller_call_sequences_follow_the_state_table() {
+    sequences("mrd_aas_controller", &[], &[]);
+}
