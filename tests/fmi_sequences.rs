@@ -68,3 +68,27 @@ fn plant_call_sequences_follow_the_state_table() {
 fn controller_call_sequences_follow_the_state_table() {
     sequences("mrd_aas_controller", &[], &[]);
 }
+
+/// Writes the seed corpus of the `fmu_state` fuzz target (serialized states of each FMU
+/// in several machine states, prefixed by the FMU's index in the target).
+#[test]
+#[ignore = "writes fuzz/seeds/fmu_state; run after a change of the state format"]
+fn write_fmu_state_seeds() {
+    let dir = mrd_aas::workspace_root().join("fuzz/seeds/fmu_state");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, (id, profiles)) in [
+        ("mrd_aas_plant", mrd_aas::fmi_seq::PLANT_PROFILES),
+        ("mrd_aas_controller", &[][..]),
+        ("oscillator", &[][..]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let r = Runner::new(id, &[], profiles);
+        for (name, blob) in r.state_blobs() {
+            let mut b = vec![i as u8];
+            b.extend_from_slice(&blob);
+            std::fs::write(dir.join(format!("{id}_{name}")), b).unwrap();
+        }
+    }
+}
