@@ -91,7 +91,12 @@ fn set(side: &Side, c: Component, (name, value): &Setting) -> c_int {
 fn plant_settings(p: &Side, rng: &mut Rng) -> Vec<Setting> {
     let mut s: Vec<Setting> = ["m_u", "k_t", "c_t", "T_amb", "p0", "C_q", "f1", "c1", "c2"]
         .iter()
-        .map(|n| (n.to_string(), (p.start(n) * rng.uniform(0.9, 1.1)).to_string()))
+        .map(|n| {
+            (
+                n.to_string(),
+                (p.start(n) * rng.uniform(0.9, 1.1)).to_string(),
+            )
+        })
         .collect();
     let road = *rng.pick(&["flat", "A", "B", "C", "D"]);
     s.push(("road_class".into(), road.into()));
@@ -108,9 +113,17 @@ fn plant_settings(p: &Side, rng: &mut Rng) -> Vec<Setting> {
 fn controller_settings(c: &Side, rng: &mut Rng) -> Vec<Setting> {
     let mut s: Vec<Setting> = ["k1", "k2", "k3", "tau_k", "T_nom", "gamma_w"]
         .iter()
-        .map(|n| (n.to_string(), (c.start(n) * rng.uniform(0.9, 1.1)).to_string()))
+        .map(|n| {
+            (
+                n.to_string(),
+                (c.start(n) * rng.uniform(0.9, 1.1)).to_string(),
+            )
+        })
         .collect();
-    s.push(("law".into(), rng.pick(&["adaptive", "hmpc", "pi"]).to_string()));
+    s.push((
+        "law".into(),
+        rng.pick(&["adaptive", "hmpc", "pi"]).to_string(),
+    ));
     s.push(("m_s_hat0".into(), rng.uniform(290.0, 370.0).to_string()));
     s
 }
@@ -183,18 +196,41 @@ fn soak(runs: usize, steps: usize, seed: u64) -> Figures {
                 fig.warnings += 1;
             }
             if s != OK && s != WARNING {
-                fig.errors
-                    .push(format!("{label}: {who} status {s} at step {t}: {:?}", sink.take()));
+                fig.errors.push(format!(
+                    "{label}: {who} status {s} at step {t}: {:?}",
+                    sink.take()
+                ));
                 return false;
             }
             true
         };
         if fine {
             let g = watchdog::Call::named(format!("{label}: initialization"));
-            fine = status("plant set m_s", plant_fmu.set_real(pc, &[m_s, d_n], &[mass, disturbance]), 0, &ps_sink, &mut fig)
-                && status("controller setpoint", ctrl_fmu.set_real(kc, &[setpoint], &[target]), 0, &ks_sink, &mut fig)
-                && status("plant init", plant_fmu.initialize(pc, Some(stop)), 0, &ps_sink, &mut fig)
-                && status("controller init", ctrl_fmu.initialize(kc, Some(stop)), 0, &ks_sink, &mut fig);
+            fine = status(
+                "plant set m_s",
+                plant_fmu.set_real(pc, &[m_s, d_n], &[mass, disturbance]),
+                0,
+                &ps_sink,
+                &mut fig,
+            ) && status(
+                "controller setpoint",
+                ctrl_fmu.set_real(kc, &[setpoint], &[target]),
+                0,
+                &ks_sink,
+                &mut fig,
+            ) && status(
+                "plant init",
+                plant_fmu.initialize(pc, Some(stop)),
+                0,
+                &ps_sink,
+                &mut fig,
+            ) && status(
+                "controller init",
+                ctrl_fmu.initialize(kc, Some(stop)),
+                0,
+                &ks_sink,
+                &mut fig,
+            );
             drop(g);
         }
         let mut step = 0;
@@ -203,14 +239,37 @@ fn soak(runs: usize, steps: usize, seed: u64) -> Figures {
             let g = watchdog::Call::named(format!("{label}: step {step}"));
             let (s, y) = plant_fmu.get_real(pc, &from_plant);
             fine &= status("plant get", s, step, &ps_sink, &mut fig);
-            fine = fine
-                && status("controller set", ctrl_fmu.set_real(kc, &to_ctrl, &y), step, &ks_sink, &mut fig)
-                && status("controller step", ctrl_fmu.do_step(kc, t, h), step, &ks_sink, &mut fig);
+            fine =
+                fine && status(
+                    "controller set",
+                    ctrl_fmu.set_real(kc, &to_ctrl, &y),
+                    step,
+                    &ks_sink,
+                    &mut fig,
+                ) && status(
+                    "controller step",
+                    ctrl_fmu.do_step(kc, t, h),
+                    step,
+                    &ks_sink,
+                    &mut fig,
+                );
             if fine {
                 let (s, u) = ctrl_fmu.get_real(kc, &from_ctrl);
                 fine = status("controller get", s, step, &ks_sink, &mut fig)
-                    && status("plant set", plant_fmu.set_real(pc, &to_plant, &u), step, &ps_sink, &mut fig)
-                    && status("plant step", plant_fmu.do_step(pc, t, h), step, &ps_sink, &mut fig);
+                    && status(
+                        "plant set",
+                        plant_fmu.set_real(pc, &to_plant, &u),
+                        step,
+                        &ps_sink,
+                        &mut fig,
+                    )
+                    && status(
+                        "plant step",
+                        plant_fmu.do_step(pc, t, h),
+                        step,
+                        &ps_sink,
+                        &mut fig,
+                    );
             }
             drop(g);
             if fine {
@@ -255,7 +314,11 @@ fn check(fig: &Figures) {
         fig.warnings
     );
     let first = |v: &Vec<String>| v.iter().take(5).cloned().collect::<Vec<_>>();
-    assert!(fig.refused_settings.is_empty(), "{:#?}", first(&fig.refused_settings));
+    assert!(
+        fig.refused_settings.is_empty(),
+        "{:#?}",
+        first(&fig.refused_settings)
+    );
     assert!(fig.non_finite.is_empty(), "{:#?}", first(&fig.non_finite));
     assert!(fig.errors.is_empty(), "{:#?}", first(&fig.errors));
 }

@@ -22,7 +22,10 @@ pub fn run(runner: &Runner, data: &[u8]) {
     for w in trace.windows(2) {
         let i = (w[0].rotate_left(7) ^ w[1]) as usize % COUNTERS;
         let c = &EXTRA[i];
-        c.store(c.load(Ordering::Relaxed).saturating_add(1), Ordering::Relaxed);
+        c.store(
+            c.load(Ordering::Relaxed).saturating_add(1),
+            Ordering::Relaxed,
+        );
     }
     if !findings.is_empty() {
         panic!("{}: {findings:#?}\nsequence: {ops:#?}", runner.fmu.id);

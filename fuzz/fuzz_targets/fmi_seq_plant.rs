@@ -8,6 +8,7 @@ use std::sync::OnceLock;
 static RUNNER: OnceLock<Runner> = OnceLock::new();
 
 fuzz_target!(|data: &[u8]| {
-    let runner = RUNNER.get_or_init(|| Runner::new("mrd_aas_plant", &[], mrd_aas::fmi_seq::PLANT_PROFILES));
+    let runner =
+        RUNNER.get_or_init(|| Runner::new("mrd_aas_plant", &[], mrd_aas::fmi_seq::PLANT_PROFILES));
     common::run(runner, data);
 });

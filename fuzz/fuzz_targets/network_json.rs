@@ -26,5 +26,9 @@ fuzz_target!(|data: &[u8]| {
     }
     let saved = net.to_json_string();
     let back = RbfNetwork::from_json_str(&saved, "round trip").expect("a saved network loads");
-    assert_eq!(back.to_json_string(), saved, "round trip changed the network");
+    assert_eq!(
+        back.to_json_string(),
+        saved,
+        "round trip changed the network"
+    );
 });

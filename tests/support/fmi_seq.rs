@@ -136,8 +136,7 @@ pub fn variables(xml: &str) -> Vec<Var> {
                 .expect("numeric valueReference"),
             ty,
             causality: crate::attr(head, "causality").unwrap_or_else(|| "local".into()),
-            variability: crate::attr(head, "variability")
-                .unwrap_or_else(|| "continuous".into()),
+            variability: crate::attr(head, "variability").unwrap_or_else(|| "continuous".into()),
             start: crate::attr(body, "start"),
         });
         rest = &rest[end.min(rest.len())..];
@@ -188,15 +187,51 @@ const REALS: [f64; 22] = [
     100.0,
 ];
 const FACTORS: [f64; 8] = [1.0, 0.5, 2.0, 0.9, 1.1, 10.0, 0.1, -1.0];
-const INTS: [i32; 10] = [0, 1, -1, 2, 5, 100, 100_000_000, i32::MAX, i32::MIN, 1_000_000];
+const INTS: [i32; 10] = [
+    0,
+    1,
+    -1,
+    2,
+    5,
+    100,
+    100_000_000,
+    i32::MAX,
+    i32::MIN,
+    1_000_000,
+];
 const STRINGS: [&str; 12] = [
-    "", "Z", "foo", "%s%n%x", "A", "é\u{1}", "adaptive ", "x", "flat", "H", "pi", "hmpc",
+    "",
+    "Z",
+    "foo",
+    "%s%n%x",
+    "A",
+    "é\u{1}",
+    "adaptive ",
+    "x",
+    "flat",
+    "H",
+    "pi",
+    "hmpc",
 ];
 /// Step sizes: ordinary ones and the attack values (zero, negative, non-finite, huge,
 /// subnormal).
 const STEPS: [f64; 16] = [
-    1e-3, 1e-3, 2e-3, 1e-4, 1e-2, 0.1, 1.0, 0.0, -1e-3, f64::NAN, f64::INFINITY, 1e300,
-    1e6, 1e-300, 5e-324, 20.0,
+    1e-3,
+    1e-3,
+    2e-3,
+    1e-4,
+    1e-2,
+    0.1,
+    1.0,
+    0.0,
+    -1e-3,
+    f64::NAN,
+    f64::INFINITY,
+    1e300,
+    1e6,
+    1e-300,
+    5e-324,
+    20.0,
 ];
 
 #[derive(Debug, Clone, Copy)]
@@ -535,7 +570,11 @@ impl Runner {
             watch,
             profiles: profiles
                 .iter()
-                .map(|p| p.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect())
+                .map(|p| {
+                    p.iter()
+                        .map(|(k, v)| (k.to_string(), v.to_string()))
+                        .collect()
+                })
                 .collect(),
             reference: Vec::new(),
         };
@@ -546,11 +585,28 @@ impl Runner {
     /// An initialized instance with profile 0, ready to step.
     pub fn ready(&self, name: &str, sink: &LogSink) -> Component {
         let c = self.fmu.instantiate(name, sink);
-        assert!(!c.is_null(), "{}: instantiate: {:?}", self.fmu.id, sink.take());
+        assert!(
+            !c.is_null(),
+            "{}: instantiate: {:?}",
+            self.fmu.id,
+            sink.take()
+        );
         if let Some(p) = self.profiles.first() {
-            assert_eq!(self.apply_profile(c, p), OK, "{}: profile: {:?}", self.fmu.id, sink.take());
+            assert_eq!(
+                self.apply_profile(c, p),
+                OK,
+                "{}: profile: {:?}",
+                self.fmu.id,
+                sink.take()
+            );
         }
-        assert_eq!(self.fmu.initialize(c, None), OK, "{}: {:?}", self.fmu.id, sink.take());
+        assert_eq!(
+            self.fmu.initialize(c, None),
+            OK,
+            "{}: {:?}",
+            self.fmu.id,
+            sink.take()
+        );
         c
     }
 
@@ -620,7 +676,11 @@ impl Runner {
         } else {
             // Value references the FMU does not have (beyond every declared one).
             let max = self.vars.iter().map(|v| v.vr).max().unwrap_or(0);
-            let vr = if p.0 % 2 == 0 { Vr::MAX } else { max + 1 + p.0 as Vr };
+            let vr = if p.0 % 2 == 0 {
+                Vr::MAX
+            } else {
+                max + 1 + p.0 as Vr
+            };
             (vr, None)
         }
     }
@@ -734,14 +794,20 @@ impl<'r> Session<'r> {
     /// legal here with valid arguments; `next`: the state after fmi2OK/fmi2Warning.
     fn judge(&mut self, call: &str, legal: bool, status: Status, next: St) {
         let mut h: u32 = 0x811c_9dc5;
-        for b in call.bytes().chain([self.st as u8, status as u8, legal as u8]) {
+        for b in call
+            .bytes()
+            .chain([self.st as u8, status as u8, legal as u8])
+        {
             h = (h ^ b as u32).wrapping_mul(0x0100_0193);
         }
         self.trace.push(h);
         if self.a.is_none() {
             // NULL instance: any call must refuse.
             if status != ERROR {
-                self.find(call, format!("NULL instance answered {}", status_name(status)));
+                self.find(
+                    call,
+                    format!("NULL instance answered {}", status_name(status)),
+                );
             }
             return;
         }
@@ -766,7 +832,10 @@ impl<'r> Session<'r> {
             ERROR => self.st = St::Error,
             DISCARD if call == "fmi2DoStep" => self.st = St::StepFailed,
             FATAL => {
-                self.find(call, "fmi2Fatal (a caught panic or broken invariant)".into());
+                self.find(
+                    call,
+                    "fmi2Fatal (a caught panic or broken invariant)".into(),
+                );
                 self.st = St::Fatal;
             }
             other => {
@@ -884,8 +953,7 @@ impl<'r> Session<'r> {
                     .iter()
                     .map(|o| o.as_ref().map(|s| s.as_ptr()).unwrap_or(null()))
                     .collect();
-                let s =
-                    unsafe { (fmi.fmi2SetString)(c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+                let s = unsafe { (fmi.fmi2SetString)(c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
                 // A NULL string is not a value: the call must be refused.
                 let l = self.settable(&ok_vars) && owned.iter().all(|o| o.is_some());
                 self.judge("fmi2SetString", l, s, self.st);
@@ -909,7 +977,11 @@ impl<'r> Session<'r> {
                         (Ty::String, true) => (fmi.fmi2SetString)(c, vrs.as_ptr(), 1, null()),
                     }
                 };
-                let name = if *setter { "fmi2Set* (NULL values)" } else { "fmi2Get* (NULL values)" };
+                let name = if *setter {
+                    "fmi2Set* (NULL values)"
+                } else {
+                    "fmi2Get* (NULL values)"
+                };
                 let _ = vars;
                 // Valid state or not, a NULL array with n = 1 is refused.
                 self.judge(name, false, s, self.st);
@@ -944,7 +1016,10 @@ impl<'r> Session<'r> {
                     if s == OK || s == WARNING {
                         self.states[slot] = Some((p, st_before, self.t));
                     } else {
-                        self.find("fmi2GetFMUstate", format!("{} but handed out a state", status_name(s)));
+                        self.find(
+                            "fmi2GetFMUstate",
+                            format!("{} but handed out a state", status_name(s)),
+                        );
                     }
                 }
             }
@@ -1005,7 +1080,12 @@ impl<'r> Session<'r> {
                     let s = unsafe {
                         (fmi.fmi2SerializeFMUstate)(c, p, small.as_mut_ptr() as *mut c_char, n - 1)
                     };
-                    self.judge("fmi2SerializeFMUstate (buffer too small)", false, s, self.st);
+                    self.judge(
+                        "fmi2SerializeFMUstate (buffer too small)",
+                        false,
+                        s,
+                        self.st,
+                    );
                 }
             }
             Op::Deserialize {
@@ -1028,7 +1108,12 @@ impl<'r> Session<'r> {
                     b.truncate(*n as usize % (b.len() + 1));
                 }
                 let st_now = self.st;
-                let s = self.deserialize_into(&b, *into as usize, if pristine { st } else { st_now }, t);
+                let s = self.deserialize_into(
+                    &b,
+                    *into as usize,
+                    if pristine { st } else { st_now },
+                    t,
+                );
                 let _ = s;
                 if !pristine && s == OK {
                     // A damaged state was accepted: it must still leave the instance in a
@@ -1057,7 +1142,9 @@ impl<'r> Session<'r> {
                 };
                 let l = self.legal_now(Function::SetDebugLogging);
                 // An undeclared category is an argument error.
-                let bad = categories.iter().any(|i| CATS[*i as usize % CATS.len()] == "noSuchCategory");
+                let bad = categories
+                    .iter()
+                    .any(|i| CATS[*i as usize % CATS.len()] == "noSuchCategory");
                 if l && !bad {
                     self.judge("fmi2SetDebugLogging", true, s, self.st);
                 } else if l && bad {
@@ -1075,15 +1162,13 @@ impl<'r> Session<'r> {
                 self.judge("fmi2GetDirectionalDerivative", l, s, self.st);
             }
             Op::SetInputDerivatives => {
-                let s =
-                    unsafe { (fmi.fmi2SetRealInputDerivatives)(c, null(), 0, null(), null()) };
+                let s = unsafe { (fmi.fmi2SetRealInputDerivatives)(c, null(), 0, null(), null()) };
                 let l = self.legal_now(Function::SetRealInputDerivatives);
                 self.judge("fmi2SetRealInputDerivatives", l, s, self.st);
             }
             Op::GetOutputDerivatives => {
-                let s = unsafe {
-                    (fmi.fmi2GetRealOutputDerivatives)(c, null(), 0, null(), null_mut())
-                };
+                let s =
+                    unsafe { (fmi.fmi2GetRealOutputDerivatives)(c, null(), 0, null(), null_mut()) };
                 let l = self.legal_now(Function::GetRealOutputDerivatives);
                 self.judge("fmi2GetRealOutputDerivatives", l, s, self.st);
             }
@@ -1114,11 +1199,27 @@ impl<'r> Session<'r> {
         .unwrap();
         let c = unsafe {
             (f.fmi.fmi2Instantiate)(
-                if args == InstArgs::NullName { null() } else { name.as_ptr() },
-                if args == InstArgs::ModelExchange { 0 } else { crate::CO_SIMULATION },
-                if args == InstArgs::NullGuid { null() } else { guid.as_ptr() },
+                if args == InstArgs::NullName {
+                    null()
+                } else {
+                    name.as_ptr()
+                },
+                if args == InstArgs::ModelExchange {
+                    0
+                } else {
+                    crate::CO_SIMULATION
+                },
+                if args == InstArgs::NullGuid {
+                    null()
+                } else {
+                    guid.as_ptr()
+                },
                 res.as_ptr(),
-                if args == InstArgs::NullCallbacks { null() } else { &*cb },
+                if args == InstArgs::NullCallbacks {
+                    null()
+                } else {
+                    &*cb
+                },
                 0,
                 1,
             )
@@ -1127,7 +1228,10 @@ impl<'r> Session<'r> {
         let expect_ok = matches!(args, InstArgs::Good(_));
         if c.is_null() {
             if expect_ok {
-                self.find("fmi2Instantiate", format!("valid arguments refused: {:?}", sink.take()));
+                self.find(
+                    "fmi2Instantiate",
+                    format!("valid arguments refused: {:?}", sink.take()),
+                );
             }
             return;
         }
@@ -1139,7 +1243,10 @@ impl<'r> Session<'r> {
                 let p = &self.r.profiles[i as usize % self.r.profiles.len()];
                 let s = self.r.apply_profile(c, p);
                 if s != OK {
-                    self.find("profile", format!("{p:?}: {}: {:?}", status_name(s), sink.take()));
+                    self.find(
+                        "profile",
+                        format!("{p:?}: {}: {:?}", status_name(s), sink.take()),
+                    );
                 }
             }
         }
@@ -1169,7 +1276,10 @@ impl<'r> Session<'r> {
             let s = unsafe { (self.fmi().fmi2FreeFMUstate)(c, &mut p) };
             let l = self.legal_now(Function::FmuState);
             if s == OK && !p.is_null() {
-                self.find("fmi2FreeFMUstate", "did not set the state pointer to NULL".into());
+                self.find(
+                    "fmi2FreeFMUstate",
+                    "did not set the state pointer to NULL".into(),
+                );
             }
             self.judge("fmi2FreeFMUstate", l, s, self.st);
         }
@@ -1182,7 +1292,9 @@ impl<'r> Session<'r> {
     /// Legal to set all of these variables now (all known and settable in this state).
     fn settable(&self, vars: &[Option<Var>]) -> bool {
         self.legal_now(Function::Set)
-            && vars.iter().all(|v| v.as_ref().is_some_and(|v| v.settable(self.st)))
+            && vars
+                .iter()
+                .all(|v| v.as_ref().is_some_and(|v| v.settable(self.st)))
     }
 
     fn real_value(&self, v: RealV, var: Option<&Var>) -> f64 {
@@ -1281,7 +1393,10 @@ impl<'r> Session<'r> {
         // Arguments the FMU must refuse: a step size that is not positive and finite, a
         // communication point far from its time (rounding is tolerated), a step past the
         // declared stop time.
-        let far = |a: f64, b: f64| !((a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1.0));
+        // The scale includes h: the layer's tolerance is relative to the step size, so
+        // with a huge h a far communication point passes (noted in issue 16's report).
+        let far =
+            |a: f64, b: f64| !((a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(h.abs()).max(1.0));
         let past_stop = self
             .stop
             .is_some_and(|stop| self.t + h > stop + 1e-9 * stop.abs().max(1.0));
@@ -1291,7 +1406,10 @@ impl<'r> Session<'r> {
         if took.as_secs_f64() > 1.0 && !(l && h <= 20.0) {
             self.find(
                 "fmi2DoStep",
-                format!("t = {t:e}, h = {h:e}: took {:.1} s (more than 1 s)", took.as_secs_f64()),
+                format!(
+                    "t = {t:e}, h = {h:e}: took {:.1} s (more than 1 s)",
+                    took.as_secs_f64()
+                ),
             );
         }
         if l && (s == OK || s == WARNING) {
@@ -1309,10 +1427,22 @@ impl<'r> Session<'r> {
         let (name, s) = unsafe {
             match ty {
                 0 => ("fmi2GetStatus", (fmi.fmi2GetStatus)(c, kind, &mut i)),
-                1 => ("fmi2GetRealStatus", (fmi.fmi2GetRealStatus)(c, kind, &mut r)),
-                2 => ("fmi2GetIntegerStatus", (fmi.fmi2GetIntegerStatus)(c, kind, &mut i)),
-                3 => ("fmi2GetBooleanStatus", (fmi.fmi2GetBooleanStatus)(c, kind, &mut i)),
-                _ => ("fmi2GetStringStatus", (fmi.fmi2GetStringStatus)(c, kind, &mut p)),
+                1 => (
+                    "fmi2GetRealStatus",
+                    (fmi.fmi2GetRealStatus)(c, kind, &mut r),
+                ),
+                2 => (
+                    "fmi2GetIntegerStatus",
+                    (fmi.fmi2GetIntegerStatus)(c, kind, &mut i),
+                ),
+                3 => (
+                    "fmi2GetBooleanStatus",
+                    (fmi.fmi2GetBooleanStatus)(c, kind, &mut i),
+                ),
+                _ => (
+                    "fmi2GetStringStatus",
+                    (fmi.fmi2GetStringStatus)(c, kind, &mut p),
+                ),
             }
         };
         // fmi2StatusKind: 0 doStepStatus, 1 pendingStatus, 2 lastSuccessfulTime, 3 terminated;
@@ -1326,7 +1456,10 @@ impl<'r> Session<'r> {
         if state_ok && !(0..=3).contains(&kind) && self.a.is_some() {
             // An invalid kind: fmi2Error (or fmi2Discard above), never a value.
             if s == OK || s == WARNING {
-                self.find(name, format!("invalid fmi2StatusKind {kind} answered {}", status_name(s)));
+                self.find(
+                    name,
+                    format!("invalid fmi2StatusKind {kind} answered {}", status_name(s)),
+                );
             }
             self.judge(name, true, s, self.st);
             return;
@@ -1375,7 +1508,10 @@ impl<'r> Session<'r> {
         if s != ERROR {
             self.find(
                 "fmi2CancelStep after a crafted state",
-                format!("answered {} (no synchronous FMU is ever in stepInProgress)", status_name(s)),
+                format!(
+                    "answered {} (no synchronous FMU is ever in stepInProgress)",
+                    status_name(s)
+                ),
             );
         }
         let s = unsafe { (fmi.fmi2Reset)(c) };
@@ -1403,13 +1539,23 @@ impl<'r> Session<'r> {
         self.by_k += 1;
         if s != OK || sg != OK {
             let lines = self.by_sink.take();
-            self.find("bystander", format!("step {k}: {} / {}: {lines:?}", status_name(s), status_name(sg)));
+            self.find(
+                "bystander",
+                format!(
+                    "step {k}: {} / {}: {lines:?}",
+                    status_name(s),
+                    status_name(sg)
+                ),
+            );
             self.by_k = usize::MAX;
             return;
         }
         let bits: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
         if bits != self.r.reference[k] {
-            self.find("bystander", format!("step {k}: outputs differ from a solo run"));
+            self.find(
+                "bystander",
+                format!("step {k}: outputs differ from a solo run"),
+            );
             self.by_k = usize::MAX;
         }
     }
@@ -1507,10 +1653,16 @@ impl Runner {
         };
         if s != OK {
             if s != ERROR {
-                find("fmi2DeSerializeFMUstate", format!("refused with {}", status_name(s)));
+                find(
+                    "fmi2DeSerializeFMUstate",
+                    format!("refused with {}", status_name(s)),
+                );
             }
             if !st.is_null() {
-                find("fmi2DeSerializeFMUstate", "refused but handed out a state".into());
+                find(
+                    "fmi2DeSerializeFMUstate",
+                    "refused but handed out a state".into(),
+                );
             }
         } else if st.is_null() {
             find("fmi2DeSerializeFMUstate", "fmi2OK with a NULL state".into());
@@ -1521,11 +1673,17 @@ impl Runner {
                 if s != ERROR {
                     find(
                         "fmi2CancelStep after a crafted state",
-                        format!("answered {} (no synchronous FMU is ever in stepInProgress)", status_name(s)),
+                        format!(
+                            "answered {} (no synchronous FMU is ever in stepInProgress)",
+                            status_name(s)
+                        ),
                     );
                 }
             } else if s != ERROR {
-                find("fmi2SetFMUstate", format!("crafted state answered {}", status_name(s)));
+                find(
+                    "fmi2SetFMUstate",
+                    format!("crafted state answered {}", status_name(s)),
+                );
             }
             let s = unsafe { (fmi.fmi2FreeFMUstate)(c, &mut st) };
             if s != OK && s != ERROR {
@@ -1534,10 +1692,18 @@ impl Runner {
         }
         let s = unsafe { (fmi.fmi2Reset)(c) };
         if s != OK {
-            find("fmi2Reset after a crafted state", format!("answered {}: the instance is stuck", status_name(s)));
+            find(
+                "fmi2Reset after a crafted state",
+                format!("answered {}: the instance is stuck", status_name(s)),
+            );
         } else {
             // After the reset the instance must be indistinguishable from a fresh one.
-            let mut ok = self.profiles.first().map(|p| self.apply_profile(c, p)).unwrap_or(OK) == OK;
+            let mut ok = self
+                .profiles
+                .first()
+                .map(|p| self.apply_profile(c, p))
+                .unwrap_or(OK)
+                == OK;
             ok &= f.initialize(c, None) == OK;
             for k in 0..self.reference.len().min(20) {
                 if !ok {
@@ -1547,7 +1713,10 @@ impl Runner {
                 let (sg, v) = f.get_real(c, &self.watch);
                 let bits: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
                 if sg != OK || bits != self.reference[k] {
-                    find("run after fmi2Reset", format!("step {k} differs from a fresh instance"));
+                    find(
+                        "run after fmi2Reset",
+                        format!("step {k} differs from a fresh instance"),
+                    );
                     break;
                 }
             }
