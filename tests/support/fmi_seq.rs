@@ -676,7 +676,7 @@ impl Runner {
         } else {
             // Value references the FMU does not have (beyond every declared one).
             let max = self.vars.iter().map(|v| v.vr).max().unwrap_or(0);
-            let vr = if p.0 % 2 == 0 {
+            let vr = if p.0 & 1 == 0 {
                 Vr::MAX
             } else {
                 max + 1 + p.0 as Vr
@@ -1395,8 +1395,10 @@ impl<'r> Session<'r> {
         // declared stop time.
         // The scale includes h: the layer's tolerance is relative to the step size, so
         // with a huge h a far communication point passes (noted in issue 16's report).
-        let far =
-            |a: f64, b: f64| !((a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(h.abs()).max(1.0));
+        let far = |a: f64, b: f64| {
+            let d = (a - b).abs();
+            d.is_nan() || d > 1e-6 * a.abs().max(b.abs()).max(h.abs()).max(1.0)
+        };
         let past_stop = self
             .stop
             .is_some_and(|stop| self.t + h > stop + 1e-9 * stop.abs().max(1.0));
