@@ -1,8 +1,12 @@
-//! `harness`: the command line of the co-simulation master and the project's tools.
+//! `harness`: the command line of the co-simulation master and the project's tools. Each
+//! subcommand is one call into a library: `cosim` (run), `study` (package, rig, train,
+//! reproduce, bench), `crosscheck`.
 
 use clap::{Parser, Subcommand};
-use harness::{bench, crosscheck, package, reproduce, rig, run, train};
+mod run;
+
 use std::process::ExitCode;
+use study::{bench, package, reproduce, rig, train};
 
 #[derive(Parser)]
 #[command(

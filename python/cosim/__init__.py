@@ -1,7 +1,7 @@
 """The project's co-simulation master again, in Python on fmpy alone.
 
 `cosim.run(scenario, out_dir)` reads the scenario JSON of `harness run`
-(scenarios/README.md), runs it with the same algorithm (harness/src/run/system.rs) and
+(scenarios/README.md), runs it with the same algorithm (cosim/src/algorithm/mod.rs) and
 writes the same CSV files; `python/run_scenario.py` is the command line.
 """
 

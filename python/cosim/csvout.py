@@ -1,4 +1,4 @@
-"""Result CSV in the layout `harness run` writes (harness/src/run/observer.rs): comma
+"""Result CSV in the layout `harness run` writes (cosim/src/observer/csv.rs): comma
 separated, a header of quoted names exactly as in modelDescription.xml, first column
 "time", one row per communication point, numbers in the shortest text that reads back to
 the same bits, formatted as the Rust crate ryu does (so equal values give equal files)."""

@@ -1,6 +1,6 @@
 """Expressions of time `t` in the scenario files (evalexpr syntax), evaluated in Python.
 
-The harness evaluates these strings with the Rust crate evalexpr (harness/src/run/expr.rs).
+The harness evaluates these strings with the Rust crate evalexpr (cosim/src/expr.rs).
 This module reads the same text without `eval`: a small tokenizer and parser for the
 subset below, evaluated with evalexpr's rules so both masters get the same bits:
 

@@ -1,6 +1,6 @@
 """The co-simulation master of `harness run`, again, from fmpy alone.
 
-The same algorithm as harness/src/run/system.rs, call for call, so both masters give the
+The same algorithm as cosim/src/algorithm/mod.rs, call for call, so both masters give the
 same numbers (the test compares them to 1e-9; in practice they agree bit for bit):
 
 - Time is `t_k = t0 + k*h` from the integer step counter `k`.

@@ -1,4 +1,4 @@
-"""Delay lines and master-fed signals, as in harness/src/run/delay.rs and signal.rs."""
+"""Delay lines and master-fed signals, as in cosim/src/algorithm/delay.rs and cosim/src/signal.rs."""
 
 from __future__ import annotations
 

@@ -613,7 +613,7 @@ pub fn fit_least_squares(
     for j in 0..n {
         gram[j * n + j] += lambda;
     }
-    let w = cholesky_solve(&mut gram, &rhs, n)?;
+    let w = cholesky_solve(&gram, &rhs, n)?;
     net.weights_mut().copy_from_slice(&w);
     Ok(LeastSquaresReport {
         lambda,
@@ -759,44 +759,23 @@ fn normal_equations_tensor(g: &TensorGrid, data: &Dataset) -> Option<(Vec<f64>, 
 }
 
 /// Solves `A x = b` for symmetric positive definite `A` given by its upper triangle
-/// (row-major, overwritten by the factor).
-fn cholesky_solve(a: &mut [f64], b: &[f64], n: usize) -> Result<Vec<f64>, TrainingError> {
-    // A = U^T U, U upper triangular, stored in place.
-    for i in 0..n {
-        for j in i..n {
-            let mut s = a[i * n + j];
-            for k in 0..i {
-                s -= a[k * n + i] * a[k * n + j];
-            }
-            if i == j {
-                if !(s > 0.0 && s.is_finite()) {
-                    return Err(TrainingError::NonFinite(format!(
-                        "least squares: the regularised Gram matrix is not positive definite at row {i} (pivot {s}); raise the ridge"
-                    )));
-                }
-                a[i * n + i] = s.sqrt();
-            } else {
-                a[i * n + j] = s / a[i * n + i];
-            }
-        }
+/// (row-major), by nalgebra's Cholesky factorization.
+fn cholesky_solve(a: &[f64], b: &[f64], n: usize) -> Result<Vec<f64>, TrainingError> {
+    let upper = |i: usize, j: usize| a[i.min(j) * n + i.max(j)];
+    let m = nalgebra::DMatrix::from_fn(n, n, upper);
+    let not_pd = || {
+        TrainingError::NonFinite(
+            "least squares: the regularised Gram matrix is not positive definite; raise the ridge"
+                .into(),
+        )
+    };
+    let chol = nalgebra::linalg::Cholesky::new(m).ok_or_else(not_pd)?;
+    let x = chol.solve(&nalgebra::DVector::from_column_slice(b));
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x.iter().copied().collect())
+    } else {
+        Err(not_pd())
     }
-    let mut y = vec![0.0; n];
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= a[k * n + i] * y[k];
-        }
-        y[i] = s / a[i * n + i];
-    }
-    let mut x = vec![0.0; n];
-    for i in (0..n).rev() {
-        let mut s = y[i];
-        for k in i + 1..n {
-            s -= a[i * n + k] * x[k];
-        }
-        x[i] = s / a[i * n + i];
-    }
-    Ok(x)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1210,11 +1189,11 @@ mod tests {
     #[test]
     fn cholesky_solves_a_small_system() {
         // [[4, 2], [2, 3]] x = [2, 1] -> x = [0.5, 0].
-        let mut a = vec![4.0, 2.0, 0.0, 3.0];
-        let x = cholesky_solve(&mut a, &[2.0, 1.0], 2).unwrap();
+        let a = vec![4.0, 2.0, 0.0, 3.0];
+        let x = cholesky_solve(&a, &[2.0, 1.0], 2).unwrap();
         assert!((x[0] - 0.5).abs() < 1e-15 && x[1].abs() < 1e-15, "{x:?}");
-        let mut bad = vec![1.0, 2.0, 0.0, 1.0];
-        assert!(cholesky_solve(&mut bad, &[1.0, 1.0], 2).is_err());
+        let bad = vec![1.0, 2.0, 0.0, 1.0];
+        assert!(cholesky_solve(&bad, &[1.0, 1.0], 2).is_err());
     }
 
     #[test]

@@ -1,5 +1,5 @@
 """The Rust plant FMU against the independent Python plant FMU (python/pyplant), through
-`harness crosscheck`: on every shipped reference scenario (crosscheck/<case>/: its inputs
+`harness crosscheck`: on every shipped reference scenario (crosscheck/cases/<case>/: its inputs
 and parameters) every output must agree under the strict rule, |a-b| <= 1e-9 + 1e-6 |b|.
 
 The Python FMU runs inside the Rust harness (libpython loaded by the harness: MRD_PYTHON
@@ -24,7 +24,7 @@ import pytest
 from conftest import harness_binary, fmu
 
 REPO = Path(__file__).resolve().parents[2]
-CASES = REPO / "crosscheck"
+CASES = REPO / "crosscheck" / "cases"
 STOP = {"classB_mass_ramp": 5.0, "flat_bump_lift_off": 2.0}
 DEFAULT_STOP = 4.0
 
@@ -67,7 +67,7 @@ def test_rust_plant_matches_python_plant(case, tmp_path):
     known = KNOWN_RUST_DIFFERENCES.get(case, set())
     assert failing == known, (
         f"strict-rule failures {sorted(failing)}, expected {sorted(known)}"
-        + (" (the Rust fix landed? empty KNOWN_RUST_DIFFERENCES and regenerate crosscheck/)"
+        + (" (the Rust fix landed? empty KNOWN_RUST_DIFFERENCES and regenerate crosscheck/cases/)"
            if failing < known else "") + "\n" + proc.stdout)
     for r in rows:
         if r["variable"] not in known:

@@ -1,0 +1,285 @@
+//! `Slave` for an FMI 2.0 Co-Simulation FMU, through the `fmi` crate: the archive is
+//! unpacked into a temporary directory (removed when the slave is dropped), the model
+//! description parsed, the shared library loaded and one CS instance created.
+
+pub mod baseline;
+pub mod logging;
+pub mod model_description;
+
+use crate::slave::{
+    Causality, FailStatus, Initial, Slave, SlaveError, SlaveResult, VarType, Variability,
+    VariableInfo,
+};
+use fmi::fmi2::instance::{CoSimulation, Common, Instance};
+use fmi::fmi2::schema::ScalarVariableElement;
+use fmi::fmi2::{import::Fmi2Import, Fmi2Error, Fmi2Res};
+use fmi::traits::{FmiImport, FmiInstance};
+use fmi::CS;
+use logging as fmu_log;
+use std::path::Path;
+
+pub struct Fmi2Slave {
+    // Field order matters: the instance (and its library) goes before the unpacked files.
+    instance: Instance<CS>,
+    import: Fmi2Import,
+    name: String,
+    model_name: String,
+    variables: Vec<VariableInfo>,
+    bool_scratch: Vec<i32>,
+}
+
+fn status(call: &'static str, e: Fmi2Error) -> SlaveError {
+    SlaveError::new(
+        call,
+        match e {
+            Fmi2Error::Discard => FailStatus::Discard,
+            Fmi2Error::Fatal => FailStatus::Fatal,
+            _ => FailStatus::Error,
+        },
+    )
+}
+
+impl Fmi2Slave {
+    /// Unpack, parse and instantiate `path` as CS instance `instance_name`.
+    /// Errors are plain sentences naming the file.
+    pub fn load(path: &Path, instance_name: &str) -> Result<Self, String> {
+        if !path.is_file() {
+            return Err(format!("FMU file {} does not exist", path.display()));
+        }
+        let import: Fmi2Import = fmi::import::from_path(path)
+            .map_err(|e| format!("cannot load FMU {}: {e}", path.display()))?;
+        let md = import.model_description();
+        if md.fmi_version.trim() != "2.0" && !md.fmi_version.starts_with("2.") {
+            return Err(format!(
+                "FMU {} declares fmiVersion=\"{}\"; only FMI 2.0 is supported",
+                path.display(),
+                md.fmi_version
+            ));
+        }
+        if md.co_simulation.is_none() {
+            return Err(format!(
+                "FMU {} has no <CoSimulation> element",
+                path.display()
+            ));
+        }
+        let model_name = md.model_name.clone();
+        let variables = md.get_model_variables().map(variable_info).collect();
+        let instance = import
+            .instantiate_cs(instance_name, false, false)
+            .map_err(|e| {
+                let logged = fmu_log::take_recent(instance_name).join("; ");
+                format!(
+                    "fmi2Instantiate of FMU {} (instance '{instance_name}') failed: {e}{}",
+                    path.display(),
+                    if logged.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (FMU log: {logged})")
+                    }
+                )
+            })?;
+        Ok(Fmi2Slave {
+            instance,
+            import,
+            name: instance_name.to_string(),
+            model_name,
+            variables,
+            bool_scratch: Vec::new(),
+        })
+    }
+
+    /// Where the archive was unpacked (for tests and diagnostics).
+    pub fn unpacked_dir(&self) -> &Path {
+        self.import.archive_path()
+    }
+
+    fn fail(&self, call: &'static str, e: Fmi2Error) -> SlaveError {
+        let mut err = status(call, e);
+        err.detail = fmu_log::take_recent(&self.name).join("; ");
+        err
+    }
+
+    fn check(&self, call: &'static str, r: Result<Fmi2Res, Fmi2Error>) -> SlaveResult {
+        match r {
+            Ok(Fmi2Res::OK) | Ok(Fmi2Res::Warning) => Ok(()),
+            Ok(Fmi2Res::Pending) => Err(SlaveError::new(call, FailStatus::Pending)),
+            Err(e) => Err(self.fail(call, e)),
+        }
+    }
+}
+
+fn variable_info(sv: &fmi::fmi2::schema::ScalarVariable) -> VariableInfo {
+    use fmi::fmi2::schema::{Causality as C, Initial as I, Variability as V};
+    let causality = match sv.causality {
+        C::Parameter => Causality::Parameter,
+        C::CalculatedParameter => Causality::CalculatedParameter,
+        C::Input => Causality::Input,
+        C::Output => Causality::Output,
+        C::Local => Causality::Local,
+        C::Independent => Causality::Independent,
+    };
+    let variability = match sv.variability.unwrap_or_default() {
+        V::Constant => Variability::Constant,
+        V::Fixed => Variability::Fixed,
+        V::Tunable => Variability::Tunable,
+        V::Discrete => Variability::Discrete,
+        V::Continuous => Variability::Continuous,
+    };
+    let var_type = match sv.elem {
+        ScalarVariableElement::Real(_) => VarType::Real,
+        ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration => VarType::Integer,
+        ScalarVariableElement::Boolean(_) => VarType::Boolean,
+        ScalarVariableElement::String => VarType::String,
+    };
+    // FMI 2.0: non-Real variables default to discrete variability.
+    let variability = if sv.variability.is_none() && var_type != VarType::Real {
+        Variability::Discrete
+    } else {
+        variability
+    };
+    let initial = match &sv.initial {
+        Some(I::Exact) => Some(Initial::Exact),
+        Some(I::Approx) => Some(Initial::Approx),
+        Some(I::Calculated) => Some(Initial::Calculated),
+        None => VariableInfo::default_initial(causality, variability),
+    };
+    VariableInfo {
+        name: sv.name.clone(),
+        value_reference: sv.value_reference,
+        var_type,
+        causality,
+        variability,
+        initial,
+    }
+}
+
+impl Slave for Fmi2Slave {
+    fn instance_name(&self) -> &str {
+        &self.name
+    }
+
+    fn model_name(&self) -> &str {
+        &self.model_name
+    }
+
+    fn variables(&self) -> &[VariableInfo] {
+        &self.variables
+    }
+
+    fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> SlaveResult {
+        let r = Common::setup_experiment(&mut self.instance, None, start_time, stop_time);
+        self.check("fmi2SetupExperiment", r)
+    }
+
+    fn enter_initialization_mode(&mut self) -> SlaveResult {
+        let r = Common::enter_initialization_mode(&mut self.instance);
+        self.check("fmi2EnterInitializationMode", r)
+    }
+
+    fn exit_initialization_mode(&mut self) -> SlaveResult {
+        let r = Common::exit_initialization_mode(&mut self.instance);
+        self.check("fmi2ExitInitializationMode", r)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> SlaveResult {
+        let r = self.instance.do_step(t, h, true);
+        self.check("fmi2DoStep", r)
+    }
+
+    fn terminate(&mut self) -> SlaveResult {
+        let r = FmiInstance::terminate(&mut self.instance);
+        self.check("fmi2Terminate", r)
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> SlaveResult {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let r = self.instance.get_real(vrs, values);
+        self.check("fmi2GetReal", r)
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> SlaveResult {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let r = self.instance.set_real(vrs, values);
+        self.check("fmi2SetReal", r)
+    }
+
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> SlaveResult {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let r = self.instance.get_integer(vrs, values);
+        self.check("fmi2GetInteger", r)
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> SlaveResult {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let r = self.instance.set_integer(vrs, values);
+        self.check("fmi2SetInteger", r)
+    }
+
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> SlaveResult {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.bool_scratch.clear();
+        self.bool_scratch.resize(vrs.len(), 0);
+        let r = self.instance.get_boolean(vrs, &mut self.bool_scratch);
+        self.check("fmi2GetBoolean", r)?;
+        for (v, b) in values.iter_mut().zip(&self.bool_scratch) {
+            *v = *b != 0;
+        }
+        Ok(())
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> SlaveResult {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.bool_scratch.clear();
+        self.bool_scratch
+            .extend(values.iter().map(|&b| i32::from(b)));
+        let r = self.instance.set_boolean(vrs, &self.bool_scratch);
+        self.check("fmi2SetBoolean", r)
+    }
+
+    fn get_string(&mut self, vrs: &[u32]) -> SlaveResult<Vec<String>> {
+        if vrs.is_empty() {
+            return Ok(Vec::new());
+        }
+        // The fmi crate copies every string into an owned CString before returning.
+        let mut out = vec![std::ffi::CString::default(); vrs.len()];
+        self.instance
+            .get_string(vrs, &mut out)
+            .map_err(|e| self.fail("fmi2GetString", e))?;
+        Ok(out
+            .into_iter()
+            .map(|c| c.to_string_lossy().into_owned())
+            .collect())
+    }
+
+    fn set_string(&mut self, vrs: &[u32], values: &[String]) -> SlaveResult {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let c: Vec<std::ffi::CString> = values
+            .iter()
+            .map(|s| std::ffi::CString::new(s.as_bytes()).unwrap_or_default())
+            .collect();
+        self.instance
+            .set_string(vrs, &c)
+            .map_err(|e| self.fail("fmi2SetString", e))
+    }
+}
+
+impl Drop for Fmi2Slave {
+    fn drop(&mut self) {
+        // fmi2FreeInstance is called by the instance's own Drop; nothing else to release.
+        let _ = fmu_log::take_recent(&self.name);
+    }
+}

@@ -1,0 +1,393 @@
+//! `harness bench`: performance figures of the master (run it in release:
+//! `cargo run --release -p harness -- bench`).
+//!
+//! 1. Master overhead per FMU-step: a Gauss-Seidel chain of the test oscillator FMU
+//!    (`osc_i.x -> osc_{i+1}.F`), stepped by the master without recording, against the same
+//!    chain stepped by a bare loop over the `fmi` crate (one `fmi2SetReal`, `fmi2DoStep`,
+//!    `fmi2GetReal` per FMU and step, exactly the calls the master makes). The difference per
+//!    FMU-step is the master's own cost (target <= 50 ns). The same chain of mock slaves
+//!    gives the master's cost without any FFI.
+//! 2. Plant and controller step cost through the `fmi` crate (inputs held constant).
+//! 3. Closed loop: a scenario (default `scenarios/fig6a_tau3.json`, 20 s at 1 ms) as a
+//!    multiple of real time, with its recording and without (target >= 100x).
+//!
+//! Each timing is the best of `--repeat` runs (the machine is shared). Figures are printed,
+//! never asserted.
+
+use cosim::fmi2::baseline::{time_raw_chain, time_single};
+use cosim::slave as run_slave;
+use cosim::testing::{MockModel, MockSlave};
+use cosim::{LoadedScenario, Slave};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Command-line arguments of `harness bench`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Communication steps per timing.
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: u64,
+    /// FMUs in the oscillator chain.
+    #[arg(long, default_value_t = 10)]
+    pub chain: usize,
+    /// Repetitions per timing (the best is reported).
+    #[arg(long, default_value_t = 9)]
+    pub repeat: usize,
+    /// Closed-loop scenario to time.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Directory holding the packaged FMUs [default: target/fmu].
+    #[arg(long)]
+    pub fmu_dir: Option<PathBuf>,
+}
+
+const H: f64 = 0.001;
+
+/// A slave that does no work: `y` is the last `u`. The master's cost per FMU-step with it
+/// is the master's own cost plus one virtual call per FMI function.
+struct NullSlave {
+    name: String,
+    vars: Vec<run_slave::VariableInfo>,
+    u: f64,
+}
+
+impl NullSlave {
+    fn new(name: &str) -> Self {
+        use run_slave::{Causality, Initial, VarType, Variability, VariableInfo};
+        let v = |name: &str, vr, c, i| VariableInfo {
+            name: name.into(),
+            value_reference: vr,
+            var_type: VarType::Real,
+            causality: c,
+            variability: Variability::Continuous,
+            initial: i,
+        };
+        NullSlave {
+            name: name.into(),
+            vars: vec![
+                v("u", 0, Causality::Input, None),
+                v("y", 1, Causality::Output, Some(Initial::Calculated)),
+            ],
+            u: 0.0,
+        }
+    }
+}
+
+impl Slave for NullSlave {
+    fn instance_name(&self) -> &str {
+        &self.name
+    }
+    fn model_name(&self) -> &str {
+        "null"
+    }
+    fn variables(&self) -> &[run_slave::VariableInfo] {
+        &self.vars
+    }
+    fn setup_experiment(&mut self, _: f64, _: Option<f64>) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn enter_initialization_mode(&mut self) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn exit_initialization_mode(&mut self) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn do_step(&mut self, _: f64, _: f64) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn terminate(&mut self) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn get_real(&mut self, _: &[u32], values: &mut [f64]) -> run_slave::SlaveResult {
+        for v in values {
+            *v = self.u;
+        }
+        Ok(())
+    }
+    fn set_real(&mut self, _: &[u32], values: &[f64]) -> run_slave::SlaveResult {
+        if let Some(v) = values.first() {
+            self.u = *v;
+        }
+        Ok(())
+    }
+    fn get_integer(&mut self, _: &[u32], _: &mut [i32]) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn set_integer(&mut self, _: &[u32], _: &[i32]) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn get_boolean(&mut self, _: &[u32], _: &mut [bool]) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn set_boolean(&mut self, _: &[u32], _: &[bool]) -> run_slave::SlaveResult {
+        Ok(())
+    }
+    fn get_string(&mut self, vrs: &[u32]) -> run_slave::SlaveResult<Vec<String>> {
+        Ok(vec![String::new(); vrs.len()])
+    }
+    fn set_string(&mut self, _: &[u32], _: &[String]) -> run_slave::SlaveResult {
+        Ok(())
+    }
+}
+
+pub fn chain_scenario(n: usize, steps: u64, path: &str) -> String {
+    let fmus: Vec<String> = (0..n)
+        .map(|i| format!(r#"{{"name": "m{i}", "path": "{path}"}}"#))
+        .collect();
+    let conns: Vec<String> = (1..n)
+        .map(|i| {
+            format!(
+                r#"{{"from": "m{}.{}", "to": "m{i}.{}"}}"#,
+                i - 1,
+                out(path),
+                inp(path)
+            )
+        })
+        .collect();
+    let order: Vec<String> = (0..n).map(|i| format!("\"m{i}\"")).collect();
+    format!(
+        r#"{{"fmus": [{}], "stop_time": {}, "step": {H}, "coupling": {{"scheme": "gauss-seidel", "order": [{}]}},
+            "connections": [{}], "signals": [{{"to": "m0.{}", "value": 0.0}}], "record": []}}"#,
+        fmus.join(","),
+        steps as f64 * H,
+        order.join(","),
+        conns.join(","),
+        inp(path)
+    )
+}
+
+fn out(path: &str) -> &'static str {
+    if path == "mock" {
+        "y"
+    } else {
+        "x"
+    }
+}
+
+fn inp(path: &str) -> &'static str {
+    if path == "mock" {
+        "u"
+    } else {
+        "F"
+    }
+}
+
+/// Seconds for `steps` macro steps of the master (initialization not timed).
+pub fn time_master(sc: &LoadedScenario, slaves: Vec<Box<dyn Slave>>) -> Result<f64, String> {
+    let mut sim = sc.simulation(slaves).map_err(|e| e.to_string())?;
+    sim.set_recording(false);
+    sim.initialize().map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    for _ in 0..sim.n_steps() {
+        sim.step().map_err(|e| e.to_string())?;
+    }
+    Ok(t.elapsed().as_secs_f64())
+}
+
+fn best(repeat: usize, mut f: impl FnMut() -> Result<f64, String>) -> Result<f64, String> {
+    let mut b = f64::INFINITY;
+    for _ in 0..repeat.max(1) {
+        b = b.min(f()?);
+    }
+    Ok(b)
+}
+
+fn ns(x: f64) -> String {
+    format!("{:.1} ns", x * 1e9)
+}
+
+/// Entry point of `harness bench`; returns the process exit code.
+pub fn main(args: Args) -> std::process::ExitCode {
+    cosim::fmi2::logging::install(true);
+    if cfg!(debug_assertions) {
+        println!(
+            "note: a debug build; run `cargo run --release -p harness -- bench` for the figures"
+        );
+    }
+    let fmu_dir = args.fmu_dir.clone().unwrap_or_else(crate::package::fmu_dir);
+    let mut failed = false;
+    let n = args.chain.max(1);
+    let steps = args.steps;
+    let fmu_steps = (n as u64 * steps) as f64;
+
+    // 1. Master overhead.
+    println!(
+        "== master overhead: Gauss-Seidel chain of {n}, {steps} steps of {H} s (best of {}) ==",
+        args.repeat
+    );
+    let mock_text = chain_scenario(n, steps, "mock");
+    let mock_sc =
+        LoadedScenario::parse(&mock_text, Path::new("bench-mock.json")).expect("bench scenario");
+    let null = best(args.repeat, || {
+        let slaves: Vec<Box<dyn Slave>> = mock_sc
+            .scenario
+            .fmus
+            .iter()
+            .map(|f| Box::new(NullSlave::new(&f.name)) as Box<dyn Slave>)
+            .collect();
+        time_master(&mock_sc, slaves)
+    });
+    let mock = best(args.repeat, || {
+        let slaves: Vec<Box<dyn Slave>> = mock_sc
+            .scenario
+            .fmus
+            .iter()
+            .map(|f| {
+                Box::new(MockSlave::new(&f.name, MockModel::Gain).without_record())
+                    as Box<dyn Slave>
+            })
+            .collect();
+        time_master(&mock_sc, slaves)
+    });
+    match (null, mock) {
+        (Ok(a), Ok(b)) => {
+            println!(
+                "master alone (null slave, no FFI) per FMU-step: {}  (target <= 50 ns: {})",
+                ns(a / fmu_steps),
+                if a / fmu_steps <= 50e-9 {
+                    "met"
+                } else {
+                    "NOT met"
+                }
+            );
+            println!(
+                "master + mock gain slave per FMU-step:          {}",
+                ns(b / fmu_steps)
+            );
+        }
+        (a, b) => {
+            for e in [a.err(), b.err()].into_iter().flatten() {
+                println!("mock chain failed: {e}");
+            }
+            failed = true;
+        }
+    }
+    let osc = fmu_dir.join("oscillator.fmu");
+    if osc.is_file() {
+        let text = chain_scenario(n, steps, "oscillator.fmu");
+        let sc = LoadedScenario::parse(&text, &fmu_dir.join("bench-chain.json"))
+            .expect("bench scenario");
+        // Interleaved, so both see the same load on a shared machine; best of each.
+        let (mut master, mut raw) = (Ok(f64::INFINITY), Ok(f64::INFINITY));
+        for _ in 0..args.repeat.max(1) {
+            let m = cosim::run::load_fmus(&sc)
+                .map_err(|e| e.to_string())
+                .and_then(|sl| time_master(&sc, sl));
+            let r = time_raw_chain(&osc, n, steps);
+            master = master.and_then(|b: f64| m.map(|x| b.min(x)));
+            raw = raw.and_then(|b: f64| r.map(|x| b.min(x)));
+        }
+        let single = best(args.repeat, || time_single(&osc, steps));
+        match (master, raw, single) {
+            (Ok(m), Ok(r), Ok(s1)) => {
+                println!("oscillator FMU step alone (fmi2DoStep only):   {}", ns(s1));
+                println!(
+                    "bare fmi-crate loop per FMU-step (set/step/get): {}",
+                    ns(r / fmu_steps)
+                );
+                println!(
+                    "master per FMU-step:                          {}",
+                    ns(m / fmu_steps)
+                );
+                let over = (m - r) / fmu_steps;
+                println!(
+                    "master overhead per FMU-step (master - bare):  {}  (difference of two timings; noisy)",
+                    ns(over)
+                );
+            }
+            (m, r, s1) => {
+                for e in [m.err(), r.err(), s1.err()].into_iter().flatten() {
+                    println!("oscillator chain failed: {e}");
+                }
+                failed = true;
+            }
+        }
+    } else {
+        println!(
+            "{} is missing: build the FMUs with `cargo run -p harness -- package`",
+            osc.display()
+        );
+        failed = true;
+    }
+
+    // 2. Plant and controller step cost.
+    println!("== FMU step cost through the fmi crate, {steps} steps of {H} s, inputs at their start values ==");
+    for name in ["mrd_aas_plant", "mrd_aas_controller"] {
+        let p = fmu_dir.join(format!("{name}.fmu"));
+        if !p.is_file() {
+            println!(
+                "{name}: {} is missing (build with `cargo run -p harness -- package`)",
+                p.display()
+            );
+            failed = true;
+            continue;
+        }
+        match best(args.repeat, || time_single(&p, steps)) {
+            Ok(t) => println!("{name}: {} per step ({:.0}x real time alone)", ns(t), H / t),
+            Err(e) => {
+                println!("{name}: failed: {e}");
+                failed = true;
+            }
+        }
+    }
+
+    // 3. Closed loop.
+    let scenario = args.scenario.clone().unwrap_or_else(|| {
+        crate::package::workspace_root()
+            .join("scenarios")
+            .join("fig6a_tau3.json")
+    });
+    println!("== closed loop: {} ==", scenario.display());
+    match LoadedScenario::read(&scenario) {
+        Err(e) => {
+            println!("cannot read the scenario: {e}");
+            failed = true;
+        }
+        Ok(sc) => {
+            let span = sc.scenario.stop_time - sc.scenario.start_time;
+            let no_rec = best(args.repeat, || {
+                time_master(&sc, cosim::run::load_fmus(&sc).map_err(|e| e.to_string())?)
+            });
+            let out = std::env::temp_dir().join(format!("harness-bench-{}", std::process::id()));
+            // run_loaded as `harness run` does it (CSV, metrics, summary); the FMUs'
+            // initialization is reported apart.
+            let mut init_s = f64::INFINITY;
+            let with_rec = best(args.repeat.min(3), || {
+                let slaves = cosim::run::load_fmus(&sc).map_err(|e| e.to_string())?;
+                let t = Instant::now();
+                let o = crate::run::run_loaded(&sc, slaves, &cosim::run::Options::quiet(&out))
+                    .map_err(|e| e.to_string())?;
+                let dt = t.elapsed().as_secs_f64();
+                init_s = init_s.min(o.init_seconds);
+                match o.failure {
+                    Some(f) => Err(f.to_string()),
+                    None => Ok(dt - o.init_seconds),
+                }
+            });
+            let _ = std::fs::remove_dir_all(&out);
+            match (no_rec, with_rec) {
+                (Ok(a), Ok(b)) => {
+                    println!(
+                        "{span} s simulated, initialization (FMUs' set-up) {init_s:.3} s, then:"
+                    );
+                    println!(
+                        "  stepping only (no recording):             {a:.3} s = {:.0}x real time",
+                        span / a
+                    );
+                    println!(
+                        "  stepping + CSV of all outputs + metrics:  {b:.3} s = {:.0}x real time (target >= 100x: {})",
+                        span / b,
+                        if span / b >= 100.0 { "met" } else { "NOT met" }
+                    );
+                }
+                (a, b) => {
+                    for e in [a.err(), b.err()].into_iter().flatten() {
+                        println!("closed loop failed: {e}");
+                    }
+                    failed = true;
+                }
+            }
+        }
+    }
+    std::process::ExitCode::from(if failed { 1 } else { 0 })
+}

@@ -1,0 +1,391 @@
+//! A small PNG line-chart helper on top of `plotters`, shared by the tools that draw the
+//! paper's figures: several series per panel, axis labels, a title, a legend, and one or
+//! more panels side by side or stacked.
+//!
+//! ```no_run
+//! use study::plot::{Figure, Panel, Series};
+//! let fig = Figure::new("Damper force")
+//!     .panel(
+//!         Panel::new("time [s]", "force [N]")
+//!             .series(Series::line("measured", vec![(0.0, 1.0), (1.0, 2.0)]))
+//!             .series(Series::line("model", vec![(0.0, 1.1), (1.0, 1.9)]).dashed()),
+//!     );
+//! fig.save_png(std::path::Path::new("target/force.png")).unwrap();
+//! ```
+//!
+//! Text needs a TrueType font: `plotters` is built with `ab_glyph`, which loads no system
+//! fonts by itself. The helper reads the file named by `HARNESS_FONT`, else the first of a
+//! few common system paths (DejaVu Sans, Liberation Sans, Arial).
+
+use plotters::prelude::*;
+use std::fmt;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// Colours given to series without one, in order (colour-blind friendly: Okabe-Ito).
+pub const PALETTE: [(u8, u8, u8); 8] = [
+    (0, 0, 0),
+    (230, 159, 0),
+    (0, 114, 178),
+    (0, 158, 115),
+    (213, 94, 0),
+    (204, 121, 167),
+    (86, 180, 233),
+    (240, 228, 66),
+];
+
+/// Font files tried after `HARNESS_FONT`.
+const FONT_CANDIDATES: &[&str] = &[
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/liberation/LiberationSans-Regular.ttf",
+    "/Library/Fonts/Arial.ttf",
+    "/System/Library/Fonts/Supplemental/Arial.ttf",
+    "C:\\Windows\\Fonts\\arial.ttf",
+];
+
+/// One line on a panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    /// RGB; `None` takes the next colour of [`PALETTE`].
+    pub color: Option<(u8, u8, u8)>,
+    pub dashed: bool,
+    /// Line width in pixels.
+    pub width: u32,
+}
+
+impl Series {
+    pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            label: label.into(),
+            points,
+            color: None,
+            dashed: false,
+            width: 2,
+        }
+    }
+    pub fn color(mut self, rgb: (u8, u8, u8)) -> Self {
+        self.color = Some(rgb);
+        self
+    }
+    pub fn dashed(mut self) -> Self {
+        self.dashed = true;
+        self
+    }
+    pub fn width(mut self, px: u32) -> Self {
+        self.width = px.max(1);
+        self
+    }
+}
+
+/// Where the legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LegendPosition {
+    #[default]
+    UpperLeft,
+    UpperRight,
+    LowerLeft,
+    LowerRight,
+    /// No legend.
+    Hidden,
+}
+
+/// One chart: axes, labels and its series.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Caption above the panel (may be empty).
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    /// Axis ranges; `None`: from the data with 5 % margin.
+    pub x_range: Option<(f64, f64)>,
+    pub y_range: Option<(f64, f64)>,
+    pub legend: LegendPosition,
+}
+
+impl Panel {
+    pub fn new(x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+        Panel {
+            title: String::new(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            x_range: None,
+            y_range: None,
+            legend: LegendPosition::default(),
+        }
+    }
+    pub fn title(mut self, t: impl Into<String>) -> Self {
+        self.title = t.into();
+        self
+    }
+    pub fn series(mut self, s: Series) -> Self {
+        self.series.push(s);
+        self
+    }
+    pub fn x_range(mut self, lo: f64, hi: f64) -> Self {
+        self.x_range = Some((lo, hi));
+        self
+    }
+    pub fn y_range(mut self, lo: f64, hi: f64) -> Self {
+        self.y_range = Some((lo, hi));
+        self
+    }
+    pub fn legend(mut self, at: LegendPosition) -> Self {
+        self.legend = at;
+        self
+    }
+}
+
+/// How panels are arranged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Layout {
+    /// Side by side.
+    #[default]
+    Columns,
+    /// Stacked, first on top.
+    Rows,
+}
+
+/// A PNG figure of one or more panels under a common title.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    pub title: String,
+    pub panels: Vec<Panel>,
+    pub layout: Layout,
+    /// Pixels; `None`: 900 x 600 per panel along the layout axis.
+    pub size: Option<(u32, u32)>,
+}
+
+impl Figure {
+    pub fn new(title: impl Into<String>) -> Self {
+        Figure {
+            title: title.into(),
+            panels: Vec::new(),
+            layout: Layout::default(),
+            size: None,
+        }
+    }
+    pub fn panel(mut self, p: Panel) -> Self {
+        self.panels.push(p);
+        self
+    }
+    pub fn layout(mut self, l: Layout) -> Self {
+        self.layout = l;
+        self
+    }
+    pub fn size(mut self, w: u32, h: u32) -> Self {
+        self.size = Some((w, h));
+        self
+    }
+
+    /// Draws the figure into a PNG file (the parent directory must exist).
+    pub fn save_png(&self, path: &Path) -> Result<(), PlotError> {
+        let err = |problem: String| PlotError {
+            path: path.display().to_string(),
+            problem,
+        };
+        if self.panels.is_empty() {
+            return Err(err("the figure has no panels".into()));
+        }
+        ensure_font().map_err(err)?;
+        let n = self.panels.len() as u32;
+        let size = self.size.unwrap_or(match self.layout {
+            Layout::Columns => (900 * n, 640),
+            Layout::Rows => (1000, 520 * n),
+        });
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let body = if self.title.is_empty() {
+            root.clone()
+        } else {
+            root.titled(&self.title, ("sans-serif", 28))
+                .map_err(|e| err(e.to_string()))?
+        };
+        let areas = match self.layout {
+            Layout::Columns => body.split_evenly((1, self.panels.len())),
+            Layout::Rows => body.split_evenly((self.panels.len(), 1)),
+        };
+        for (panel, area) in self.panels.iter().zip(&areas) {
+            draw_panel(panel, area).map_err(err)?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+        Ok(())
+    }
+}
+
+/// A figure that could not be drawn: the file and the reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotError {
+    pub path: String,
+    pub problem: String,
+}
+
+impl fmt::Display for PlotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: cannot draw the figure: {}", self.path, self.problem)
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+/// Registers a font for "sans-serif" once per process.
+fn ensure_font() -> Result<(), String> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        let mut tried = Vec::new();
+        let from_env = std::env::var_os("HARNESS_FONT").map(std::path::PathBuf::from);
+        let candidates = from_env
+            .iter()
+            .cloned()
+            .chain(FONT_CANDIDATES.iter().map(std::path::PathBuf::from));
+        for path in candidates {
+            match std::fs::read(&path) {
+                Ok(bytes) => {
+                    // The font table wants 'static data: one leak per process.
+                    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                    if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+                        .is_ok()
+                    {
+                        return Ok(());
+                    }
+                    tried.push(format!("{} (not a usable TrueType font)", path.display()));
+                }
+                Err(_) => tried.push(path.display().to_string()),
+            }
+        }
+        Err(format!(
+            "no TrueType font found for the labels; set HARNESS_FONT to a .ttf file (tried: {})",
+            tried.join(", ")
+        ))
+    })
+    .clone()
+}
+
+/// Data range with a 5 % margin; a flat or empty range gets a unit span.
+fn auto_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
+        let pad = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
+        return (lo - pad, hi + pad);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+fn draw_panel(
+    panel: &Panel,
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+) -> Result<(), String> {
+    let e = |x: &dyn fmt::Display| x.to_string();
+    let x_range = panel.x_range.unwrap_or_else(|| {
+        auto_range(
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0)),
+        )
+    });
+    let y_range = panel.y_range.unwrap_or_else(|| {
+        auto_range(
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1)),
+        )
+    });
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(70);
+    if !panel.title.is_empty() {
+        builder.caption(&panel.title, ("sans-serif", 22));
+    }
+    let mut chart = builder
+        .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| e(&x))?;
+    for (k, s) in panel.series.iter().enumerate() {
+        let (r, g, b) = s.color.unwrap_or(PALETTE[k % PALETTE.len()]);
+        let style = RGBColor(r, g, b).stroke_width(s.width);
+        // A non-finite point breaks the line there rather than poisoning the range.
+        let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for &(x, y) in &s.points {
+            if x.is_finite() && y.is_finite() {
+                runs.last_mut().expect("non-empty").push((x, y));
+            } else if !runs.last().expect("non-empty").is_empty() {
+                runs.push(Vec::new());
+            }
+        }
+        let mut first = true;
+        for run in runs.into_iter().filter(|r| !r.is_empty()) {
+            let anno = if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(run, 8, 5, style))
+                    .map_err(|x| e(&x))?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(run, style))
+                    .map_err(|x| e(&x))?
+            };
+            if first && !s.label.is_empty() {
+                anno.label(s.label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            }
+            first = false;
+        }
+    }
+    let position = match panel.legend {
+        LegendPosition::Hidden => return Ok(()),
+        LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
+        LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
+        LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
+        LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
+    };
+    if panel.series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .position(position)
+            .label_font(("sans-serif", 16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_range_pads_and_handles_flat_and_empty_data() {
+        assert_eq!(auto_range([0.0, 10.0].into_iter()), (-0.5, 10.5));
+        assert_eq!(auto_range(std::iter::empty()), (0.0, 1.0));
+        assert_eq!(auto_range([2.0, 2.0].into_iter()), (1.9, 2.1));
+        assert_eq!(auto_range([f64::NAN, 1.0, 3.0].into_iter()), (0.9, 3.1));
+    }
+}

@@ -1,0 +1,611 @@
+//! `harness train`: fits the controller's RBF network to the damper bench data
+//! (controller.md section 5, the paper's eq. 11-14 and Fig. 3).
+//!
+//! 1. Bench data of the default damper (`smooth_hysteretic`) on the training strokes: read
+//!    from `--bench <dir>` (files of `harness rig`) or, by default, generated in process by
+//!    the same bench code (bit-identical to the files).
+//! 2. Default 6 x 9 x 4 grid, target `F_m - F_d` with the controller's nominal tanh model,
+//!    inputs by the network's own scaling. Ridge least-squares start, then the gradient
+//!    law with momentum (weights only by default; `--refine weights_and_grid` also moves
+//!    the grid's per-axis coordinates and shared width, which keeps a tensor grid).
+//! 3. Writes the network JSON atomically (temporary file + rename: a failed training
+//!    never touches the previous file), the error table (CSV + markdown) and the Fig. 3
+//!    plots, and prints the wall time.
+//!
+//! `--closed-loop` adds the check without FMUs: plant and controller from `suspension`,
+//! flat road, no delay, 300 kg, the Table 3 setpoint, network off and on.
+
+use crate::closed_loop::{closed_loop_comparison, closed_loop_markdown};
+use crate::plot::{Figure, LegendPosition, Panel, Series};
+use crate::rig::{bench_path, read_bench_csv};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+use suspension::plant::DamperModel;
+use suspension::rbf::RbfNetwork;
+use suspension::training::{
+    errors_by_current, fit_least_squares, refine_gradient, residual_split, run_bench,
+    target_failures, BenchConfig, BenchSample, CurrentErrors, Dataset, GradientConfig,
+    LeastSquaresConfig, NominalModel, RefineMode, StrokeSet,
+};
+
+/// Command-line arguments of `harness train`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Folder with the bench files of `harness rig` (<model>_training.csv,
+    /// <model>_held_out.csv); without it the bench data is generated in process.
+    #[arg(long)]
+    pub bench: Option<PathBuf>,
+    /// Damper model the network is trained on.
+    #[arg(long, default_value = "smooth_hysteretic")]
+    pub model: String,
+    /// Network JSON to write [default: <workspace>/fmu-controller/resources/rbf_network.json].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Folder for the error table and the figures [default: <workspace>/target/train].
+    #[arg(long)]
+    pub report_dir: Option<PathBuf>,
+    /// Evaluate this network file instead of training (nothing is written but the report).
+    #[arg(long)]
+    pub evaluate: Option<PathBuf>,
+    /// Ridge of the least-squares start, relative to the mean Gram diagonal.
+    #[arg(long, default_value_t = LeastSquaresConfig::default().ridge)]
+    pub ridge: f64,
+    /// What the gradient law moves: weights, or weights_and_grid.
+    #[arg(long, default_value = "weights_and_grid")]
+    pub refine: String,
+    /// Gradient epochs (0: least squares only).
+    #[arg(long, default_value_t = GradientConfig::default().epochs)]
+    pub epochs: u32,
+    /// Learning rate of the weights (eq. 11).
+    #[arg(long, default_value_t = GradientConfig::default().eta_weights)]
+    pub eta: f64,
+    /// First grid step of weights_and_grid: largest move of a coordinate or the width, in chi.
+    #[arg(long, default_value_t = GradientConfig::default().grid_step)]
+    pub grid_step: f64,
+    /// Momentum mu in [0, 1) (eq. 14).
+    #[arg(long, default_value_t = GradientConfig::default().momentum)]
+    pub momentum: f64,
+    /// Seed of the sample order of the gradient epochs.
+    #[arg(long, default_value_t = GradientConfig::default().seed)]
+    pub seed: u64,
+    /// Visit every stride-th sample per gradient epoch.
+    #[arg(long, default_value_t = GradientConfig::default().stride)]
+    pub stride: usize,
+    /// sign_width of the nominal tanh model, m (default: the controller's).
+    #[arg(long)]
+    pub sign_width: Option<f64>,
+    /// Also run the closed-loop check (plant + controller, Table 3 setpoint, network off/on).
+    #[arg(long)]
+    pub closed_loop: bool,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Default network file: the one the controller FMU ships.
+pub fn default_network_path() -> PathBuf {
+    crate::package::workspace_root()
+        .join("fmu-controller")
+        .join("resources")
+        .join("rbf_network.json")
+}
+
+/// Default report folder.
+pub fn default_report_dir() -> PathBuf {
+    crate::package::workspace_root()
+        .join("target")
+        .join("train")
+}
+
+/// Entry point of `harness train`; returns the process exit code.
+pub fn main(args: Args) -> ExitCode {
+    match run(&args) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("harness train: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Bench data of both stroke sets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchData {
+    pub training: Vec<BenchSample>,
+    pub held_out: Vec<BenchSample>,
+}
+
+/// Reads the bench files of `model` from `dir`, or generates the data when `dir` is None.
+pub fn load_bench(dir: Option<&Path>, model: DamperModel) -> Result<BenchData, String> {
+    let get = |set: StrokeSet| -> Result<Vec<BenchSample>, String> {
+        match dir {
+            Some(d) => {
+                let path = bench_path(d, model, set);
+                let f = read_bench_csv(&path)?;
+                for (field, found, want) in [
+                    ("damper_model", &f.damper_model, model.as_str()),
+                    ("stroke_set", &f.stroke_set, set.name()),
+                ] {
+                    if let Some(found) = found {
+                        if found != want {
+                            return Err(format!(
+                                "{}: field `{field}`: expected {want}, found {found}",
+                                path.display()
+                            ));
+                        }
+                    }
+                }
+                Ok(f.samples)
+            }
+            None => run_bench(model, set, &BenchConfig::default()).map_err(|e| e.to_string()),
+        }
+    };
+    Ok(BenchData {
+        training: get(StrokeSet::Training)?,
+        held_out: get(StrokeSet::HeldOut)?,
+    })
+}
+
+/// Everything a training run produces.
+#[derive(Debug, Clone)]
+pub struct TrainingOutcome {
+    pub least_squares: RbfNetwork,
+    pub refined: RbfNetwork,
+    pub ls_seconds: f64,
+    pub gradient_seconds: f64,
+    pub epochs: Vec<suspension::training::EpochReport>,
+    pub lambda: f64,
+    /// Training RMS after the least-squares start, N.
+    pub ls_rms: f64,
+}
+
+/// Settings of [`train_network`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrainSettings {
+    pub nominal: NominalModel,
+    pub least_squares: LeastSquaresConfig,
+    pub gradient: GradientConfig,
+}
+
+impl Default for TrainSettings {
+    fn default() -> Self {
+        TrainSettings {
+            nominal: NominalModel::controller_default(),
+            least_squares: LeastSquaresConfig::default(),
+            gradient: GradientConfig::default(),
+        }
+    }
+}
+
+/// Least-squares start and gradient refinement on the training samples.
+pub fn train_network(
+    training: &[BenchSample],
+    s: &TrainSettings,
+) -> Result<TrainingOutcome, String> {
+    let mut net = RbfNetwork::default_grid();
+    let data = Dataset::new(&net, training, &s.nominal);
+    let t = Instant::now();
+    let ls = fit_least_squares(&mut net, &data, &s.least_squares).map_err(|e| e.to_string())?;
+    let ls_seconds = t.elapsed().as_secs_f64();
+    let least_squares = net.clone();
+    let t = Instant::now();
+    let epochs = if s.gradient.epochs > 0 {
+        refine_gradient(&mut net, &data, &s.gradient, &s.least_squares)
+            .map_err(|e| e.to_string())?
+    } else {
+        Vec::new()
+    };
+    Ok(TrainingOutcome {
+        least_squares,
+        refined: net,
+        ls_seconds,
+        gradient_seconds: t.elapsed().as_secs_f64(),
+        epochs,
+        lambda: ls.lambda,
+        ls_rms: ls.rms,
+    })
+}
+
+/// The error table: rows (stage, set, current) with max and RMS.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorTable {
+    /// (stage name, set name, per-current errors).
+    pub rows: Vec<(String, String, Vec<CurrentErrors>)>,
+}
+
+impl ErrorTable {
+    pub fn get(&self, stage: &str, set: &str) -> Option<&[CurrentErrors]> {
+        self.rows
+            .iter()
+            .find(|r| r.0 == stage && r.1 == set)
+            .map(|r| r.2.as_slice())
+    }
+
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from(
+            "stage,set,current_a,samples,max_abs_n,rms_n,worst_stroke,worst_time_s,worst_displacement_m,worst_velocity_m_s\n",
+        );
+        for (stage, set, errs) in &self.rows {
+            for e in errs {
+                let _ = writeln!(
+                    s,
+                    "{stage},{set},{},{},{},{},{},{},{},{}",
+                    e.current,
+                    e.samples,
+                    e.max_abs,
+                    e.rms,
+                    e.worst.stroke,
+                    e.worst.time,
+                    e.worst.displacement,
+                    e.worst.velocity
+                );
+            }
+        }
+        s
+    }
+
+    /// Markdown: one row per (set, current), columns max / RMS per stage.
+    pub fn to_markdown(&self, stages: &[&str]) -> String {
+        let mut s = String::from("| strokes | current (A) |");
+        for st in stages {
+            let _ = write!(s, " {st}: max / RMS (N) |");
+        }
+        s.push_str("\n|---|---|");
+        for _ in stages {
+            s.push_str("---|");
+        }
+        s.push('\n');
+        for set in ["training", "held_out"] {
+            let Some(first) = self.get(stages[0], set) else {
+                continue;
+            };
+            for (k, e0) in first.iter().enumerate() {
+                let _ = write!(s, "| {set} | {} |", e0.current);
+                for st in stages {
+                    match self.get(st, set).and_then(|v| v.get(k)) {
+                        Some(e) => {
+                            let _ = write!(s, " {:.1} / {:.1} |", e.max_abs, e.rms);
+                        }
+                        None => s.push_str(" - |"),
+                    }
+                }
+                s.push('\n');
+            }
+        }
+        s
+    }
+}
+
+/// Builds the error table for `stages` = (name, network or None for the tanh model alone).
+pub fn error_table(
+    bench: &BenchData,
+    nominal: &NominalModel,
+    stages: &[(&str, Option<&RbfNetwork>)],
+) -> ErrorTable {
+    let mut rows = Vec::new();
+    for (set, samples) in [("training", &bench.training), ("held_out", &bench.held_out)] {
+        for (stage, net) in stages {
+            let scale_net = net.cloned().unwrap_or_else(RbfNetwork::default_grid);
+            let data = Dataset::new(&scale_net, samples, nominal);
+            rows.push((
+                stage.to_string(),
+                set.to_string(),
+                errors_by_current(*net, samples, &data),
+            ));
+        }
+    }
+    ErrorTable { rows }
+}
+
+/// Writes `text` to `path` through a temporary file in the same folder and a rename, so
+/// `path` holds either the old or the complete new content.
+pub fn write_atomically(path: &Path, text: &str) -> Result<(), String> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| format!("{}: not a file path", path.display()))?
+        .to_string_lossy();
+    let tmp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
+    let result = std::fs::write(&tmp, text)
+        .map_err(|e| format!("cannot write {}: {e}", tmp.display()))
+        .and_then(|_| {
+            std::fs::rename(&tmp, path)
+                .map_err(|e| format!("cannot rename {} to {}: {e}", tmp.display(), path.display()))
+        });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn run(args: &Args) -> Result<ExitCode, String> {
+    let wall = Instant::now();
+    let model = DamperModel::parse(&args.model).map_err(|e| e.to_string())?;
+    let mode = RefineMode::parse(&args.refine).ok_or_else(|| {
+        format!(
+            "--refine: unknown mode {:?}; allowed: weights, weights_and_grid",
+            args.refine
+        )
+    })?;
+    let mut nominal = NominalModel::controller_default();
+    if let Some(w) = args.sign_width {
+        nominal.sign_width = w;
+    }
+    let settings = TrainSettings {
+        nominal,
+        least_squares: LeastSquaresConfig { ridge: args.ridge },
+        gradient: GradientConfig {
+            mode,
+            epochs: args.epochs,
+            eta_weights: args.eta,
+            grid_step: args.grid_step,
+            momentum: args.momentum,
+            seed: args.seed,
+            stride: args.stride,
+        },
+    };
+    let out = args.out.clone().unwrap_or_else(default_network_path);
+    let report_dir = args.report_dir.clone().unwrap_or_else(default_report_dir);
+    // Load the network to evaluate first: a bad file fails before any work.
+    let evaluated = match &args.evaluate {
+        Some(p) => Some(RbfNetwork::load(p).map_err(|e| e.to_string())?),
+        None => None,
+    };
+
+    let t = Instant::now();
+    let bench = load_bench(args.bench.as_deref(), model)?;
+    let bench_seconds = t.elapsed().as_secs_f64();
+    println!(
+        "bench data ({}, {}): {} training and {} held-out samples in {bench_seconds:.2} s",
+        model.as_str(),
+        match &args.bench {
+            Some(d) => format!("read from {}", d.display()),
+            None => "generated".to_string(),
+        },
+        bench.training.len(),
+        bench.held_out.len()
+    );
+    println!(
+        "nominal model: tanh with sign_width = {} m; inputs chi by the network's scaling",
+        nominal.sign_width
+    );
+
+    let (table, final_net, stage_names, outcome) = match evaluated {
+        Some(net) => {
+            let table = error_table(&bench, &nominal, &[("tanh", None), ("network", Some(&net))]);
+            (table, net, vec!["tanh", "network"], None)
+        }
+        None => {
+            let o = train_network(&bench.training, &settings)?;
+            println!(
+                "least squares: ridge {} (lambda {:.3e}), training RMS {:.4} N, in {:.2} s",
+                args.ridge, o.lambda, o.ls_rms, o.ls_seconds
+            );
+            for e in &o.epochs {
+                println!(
+                    "gradient epoch {:>2}: rate {:<9} training RMS {:.4} N{}",
+                    e.epoch,
+                    e.rate,
+                    e.rms,
+                    if e.accepted {
+                        ""
+                    } else {
+                        "  (worse: undone, rates halved)"
+                    }
+                );
+            }
+            println!(
+                "gradient refinement ({}, mu = {}): {:.2} s",
+                mode.name(),
+                args.momentum,
+                o.gradient_seconds
+            );
+            let table = error_table(
+                &bench,
+                &nominal,
+                &[
+                    ("tanh", None),
+                    ("least_squares", Some(&o.least_squares)),
+                    ("gradient", Some(&o.refined)),
+                ],
+            );
+            let net = o.refined.clone();
+            (
+                table,
+                net,
+                vec!["tanh", "least_squares", "gradient"],
+                Some(o),
+            )
+        }
+    };
+
+    let md = table.to_markdown(&stage_names);
+    println!("\nmodel error F_m - F_d - F_delta_hat per current (max / RMS, N):\n{md}");
+    let last = *stage_names.last().expect("stages");
+    let mut verdict = String::new();
+    for set in ["training", "held_out"] {
+        let fails = target_failures(
+            table.get("tanh", set).expect("tanh row"),
+            table.get(last, set).expect("last row"),
+        );
+        let _ = writeln!(
+            verdict,
+            "targets on the {set} strokes (max <= 20 N at 0 A, RMS <= 20 N, max halved): {}",
+            if fails.is_empty() {
+                "met".to_string()
+            } else {
+                format!("NOT met: {}", fails.join("; "))
+            }
+        );
+    }
+    print!("{verdict}");
+
+    // Where the residual sits.
+    let mut residuals = String::new();
+    for (set, samples) in [("training", &bench.training), ("held_out", &bench.held_out)] {
+        let data = Dataset::new(&final_net, samples, &nominal);
+        let split = residual_split(Some(&final_net), samples, &data, 0.02);
+        let _ = writeln!(
+            residuals,
+            "{set}: |v| < {} m/s (velocity reversals) holds {:.1} % of the samples and {:.1} % of the squared residual (RMS {:.2} N inside, {:.2} N outside)",
+            split.v_band,
+            100.0 * split.fraction_of_samples,
+            100.0 * split.share_of_squared_error,
+            split.rms_inside,
+            split.rms_outside
+        );
+        for e in table.get(last, set).expect("row") {
+            let _ = writeln!(
+                residuals,
+                "  {} A: largest residual {:+.1} N at x = {:.2} mm, v = {:+.4} m/s (stroke {}, t = {:.4} s)",
+                e.current,
+                e.worst.error,
+                e.worst.displacement * 1e3,
+                e.worst.velocity,
+                e.worst.stroke,
+                e.worst.time
+            );
+        }
+    }
+    print!("{residuals}");
+
+    std::fs::create_dir_all(&report_dir)
+        .map_err(|e| format!("cannot create {}: {e}", report_dir.display()))?;
+    if let Some(o) = &outcome {
+        let held = table.get("gradient", "held_out").expect("row");
+        let law = match mode {
+            RefineMode::Weights => format!(
+                "weights sample by sample (eq. 11, 14), {} epochs, eta {}, mu {}, seed {}, stride {}",
+                args.epochs, args.eta, args.momentum, args.seed, args.stride
+            ),
+            RefineMode::WeightsAndGrid => format!(
+                "tied per-axis centres and shared width by the batch gradient of eq. 12-14, weights re-solved by least squares; {} steps, first step {}, mu {}, stride {}",
+                args.epochs, args.grid_step, args.momentum, args.stride
+            ),
+        };
+        let mut desc = format!(
+            "trained by `harness train`: {} damper bench (plant.md 4b), training strokes of scenarios.md ({} samples at 5 kHz); \
+             target F_m - F_d with the tanh model at sign_width = {} m; ridge least squares (ridge {}), then the gradient law: {law}. \
+             Held-out max/RMS:",
+            model.as_str(),
+            bench.training.len(),
+            nominal.sign_width,
+            args.ridge,
+        );
+        for e in held {
+            let _ = write!(desc, " {} A {:.1}/{:.1} N;", e.current, e.max_abs, e.rms);
+        }
+        let mut net = o.refined.clone();
+        net.set_description(desc.trim_end_matches(';').to_string());
+        // Validate what is about to be written by parsing it back.
+        let text = net.to_json_string() + "\n";
+        let back = RbfNetwork::from_json_str(&text, &out.display().to_string())
+            .map_err(|e| format!("the trained network does not read back: {e}"))?;
+        if back != net {
+            return Err("the trained network does not round-trip through JSON".into());
+        }
+        write_atomically(&out, &text)?;
+        println!("network written to {}", out.display());
+    }
+    let csv_path = report_dir.join("train_errors.csv");
+    std::fs::write(&csv_path, table.to_csv())
+        .map_err(|e| format!("cannot write {}: {e}", csv_path.display()))?;
+    let md_path = report_dir.join("train_errors.md");
+    std::fs::write(
+        &md_path,
+        format!("# Damper-model error per current\n\n{md}\n{verdict}\n## Largest residuals\n\n{residuals}"),
+    )
+    .map_err(|e| format!("cannot write {}: {e}", md_path.display()))?;
+    println!(
+        "table written to {} and {}",
+        csv_path.display(),
+        md_path.display()
+    );
+
+    let mut code = ExitCode::SUCCESS;
+    if !args.no_plots {
+        for current in [0.0, 1.5, 3.0] {
+            let path = report_dir.join(format!("fig3_held_out_{current}A.png"));
+            match fig3(&bench.held_out, &nominal, &final_net, current, &path) {
+                Ok(()) => println!("figure written to {}", path.display()),
+                Err(e) => {
+                    eprintln!("harness train: {e}");
+                    code = ExitCode::FAILURE;
+                }
+            }
+        }
+    }
+
+    if args.closed_loop {
+        let rows = closed_loop_comparison(&final_net)?;
+        let text = closed_loop_markdown(&rows);
+        println!("\n{text}");
+        let path = report_dir.join("closed_loop.md");
+        std::fs::write(&path, &text)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    println!("wall time {:.2} s", wall.elapsed().as_secs_f64());
+    Ok(code)
+}
+
+/// Fig. 3: one held-out stroke (15 mm at 0.75 Hz around +20 mm) at `current`: force vs
+/// time and force vs velocity, measured, tanh model, tanh model + network.
+pub fn fig3(
+    held_out: &[BenchSample],
+    nominal: &NominalModel,
+    net: &RbfNetwork,
+    current: f64,
+    path: &Path,
+) -> Result<(), String> {
+    let strokes = StrokeSet::HeldOut.strokes();
+    let id = strokes
+        .iter()
+        .position(|s| s.current == current && s.amplitude == 0.015 && s.frequency == 0.75)
+        .ok_or_else(|| format!("no held-out stroke 15 mm / 0.75 Hz at {current} A"))?;
+    let samples: Vec<&BenchSample> = held_out.iter().filter(|s| s.stroke == id).collect();
+    if samples.is_empty() {
+        return Err(format!("held-out stroke {id} has no samples"));
+    }
+    let mut h = vec![0.0; net.len()];
+    let mut measured = (Vec::new(), Vec::new());
+    let mut tanh = (Vec::new(), Vec::new());
+    let mut corrected = (Vec::new(), Vec::new());
+    for s in &samples {
+        let fd = nominal.force(s.displacement, s.velocity, s.current);
+        let chi = net.scale(s.displacement, s.velocity, s.current);
+        let fc = fd + net.evaluate(&chi, &mut h).output;
+        measured.0.push((s.time, s.force_measured));
+        measured.1.push((s.velocity, s.force_measured));
+        tanh.0.push((s.time, fd));
+        tanh.1.push((s.velocity, fd));
+        corrected.0.push((s.time, fc));
+        corrected.1.push((s.velocity, fc));
+    }
+    let colours = [(0, 0, 0), (213, 94, 0), (0, 114, 178)];
+    let (m, t, c) = (measured, tanh, corrected);
+    let fig = Figure::new(format!(
+        "Fig. 3: damper force, held-out stroke 15 mm at 0.75 Hz around +20 mm, {current} A (smooth_hysteretic bench)"
+    ))
+    .panel(
+        Panel::new("time [s]", "damper force [N]")
+            .title("force vs time")
+            .series(Series::line("measured (bench)", m.0).color(colours[0]).width(3))
+            .series(Series::line("tanh model", t.0).color(colours[1]).dashed())
+            .series(Series::line("tanh model + network", c.0).color(colours[2]))
+            .legend(LegendPosition::UpperRight),
+    )
+    .panel(
+        Panel::new("velocity [m/s]", "damper force [N]")
+            .title("force vs velocity")
+            .series(Series::line("measured (bench)", m.1).color(colours[0]).width(3))
+            .series(Series::line("tanh model", t.1).color(colours[1]).dashed())
+            .series(Series::line("tanh model + network", c.1).color(colours[2]))
+            .legend(LegendPosition::UpperLeft),
+    );
+    fig.save_png(path).map_err(|e| e.to_string())
+}

@@ -1,0 +1,135 @@
+//! The crate graph of ARCHITECTURE.md: `cargo metadata` lists each workspace crate's
+//! declared dependencies (normal and build; dev-dependencies are tests' business), and
+//! no "never" edge may appear.
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::process::Command;
+
+/// Workspace crate -> its normal and build dependencies, from `cargo metadata`.
+fn graph() -> BTreeMap<String, Vec<String>> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo metadata runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: Value = serde_json::from_slice(&out.stdout).expect("metadata is JSON");
+    meta["packages"]
+        .as_array()
+        .expect("packages")
+        .iter()
+        .map(|p| {
+            let deps = p["dependencies"]
+                .as_array()
+                .expect("dependencies")
+                .iter()
+                .filter(|d| d["kind"] != "dev")
+                .map(|d| d["name"].as_str().expect("name").to_string())
+                .collect();
+            (p["name"].as_str().expect("name").to_string(), deps)
+        })
+        .collect()
+}
+
+/// Every forbidden edge in `g`, as `"a -> b (why)"`.
+fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
+    let workspace: Vec<&String> = g.keys().collect();
+    let is_fmu = |d: &str| d.starts_with("fmu-");
+    let mut bad = Vec::new();
+    for (krate, deps) in g {
+        for d in deps {
+            let why = match krate.as_str() {
+                "cosim"
+                    if [
+                        "suspension",
+                        "plotters",
+                        "rayon",
+                        "study",
+                        "crosscheck",
+                        "harness",
+                    ]
+                    .contains(&d.as_str())
+                        || is_fmu(d) =>
+                {
+                    Some("the master knows no physics, no plotting, no study")
+                }
+                "crosscheck"
+                    if ["suspension", "study", "plotters", "rayon", "harness"]
+                        .contains(&d.as_str())
+                        || is_fmu(d) =>
+                {
+                    Some("the cross-check sees FMUs only through cosim")
+                }
+                "study" if d == "crosscheck" || d == "harness" || is_fmu(d) => {
+                    Some("the study runs FMUs through cosim, never through the cross-check")
+                }
+                // serde_json: the RBF network's file format (rbf.rs) predates this rule.
+                "suspension" if !["serde", "serde_json", "nalgebra"].contains(&d.as_str()) => {
+                    Some("the physics depends on serde and nalgebra only")
+                }
+                "fmi2-export" if workspace.contains(&d) => {
+                    Some("the export layer depends on no workspace crate")
+                }
+                _ => None,
+            };
+            if let Some(why) = why {
+                bad.push(format!("{krate} -> {d} ({why})"));
+            }
+        }
+    }
+    bad
+}
+
+#[test]
+fn no_forbidden_edge_in_the_workspace() {
+    let g = graph();
+    for k in [
+        "cosim",
+        "crosscheck",
+        "study",
+        "harness",
+        "suspension",
+        "fmi2-export",
+    ] {
+        assert!(
+            g.contains_key(k),
+            "cargo metadata lists no crate {k}: {:?}",
+            g.keys()
+        );
+    }
+    let bad = violations(&g);
+    assert!(
+        bad.is_empty(),
+        "forbidden edges (see ARCHITECTURE.md):\n{}",
+        bad.join("\n")
+    );
+}
+
+#[test]
+fn the_rules_catch_each_kind_of_forbidden_edge() {
+    let mut g = graph();
+    let add = |g: &mut BTreeMap<String, Vec<String>>, a: &str, b: &str| {
+        g.get_mut(a).expect("crate").push(b.to_string());
+    };
+    add(&mut g, "cosim", "suspension");
+    add(&mut g, "cosim", "plotters");
+    add(&mut g, "cosim", "rayon");
+    add(&mut g, "cosim", "fmu-plant");
+    add(&mut g, "study", "crosscheck");
+    add(&mut g, "suspension", "rayon");
+    add(&mut g, "fmi2-export", "suspension");
+    let bad = violations(&g);
+    assert_eq!(bad.len(), 7, "{bad:#?}");
+}
