@@ -1039,10 +1039,11 @@ fn a_caught_panic_prints_nothing_on_the_hosts_stderr() {
 
 /// D4: a serialized state whose status says stepInProgress, stepCanceled or fatal (or
 /// whose times are not a history the FMU could have) is refused with fmi2Error naming the
-/// field and the value; the instance keeps its state: it steps on, fmi2CancelStep stays
-/// illegal and fmi2Reset works.
+/// field and the value; nothing is restored (the values read back unchanged), the instance
+/// enters the error state as after any fmi2Error (FMI 2.0, 2.1.3): stepping and
+/// fmi2CancelStep are illegal, and fmi2Reset brings it back to a usable instance.
 #[test]
-fn a_crafted_fmu_state_is_refused_and_the_instance_keeps_its_state() {
+fn a_crafted_fmu_state_is_refused_and_the_instance_can_be_reset() {
     let f = osc();
     let sink = LogSink::default();
     let c = f.ready("source", &sink, None);
@@ -1095,9 +1096,18 @@ fn a_crafted_fmu_state_is_refused_and_the_instance_keeps_its_state() {
             sink.take()
         );
         assert_eq!(f.get_real(c, &x), before, "{field}");
-        assert_eq!(f.do_step(c, 1e-3, 1e-3), OK, "{field}");
+        assert_eq!(
+            f.do_step(c, 1e-3, 1e-3),
+            ERROR,
+            "{field}: stepping after fmi2Error"
+        );
         assert_eq!(unsafe { (f.fmi.fmi2CancelStep)(c) }, ERROR, "{field}");
         assert_eq!(unsafe { (f.fmi.fmi2Reset)(c) }, OK, "{field}");
+        assert_eq!(
+            unsafe { (f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0) },
+            OK,
+            "{field}: usable after fmi2Reset"
+        );
         f.free(c);
     }
 }

@@ -31,15 +31,6 @@ fn fail<M: Model>(inst: &mut Instance<M>, message: &str) -> fmi2Status {
     FMI2_ERROR
 }
 
-/// Logs `message` and returns fmi2Error, leaving the instance as it was (for a refusal
-/// that changed nothing, such as a damaged serialized state).
-#[cold]
-#[inline(never)]
-fn refuse<M: Model>(inst: &Instance<M>, message: &str) -> fmi2Status {
-    inst.error(message);
-    FMI2_ERROR
-}
-
 #[cold]
 #[inline(never)]
 fn illegal<M: Model>(inst: &mut Instance<M>, function: &str) -> fmi2Status {
@@ -853,8 +844,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                     }
                     FMI2_OK
                 }
-                // The instance keeps the state it had: nothing was restored.
-                Err(e) => refuse(inst, &format!("fmi2DeSerializeFMUstate: {e}")),
+                // Nothing was restored, but fmi2Error means the simulation cannot go on
+                // (FMI 2.0, 2.1.3): the instance enters the error state like after any
+                // other error, and fmi2Reset brings it back.
+                Err(e) => fail(inst, &format!("fmi2DeSerializeFMUstate: {e}")),
             }
         })
     }

@@ -449,7 +449,7 @@ fn status_offset(bytes: &[u8]) -> usize {
 }
 
 #[test]
-fn a_crafted_state_is_refused_naming_the_field_and_the_instance_keeps_its_state() {
+fn a_crafted_state_is_refused_naming_the_field_and_the_instance_must_be_reset() {
     use crate::instance::State;
     let good = Toyed::ready();
     assert_eq!(good.step(0), FMI2_OK);
@@ -519,12 +519,14 @@ fn a_crafted_state_is_refused_naming_the_field_and_the_instance_keeps_its_state(
             "{reason}: {:?}",
             t.sink.0.lock().unwrap()
         );
-        // Nothing changed: the instance steps on from where it was, and fmi2CancelStep
-        // stays an illegal call.
-        assert_eq!(t.state(), State::StepComplete, "{reason}");
-        assert_eq!(t.step(1), FMI2_OK, "{reason}");
-        assert_eq!(t.get_real(LEVEL), (FMI2_OK, 2.0 * 0.2), "{reason}");
+        // Nothing was restored (the value reads back as it was), and the instance is in
+        // the error state as after any fmi2Error: no step, no fmi2CancelStep, but
+        // fmi2Reset brings it back.
+        assert_eq!(t.state(), State::Error, "{reason}");
+        assert_eq!(t.get_real(LEVEL), (FMI2_OK, 2.0 * 0.1), "{reason}");
+        assert_eq!(t.step(1), FMI2_ERROR, "{reason}");
         assert_eq!(unsafe { api::cancel_step::<Toy>(t.c) }, FMI2_ERROR);
         assert_eq!(unsafe { api::reset::<Toy>(t.c) }, FMI2_OK);
+        assert_eq!(t.state(), State::Instantiated, "{reason}");
     }
 }
