@@ -63,39 +63,39 @@
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="x1" valueReference="0" description="Measured body height from the design position (up positive; the ride-height sensor&apos;s deflection in the default connection)" causality="input" variability="continuous">
-      <Real unit="m" start="0.0"/>
+      <Real unit="m" min="-1.0" max="1.0" start="0.0"/>
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="x2" valueReference="1" description="Measured vertical velocity matching x1" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" min="-50.0" max="50.0" start="0.0"/>
     </ScalarVariable>
     <!-- 3 -->
-    <ScalarVariable name="x3" valueReference="2" description="Measured air-spring pressure, absolute (must be &gt; 0)" causality="input" variability="continuous">
-      <Real unit="bar" start="5.4"/>
+    <ScalarVariable name="x3" valueReference="2" description="Measured air-spring pressure, absolute" causality="input" variability="continuous">
+      <Real unit="bar" min="0.001" max="1000.0" start="5.4"/>
     </ScalarVariable>
     <!-- 4 -->
     <ScalarVariable name="height_setpoint" valueReference="3" description="Requested height; it may jump, the controller shapes it with the fourth-order filter (omega_ref)" causality="input" variability="continuous">
-      <Real unit="m" start="0.0"/>
+      <Real unit="m" min="-1.0" max="1.0" start="0.0"/>
     </ScalarVariable>
     <!-- 5 -->
     <ScalarVariable name="x_d_in" valueReference="4" description="Desired height, used only with reference_mode = direct" causality="input" variability="continuous">
-      <Real unit="m" start="0.0"/>
+      <Real unit="m" min="-1.0" max="1.0" start="0.0"/>
     </ScalarVariable>
     <!-- 6 -->
     <ScalarVariable name="x_d_dot_in" valueReference="5" description="First derivative of x_d_in (reference_mode = direct)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- 7 -->
     <ScalarVariable name="x_d_ddot_in" valueReference="6" description="Second derivative of x_d_in (reference_mode = direct)" causality="input" variability="continuous">
-      <Real unit="m/s2" start="0.0"/>
+      <Real unit="m/s2" min="-10000.0" max="10000.0" start="0.0"/>
     </ScalarVariable>
     <!-- 8 -->
     <ScalarVariable name="x_d_dddot_in" valueReference="7" description="Third derivative of x_d_in (reference_mode = direct)" causality="input" variability="continuous">
-      <Real unit="m/s3" start="0.0"/>
+      <Real unit="m/s3" min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
     <!-- 9 -->
     <ScalarVariable name="air_temperature" valueReference="8" description="Measured spring air temperature, used only with use_air_temperature = true" causality="input" variability="continuous">
-      <Real unit="K" start="293.15"/>
+      <Real unit="K" min="1.0" max="2000.0" start="293.15"/>
     </ScalarVariable>
     <!-- 10 -->
     <ScalarVariable name="law" valueReference="0" description="Control law: adaptive (the paper&apos;s RBF-NN backstepping), hmpc (hybrid-MPC surrogate of the paper&apos;s baseline), pi (PI with dead band)" causality="parameter" variability="fixed">
@@ -111,71 +111,71 @@
     </ScalarVariable>
     <!-- 13 -->
     <ScalarVariable name="A_as" valueReference="9" description="Air-spring effective area" causality="parameter" variability="fixed">
-      <Real unit="m2" start="0.0072"/>
+      <Real unit="m2" min="0.0001" max="1.0" start="0.0072"/>
     </ScalarVariable>
     <!-- 14 -->
     <ScalarVariable name="h0" valueReference="10" description="Air-spring design height (model volume A_as*(h0 + x1))" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.2047"/>
+      <Real unit="m" min="0.01" max="2.0" start="0.2047"/>
     </ScalarVariable>
     <!-- 15 -->
     <ScalarVariable name="p_atm" valueReference="11" description="Atmospheric pressure" causality="parameter" variability="fixed">
-      <Real unit="bar" start="1.0133"/>
+      <Real unit="bar" min="0.1" max="2.0" start="1.0133"/>
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="s_p" valueReference="12" description="Pascal per bar" causality="parameter" variability="fixed">
-      <Real unit="Pa/bar" start="100000.0"/>
+      <Real unit="Pa/bar" min="10000.0" max="1000000.0" start="100000.0"/>
     </ScalarVariable>
     <!-- 17 -->
     <ScalarVariable name="g" valueReference="13" description="Gravity" causality="parameter" variability="fixed">
-      <Real unit="m/s2" start="9.807"/>
+      <Real unit="m/s2" min="0.1" max="100.0" start="9.807"/>
     </ScalarVariable>
     <!-- 18 -->
     <ScalarVariable name="gamma" valueReference="14" description="Ratio of specific heats of air" causality="parameter" variability="fixed">
-      <Real start="1.4"/>
+      <Real min="1.05" max="1.67" start="1.4"/>
     </ScalarVariable>
     <!-- 19 -->
     <ScalarVariable name="R" valueReference="15" description="Specific gas constant of air" causality="parameter" variability="fixed">
-      <Real unit="J/(kg.K)" start="287.1"/>
+      <Real unit="J/(kg.K)" min="50.0" max="5000.0" start="287.1"/>
     </ScalarVariable>
     <!-- 20 -->
     <ScalarVariable name="f1" valueReference="16" description="Tanh damper model: yield force slope f = f1*I + f2" causality="parameter" variability="fixed">
-      <Real unit="N/A" start="160.88"/>
+      <Real unit="N/A" min="0.0" max="100000.0" start="160.88"/>
     </ScalarVariable>
     <!-- 21 -->
     <ScalarVariable name="f2" valueReference="17" description="Tanh damper model: yield force at 0 A" causality="parameter" variability="fixed">
-      <Real unit="N" start="32.8981"/>
+      <Real unit="N" min="0.0" max="100000.0" start="32.8981"/>
     </ScalarVariable>
     <!-- 22 -->
     <ScalarVariable name="a1" valueReference="18" description="Tanh damper model: alpha = a1*I + a2" causality="parameter" variability="fixed">
-      <Real unit="s/(m.A)" start="1.8506"/>
+      <Real unit="s/(m.A)" min="0.0" max="100000.0" start="1.8506"/>
     </ScalarVariable>
     <!-- 23 -->
     <ScalarVariable name="a2" valueReference="19" description="Tanh damper model: alpha at 0 A" causality="parameter" variability="fixed">
-      <Real unit="s/m" start="100.48"/>
+      <Real unit="s/m" min="0.0" max="100000.0" start="100.48"/>
     </ScalarVariable>
     <!-- 24 -->
     <ScalarVariable name="b1" valueReference="20" description="Tanh damper model: beta = b1*I + b2" causality="parameter" variability="fixed">
-      <Real unit="1/A" start="0.0819"/>
+      <Real unit="1/A" min="0.0" max="1000.0" start="0.0819"/>
     </ScalarVariable>
     <!-- 25 -->
     <ScalarVariable name="b2" valueReference="21" description="Tanh damper model: beta at 0 A" causality="parameter" variability="fixed">
-      <Real start="0.5245"/>
+      <Real min="0.0" max="1000.0" start="0.5245"/>
     </ScalarVariable>
     <!-- 26 -->
     <ScalarVariable name="c1" valueReference="22" description="Tanh damper model: c = c1*I + c2" causality="parameter" variability="fixed">
-      <Real unit="N.s/(m.A)" start="651.23"/>
+      <Real unit="N.s/(m.A)" min="0.0" max="1000000.0" start="651.23"/>
     </ScalarVariable>
     <!-- 27 -->
     <ScalarVariable name="c2" valueReference="23" description="Tanh damper model: viscous coefficient at 0 A" causality="parameter" variability="fixed">
-      <Real unit="N.s/m" start="438.3"/>
+      <Real unit="N.s/m" min="0.0" max="1000000.0" start="438.3"/>
     </ScalarVariable>
     <!-- 28 -->
     <ScalarVariable name="I_damper" valueReference="24" description="Damper coil current I: passed to the damper_current output and used by the damper model and the network input (0 A in the paper&apos;s runs)" causality="parameter" variability="fixed">
-      <Real unit="A" start="0.0"/>
+      <Real unit="A" min="0.0" max="20.0" start="0.0"/>
     </ScalarVariable>
     <!-- 29 -->
     <ScalarVariable name="sign_width" valueReference="25" description="x_w of s(x1) = tanh(x1/x_w) in the damper model; 0 gives the paper&apos;s sign(x1)" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.002"/>
+      <Real unit="m" min="0.0" max="0.1" start="0.002"/>
     </ScalarVariable>
     <!-- 30 -->
     <ScalarVariable name="damper_rate_position_term" valueReference="1" description="Include beta*s&apos;(x1)*x2 in the damper force rate (exact derivative of the smoothed model); false: velocity part only, as printed in the spec" causality="parameter" variability="fixed">
@@ -183,35 +183,35 @@
     </ScalarVariable>
     <!-- 31 -->
     <ScalarVariable name="P_r" valueReference="26" description="Reservoir pressure, absolute (controller&apos;s valve model)" causality="parameter" variability="fixed">
-      <Real unit="bar" start="16.0"/>
+      <Real unit="bar" min="0.1" max="100.0" start="16.0"/>
     </ScalarVariable>
     <!-- 32 -->
     <ScalarVariable name="T_s" valueReference="27" description="Reservoir air temperature" causality="parameter" variability="fixed">
-      <Real unit="K" start="293.15"/>
+      <Real unit="K" min="100.0" max="600.0" start="293.15"/>
     </ScalarVariable>
     <!-- 33 -->
     <ScalarVariable name="T_nom" valueReference="28" description="Nominal spring air temperature (deflation conversion, quasi-static hmpc)" causality="parameter" variability="fixed">
-      <Real unit="K" start="293.15"/>
+      <Real unit="K" min="100.0" max="600.0" start="293.15"/>
     </ScalarVariable>
     <!-- 34 -->
     <ScalarVariable name="C_q" valueReference="29" description="Valve discharge coefficient" causality="parameter" variability="fixed">
-      <Real start="0.08"/>
+      <Real min="0.0" max="1.0" start="0.08"/>
     </ScalarVariable>
     <!-- 35 -->
     <ScalarVariable name="S_x" valueReference="30" description="Valve orifice area" causality="parameter" variability="fixed">
-      <Real unit="m2" start="1e-5"/>
+      <Real unit="m2" min="0.0" max="0.01" start="1e-5"/>
     </ScalarVariable>
     <!-- 36 -->
     <ScalarVariable name="r_lam" valueReference="31" description="Pressure ratio above which the orifice law blends linearly to zero flow" causality="parameter" variability="fixed">
-      <Real start="0.999"/>
+      <Real min="0.5" max="0.9999" start="0.999"/>
     </ScalarVariable>
     <!-- 37 -->
     <ScalarVariable name="omega_ref" valueReference="32" description="Corner frequency of the fourth-order setpoint filter" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="2.0"/>
+      <Real unit="rad/s" min="0.001" max="1000.0" start="2.0"/>
     </ScalarVariable>
     <!-- 38 -->
     <ScalarVariable name="ref_rate_limit" valueReference="33" description="Rate limit on the setpoint before the filter (0: off)" causality="parameter" variability="fixed">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" min="0.0" max="10.0" start="0.0"/>
     </ScalarVariable>
     <!-- 39 -->
     <ScalarVariable name="ref_start_at_measured" valueReference="2" description="Start the setpoint filter at the first measured height (bumpless start); false: at the setpoint" causality="parameter" variability="fixed">
@@ -219,51 +219,51 @@
     </ScalarVariable>
     <!-- 40 -->
     <ScalarVariable name="meas_filter_hz" valueReference="34" description="Cut-off of the first-order low-pass on x1 and x2 (0: off)" causality="parameter" variability="fixed">
-      <Real unit="Hz" start="0.0"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.0"/>
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="k1" valueReference="35" description="Backstepping gain k1 (Table 2)" causality="parameter" variability="fixed">
-      <Real start="1.0"/>
+      <Real min="0.0" max="1000000.0" start="1.0"/>
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="k2" valueReference="36" description="Backstepping gain k2 (Table 2)" causality="parameter" variability="fixed">
-      <Real start="5.0"/>
+      <Real min="0.0" max="1000000.0" start="5.0"/>
     </ScalarVariable>
     <!-- 43 -->
     <ScalarVariable name="k3" valueReference="37" description="Backstepping gain k3 (Table 2)" causality="parameter" variability="fixed">
-      <Real start="10.0"/>
+      <Real min="0.0" max="1000000.0" start="10.0"/>
     </ScalarVariable>
     <!-- 44 -->
     <ScalarVariable name="alpha_c" valueReference="38" description="Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)" causality="parameter" variability="fixed">
-      <Real start="1.0"/>
+      <Real min="0.0" max="1000.0" start="1.0"/>
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="eps_r" valueReference="39" description="Robust term&apos;s epsilon_r (residual bound 0.2785*eps_r)" causality="parameter" variability="fixed">
-      <Real start="0.01"/>
+      <Real min="1e-9" max="1000.0" start="0.01"/>
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="d_max" valueReference="40" description="Bound of the pressure disturbance used by the robust term" causality="parameter" variability="fixed">
-      <Real unit="bar/s" start="0.02"/>
+      <Real unit="bar/s" min="0.0" max="100.0" start="0.02"/>
     </ScalarVariable>
     <!-- 47 -->
     <ScalarVariable name="tau_k" valueReference="41" description="Delay compensator horizon: z_a = integral of u over the last tau_k (0: off)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.02"/>
+      <Real unit="s" min="0.0" max="1.0" start="0.02"/>
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="lambda" valueReference="42" description="Mass estimator gain (SI), w_hat&apos; = lambda*e2*S" causality="parameter" variability="fixed">
-      <Real start="1e-6"/>
+      <Real min="0.0" max="1000.0" start="1e-6"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="rho" valueReference="43" description="Smoothing of the projection of w_hat = 1/m_s_hat" causality="parameter" variability="fixed">
-      <Real unit="1/kg" start="1e-5"/>
+      <Real unit="1/kg" min="1e-12" max="0.01" start="1e-5"/>
     </ScalarVariable>
     <!-- 50 -->
     <ScalarVariable name="m_min" valueReference="44" description="Lower bound of the sprung-mass estimate" causality="parameter" variability="fixed">
-      <Real unit="kg" start="280.0"/>
+      <Real unit="kg" min="1.0" max="5000.0" start="280.0"/>
     </ScalarVariable>
     <!-- 51 -->
     <ScalarVariable name="m_max" valueReference="45" description="Upper bound of the sprung-mass estimate" causality="parameter" variability="fixed">
-      <Real unit="kg" start="380.0"/>
+      <Real unit="kg" min="1.0" max="5000.0" start="380.0"/>
     </ScalarVariable>
     <!-- 52 -->
     <ScalarVariable name="static_balance_start" valueReference="3" description="Start m_s_hat from the static balance A_as*s_p*(x3 - p_atm)/g at the first step (car at rest); false: from m_s_hat0" causality="parameter" variability="fixed">
@@ -271,7 +271,7 @@
     </ScalarVariable>
     <!-- 53 -->
     <ScalarVariable name="m_s_hat0" valueReference="46" description="Start value of m_s_hat when static_balance_start is false; also the nominal mass of hmpc then" causality="parameter" variability="fixed">
-      <Real unit="kg" start="330.0"/>
+      <Real unit="kg" min="1.0" max="5000.0" start="330.0"/>
     </ScalarVariable>
     <!-- 54 -->
     <ScalarVariable name="adaptation" valueReference="4" description="Online adaptation of the network weights, W_hat&apos; = -gamma_w*e2*h/m_min" causality="parameter" variability="fixed">
@@ -279,7 +279,7 @@
     </ScalarVariable>
     <!-- 55 -->
     <ScalarVariable name="gamma_w" valueReference="47" description="Network weight adaptation gain gamma_w" causality="parameter" variability="fixed">
-      <Real start="10000.0"/>
+      <Real min="0.0" max="1000000000.0" start="10000.0"/>
     </ScalarVariable>
     <!-- 56 -->
     <ScalarVariable name="anti_windup" valueReference="5" description="Hold the integral e_n (adaptive) or the PI integral while a duty is clipped at 1" causality="parameter" variability="fixed">
@@ -291,35 +291,35 @@
     </ScalarVariable>
     <!-- 58 -->
     <ScalarVariable name="h_heat" valueReference="48" description="Heat transfer coefficient for Qdot_hat (use_air_temperature)" causality="parameter" variability="fixed">
-      <Real unit="W/(m2.K)" start="500.0"/>
+      <Real unit="W/(m2.K)" min="0.0" max="100000.0" start="500.0"/>
     </ScalarVariable>
     <!-- 59 -->
     <ScalarVariable name="A_heat" valueReference="49" description="Heat exchange surface for Qdot_hat (use_air_temperature)" causality="parameter" variability="fixed">
-      <Real unit="m2" start="0.0072"/>
+      <Real unit="m2" min="0.0" max="10.0" start="0.0072"/>
     </ScalarVariable>
     <!-- 60 -->
     <ScalarVariable name="T_amb" valueReference="50" description="Ambient temperature for Qdot_hat (use_air_temperature)" causality="parameter" variability="fixed">
-      <Real unit="K" start="293.15"/>
+      <Real unit="K" min="100.0" max="600.0" start="293.15"/>
     </ScalarVariable>
     <!-- 61 -->
-    <ScalarVariable name="hmpc_N" valueReference="0" description="hmpc horizon N in samples (3^N mode sequences, at most 10)" causality="parameter" variability="fixed">
-      <Integer start="5"/>
+    <ScalarVariable name="hmpc_N" valueReference="0" description="hmpc horizon N in samples (3^N mode sequences are searched)" causality="parameter" variability="fixed">
+      <Integer min="1" max="10" start="5"/>
     </ScalarVariable>
     <!-- 62 -->
     <ScalarVariable name="T_mpc" valueReference="51" description="hmpc sample time" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.05"/>
+      <Real unit="s" min="0.0001" max="10.0" start="0.05"/>
     </ScalarVariable>
     <!-- 63 -->
     <ScalarVariable name="hmpc_q" valueReference="52" description="hmpc weight of the squared height error" causality="parameter" variability="fixed">
-      <Real unit="1/m2" start="1000000.0"/>
+      <Real unit="1/m2" min="0.0" max="1000000000000.0" start="1000000.0"/>
     </ScalarVariable>
     <!-- 64 -->
     <ScalarVariable name="hmpc_r" valueReference="53" description="hmpc weight of an open valve per sample" causality="parameter" variability="fixed">
-      <Real start="0.05"/>
+      <Real min="0.0" max="1000000000000.0" start="0.05"/>
     </ScalarVariable>
     <!-- 65 -->
     <ScalarVariable name="hmpc_s" valueReference="54" description="hmpc weight of a mode change" causality="parameter" variability="fixed">
-      <Real start="0.05"/>
+      <Real min="0.0" max="1000000000000.0" start="0.05"/>
     </ScalarVariable>
     <!-- 66 -->
     <ScalarVariable name="hmpc_model" valueReference="2" description="hmpc prediction model: body_mode (nominal mass, adiabatic spring, linear damper) or quasi_static (height from the air mass at the load pressure; no body dynamics)" causality="parameter" variability="fixed">
@@ -327,19 +327,19 @@
     </ScalarVariable>
     <!-- 67 -->
     <ScalarVariable name="hmpc_substeps" valueReference="1" description="hmpc integration substeps per sample of the body-mode prediction" causality="parameter" variability="fixed">
-      <Integer start="5"/>
+      <Integer min="1" max="1000" start="5"/>
     </ScalarVariable>
     <!-- 68 -->
     <ScalarVariable name="pi_kp" valueReference="55" description="pi: duty per metre of height error" causality="parameter" variability="fixed">
-      <Real unit="1/m" start="40.0"/>
+      <Real unit="1/m" min="0.0" max="1000000.0" start="40.0"/>
     </ScalarVariable>
     <!-- 69 -->
     <ScalarVariable name="pi_ki" valueReference="56" description="pi: duty per metre-second of integrated error" causality="parameter" variability="fixed">
-      <Real unit="1/(m.s)" start="20.0"/>
+      <Real unit="1/(m.s)" min="0.0" max="1000000.0" start="20.0"/>
     </ScalarVariable>
     <!-- 70 -->
     <ScalarVariable name="pi_dead_band" valueReference="57" description="pi: dead band on |e1| (valves shut, integral held)" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.001"/>
+      <Real unit="m" min="0.0" max="1.0" start="0.001"/>
     </ScalarVariable>
     <!-- 71 -->
     <ScalarVariable name="duty_inflate" valueReference="58" description="Duty cycle of the inflating valve (reservoir to spring), 0..1" causality="output" variability="continuous">

@@ -25,6 +25,14 @@
 //!     [parameter String "label", "Free text", label],
 //! ]
 //! ```
+//!
+//! A model that keeps the valid ranges of its variables in one table of its own (a slice
+//! of rows with fields `name: &str`, `min: f64`, `max: f64`) names it once:
+//! `variables![Model, ranges = RANGES; ...]`. Every Real and Integer row then takes its
+//! `min`/`max` from the table row of the same name (looked up at compile time; a row's own
+//! `min =`/`max =` wins), writes them into the XML and enforces them after the row's
+//! `check`: a check that clamps (a PWM duty) brings the value inside, one that refuses
+//! explains why, and a value outside that no check caught is refused by the layer.
 
 use crate::model::SetOutcome;
 
@@ -44,7 +52,24 @@ fn not_finite(name: &str, v: f64) -> SetOutcome {
     SetOutcome::refused(format!("{name} = {v} is not finite"))
 }
 
-/// The declared range of a Real, checked before the model's own check.
+/// Whether two names are equal, usable in constants (the compile-time range look-up).
+pub const fn same_name(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// The declared range of a Real or Integer, checked after the model's own check (which
+/// may clamp the value into it).
 #[inline(always)]
 pub fn in_range(name: &str, v: f64, min: Option<f64>, max: Option<f64>) -> Option<SetOutcome> {
     let below = min.is_some_and(|lo| v < lo);
@@ -83,8 +108,11 @@ pub fn bad_option(name: &str, reason: impl std::fmt::Display) -> SetOutcome {
 /// Builds a model's variable table from rows; see the [module docs](crate::table).
 #[macro_export]
 macro_rules! variables {
+    ($M:ty, ranges = $ranges:expr; $([$($row:tt)*]),* $(,)?) => {
+        vec![$($crate::variable!($M [$ranges]; $($row)*)),*]
+    };
     ($M:ty; $([$($row:tt)*]),* $(,)?) => {
-        vec![$($crate::variable!($M; $($row)*)),*]
+        vec![$($crate::variable!($M []; $($row)*)),*]
     };
 }
 
@@ -93,11 +121,12 @@ macro_rules! variables {
 #[macro_export]
 macro_rules! variable {
     // ------------------------------------------------------------------ Real, settable
-    ($M:ty; $kind:ident Real $name:literal $(in $unit:literal)?, $desc:literal, $($field:ident).+
+    ($M:ty [$($ranges:expr)?]; $kind:ident Real $name:literal $(in $unit:literal)?, $desc:literal, $($field:ident).+
         $(, min = $min:expr)? $(, max = $max:expr)? $(, check = $check:expr)? $(, then = $then:expr)?) => {{
         let (causality, variability) = $crate::variable!(@kind $kind);
-        const MIN: Option<f64> = $crate::variable!(@opt $($min)?);
-        const MAX: Option<f64> = $crate::variable!(@opt $($max)?);
+        const TABLE: (Option<f64>, Option<f64>) = $crate::variable!(@bounds $name $(, $ranges)?);
+        const MIN: Option<f64> = $crate::variable!(@or [$($min)?] TABLE.0);
+        const MAX: Option<f64> = $crate::variable!(@or [$($max)?] TABLE.1);
         $crate::Variable::real($name, causality, variability, |m: &$M| m.$($field).+)
             .describe($desc)
             $(.unit($unit))?
@@ -106,14 +135,14 @@ macro_rules! variable {
                 if let Some(refused) = $crate::table::finite($name, v) {
                     return refused;
                 }
-                if let Some(refused) = $crate::table::in_range($name, v, MIN, MAX) {
-                    return refused;
-                }
                 #[allow(unused_mut)]
                 let mut v = v;
                 let outcome = $crate::variable!(@check $name, v $(, $check)?);
                 if outcome.is_refused() {
                     return outcome;
+                }
+                if let Some(refused) = $crate::table::in_range($name, v, MIN, MAX) {
+                    return refused;
                 }
                 m.$($field).+ = v;
                 $(($then)(m);)?
@@ -121,17 +150,22 @@ macro_rules! variable {
             })
     }};
     // ------------------------------------------------------------------ Integer, settable
-    ($M:ty; $kind:ident Integer $name:literal, $desc:literal, $($field:ident).+
+    ($M:ty [$($ranges:expr)?]; $kind:ident Integer $name:literal, $desc:literal, $($field:ident).+
         $(, check = $check:expr)? $(, then = $then:expr)?) => {{
         let (causality, variability) = $crate::variable!(@kind $kind);
+        const TABLE: (Option<f64>, Option<f64>) = $crate::variable!(@bounds $name $(, $ranges)?);
         $crate::Variable::integer($name, causality, variability, |m: &$M| m.$($field).+ as i32)
             .describe($desc)
+            .range(TABLE.0, TABLE.1)
             .set_integer(|m: &mut $M, v: i32| {
                 #[allow(unused_mut)]
                 let mut v = v;
                 let outcome = $crate::variable!(@check $name, v $(, $check)?);
                 if outcome.is_refused() {
                     return outcome;
+                }
+                if let Some(refused) = $crate::table::in_range($name, f64::from(v), TABLE.0, TABLE.1) {
+                    return refused;
                 }
                 match ::core::convert::TryFrom::try_from(v) {
                     Ok(x) => m.$($field).+ = x,
@@ -142,7 +176,7 @@ macro_rules! variable {
             })
     }};
     // ------------------------------------------------------------------ Boolean, settable
-    ($M:ty; $kind:ident Boolean $name:literal, $desc:literal, $($field:ident).+ $(, then = $then:expr)?) => {{
+    ($M:ty [$($ranges:expr)?]; $kind:ident Boolean $name:literal, $desc:literal, $($field:ident).+ $(, then = $then:expr)?) => {{
         let (causality, variability) = $crate::variable!(@kind $kind);
         $crate::Variable::boolean($name, causality, variability, |m: &$M| m.$($field).+)
             .describe($desc)
@@ -153,7 +187,7 @@ macro_rules! variable {
             })
     }};
     // ------------------------------------------------------------------ String option
-    ($M:ty; $kind:ident String $name:literal, $desc:literal, $($field:ident).+,
+    ($M:ty [$($ranges:expr)?]; $kind:ident String $name:literal, $desc:literal, $($field:ident).+,
         show = $show:expr, parse = $parse:expr $(, then = $then:expr)?) => {{
         let (causality, variability) = $crate::variable!(@kind $kind);
         $crate::Variable::string($name, causality, variability, |m: &$M| ($show)(&m.$($field).+).to_string())
@@ -168,7 +202,7 @@ macro_rules! variable {
             })
     }};
     // ------------------------------------------------------------------ String, free text
-    ($M:ty; $kind:ident String $name:literal, $desc:literal, $($field:ident).+ $(, then = $then:expr)?) => {{
+    ($M:ty [$($ranges:expr)?]; $kind:ident String $name:literal, $desc:literal, $($field:ident).+ $(, then = $then:expr)?) => {{
         let (causality, variability) = $crate::variable!(@kind $kind);
         $crate::Variable::string($name, causality, variability, |m: &$M| m.$($field).+.clone())
             .describe($desc)
@@ -179,7 +213,7 @@ macro_rules! variable {
             })
     }};
     // ------------------------------------------------------------------ read-only
-    ($M:ty; $kind:ident Real $name:literal $(in $unit:literal)?, $desc:literal, |$s:ident| $get:expr
+    ($M:ty [$($ranges:expr)?]; $kind:ident Real $name:literal $(in $unit:literal)?, $desc:literal, |$s:ident| $get:expr
         $(, depends [$($input:literal),* $(,)?])?) => {{
         let (causality, variability) = $crate::variable!(@kind $kind);
         $crate::Variable::real($name, causality, variability, |$s: &$M| $get)
@@ -187,14 +221,14 @@ macro_rules! variable {
             $(.unit($unit))?
             $(.depends_on(&[$($input),*]))?
     }};
-    ($M:ty; $kind:ident Integer $name:literal, $desc:literal, |$s:ident| $get:expr
+    ($M:ty [$($ranges:expr)?]; $kind:ident Integer $name:literal, $desc:literal, |$s:ident| $get:expr
         $(, depends [$($input:literal),* $(,)?])?) => {{
         let (causality, _) = $crate::variable!(@kind $kind);
         $crate::Variable::integer($name, causality, $crate::Variability::Discrete, |$s: &$M| $get)
             .describe($desc)
             $(.depends_on(&[$($input),*]))?
     }};
-    ($M:ty; $kind:ident Boolean $name:literal, $desc:literal, |$s:ident| $get:expr
+    ($M:ty [$($ranges:expr)?]; $kind:ident Boolean $name:literal, $desc:literal, |$s:ident| $get:expr
         $(, depends [$($input:literal),* $(,)?])?) => {{
         let (causality, _) = $crate::variable!(@kind $kind);
         $crate::Variable::boolean($name, causality, $crate::Variability::Discrete, |$s: &$M| $get)
@@ -217,12 +251,27 @@ macro_rules! variable {
     (@kind calculated) => {
         ($crate::Causality::CalculatedParameter, $crate::Variability::Fixed)
     };
-    (@opt) => {
-        None
+    (@or [] $table:expr) => {
+        $table
     };
-    (@opt $x:expr) => {
+    (@or [$x:expr] $table:expr) => {
         Some($x)
     };
+    (@bounds $name:literal) => {
+        (None, None)
+    };
+    (@bounds $name:literal, $ranges:expr) => {{
+        let ranges = $ranges;
+        let mut found = (None, None);
+        let mut i = 0;
+        while i < ranges.len() {
+            if $crate::table::same_name(ranges[i].name, $name) {
+                found = (Some(ranges[i].min), Some(ranges[i].max));
+            }
+            i += 1;
+        }
+        found
+    }};
     (@check $name:literal, $v:ident) => {
         $crate::SetOutcome::Accepted
     };

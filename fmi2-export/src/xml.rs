@@ -380,6 +380,9 @@ fn write_variable<M>(
     w.write_event(Event::Start(start("ScalarVariable", &attrs)))?;
     let start_value = start_value(v, defaults);
     let (min, max) = (v.min.map(real), v.max.map(real));
+    // An Integer's bounds are whole numbers well inside f64's exact range.
+    let integer = |x: f64| format!("{}", x as i64);
+    let (min_int, max_int) = (v.min.map(integer), v.max.map(integer));
     let mut type_attrs: Vec<(&str, &str)> = Vec::new();
     let type_name = match v.access.base_type() {
         BaseType::Real => {
@@ -394,7 +397,15 @@ fn write_variable<M>(
             }
             "Real"
         }
-        BaseType::Integer => "Integer",
+        BaseType::Integer => {
+            if let Some(x) = &min_int {
+                type_attrs.push(("min", x));
+            }
+            if let Some(x) = &max_int {
+                type_attrs.push(("max", x));
+            }
+            "Integer"
+        }
         BaseType::Boolean => "Boolean",
         BaseType::String => "String",
     };

@@ -16,9 +16,10 @@ use fmi2_export::{
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use suspension::control::hmpc::{HmpcModel, MAX_HORIZON};
+use suspension::control::hmpc::HmpcModel;
 use suspension::control::{
-    Controller, ControllerInputs, ControllerOutputs, ControllerParams, Law, ReferenceMode,
+    check_input, check_integer_parameter, check_real_parameter, Controller, ControllerInputs,
+    ControllerOutputs, ControllerParams, Law, ReferenceMode,
 };
 use suspension::rbf::RbfNetwork;
 
@@ -61,13 +62,20 @@ impl ControllerFmu {
     }
 }
 
-/// Validation hook of an Integer parameter held as a `usize` in `lo..=hi`.
-fn count_in<const LO: i32, const HI: i32>(name: &'static str, v: &mut i32) -> SetOutcome {
-    if (LO..=HI).contains(v) {
-        SetOutcome::Accepted
-    } else {
-        SetOutcome::refused(format!("{name} = {v} is outside {LO}..={HI}"))
-    }
+/// Validation hook of every Real parameter: the controller's own per-parameter check (its
+/// range, from the same table as the model description's `min`/`max`).
+fn parameter(name: &'static str, v: &mut f64) -> SetOutcome {
+    check_real_parameter(name, *v).into()
+}
+
+/// Validation hook of every Integer parameter.
+fn integer_parameter(name: &'static str, v: &mut i32) -> SetOutcome {
+    check_integer_parameter(name, i64::from(*v)).into()
+}
+
+/// Validation hook of every input: a measurement outside its range is refused when set.
+fn input(name: &'static str, v: &mut f64) -> SetOutcome {
+    check_input(name, *v).into()
 }
 
 /// A String option's parser with the allowed names in its refusal.
@@ -100,17 +108,18 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
     };
 
     fn variables() -> Vec<Variable<Self>> {
-        variables![ControllerFmu;
+        // min/max of every Real and Integer row: `suspension::ranges::CONTROLLER_RANGES`.
+        variables![ControllerFmu, ranges = suspension::ranges::CONTROLLER_RANGES;
             // Inputs.
-            [input Real "x1" in "m", "Measured body height from the design position (up positive; the ride-height sensor's deflection in the default connection)", inputs.x1],
-            [input Real "x2" in "m/s", "Measured vertical velocity matching x1", inputs.x2],
-            [input Real "x3" in "bar", "Measured air-spring pressure, absolute (must be > 0)", inputs.x3],
-            [input Real "height_setpoint" in "m", "Requested height; it may jump, the controller shapes it with the fourth-order filter (omega_ref)", inputs.height_setpoint],
-            [input Real "x_d_in" in "m", "Desired height, used only with reference_mode = direct", inputs.x_d],
-            [input Real "x_d_dot_in" in "m/s", "First derivative of x_d_in (reference_mode = direct)", inputs.x_d_dot],
-            [input Real "x_d_ddot_in" in "m/s2", "Second derivative of x_d_in (reference_mode = direct)", inputs.x_d_ddot],
-            [input Real "x_d_dddot_in" in "m/s3", "Third derivative of x_d_in (reference_mode = direct)", inputs.x_d_dddot],
-            [input Real "air_temperature" in "K", "Measured spring air temperature, used only with use_air_temperature = true", inputs.air_temperature],
+            [input Real "x1" in "m", "Measured body height from the design position (up positive; the ride-height sensor's deflection in the default connection)", inputs.x1, check = input],
+            [input Real "x2" in "m/s", "Measured vertical velocity matching x1", inputs.x2, check = input],
+            [input Real "x3" in "bar", "Measured air-spring pressure, absolute", inputs.x3, check = input],
+            [input Real "height_setpoint" in "m", "Requested height; it may jump, the controller shapes it with the fourth-order filter (omega_ref)", inputs.height_setpoint, check = input],
+            [input Real "x_d_in" in "m", "Desired height, used only with reference_mode = direct", inputs.x_d, check = input],
+            [input Real "x_d_dot_in" in "m/s", "First derivative of x_d_in (reference_mode = direct)", inputs.x_d_dot, check = input],
+            [input Real "x_d_ddot_in" in "m/s2", "Second derivative of x_d_in (reference_mode = direct)", inputs.x_d_ddot, check = input],
+            [input Real "x_d_dddot_in" in "m/s3", "Third derivative of x_d_in (reference_mode = direct)", inputs.x_d_dddot, check = input],
+            [input Real "air_temperature" in "K", "Measured spring air temperature, used only with use_air_temperature = true", inputs.air_temperature, check = input],
             // Law selection and options.
             [parameter String "law", "Control law: adaptive (the paper's RBF-NN backstepping), hmpc (hybrid-MPC surrogate of the paper's baseline), pi (PI with dead band)",
                 params.law, show = Law::name, parse = option(Law::parse, Law::NAMES)],
@@ -119,72 +128,72 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [parameter Boolean "network_enabled", "Use the RBF network term F_delta_hat (network from resources/rbf_network.json); false: the law without it",
                 network_enabled],
             // Controller's model of the suspension.
-            [parameter Real "A_as" in "m2", "Air-spring effective area", params.a_as, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "h0" in "m", "Air-spring design height (model volume A_as*(h0 + x1))", params.h0, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "p_atm" in "bar", "Atmospheric pressure", params.p_atm, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "s_p" in "Pa/bar", "Pascal per bar", params.s_p, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "g" in "m/s2", "Gravity", params.g, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "gamma", "Ratio of specific heats of air", params.gas.gamma, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "R" in "J/(kg.K)", "Specific gas constant of air", params.gas.r, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "f1" in "N/A", "Tanh damper model: yield force slope f = f1*I + f2", params.damper.f1, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "f2" in "N", "Tanh damper model: yield force at 0 A", params.damper.f2, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "a1" in "s/(m.A)", "Tanh damper model: alpha = a1*I + a2", params.damper.a1, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "a2" in "s/m", "Tanh damper model: alpha at 0 A", params.damper.a2, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "b1" in "1/A", "Tanh damper model: beta = b1*I + b2", params.damper.b1, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "b2", "Tanh damper model: beta at 0 A", params.damper.b2, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "c1" in "N.s/(m.A)", "Tanh damper model: c = c1*I + c2", params.damper.c1, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "c2" in "N.s/m", "Tanh damper model: viscous coefficient at 0 A", params.damper.c2, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "I_damper" in "A", "Damper coil current I: passed to the damper_current output and used by the damper model and the network input (0 A in the paper's runs)", params.damper_current, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "sign_width" in "m", "x_w of s(x1) = tanh(x1/x_w) in the damper model; 0 gives the paper's sign(x1)", params.sign_width, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "A_as" in "m2", "Air-spring effective area", params.a_as, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "h0" in "m", "Air-spring design height (model volume A_as*(h0 + x1))", params.h0, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "p_atm" in "bar", "Atmospheric pressure", params.p_atm, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "s_p" in "Pa/bar", "Pascal per bar", params.s_p, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "g" in "m/s2", "Gravity", params.g, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "gamma", "Ratio of specific heats of air", params.gas.gamma, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "R" in "J/(kg.K)", "Specific gas constant of air", params.gas.r, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "f1" in "N/A", "Tanh damper model: yield force slope f = f1*I + f2", params.damper.f1, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "f2" in "N", "Tanh damper model: yield force at 0 A", params.damper.f2, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "a1" in "s/(m.A)", "Tanh damper model: alpha = a1*I + a2", params.damper.a1, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "a2" in "s/m", "Tanh damper model: alpha at 0 A", params.damper.a2, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "b1" in "1/A", "Tanh damper model: beta = b1*I + b2", params.damper.b1, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "b2", "Tanh damper model: beta at 0 A", params.damper.b2, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "c1" in "N.s/(m.A)", "Tanh damper model: c = c1*I + c2", params.damper.c1, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "c2" in "N.s/m", "Tanh damper model: viscous coefficient at 0 A", params.damper.c2, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "I_damper" in "A", "Damper coil current I: passed to the damper_current output and used by the damper model and the network input (0 A in the paper's runs)", params.damper_current, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "sign_width" in "m", "x_w of s(x1) = tanh(x1/x_w) in the damper model; 0 gives the paper's sign(x1)", params.sign_width, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "damper_rate_position_term", "Include beta*s'(x1)*x2 in the damper force rate (exact derivative of the smoothed model); false: velocity part only, as printed in the spec", params.damper_rate_position_term],
             // Valve model.
-            [parameter Real "P_r" in "bar", "Reservoir pressure, absolute (controller's valve model)", params.p_reservoir, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "T_s" in "K", "Reservoir air temperature", params.t_supply, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "T_nom" in "K", "Nominal spring air temperature (deflation conversion, quasi-static hmpc)", params.t_nominal, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "C_q", "Valve discharge coefficient", params.orifice.c_q, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "S_x" in "m2", "Valve orifice area", params.orifice.area, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "r_lam", "Pressure ratio above which the orifice law blends linearly to zero flow", params.orifice.r_lam, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "P_r" in "bar", "Reservoir pressure, absolute (controller's valve model)", params.p_reservoir, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "T_s" in "K", "Reservoir air temperature", params.t_supply, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "T_nom" in "K", "Nominal spring air temperature (deflation conversion, quasi-static hmpc)", params.t_nominal, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "C_q", "Valve discharge coefficient", params.orifice.c_q, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "S_x" in "m2", "Valve orifice area", params.orifice.area, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "r_lam", "Pressure ratio above which the orifice law blends linearly to zero flow", params.orifice.r_lam, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             // Reference and measurement filter.
-            [parameter Real "omega_ref" in "rad/s", "Corner frequency of the fourth-order setpoint filter", params.omega_ref, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "ref_rate_limit" in "m/s", "Rate limit on the setpoint before the filter (0: off)", params.ref_rate_limit, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "omega_ref" in "rad/s", "Corner frequency of the fourth-order setpoint filter", params.omega_ref, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "ref_rate_limit" in "m/s", "Rate limit on the setpoint before the filter (0: off)", params.ref_rate_limit, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "ref_start_at_measured", "Start the setpoint filter at the first measured height (bumpless start); false: at the setpoint", params.ref_start_at_measured],
-            [parameter Real "meas_filter_hz" in "Hz", "Cut-off of the first-order low-pass on x1 and x2 (0: off)", params.meas_filter_hz, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "meas_filter_hz" in "Hz", "Cut-off of the first-order low-pass on x1 and x2 (0: off)", params.meas_filter_hz, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             // Adaptive law.
-            [parameter Real "k1", "Backstepping gain k1 (Table 2)", params.k1, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "k2", "Backstepping gain k2 (Table 2)", params.k2, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "k3", "Backstepping gain k3 (Table 2)", params.k3, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "alpha_c", "Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)", params.alpha_c, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "eps_r", "Robust term's epsilon_r (residual bound 0.2785*eps_r)", params.eps_r, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "d_max" in "bar/s", "Bound of the pressure disturbance used by the robust term", params.d_max, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "tau_k" in "s", "Delay compensator horizon: z_a = integral of u over the last tau_k (0: off)", params.tau_k, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "lambda", "Mass estimator gain (SI), w_hat' = lambda*e2*S", params.lambda, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "rho" in "1/kg", "Smoothing of the projection of w_hat = 1/m_s_hat", params.rho, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "m_min" in "kg", "Lower bound of the sprung-mass estimate", params.m_min, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "m_max" in "kg", "Upper bound of the sprung-mass estimate", params.m_max, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "k1", "Backstepping gain k1 (Table 2)", params.k1, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "k2", "Backstepping gain k2 (Table 2)", params.k2, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "k3", "Backstepping gain k3 (Table 2)", params.k3, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "alpha_c", "Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)", params.alpha_c, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "eps_r", "Robust term's epsilon_r (residual bound 0.2785*eps_r)", params.eps_r, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "d_max" in "bar/s", "Bound of the pressure disturbance used by the robust term", params.d_max, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "tau_k" in "s", "Delay compensator horizon: z_a = integral of u over the last tau_k (0: off)", params.tau_k, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "lambda", "Mass estimator gain (SI), w_hat' = lambda*e2*S", params.lambda, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "rho" in "1/kg", "Smoothing of the projection of w_hat = 1/m_s_hat", params.rho, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "m_min" in "kg", "Lower bound of the sprung-mass estimate", params.m_min, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "m_max" in "kg", "Upper bound of the sprung-mass estimate", params.m_max, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "static_balance_start", "Start m_s_hat from the static balance A_as*s_p*(x3 - p_atm)/g at the first step (car at rest); false: from m_s_hat0", params.static_balance_start],
-            [parameter Real "m_s_hat0" in "kg", "Start value of m_s_hat when static_balance_start is false; also the nominal mass of hmpc then", params.m_s_hat0, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "m_s_hat0" in "kg", "Start value of m_s_hat when static_balance_start is false; also the nominal mass of hmpc then", params.m_s_hat0, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "adaptation", "Online adaptation of the network weights, W_hat' = -gamma_w*e2*h/m_min", params.adaptation],
-            [parameter Real "gamma_w", "Network weight adaptation gain gamma_w", params.gamma_w, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "gamma_w", "Network weight adaptation gain gamma_w", params.gamma_w, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "anti_windup", "Hold the integral e_n (adaptive) or the PI integral while a duty is clipped at 1", params.anti_windup],
             [parameter Boolean "use_air_temperature", "Use the air_temperature input for the heat-flow estimate and the deflation conversion; false: Qdot_hat = 0 and T = T_nom", params.use_air_temperature],
-            [parameter Real "h_heat" in "W/(m2.K)", "Heat transfer coefficient for Qdot_hat (use_air_temperature)", params.h_heat, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "A_heat" in "m2", "Heat exchange surface for Qdot_hat (use_air_temperature)", params.heat_area, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "T_amb" in "K", "Ambient temperature for Qdot_hat (use_air_temperature)", params.t_ambient, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "h_heat" in "W/(m2.K)", "Heat transfer coefficient for Qdot_hat (use_air_temperature)", params.h_heat, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "A_heat" in "m2", "Heat exchange surface for Qdot_hat (use_air_temperature)", params.heat_area, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "T_amb" in "K", "Ambient temperature for Qdot_hat (use_air_temperature)", params.t_ambient, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             // hmpc.
-            [parameter Integer "hmpc_N", "hmpc horizon N in samples (3^N mode sequences, at most 10)",
-                params.hmpc_horizon, check = count_in::<1, { MAX_HORIZON as i32 }>],
-            [parameter Real "T_mpc" in "s", "hmpc sample time", params.t_mpc, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "hmpc_q" in "1/m2", "hmpc weight of the squared height error", params.hmpc_q, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "hmpc_r", "hmpc weight of an open valve per sample", params.hmpc_r, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "hmpc_s", "hmpc weight of a mode change", params.hmpc_s, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Integer "hmpc_N", "hmpc horizon N in samples (3^N mode sequences are searched)",
+                params.hmpc_horizon, check = integer_parameter],
+            [parameter Real "T_mpc" in "s", "hmpc sample time", params.t_mpc, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "hmpc_q" in "1/m2", "hmpc weight of the squared height error", params.hmpc_q, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "hmpc_r", "hmpc weight of an open valve per sample", params.hmpc_r, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "hmpc_s", "hmpc weight of a mode change", params.hmpc_s, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter String "hmpc_model", "hmpc prediction model: body_mode (nominal mass, adiabatic spring, linear damper) or quasi_static (height from the air mass at the load pressure; no body dynamics)",
                 params.hmpc_model, show = HmpcModel::name, parse = option(HmpcModel::parse, "body_mode, quasi_static")],
             [parameter Integer "hmpc_substeps", "hmpc integration substeps per sample of the body-mode prediction",
-                params.hmpc_substeps, check = count_in::<1, 1000>],
+                params.hmpc_substeps, check = integer_parameter],
             // pi.
-            [parameter Real "pi_kp" in "1/m", "pi: duty per metre of height error", params.pi_kp, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "pi_ki" in "1/(m.s)", "pi: duty per metre-second of integrated error", params.pi_ki, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "pi_dead_band" in "m", "pi: dead band on |e1| (valves shut, integral held)", params.pi_dead_band, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "pi_kp" in "1/m", "pi: duty per metre of height error", params.pi_kp, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "pi_ki" in "1/(m.s)", "pi: duty per metre-second of integrated error", params.pi_ki, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "pi_dead_band" in "m", "pi: dead band on |e1| (valves shut, integral held)", params.pi_dead_band, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             // Outputs.
             [output Real "duty_inflate", "Duty cycle of the inflating valve (reservoir to spring), 0..1", |m| m.outputs().duty_inflate],
             [output Real "duty_deflate", "Duty cycle of the deflating valve (spring to atmosphere), 0..1; never both non-zero", |m| m.outputs().duty_deflate],

@@ -10,8 +10,8 @@
 use fmi2_export::*;
 use serde::{Deserialize, Serialize};
 use suspension::plant::{
-    check_input, check_real_parameter, DamperModel, InitMode, Plant, PlantInputs, PlantOutputs,
-    PlantParams, RoadClass, ValveMode,
+    check_input, check_integer_parameter, check_real_parameter, DamperModel, InitMode, Plant,
+    PlantInputs, PlantOutputs, PlantParams, RoadClass, ValveMode,
 };
 
 /// The model instance: parameters and inputs as set by the master, and the plant once
@@ -89,7 +89,8 @@ fn nan_outputs() -> PlantOutputs {
     }
 }
 
-/// Validation hook of every Real parameter: the plant's own per-parameter check.
+/// Validation hook of every Real parameter: the plant's own per-parameter check (its
+/// range, from the same table as the model description's `min`/`max`).
 fn parameter(name: &'static str, v: &mut f64) -> SetOutcome {
     check_real_parameter(name, *v).into()
 }
@@ -109,13 +110,9 @@ fn input(name: &'static str, v: &mut f64) -> SetOutcome {
     }
 }
 
-/// Validation hook of an Integer parameter with a lower bound.
-fn at_least<const MIN: i32>(name: &'static str, v: &mut i32) -> SetOutcome {
-    if *v < MIN {
-        SetOutcome::refused(format!("parameter {name} = {v}: must be >= {MIN}"))
-    } else {
-        SetOutcome::Accepted
-    }
+/// Validation hook of every Integer parameter: the plant's own per-parameter check.
+fn integer_parameter(name: &'static str, v: &mut i32) -> SetOutcome {
+    check_integer_parameter(name, i64::from(*v)).into()
 }
 
 impl Model for PlantFmu {
@@ -134,7 +131,8 @@ impl Model for PlantFmu {
         };
 
     fn variables() -> Vec<Variable<Self>> {
-        variables![PlantFmu;
+        // min/max of every Real and Integer row: `suspension::ranges::PLANT_RANGES`.
+        variables![PlantFmu, ranges = suspension::ranges::PLANT_RANGES;
             // --- air spring ---
             [parameter Real "A_as" in "m2", "Effective area of the air spring (Table 2)", params.a_as, check = parameter],
             [parameter Real "h0" in "m", "Spring height at the design position (Table 2 z0, meaning assumed): V = A_as (h0 + delta)", params.h0, check = parameter],
@@ -187,25 +185,25 @@ impl Model for PlantFmu {
             [parameter Real "gamma_bw" in "1/m2", "Bouc-Wen gamma", params.gamma_bw, check = parameter],
             // --- road ---
             [parameter String "road_class", "ISO 8608 road class: flat, A, B, C, D, E, F, G or H (harmonic superposition, profile 0 at the start)", params.road_class, show = RoadClass::as_str, parse = RoadClass::parse],
-            [parameter Integer "road_seed", "Seed of the SplitMix64 phase generator of the road (>= 0)",
-                params.road_seed, check = at_least::<0>],
+            [parameter Integer "road_seed", "Seed of the SplitMix64 phase generator of the road",
+                params.road_seed, check = integer_parameter],
             [parameter Integer "N_road",
-                "Number of spatial frequencies of the road (>= 2, both ends of [n_min, n_max] included)",
-                params.n_road, check = at_least::<2>],
+                "Number of spatial frequencies of the road (both ends of [n_min, n_max] included)",
+                params.n_road, check = integer_parameter],
             [parameter Real "n_min" in "1/m", "Lowest spatial frequency of the road (cycles/m)", params.n_min, check = parameter],
             [parameter Real "n_max" in "1/m", "Highest spatial frequency of the road (cycles/m)", params.n_max, check = parameter],
             [parameter Real "n0" in "1/m", "Reference spatial frequency of ISO 8608 (cycles/m)", params.n0, check = parameter],
             [parameter Real "road_knot_spacing" in "m", "Knot spacing of the precomputed road table (cubic Hermite between knots)", params.road_knot_spacing, check = parameter],
-            [parameter Real "v" in "km/h", "Vehicle speed (>= 0): travelled distance x = v (t - t_start)", params.speed_kmh, check = parameter],
+            [parameter Real "v" in "km/h", "Vehicle speed: travelled distance x = v (t - t_start)", params.speed_kmh, check = parameter],
             // --- integration ---
             [parameter Real "h_int" in "s", "RK4 internal step; each fmi2DoStep takes ceil(h/h_int) equal substeps (capped at 5e-5 s for bouc_wen)", params.h_int, check = parameter],
             [calculated Real "h_int_effective" in "s", "RK4 internal step actually used (h_int, capped for bouc_wen)",
                 |s| s.h_int_effective()],
             // --- inputs ---
-            [input Real "m_s" in "kg", "Sprung mass (> 0), e.g. the payload stages", inputs.m_s, check = input],
-            [input Real "duty_inflate" in "1", "PWM duty of the inflation valve in [0, 1] (clamped with a warning)", inputs.duty_inflate, check = input],
-            [input Real "duty_deflate" in "1", "PWM duty of the deflation valve in [0, 1] (clamped with a warning)", inputs.duty_deflate, check = input],
-            [input Real "damper_current" in "A", "Commanded MR damper coil current (>= 0; negative is clamped to 0)", inputs.damper_current, check = input],
+            [input Real "m_s" in "kg", "Sprung mass, e.g. the payload stages", inputs.m_s, check = input],
+            [input Real "duty_inflate" in "1", "PWM duty of the inflation valve; a value outside [min, max] is clamped to it with a warning", inputs.duty_inflate, check = input],
+            [input Real "duty_deflate" in "1", "PWM duty of the deflation valve; a value outside [min, max] is clamped to it with a warning", inputs.duty_deflate, check = input],
+            [input Real "damper_current" in "A", "Commanded MR damper coil current; below min (negative) it is clamped to min with a warning, above max refused", inputs.damper_current, check = input],
             [input Real "d_n" in "bar/s", "Pressure disturbance added to dp/dt of the spring", inputs.d_n, check = input],
             [input Real "z_r_ext" in "m", "Additive road height (bumps, a recorded profile), held over each step", inputs.z_r_ext, check = input],
             // --- outputs ---
