@@ -83,16 +83,13 @@ mod issue16 {
     use std::time::Instant;
 
     #[test]
-    fn an_out_of_range_parameter_is_refused_by_the_setter_or_at_initialization() {
+    fn an_out_of_range_parameter_is_refused_when_set() {
         let f = Fmu::open("mrd_aas_controller");
         for (name, value, text) in [("tau_k", 1e6, "1000000"), ("T_mpc", 1e-300, "0.000")] {
             let sink = LogSink::default();
             let c = f.instantiate("range", &sink);
             let start = Instant::now();
-            let mut s = f.set_real(c, &[f.vr(name)], &[value]);
-            if s == OK {
-                s = f.initialize(c, None);
-            }
+            let s = f.set_real(c, &[f.vr(name)], &[value]);
             assert_refused(
                 name,
                 s,
@@ -105,16 +102,13 @@ mod issue16 {
     }
 
     #[test]
-    fn an_out_of_range_measurement_is_refused_by_the_setter_or_the_step() {
+    fn an_out_of_range_measurement_is_refused_when_set() {
         let f = Fmu::open("mrd_aas_controller");
         let sink = LogSink::default();
         let c = f.ready("x3", &sink, None);
         sink.take();
         let start = Instant::now();
-        let mut s = f.set_real(c, &[f.vr("x3")], &[1e9]);
-        if s == OK {
-            s = f.do_step(c, 0.0, 1e-3);
-        }
+        let s = f.set_real(c, &[f.vr("x3")], &[1e9]);
         assert_refused(
             "x3",
             s,
@@ -123,6 +117,34 @@ mod issue16 {
             &["x3", "1000000000", "must lie in"],
         );
         f.free(c);
+    }
+
+    #[test]
+    fn values_just_outside_a_declared_range_are_refused_when_set_and_its_ends_accepted() {
+        let f = Fmu::open("mrd_aas_controller");
+        for name in [
+            "A_as",
+            "s_p",
+            "k1",
+            "eps_r",
+            "tau_k",
+            "rho",
+            "m_max",
+            "m_s_hat0",
+            "gamma_w",
+            "T_mpc",
+            "I_damper",
+            "sign_width", // parameters
+            "x1",
+            "x2",
+            "x3",
+            "height_setpoint",
+            "air_temperature", // inputs
+            "hmpc_N",
+            "hmpc_substeps", // Integer parameters
+        ] {
+            assert_refused_just_outside_declared_range(&f, name);
+        }
     }
 
     #[test]

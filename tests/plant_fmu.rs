@@ -142,34 +142,92 @@ mod issue16 {
     use super::*;
     use std::time::Instant;
 
-    fn set_integer(f: &Fmu, c: Component, name: &str, v: i32) -> Status {
-        let vr = f.vr(name);
-        // SAFETY: `c` is a live instance of `f`, and both pointers reference one element.
-        unsafe { (f.fmi.fmi2SetInteger)(c, &vr, 1, &v) }
-    }
-
     #[test]
-    fn huge_n_road_is_refused_before_the_road_is_built() {
+    fn huge_n_road_is_refused_when_set() {
         let f = plant();
         for n in [2_147_483_647, 100_000_000] {
             let sink = LogSink::default();
             let c = f.instantiate("n_road", &sink);
             let start = Instant::now();
-            // Refused by the setter, or at the latest when the plant is built.
-            let mut s = set_integer(&f, c, "N_road", n);
-            if s == OK {
-                s = f.initialize(c, Some(20.0));
-            }
+            let s = f.set_integer(c, "N_road", n);
             let value = n.to_string();
             assert_refused(
                 "N_road",
                 s,
                 start.elapsed(),
                 &sink,
-                &["N_road", &value, "10000"],
+                &["N_road", &value, "[2, 10000]"],
             );
             f.free(c);
         }
+    }
+
+    #[test]
+    fn values_just_outside_a_declared_range_are_refused_when_set_and_its_ends_accepted() {
+        let f = plant();
+        for name in [
+            "A_as",
+            "h0",
+            "m_u",
+            "k_t",
+            "c_t",
+            "v",
+            "h_int",
+            "T_pwm",
+            "road_knot_spacing",
+            "n_max",
+            "x_f",
+            "eta_c", // parameters
+            "m_s",
+            "d_n",
+            "z_r_ext", // inputs
+            "N_road",
+            "road_seed", // Integer parameters
+        ] {
+            assert_refused_just_outside_declared_range(&f, name);
+        }
+    }
+
+    #[test]
+    fn duties_outside_their_declared_range_are_clamped_with_a_warning() {
+        let f = plant();
+        for name in ["duty_inflate", "duty_deflate"] {
+            let (min, max) = f.declared_range(name);
+            for (v, clamped) in [(just_outside(min, -1.0), min), (1e6, max)] {
+                let sink = LogSink::default();
+                let c = f.ready("duty", &sink, Some(1.0));
+                sink.take();
+                assert_eq!(f.set_real(c, &[f.vr(name)], &[v]), WARNING, "{name} = {v}");
+                let lines = sink.take();
+                assert!(
+                    lines
+                        .iter()
+                        .any(|l| l.message.contains(name) && l.message.contains("clamped")),
+                    "{lines:?}"
+                );
+                assert_eq!(f.get_real(c, &[f.vr(name)]), (OK, vec![clamped]), "{name}");
+                f.free(c);
+            }
+        }
+        // A negative current is clamped to min; one just above max is refused.
+        let (min, max) = f.declared_range("damper_current");
+        let sink = LogSink::default();
+        let c = f.ready("current", &sink, Some(1.0));
+        sink.take();
+        let cur = f.vr("damper_current");
+        assert_eq!(f.set_real(c, &[cur], &[-1.0]), WARNING);
+        assert_eq!(f.get_real(c, &[cur]), (OK, vec![min]));
+        let above = just_outside(max, 1.0);
+        let start = Instant::now();
+        let s = f.set_real(c, &[cur], &[above]);
+        assert_refused(
+            "damper_current",
+            s,
+            start.elapsed(),
+            &sink,
+            &["damper_current", &above.to_string()],
+        );
+        f.free(c);
     }
 
     #[test]

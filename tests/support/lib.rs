@@ -455,3 +455,80 @@ pub fn assert_refused(
         "{what}: no line with {needles:?} in {lines:?}"
     );
 }
+
+impl Fmu {
+    /// The `min`/`max` a variable declares in the packaged model description.
+    pub fn declared_range(&self, name: &str) -> (f64, f64) {
+        let key = format!("name=\"{name}\"");
+        let at = self
+            .xml
+            .find(&key)
+            .unwrap_or_else(|| panic!("{}: no variable '{name}'", self.id));
+        let rest = &self.xml[at..];
+        let element = &rest[..rest.find("</ScalarVariable>").unwrap()];
+        let bound = |key| {
+            attr(element, key)
+                .unwrap_or_else(|| panic!("{}: '{name}' declares no {key}", self.id))
+                .parse()
+                .unwrap()
+        };
+        (bound("min"), bound("max"))
+    }
+
+    pub fn set_integer(&self, c: Component, name: &str, v: i32) -> Status {
+        let vr = self.vr(name);
+        // SAFETY: `c` is a live instance of `self`, and both pointers reference one element.
+        unsafe { (self.fmi.fmi2SetInteger)(c, &vr, 1, &v) }
+    }
+}
+
+/// Just outside `x` away from the range's inside (`dir` -1 below min, +1 above max).
+pub fn just_outside(x: f64, dir: f64) -> f64 {
+    let step = if x == 0.0 { 1e-9 } else { x.abs() * 1e-9 };
+    x + dir * step
+}
+
+/// Issue 16 at a range's ends through the C ABI, on a fresh instance each: the declared
+/// `min` and `max` are accepted, a value just outside either is fmi2Error with a log line
+/// naming the variable, the value and the range (`[min, max]`).
+pub fn assert_refused_just_outside_declared_range(f: &Fmu, name: &str) {
+    let (min, max) = f.declared_range(name);
+    let range = format!("[{min}, {max}]");
+    let integer = f.xml[f.xml.find(&format!("name=\"{name}\"")).unwrap()..]
+        .trim_start()
+        .split("</ScalarVariable>")
+        .next()
+        .unwrap()
+        .contains("<Integer");
+    let set = |c, v: f64| {
+        if integer {
+            f.set_integer(c, name, v as i32)
+        } else {
+            f.set_real(c, &[f.vr(name)], &[v])
+        }
+    };
+    for inside in [min, max] {
+        let sink = LogSink::default();
+        let c = f.instantiate("inside", &sink);
+        assert_eq!(set(c, inside), OK, "{name} = {inside}: {:?}", sink.take());
+        f.free(c);
+    }
+    let outside = if integer {
+        vec![min - 1.0, max + 1.0]
+    } else {
+        vec![just_outside(min, -1.0), just_outside(max, 1.0)]
+    };
+    // Nothing above i32::MAX can be sent as an fmi2Integer.
+    for v in outside
+        .into_iter()
+        .filter(|&v| !integer || v <= f64::from(i32::MAX))
+    {
+        let sink = LogSink::default();
+        let c = f.instantiate("outside", &sink);
+        let start = std::time::Instant::now();
+        let s = set(c, v);
+        let value = v.to_string();
+        assert_refused(name, s, start.elapsed(), &sink, &[name, &value, &range]);
+        f.free(c);
+    }
+}
