@@ -124,6 +124,7 @@ macro_rules! variable {
     ($M:ty [$($ranges:expr)?]; $kind:ident Real $name:literal $(in $unit:literal)?, $desc:literal, $($field:ident).+
         $(, min = $min:expr)? $(, max = $max:expr)? $(, check = $check:expr)? $(, then = $then:expr)?) => {{
         let (causality, variability) = $crate::variable!(@kind $kind);
+        #[allow(dead_code)] // a row with its own min and max does not read the table
         const TABLE: (Option<f64>, Option<f64>) = $crate::variable!(@bounds $name $(, $ranges)?);
         const MIN: Option<f64> = $crate::variable!(@or [$($min)?] TABLE.0);
         const MAX: Option<f64> = $crate::variable!(@or [$($max)?] TABLE.1);
@@ -278,4 +279,106 @@ macro_rules! variable {
     (@check $name:literal, $v:ident, $check:expr) => {
         ($check)($name, &mut $v)
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::{Access, SetOutcome, Variable};
+
+    /// A model's own range table: only the fields the macro reads.
+    struct Row {
+        name: &'static str,
+        min: f64,
+        max: f64,
+    }
+
+    const RANGES: &[Row] = &[
+        Row {
+            name: "a",
+            min: 0.5,
+            max: 2.0,
+        },
+        Row {
+            name: "duty",
+            min: 0.0,
+            max: 1.0,
+        },
+        Row {
+            name: "n",
+            min: 2.0,
+            max: 9.0,
+        },
+    ];
+
+    #[derive(Default)]
+    struct M {
+        a: f64,
+        duty: f64,
+        n: u8,
+        free: f64,
+    }
+
+    fn clamp_duty(name: &str, v: &mut f64) -> SetOutcome {
+        let asked = *v;
+        *v = v.clamp(0.0, 1.0);
+        if *v == asked {
+            SetOutcome::Accepted
+        } else {
+            SetOutcome::Warning(format!("{name} = {asked} clamped"))
+        }
+    }
+
+    fn table() -> Vec<Variable<M>> {
+        crate::variables![M, ranges = RANGES;
+            [parameter Real "a" in "m", "A", a],
+            [input Real "duty" in "1", "Duty", duty, check = clamp_duty],
+            [parameter Integer "n", "Count", n],
+            [parameter Real "free" in "1", "Not in the table", free, max = 3.0],
+        ]
+    }
+
+    fn set_real(v: &Variable<M>, m: &mut M, x: f64) -> SetOutcome {
+        match &v.access {
+            Access::Real { set: Some(set), .. } => set(m, x),
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn a_ranges_table_gives_every_row_its_bounds_and_enforces_them() {
+        let vars = table();
+        let bounds: Vec<_> = vars.iter().map(|v| (v.name, v.min, v.max)).collect();
+        assert_eq!(
+            bounds,
+            [
+                ("a", Some(0.5), Some(2.0)),
+                ("duty", Some(0.0), Some(1.0)),
+                ("n", Some(2.0), Some(9.0)),
+                ("free", None, Some(3.0)),
+            ]
+        );
+        let mut m = M::default();
+        assert!(!set_real(&vars[0], &mut m, 2.0).is_refused());
+        assert_eq!(m.a, 2.0);
+        let refused = set_real(&vars[0], &mut m, 2.5);
+        assert!(refused.is_refused());
+        assert_eq!(m.a, 2.0, "a refused value is not stored");
+        // The check clamps before the range is enforced: a warning, the bound stored.
+        assert!(matches!(
+            set_real(&vars[1], &mut m, 7.0),
+            SetOutcome::Warning(_)
+        ));
+        assert_eq!(m.duty, 1.0);
+        let Access::Integer {
+            set: Some(set_n), ..
+        } = &vars[2].access
+        else {
+            unreachable!()
+        };
+        assert!(set_n(&mut m, 1).is_refused());
+        assert!(set_n(&mut m, 10).is_refused());
+        assert!(!set_n(&mut m, 9).is_refused());
+        assert_eq!(m.n, 9);
+        assert!(set_real(&vars[3], &mut m, 3.5).is_refused());
+    }
 }
