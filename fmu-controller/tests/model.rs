@@ -119,13 +119,24 @@ fn non_finite_input_is_refused_naming_the_input() {
         let e = set_real(&mut m, name, f64::NAN).unwrap_err().to_string();
         assert!(e.contains(name) && e.contains("NaN"), "{e}");
     }
-    // A pressure that is finite but impossible fails the step, naming the input.
+    // A pressure that is finite but impossible is refused when set, naming the input,
+    // the value and the range; the step runs on the last valid one.
     m.exit_initialization(0.0, &mut Collect::default()).unwrap();
-    set_real(&mut m, "x3", -2.0).unwrap();
-    match m.do_step(0.0, 1e-3, &mut Collect::default()) {
-        StepOutcome::Error(e) => assert!(e.0.contains("x3") && e.0.contains("-2"), "{e}"),
-        other => panic!("expected an error, got {other:?}"),
-    }
+    let e = set_real(&mut m, "x3", -2.0).unwrap_err().to_string();
+    assert!(
+        e.contains("x3")
+            && e.contains("-2")
+            && e.contains(
+                &suspension::ranges::controller_range("x3")
+                    .unwrap()
+                    .describe()
+            ),
+        "{e}"
+    );
+    assert!(matches!(
+        m.do_step(0.0, 1e-3, &mut Collect::default()),
+        StepOutcome::Ok
+    ));
 }
 
 #[test]
