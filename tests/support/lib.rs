@@ -264,14 +264,19 @@ impl Fmu {
 
     /// Value reference of a variable by name (from the model description).
     pub fn vr(&self, name: &str) -> Vr {
+        let v = attr(self.element(name), "valueReference").unwrap();
+        v.parse().unwrap()
+    }
+
+    /// The model description's text of one ScalarVariable, from its name on.
+    pub fn element(&self, name: &str) -> &str {
         let key = format!("name=\"{name}\"");
         let at = self
             .xml
             .find(&key)
             .unwrap_or_else(|| panic!("{}: no variable '{name}'", self.id));
         let rest = &self.xml[at..];
-        let v = attr(rest, "valueReference").unwrap();
-        v.parse().unwrap()
+        &rest[..rest.find("</ScalarVariable>").unwrap()]
     }
 
     /// Instantiates with `sink` as logger environment (logging on).
@@ -459,13 +464,7 @@ pub fn assert_refused(
 impl Fmu {
     /// The `min`/`max` a variable declares in the packaged model description.
     pub fn declared_range(&self, name: &str) -> (f64, f64) {
-        let key = format!("name=\"{name}\"");
-        let at = self
-            .xml
-            .find(&key)
-            .unwrap_or_else(|| panic!("{}: no variable '{name}'", self.id));
-        let rest = &self.xml[at..];
-        let element = &rest[..rest.find("</ScalarVariable>").unwrap()];
+        let element = self.element(name);
         let bound = |key| {
             attr(element, key)
                 .unwrap_or_else(|| panic!("{}: '{name}' declares no {key}", self.id))
@@ -494,12 +493,7 @@ pub fn just_outside(x: f64, dir: f64) -> f64 {
 pub fn assert_refused_just_outside_declared_range(f: &Fmu, name: &str) {
     let (min, max) = f.declared_range(name);
     let range = format!("[{min}, {max}]");
-    let integer = f.xml[f.xml.find(&format!("name=\"{name}\"")).unwrap()..]
-        .trim_start()
-        .split("</ScalarVariable>")
-        .next()
-        .unwrap()
-        .contains("<Integer");
+    let integer = f.element(name).contains("<Integer");
     let set = |c, v: f64| {
         if integer {
             f.set_integer(c, name, v as i32)
