@@ -1,0 +1,343 @@
+//! The sweep file (JSON): what to vary, how to combine it, what to collect. Parsed with
+//! serde (unknown keys are errors) through `serde_path_to_error`, so every error names its
+//! field path. The format is documented in `studies/README.md`.
+
+use serde::Deserialize;
+use serde_json::Value;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Bad input in a sweep file (exit code 2): the file, the field path and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepError {
+    pub file: PathBuf,
+    /// Field path such as `axes[1].range.count`; empty for the file as a whole.
+    pub field: String,
+    pub message: String,
+}
+
+impl SweepError {
+    pub fn new(file: &Path, field: impl Into<String>, message: impl Into<String>) -> Self {
+        SweepError {
+            file: file.to_path_buf(),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for SweepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.field.is_empty() {
+            write!(f, "{}: {}", self.file.display(), self.message)
+        } else {
+            write!(
+                f,
+                "{}: field `{}`: {}",
+                self.file.display(),
+                self.field,
+                self.message
+            )
+        }
+    }
+}
+
+impl std::error::Error for SweepError {}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    #[serde(default)]
+    pub description: String,
+    /// The base scenario: a path relative to the sweep file, or the scenario inline.
+    pub base: Value,
+    /// Seed of every random draw and derived road seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Changes applied to the base for every point.
+    #[serde(default)]
+    pub set: Vec<SetSpec>,
+    #[serde(default)]
+    pub axes: Vec<AxisSpec>,
+    /// How the axes combine; absent: the product of all axes in file order.
+    #[serde(default)]
+    pub combine: Option<Combine>,
+    /// Metrics read from each run's summary by JSON pointer.
+    #[serde(default)]
+    pub collect: Vec<CollectSpec>,
+    /// Derived values: expressions of the collected metrics and earlier objectives.
+    #[serde(default)]
+    pub objectives: Vec<ObjectiveSpec>,
+    /// For `harness tune`.
+    #[serde(default)]
+    pub tune: Option<TuneSpec>,
+}
+
+/// Where a value goes in the scenario: exactly one of the kinds, plus how to write it.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// `"fmu.variable"` with causality parameter: `fmus[].parameters`.
+    #[serde(default)]
+    pub parameter: Option<String>,
+    /// `"fmu.variable"`: `fmus[].start`.
+    #[serde(default)]
+    pub start: Option<String>,
+    /// `"fmu.input"` of a signal of the base scenario.
+    #[serde(default)]
+    pub signal: Option<String>,
+    /// The delay of the connection(s) into `"fmu.input"` (one name or a list).
+    #[serde(default)]
+    pub delay: Option<OneOrMany>,
+    /// The scenario's stop time (s).
+    #[serde(default)]
+    pub stop_time: Option<bool>,
+    /// Any place in the scenario, by JSON pointer (RFC 6901).
+    #[serde(default)]
+    pub pointer: Option<String>,
+    /// For signals: `set` (default; the signal becomes this constant, or with `rows` those
+    /// table rows get this value), `scale` (every value times x) or `offset` (plus x).
+    #[serde(default)]
+    pub op: Option<SignalOp>,
+    /// For `signal` with `op` `set`: the table rows (0-based) whose value is set.
+    #[serde(default)]
+    pub rows: Option<Vec<usize>>,
+    /// The written number as an expression of the axis value `x` (e.g. `"x - 300"`).
+    #[serde(default)]
+    pub expr: Option<String>,
+    /// The written value as a string with `{x}` replaced by the axis value (delay or signal
+    /// expressions, e.g. `"0.03 + {x}*0.005*math::cos(pi*t)*math::sin(0.5*pi*t)"`).
+    #[serde(default)]
+    pub format: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrMany {
+    One(String),
+    Many(Vec<String>),
+}
+
+impl OneOrMany {
+    pub fn names(&self) -> Vec<String> {
+        match self {
+            OneOrMany::One(s) => vec![s.clone()],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SignalOp {
+    Set,
+    Scale,
+    Offset,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SetSpec {
+    pub target: TargetSpec,
+    pub value: Value,
+}
+
+/// One axis: a name, a target, and exactly one kind of values.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    /// Column name in results.csv, and the name `combine` uses.
+    pub name: String,
+    /// Absent only for `latin_hypercube` (its dimensions have targets).
+    #[serde(default)]
+    pub target: Option<TargetSpec>,
+    #[serde(default)]
+    pub values: Option<Vec<Value>>,
+    #[serde(default)]
+    pub range: Option<RangeSpec>,
+    #[serde(default)]
+    pub uniform: Option<UniformSpec>,
+    #[serde(default)]
+    pub normal: Option<NormalSpec>,
+    #[serde(default)]
+    pub lognormal: Option<LogNormalSpec>,
+    #[serde(default)]
+    pub seeds: Option<CountSpec>,
+    #[serde(default)]
+    pub latin_hypercube: Option<LhsSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    #[default]
+    Linear,
+    Log,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    pub from: f64,
+    pub to: f64,
+    /// Number of values, both ends included (1: only `from`).
+    pub count: usize,
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UniformSpec {
+    pub low: f64,
+    pub high: f64,
+    pub count: usize,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormalSpec {
+    pub mean: f64,
+    pub sd: f64,
+    pub count: usize,
+}
+
+/// `x = median * exp(sigma * z)`, z standard normal.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LogNormalSpec {
+    pub median: f64,
+    pub sigma: f64,
+    pub count: usize,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CountSpec {
+    pub count: usize,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LhsSpec {
+    pub count: usize,
+    pub dims: Vec<LhsDim>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LhsDim {
+    pub name: String,
+    pub target: TargetSpec,
+    pub low: f64,
+    pub high: f64,
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+/// An axis name, `{"product": [...]}` or `{"zip": [...]}`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum Combine {
+    Axis(String),
+    Node(CombineNode),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CombineNode {
+    #[serde(default)]
+    pub product: Option<Vec<Combine>>,
+    #[serde(default)]
+    pub zip: Option<Vec<Combine>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollectSpec {
+    /// Column name; an identifier, so objectives can use it.
+    pub name: String,
+    /// JSON pointer into the run's summary.json, e.g. `/metrics/tracking/0/windows/1/rmse_mm`.
+    pub pointer: String,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveSpec {
+    pub name: String,
+    /// evalexpr syntax over collected metrics and earlier objectives (`math::sqrt`, `max`...).
+    pub expr: String,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneSpec {
+    /// A collected metric or an objective, minimised.
+    pub objective: String,
+    pub parameters: Vec<TuneParam>,
+    /// Candidates per generation (particles); default 8.
+    #[serde(default)]
+    pub population: Option<usize>,
+    /// Generations after the initial one; default 10.
+    #[serde(default)]
+    pub generations: Option<usize>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneParam {
+    pub name: String,
+    pub target: TargetSpec,
+    pub low: f64,
+    pub high: f64,
+    /// `log`: searched in log space (gains spanning decades).
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+/// Parse a sweep file's text; errors name the field path.
+pub fn parse(text: &str, file: &Path) -> Result<SweepSpec, SweepError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let msg = inner.to_string();
+        let msg = msg.split(" at line ").next().unwrap_or_default().to_string();
+        let field = if path == "." { String::new() } else { path };
+        let msg = if inner.is_syntax() || inner.is_eof() {
+            format!("{msg} (line {}, column {})", inner.line(), inner.column())
+        } else if msg.starts_with("data did not match any variant") {
+            format!("{msg}: expected an axis name, {{\"product\": [...]}} or {{\"zip\": [...]}} (or, for `delay`, a name or a list of names)")
+        } else {
+            msg
+        };
+        SweepError::new(file, field, msg)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_key_names_its_field_path() {
+        let text = r#"{"base": "b.json", "axes": [{"name": "v", "target": {"parameter": "p.v"}, "range": {"from": 1, "to": 2, "cont": 3}}]}"#;
+        let e = parse(text, Path::new("s.json")).unwrap_err();
+        assert_eq!(e.field, "axes[0].range.cont", "{e}");
+        assert!(e.message.contains("unknown field `cont`"), "{e}");
+    }
+
+    #[test]
+    fn wrong_type_names_its_field_path() {
+        let text = r#"{"base": "b.json", "seed": "one"}"#;
+        let e = parse(text, Path::new("s.json")).unwrap_err();
+        assert_eq!(e.field, "seed");
+        assert!(e.to_string().starts_with("s.json: field `seed`: "), "{e}");
+    }
+
+    #[test]
+    fn syntax_error_gives_line_and_column() {
+        let e = parse("{\n\"base\": ,}", Path::new("s.json")).unwrap_err();
+        assert!(e.message.contains("line 2"), "{e}");
+    }
+}
