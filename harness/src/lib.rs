@@ -8,4 +8,5 @@ pub mod plot;
 pub mod reproduce;
 pub mod rig;
 pub mod run;
+pub mod sweep_runner;
 pub mod train;

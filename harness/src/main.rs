@@ -31,6 +31,10 @@ enum Command {
     Crosscheck(crosscheck::Args),
     /// Print performance figures.
     Bench(bench::Args),
+    /// Run a parameter study or Monte Carlo described by a sweep file (studies/README.md).
+    Sweep(sweep::cli::SweepArgs),
+    /// Minimise an objective over bounded parameters (a sweep file with `tune`).
+    Tune(sweep::cli::TuneArgs),
 }
 
 fn main() -> ExitCode {
@@ -43,5 +47,7 @@ fn main() -> ExitCode {
         Command::Reproduce(a) => reproduce::main(a),
         Command::Crosscheck(a) => crosscheck::main(a),
         Command::Bench(a) => bench::main(a),
+        Command::Sweep(a) => sweep::cli::sweep_main(a, &harness::sweep_runner::HarnessRunner),
+        Command::Tune(a) => sweep::cli::tune_main(a, &harness::sweep_runner::HarnessRunner),
     }
 }

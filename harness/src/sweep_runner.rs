@@ -1,0 +1,89 @@
+//! The sweep engine's [`sweep::Runner`] on this master (`run::run_loaded`): the only
+//! place that knows both. Kept short so it can be repointed when the master moves.
+
+use crate::run::{self, fmu_log, slave::VarType, LoadedScenario, Options};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+pub struct HarnessRunner;
+
+fn parse(scenario: &Value, file: &Path) -> Result<LoadedScenario, String> {
+    LoadedScenario::parse(&scenario.to_string(), file).map_err(|e| e.to_string())
+}
+
+/// A fresh folder for a run whose files are not kept (removed by the caller).
+fn scratch() -> PathBuf {
+    static SEQ: AtomicUsize = AtomicUsize::new(0);
+    std::env::temp_dir().join(format!(
+        "harness-sweep-{}-{}",
+        std::process::id(),
+        SEQ.fetch_add(1, Ordering::Relaxed)
+    ))
+}
+
+fn run_in(sc: &LoadedScenario, dir: &Path) -> Result<Value, String> {
+    let slaves = run::load_fmus(sc).map_err(|e| e.to_string())?;
+    let o = run::run_loaded(sc, slaves, &Options::quiet(dir)).map_err(|e| e.to_string())?;
+    match o.failure {
+        None => Ok(o.summary),
+        Some(e) => Err(format!("run stopped at t = {}: {e}", o.last_time.map_or("-".into(), |t| format!("{t} s")))),
+    }
+}
+
+impl sweep::Runner for HarnessRunner {
+    fn describe(&self, base: &Value, file: &Path) -> Result<sweep::Catalog, String> {
+        fmu_log::install(false);
+        let mut sc = parse(base, file)?;
+        let slaves = run::load_fmus(&sc).map_err(|e| e.to_string())?;
+        let fmus = slaves
+            .iter()
+            .map(|s| sweep::FmuVars {
+                name: s.instance_name().to_string(),
+                variables: s
+                    .variables()
+                    .iter()
+                    .map(|v| sweep::VarInfo {
+                        name: v.name.clone(),
+                        causality: v.causality.to_string(),
+                        var_type: match v.var_type {
+                            VarType::Real => sweep::VarType::Real,
+                            VarType::Integer => sweep::VarType::Integer,
+                            VarType::Boolean => sweep::VarType::Boolean,
+                            VarType::String => sweep::VarType::String,
+                        },
+                    })
+                    .collect(),
+            })
+            .collect();
+        drop(slaves);
+        // The summary's shape from a one-step run: a full run has the same keys (windows
+        // and stages the run has not reached are there, with null values).
+        let s = &mut sc.scenario;
+        s.stop_time = s.start_time + s.step;
+        s.record = Some(Vec::new());
+        let dir = scratch();
+        let shape = run_in(&sc, &dir);
+        let _ = std::fs::remove_dir_all(&dir);
+        Ok(sweep::Catalog { fmus, summary_shape: shape.map_err(|m| format!("a one-step run of the base scenario failed: {m}"))? })
+    }
+
+    fn check(&self, scenario: &Value, file: &Path) -> Result<(), String> {
+        parse(scenario, file).map(|_| ())
+    }
+
+    fn run(&self, scenario: &Value, file: &Path, keep: Option<&Path>) -> Result<Value, String> {
+        let mut sc = parse(scenario, file)?;
+        match keep {
+            Some(dir) => run_in(&sc, dir),
+            None => {
+                // Nothing kept: record no CSV columns (the metrics still get their series).
+                sc.scenario.record = Some(Vec::new());
+                let dir = scratch();
+                let r = run_in(&sc, &dir);
+                let _ = std::fs::remove_dir_all(&dir);
+                r
+            }
+        }
+    }
+}
