@@ -1,0 +1,334 @@
+//! The sweep engine on a mock master (no FMU): plans, determinism across --jobs, resume,
+//! failed points, bad input, tuning.
+
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use sweep::engine::{self, Options};
+use sweep::{Catalog, FmuVars, Runner, Study, VarInfo, VarType};
+
+/// A master whose "run" is a formula of the scenario's values: f = (a - 3)^2 + (b + 1)^2
+/// (parameters of FMU `m`), g = seed mod 7, h = stop_time. Runs with a = 13 fail.
+#[derive(Default)]
+struct Mock {
+    calls: Mutex<BTreeMap<String, usize>>,
+}
+
+fn var(n: &str, c: &str, t: VarType) -> VarInfo {
+    VarInfo { name: n.into(), causality: c.into(), var_type: t }
+}
+
+impl Runner for Mock {
+    fn describe(&self, _base: &Value, _file: &Path) -> Result<Catalog, String> {
+        Ok(Catalog {
+            fmus: vec![FmuVars {
+                name: "m".into(),
+                variables: vec![
+                    var("a", "parameter", VarType::Real),
+                    var("b", "parameter", VarType::Real),
+                    var("seed", "parameter", VarType::Integer),
+                    var("mode", "parameter", VarType::String),
+                    var("u", "input", VarType::Real),
+                    var("y", "output", VarType::Real),
+                ],
+            }],
+            summary_shape: json!({"metrics": {"f": 0.0, "g": 0, "h": 0.0, "maybe": null}}),
+        })
+    }
+
+    fn run(&self, s: &Value, _file: &Path, keep: Option<&Path>) -> Result<Value, String> {
+        let p = &s["fmus"][0]["parameters"];
+        let a = p["a"].as_f64().unwrap_or(0.0);
+        let b = p["b"].as_f64().unwrap_or(0.0);
+        *self.calls.lock().unwrap().entry(format!("{a},{b},{}", p["seed"])).or_default() += 1;
+        if a == 13.0 {
+            return Err("FMU 'm' returned fmi2Error from fmi2DoStep at t = 0.5 s".into());
+        }
+        if let Some(dir) = keep {
+            std::fs::create_dir_all(dir).unwrap();
+            std::fs::write(dir.join("summary.json"), "{}").unwrap();
+        }
+        Ok(json!({"metrics": {
+            "f": (a - 3.0).powi(2) + (b + 1.0).powi(2),
+            "g": p["seed"].as_u64().unwrap_or(0) % 7,
+            "h": s["stop_time"],
+            "maybe": null,
+        }}))
+    }
+}
+
+const BASE: &str = r#"{"fmus": [{"name": "m", "path": "m.fmu", "parameters": {"a": 0.0, "b": 0.0}}], "stop_time": 1.0,
+  "signals": [{"to": "m.u", "table": [[0, 1.0], [1, 2.0]]}]}"#;
+
+fn write_sweep(dir: &Path, body: Value) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(dir.join("base.json"), BASE).unwrap();
+    let mut doc = json!({"base": "base.json", "seed": 5,
+        "collect": [{"name": "f", "pointer": "/metrics/f"}, {"name": "g", "pointer": "/metrics/g"}, {"name": "maybe", "pointer": "/metrics/maybe"}],
+        "objectives": [{"name": "score", "expr": "f + g"}, {"name": "uses_null", "expr": "maybe + 1"}]});
+    for (k, v) in body.as_object().unwrap() {
+        doc[k] = v.clone();
+    }
+    let p = dir.join("sweep.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    p
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sweep-mock-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn opts(out: &Path, jobs: usize) -> Options {
+    Options { jobs, out: out.to_path_buf(), keep_runs: false, progress: false }
+}
+
+fn product_sweep(dir: &Path) -> PathBuf {
+    write_sweep(dir, json!({"axes": [
+        {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 3, 13]},
+        {"name": "b", "target": {"parameter": "m.b"}, "range": {"from": -2, "to": 0, "count": 3}},
+        {"name": "seed", "target": {"parameter": "m.seed"}, "seeds": {"count": 2}}
+    ]}))
+}
+
+#[test]
+fn product_sweep_writes_one_row_per_point_with_metrics_and_failures() {
+    let d = tmp("product");
+    let f = product_sweep(&d);
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    assert_eq!(study.points.len(), 18);
+    let o = engine::run_sweep(&study, &m, &opts(&d.join("out"), 2), None).unwrap();
+    assert_eq!((o.total, o.ran, o.resumed, o.failed), (18, 18, 0, 6));
+    let text = std::fs::read_to_string(d.join("out/results.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "index,a,b,seed,f,g,maybe,score,uses_null,status,reason");
+    assert_eq!(lines.len(), 19);
+    // Point 2: a = 1, b = -2 (first axis slowest), seed sample 0. f = 4 + 1.
+    let r: Vec<&str> = lines[3].split(',').collect();
+    assert_eq!(&r[..3], &["2", "1", "-1"]);
+    let r: Vec<&str> = lines[1].split(',').collect();
+    assert_eq!((r[1], r[2], r[4]), ("1", "-2", "5"));
+    let seed: u64 = r[3].parse().unwrap();
+    assert_eq!(r[5], (seed % 7).to_string());
+    assert_eq!(r[6], "", "a null metric is an empty cell");
+    assert_eq!(r[7], format!("{}", 5.0 + (seed % 7) as f64));
+    assert_eq!(r[8], "", "an objective of a null metric is empty");
+    assert_eq!(r[9], "ok");
+    // a = 13 rows failed with the reason, the sweep went on.
+    let failed: Vec<&&str> = lines[1..].iter().filter(|l| l.contains(",failed,")).collect();
+    assert_eq!(failed.len(), 6);
+    assert!(failed.iter().all(|l| l.split(',').nth(1) == Some("13") && l.contains("fmi2DoStep")));
+}
+
+#[test]
+fn results_do_not_depend_on_jobs() {
+    let d = tmp("jobs");
+    let f = product_sweep(&d);
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    engine::run_sweep(&study, &m, &opts(&d.join("j1"), 1), None).unwrap();
+    engine::run_sweep(&study, &m, &opts(&d.join("j4"), 4), None).unwrap();
+    let a = std::fs::read(d.join("j1/results.csv")).unwrap();
+    let b = std::fs::read(d.join("j4/results.csv")).unwrap();
+    assert_eq!(a, b);
+    // And a reloaded study has the same plan.
+    let again = Study::load(&f, &m).unwrap();
+    assert_eq!(again.points, study.points);
+    assert_eq!(again.fingerprint(), study.fingerprint());
+}
+
+#[test]
+fn a_resumed_sweep_runs_only_the_missing_points() {
+    let d = tmp("resume");
+    let f = product_sweep(&d);
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let out = d.join("out");
+    // First part: points 0..5 only (as a worker would), plus a stale temporary file.
+    engine::run_sweep(&study, &m, &opts(&out, 2), Some(&[0, 1, 2, 3, 4])).unwrap();
+    std::fs::write(out.join("points/.7.json.tmp-1-1"), "{\"half\":").unwrap();
+    let before: usize = m.calls.lock().unwrap().values().sum();
+    assert_eq!(before, 5);
+    let first = std::fs::read(out.join("points/3.json")).unwrap();
+    let o = engine::run_sweep(&study, &m, &opts(&out, 3), None).unwrap();
+    assert_eq!((o.resumed, o.ran), (5, 13));
+    assert!(m.calls.lock().unwrap().values().all(|n| *n == 1), "a point ran twice: {:?}", m.calls.lock().unwrap());
+    assert_eq!(std::fs::read(out.join("points/3.json")).unwrap(), first, "a finished record was rewritten");
+    assert!(!out.join("points/.7.json.tmp-1-1").exists());
+    // Same bytes as an uninterrupted sweep.
+    engine::run_sweep(&study, &m, &opts(&d.join("whole"), 1), None).unwrap();
+    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), std::fs::read(d.join("whole/results.csv")).unwrap());
+    // A third run resumes everything and runs nothing.
+    let o = engine::run_sweep(&study, &m, &opts(&out, 2), None).unwrap();
+    assert_eq!((o.resumed, o.ran), (18, 0));
+}
+
+#[test]
+fn records_of_another_plan_are_refused() {
+    let d = tmp("foreign");
+    let f = product_sweep(&d);
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    engine::run_sweep(&study, &m, &opts(&d.join("out"), 2), Some(&[0])).unwrap();
+    let f2 = write_sweep(&d, json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]}]}));
+    let other = Study::load(&f2, &m).unwrap();
+    let e = engine::run_sweep(&other, &m, &opts(&d.join("out"), 2), None).unwrap_err();
+    assert_eq!(e.exit_code(), sweep::EXIT_BAD_INPUT);
+    assert!(e.to_string().contains("another sweep plan"), "{e}");
+}
+
+#[test]
+fn zip_latin_hypercube_and_signal_targets() {
+    let d = tmp("zip");
+    let f = write_sweep(&d, json!({
+        "axes": [
+            {"name": "a", "target": {"parameter": "m.a"}, "uniform": {"low": 0, "high": 1, "count": 4}},
+            {"name": "stop", "target": {"stop_time": true}, "values": [1, 2, 3, 4]},
+            {"name": "lhs", "latin_hypercube": {"count": 2, "dims": [
+                {"name": "b", "target": {"parameter": "m.b"}, "low": 0, "high": 1},
+                {"name": "u_level", "target": {"signal": "m.u", "rows": [1]}, "low": 5, "high": 6}]}}
+        ],
+        "combine": {"product": [{"zip": ["a", "stop"]}, "lhs"]}
+    }));
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    assert_eq!(study.points.len(), 8);
+    let names: Vec<&str> = study.columns.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["a", "stop", "b", "u_level"]);
+    // Zipped: point 2k and 2k+1 share a and stop; stop follows the list.
+    assert_eq!(study.points[2][1], json!(2));
+    assert_eq!(study.points[2][0], study.points[3][0]);
+    let s = study.scenario(&study.points[5]).unwrap();
+    assert_eq!(s["stop_time"], json!(3));
+    assert_eq!(s["signals"][0]["table"][1][1], study.points[5][3]);
+    assert_eq!(s["signals"][0]["table"][0][1], json!(1.0));
+}
+
+fn load_err(body: Value) -> sweep::SweepError {
+    let d = tmp(&format!("bad-{}", body.to_string().len()));
+    let f = write_sweep(&d, body);
+    Study::load(&f, &Mock::default()).unwrap_err()
+}
+
+#[test]
+fn bad_input_names_the_field_and_the_value() {
+    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.aa"}, "values": [1]}]}));
+    assert_eq!(e.field, "axes[0].target");
+    assert!(e.message.contains("\"aa\"") && e.message.contains("nearest parameters: a"), "{e}");
+
+    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": []}]}));
+    assert_eq!(e.field, "axes[0].values");
+
+    let e = load_err(json!({"axes": [
+        {"name": "a", "target": {"parameter": "m.a"}, "values": [1]},
+        {"name": "a2", "target": {"parameter": "m.a"}, "values": [2]}]}));
+    assert_eq!(e.field, "axes[1].target");
+    assert!(e.message.contains("same variable"), "{e}");
+
+    let e = load_err(json!({"axes": [
+        {"name": "u1", "target": {"signal": "m.u"}, "values": [1]},
+        {"name": "u2", "target": {"signal": "m.u", "rows": [0]}, "values": [2]}]}));
+    assert!(e.message.contains("same variable"), "{e}");
+
+    let e = load_err(json!({"axes": [
+        {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]},
+        {"name": "b", "target": {"parameter": "m.b"}, "values": [1, 2, 3]}],
+        "combine": {"zip": ["a", "b"]}}));
+    assert_eq!(e.field, "combine.zip");
+    assert!(e.message.contains("2 and 3"), "{e}");
+
+    let e = load_err(json!({"axes": [
+        {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]},
+        {"name": "b", "target": {"parameter": "m.b"}, "values": [1, 2]}],
+        "combine": {"product": ["a"]}}));
+    assert!(e.message.contains("\"b\" is not used"), "{e}");
+
+    let e = load_err(json!({"axes": [{"name": "s", "target": {"parameter": "m.seed"}, "values": [1, 2.5]}]}));
+    assert_eq!(e.field, "axes[0].target");
+    assert!(e.message.contains("point 1") && e.message.contains("2.5") && e.message.contains("whole number"), "{e}");
+
+    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+        "collect": [{"name": "f", "pointer": "/metrics/ff"}]}));
+    assert_eq!(e.field, "collect[0].pointer");
+    assert!(e.message.contains("/metrics/ff") && e.message.contains("nearest keys there: f"), "{e}");
+
+    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+        "objectives": [{"name": "o", "expr": "f + gg"}]}));
+    assert_eq!(e.field, "objectives[0].expr");
+    assert!(e.message.contains("\"gg\"") && e.message.contains("nearest: g"), "{e}");
+
+    let e = load_err(json!({"axes": []}));
+    assert_eq!(e.field, "axes");
+}
+
+#[test]
+fn an_unwritable_output_folder_is_bad_input() {
+    let d = tmp("unwritable");
+    let f = product_sweep(&d);
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let blocker = d.join("file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let e = engine::run_sweep(&study, &m, &opts(&blocker.join("out"), 1), None).unwrap_err();
+    assert_eq!(e.exit_code(), sweep::EXIT_BAD_INPUT);
+    assert!(e.to_string().contains("cannot be created"), "{e}");
+    assert!(m.calls.lock().unwrap().is_empty(), "a point ran");
+}
+
+#[test]
+fn keep_runs_keeps_each_runs_files() {
+    let d = tmp("keep");
+    let f = write_sweep(&d, json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]}]}));
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let mut o = opts(&d.join("out"), 1);
+    engine::run_sweep(&study, &m, &o, None).unwrap();
+    assert!(!d.join("out/runs").exists());
+    o.out = d.join("kept");
+    o.keep_runs = true;
+    engine::run_sweep(&study, &m, &o, None).unwrap();
+    assert!(d.join("kept/runs/1/summary.json").exists());
+}
+
+fn tune_file(d: &Path) -> PathBuf {
+    write_sweep(d, json!({"tune": {"objective": "f", "population": 10, "generations": 12, "parameters": [
+        {"name": "a", "target": {"parameter": "m.a"}, "low": -10, "high": 10},
+        {"name": "b", "target": {"parameter": "m.b"}, "low": 0.01, "high": 100, "scale": "log"}]}}))
+}
+
+#[test]
+fn tune_finds_the_minimum_deterministically_and_resumes() {
+    let d = tmp("tune");
+    let f = tune_file(&d);
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let o1 = sweep::tune::run_tune(&study, &m, &opts(&d.join("t1"), 1)).unwrap();
+    assert_eq!(o1.evaluations, 130);
+    let best = o1.best.clone().unwrap();
+    let v = sweep::tune::record_values(&best);
+    // f = (a-3)^2 + (b+1)^2 with b >= 0.01: the minimum is a = 3, b = 0.01, f = 1.0201.
+    assert!((v[0] - 3.0).abs() < 0.3, "{v:?}");
+    assert!(v[1] < 0.2, "{v:?}");
+    assert!(best.objective.unwrap() < 1.2, "{best:?}");
+    let m3 = Mock::default();
+    let o3 = sweep::tune::run_tune(&study, &m3, &opts(&d.join("t3"), 3)).unwrap();
+    assert_eq!(o3.best.unwrap().params_bits, best.params_bits);
+    assert_eq!(std::fs::read(d.join("t1/results.csv")).unwrap(), std::fs::read(d.join("t3/results.csv")).unwrap());
+    // The fragment names the FMU and the tuned parameters only.
+    let frag: Value = serde_json::from_str(&std::fs::read_to_string(d.join("t1/best.json")).unwrap()).unwrap();
+    assert_eq!(frag["scenario_fragment"]["fmus"][0]["name"], json!("m"));
+    assert_eq!(frag["scenario_fragment"]["fmus"][0]["parameters"]["a"].as_f64().unwrap().to_bits(), v[0].to_bits());
+    assert!(frag["scenario_fragment"].get("signals").is_none());
+    // Resume: delete the last 40 records; only those run again.
+    for i in 90..130 {
+        std::fs::remove_file(d.join(format!("t1/points/{i}.json"))).unwrap();
+    }
+    let m4 = Mock::default();
+    let o4 = sweep::tune::run_tune(&study, &m4, &opts(&d.join("t1"), 2)).unwrap();
+    assert_eq!(o4.resumed, 90);
+    assert_eq!(m4.calls.lock().unwrap().values().sum::<usize>(), 40);
+    assert_eq!(std::fs::read(d.join("t1/results.csv")).unwrap(), std::fs::read(d.join("t3/results.csv")).unwrap());
+}
