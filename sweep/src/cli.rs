@@ -107,11 +107,29 @@ pub fn plan_json(study: &Study) -> serde_json::Value {
         "header": study.header(),
         "columns": study.columns.iter().map(|c| json!({"name": c.name, "target": c.write.what})).collect::<Vec<_>>(),
         "count": study.points.len(),
+        "files": plan_files(study),
         "points": study.points.iter().enumerate().map(|(i, p)| json!({
             "index": i,
             "values": p.iter().map(cell).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     })
+}
+
+/// The files a run of this study reads (sweep file, base scenario, FMUs), absolute, so a
+/// distributed runner can ship them to workers.
+pub fn plan_files(study: &Study) -> Vec<String> {
+    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string();
+    let mut files = vec![abs(&study.file)];
+    if study.base_file != study.file {
+        files.push(abs(&study.base_file));
+    }
+    let dir = study.base_file.parent().unwrap_or(Path::new("."));
+    for f in study.base.get("fmus").and_then(|v| v.as_array()).into_iter().flatten() {
+        if let Some(p) = f.get("path").and_then(|v| v.as_str()) {
+            files.push(abs(&dir.join(p)));
+        }
+    }
+    files
 }
 
 /// Entry point of `harness sweep`.
