@@ -35,6 +35,8 @@ enum Command {
     Sweep(sweep::cli::SweepArgs),
     /// Minimise an objective over bounded parameters (a sweep file with `tune`).
     Tune(sweep::cli::TuneArgs),
+    /// Speed figures of sweeps: --jobs 2 vs 1, the engine's overhead per point.
+    SweepBench(sweep::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,5 +51,6 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench::main(a),
         Command::Sweep(a) => sweep::cli::sweep_main(a, &harness::sweep_runner::HarnessRunner),
         Command::Tune(a) => sweep::cli::tune_main(a, &harness::sweep_runner::HarnessRunner),
+        Command::SweepBench(a) => sweep::bench::main(a, &harness::sweep_runner::HarnessRunner),
     }
 }

@@ -4,6 +4,7 @@
 //! and writes one results.csv; [`tune`] minimises an objective with a particle swarm.
 //! The engine knows no master: it talks to one through the [`Runner`] trait.
 
+pub mod bench;
 pub mod cli;
 pub mod engine;
 #[cfg(feature = "plot")]
