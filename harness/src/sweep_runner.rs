@@ -27,7 +27,10 @@ fn run_in(sc: &LoadedScenario, dir: &Path) -> Result<Value, String> {
     let o = run::run_loaded(sc, slaves, &Options::quiet(dir)).map_err(|e| e.to_string())?;
     match o.failure {
         None => Ok(o.summary),
-        Some(e) => Err(format!("run stopped at t = {}: {e}", o.last_time.map_or("-".into(), |t| format!("{t} s")))),
+        Some(e) => Err(format!(
+            "run stopped at t = {}: {e}",
+            o.last_time.map_or("-".into(), |t| format!("{t} s"))
+        )),
     }
 }
 
@@ -65,7 +68,11 @@ impl sweep::Runner for HarnessRunner {
         let dir = scratch();
         let shape = run_in(&sc, &dir);
         let _ = std::fs::remove_dir_all(&dir);
-        Ok(sweep::Catalog { fmus, summary_shape: shape.map_err(|m| format!("a one-step run of the base scenario failed: {m}"))? })
+        Ok(sweep::Catalog {
+            fmus,
+            summary_shape: shape
+                .map_err(|m| format!("a one-step run of the base scenario failed: {m}"))?,
+        })
     }
 
     fn check(&self, scenario: &Value, file: &Path) -> Result<(), String> {

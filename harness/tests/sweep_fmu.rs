@@ -8,13 +8,20 @@ use std::time::{Duration, Instant};
 const HARNESS: &str = env!("CARGO_BIN_EXE_harness");
 
 fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
 }
 
 fn need_fmus() {
     for f in ["mrd_aas_plant", "mrd_aas_controller"] {
         let p = repo().join(format!("target/fmu/{f}.fmu"));
-        assert!(p.exists(), "{} is missing: run scripts/package first", p.display());
+        assert!(
+            p.exists(),
+            "{} is missing: run scripts/package first",
+            p.display()
+        );
     }
 }
 
@@ -26,7 +33,11 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn sweep(args: &[&str]) -> Output {
-    Command::new(HARNESS).arg("sweep").args(args).output().unwrap()
+    Command::new(HARNESS)
+        .arg("sweep")
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn stderr(o: &Output) -> String {
@@ -52,12 +63,29 @@ fn smoke_sweep_is_the_same_with_one_or_two_jobs() {
     let d = tmp("smoke");
     let smoke = repo().join("studies/smoke.json");
     let s = smoke.to_str().unwrap();
-    let a = sweep(&[s, "--out", d.join("j1").to_str().unwrap(), "--jobs", "1", "-q"]);
+    let a = sweep(&[
+        s,
+        "--out",
+        d.join("j1").to_str().unwrap(),
+        "--jobs",
+        "1",
+        "-q",
+    ]);
     assert!(a.status.success(), "{}", stderr(&a));
-    let b = sweep(&[s, "--out", d.join("j2").to_str().unwrap(), "--jobs", "2", "-q"]);
+    let b = sweep(&[
+        s,
+        "--out",
+        d.join("j2").to_str().unwrap(),
+        "--jobs",
+        "2",
+        "-q",
+    ]);
     assert!(b.status.success(), "{}", stderr(&b));
     let ra = std::fs::read_to_string(d.join("j1/results.csv")).unwrap();
-    assert_eq!(ra, std::fs::read_to_string(d.join("j2/results.csv")).unwrap());
+    assert_eq!(
+        ra,
+        std::fs::read_to_string(d.join("j2/results.csv")).unwrap()
+    );
     let rows: Vec<&str> = ra.lines().collect();
     assert!(rows.len() <= 17 && rows.len() > 2, "{} rows", rows.len());
     // Every point ran and gave a positive tracking error; distinct road seeds differ.
@@ -75,16 +103,29 @@ fn smoke_sweep_is_the_same_with_one_or_two_jobs() {
 fn a_killed_sweep_resumes_without_losing_or_repeating_a_point() {
     need_fmus();
     let d = tmp("kill");
-    let f = sweep_file(&d, r#""axes": [{"name": "road_seed", "target": {"parameter": "plant.road_seed"}, "seeds": {"count": 16}}]"#);
+    let f = sweep_file(
+        &d,
+        r#""axes": [{"name": "road_seed", "target": {"parameter": "plant.road_seed"}, "seeds": {"count": 16}}]"#,
+    );
     let out = d.join("out");
     let mut child = Command::new(HARNESS)
-        .args(["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1", "-q"])
+        .args([
+            "sweep",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "1",
+            "-q",
+        ])
         .spawn()
         .unwrap();
     let points = out.join("points");
     let count = || {
         std::fs::read_dir(&points).map_or(0, |r| {
-            r.flatten().filter(|e| !e.file_name().to_string_lossy().starts_with('.')).count()
+            r.flatten()
+                .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+                .count()
         })
     };
     let t0 = Instant::now();
@@ -97,20 +138,53 @@ fn a_killed_sweep_resumes_without_losing_or_repeating_a_point() {
         .unwrap()
         .flatten()
         .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
-        .map(|e| (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap()))
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
         .collect();
-    assert!(done.len() >= 3 && done.len() < 16, "{} records at the kill", done.len());
+    assert!(
+        done.len() >= 3 && done.len() < 16,
+        "{} records at the kill",
+        done.len()
+    );
     for (_, bytes) in &done {
         serde_json::from_slice::<serde_json::Value>(bytes).expect("a whole record");
     }
-    let r = sweep(&[f.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]);
+    let r = sweep(&[
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
     assert!(r.status.success(), "{}", stderr(&r));
     let msg = stderr(&r);
-    assert!(msg.contains(&format!("16 points ({} resumed, {} run, 0 failed)", done.len(), 16 - done.len())), "{msg}");
+    assert!(
+        msg.contains(&format!(
+            "16 points ({} resumed, {} run, 0 failed)",
+            done.len(),
+            16 - done.len()
+        )),
+        "{msg}"
+    );
     for (name, bytes) in &done {
-        assert_eq!(&std::fs::read(points.join(name)).unwrap(), bytes, "{name} was rewritten");
+        assert_eq!(
+            &std::fs::read(points.join(name)).unwrap(),
+            bytes,
+            "{name} was rewritten"
+        );
     }
-    let whole = sweep(&[f.to_str().unwrap(), "--out", d.join("whole").to_str().unwrap(), "--jobs", "2", "-q"]);
+    let whole = sweep(&[
+        f.to_str().unwrap(),
+        "--out",
+        d.join("whole").to_str().unwrap(),
+        "--jobs",
+        "2",
+        "-q",
+    ]);
     assert!(whole.status.success());
     assert_eq!(
         std::fs::read(out.join("results.csv")).unwrap(),
@@ -122,15 +196,33 @@ fn a_killed_sweep_resumes_without_losing_or_repeating_a_point() {
 fn a_failing_point_is_a_row_with_its_reason_and_the_exit_code_says_so() {
     need_fmus();
     let d = tmp("fail");
-    let f = sweep_file(&d, r#""axes": [{"name": "delay_s", "target": {"delay": "plant.duty_inflate"}, "values": [0.0, -0.5, 0.01]}]"#);
-    let r = sweep(&[f.to_str().unwrap(), "--out", d.join("out").to_str().unwrap(), "-q"]);
+    let f = sweep_file(
+        &d,
+        r#""axes": [{"name": "delay_s", "target": {"delay": "plant.duty_inflate"}, "values": [0.0, -0.5, 0.01]}]"#,
+    );
+    let r = sweep(&[
+        f.to_str().unwrap(),
+        "--out",
+        d.join("out").to_str().unwrap(),
+        "-q",
+    ]);
     assert_eq!(r.status.code(), Some(3), "{}", stderr(&r));
     let csv = std::fs::read_to_string(d.join("out/results.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), 4);
-    assert!(rows[1].ends_with(",ok,") && rows[3].ends_with(",ok,"), "{csv}");
-    assert!(rows[2].contains(",failed,") && rows[2].contains("-0.5"), "{csv}");
-    assert!(stderr(&r).contains("1 of 3 points failed"), "{}", stderr(&r));
+    assert!(
+        rows[1].ends_with(",ok,") && rows[3].ends_with(",ok,"),
+        "{csv}"
+    );
+    assert!(
+        rows[2].contains(",failed,") && rows[2].contains("-0.5"),
+        "{csv}"
+    );
+    assert!(
+        stderr(&r).contains("1 of 3 points failed"),
+        "{}",
+        stderr(&r)
+    );
 }
 
 #[test]
@@ -139,10 +231,22 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
     let d = tmp("bad");
     let out = d.join("out");
     let cases = [
-        (r#""axes": [{"name": "s", "target": {"parameter": "plant.road_sed"}, "values": [1]}]"#, vec!["axes[0].target", "road_sed", "road_seed"]),
-        (r#""axes": [{"name": "s", "target": {"signal": "plant.m_ss"}, "values": [1]}]"#, vec!["axes[0].target", "m_ss", "plant.m_s"]),
-        (r#""axes": [{"name": "s", "target": {"parameter": "plant.road_seed"}, "values": [1.5]}]"#, vec!["axes[0].target", "1.5", "Integer"]),
-        (r#""axes": [{"name": "h", "target": {"pointer": "/step"}, "values": [0.001, 0.0007]}]"#, vec!["point 1", "h=0.0007", "whole number of steps"]),
+        (
+            r#""axes": [{"name": "s", "target": {"parameter": "plant.road_sed"}, "values": [1]}]"#,
+            vec!["axes[0].target", "road_sed", "road_seed"],
+        ),
+        (
+            r#""axes": [{"name": "s", "target": {"signal": "plant.m_ss"}, "values": [1]}]"#,
+            vec!["axes[0].target", "m_ss", "plant.m_s"],
+        ),
+        (
+            r#""axes": [{"name": "s", "target": {"parameter": "plant.road_seed"}, "values": [1.5]}]"#,
+            vec!["axes[0].target", "1.5", "Integer"],
+        ),
+        (
+            r#""axes": [{"name": "h", "target": {"pointer": "/step"}, "values": [0.001, 0.0007]}]"#,
+            vec!["point 1", "h=0.0007", "whole number of steps"],
+        ),
     ];
     for (body, words) in cases {
         let f = sweep_file(&d, body);
@@ -155,22 +259,49 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
         assert!(!out.exists(), "an output folder was made for bad input");
     }
     // The stop_time set in the file conflicts with an axis on it.
-    let f = sweep_file(&d, r#""axes": [{"name": "t", "target": {"stop_time": true}, "values": [2.0]}]"#);
+    let f = sweep_file(
+        &d,
+        r#""axes": [{"name": "t", "target": {"stop_time": true}, "values": [2.0]}]"#,
+    );
     let r = sweep(&[f.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
     assert_eq!(r.status.code(), Some(2));
     assert!(stderr(&r).contains("same variable"), "{}", stderr(&r));
     // A metric pointer that matches nothing in a run's summary.
     let base = repo().join("scenarios/table3_adaptive.json");
-    let text = format!(r#"{{"base": "{}", "axes": [{{"name": "s", "target": {{"parameter": "plant.road_seed"}}, "values": [1]}}],
-        "collect": [{{"name": "r", "pointer": "/metrics/tracking/0/raw/rmse"}}]}}"#, base.display());
+    let text = format!(
+        r#"{{"base": "{}", "axes": [{{"name": "s", "target": {{"parameter": "plant.road_seed"}}, "values": [1]}}],
+        "collect": [{{"name": "r", "pointer": "/metrics/tracking/0/raw/rmse"}}]}}"#,
+        base.display()
+    );
     std::fs::write(d.join("p.json"), text).unwrap();
-    let r = sweep(&[d.join("p.json").to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
+    let r = sweep(&[
+        d.join("p.json").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
     assert_eq!(r.status.code(), Some(2));
-    assert!(stderr(&r).contains("collect[0].pointer") && stderr(&r).contains("rmse_mm"), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("collect[0].pointer") && stderr(&r).contains("rmse_mm"),
+        "{}",
+        stderr(&r)
+    );
     // An output folder that cannot be made.
     std::fs::write(d.join("file"), "x").unwrap();
-    let f = sweep_file(&d, r#""axes": [{"name": "s", "target": {"parameter": "plant.road_seed"}, "values": [1]}]"#);
-    let r = sweep(&[f.to_str().unwrap(), "--out", d.join("file/out").to_str().unwrap(), "-q"]);
+    let f = sweep_file(
+        &d,
+        r#""axes": [{"name": "s", "target": {"parameter": "plant.road_seed"}, "values": [1]}]"#,
+    );
+    let r = sweep(&[
+        f.to_str().unwrap(),
+        "--out",
+        d.join("file/out").to_str().unwrap(),
+        "-q",
+    ]);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
-    assert!(stderr(&r).contains("--out") && stderr(&r).contains("file/out"), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("--out") && stderr(&r).contains("file/out"),
+        "{}",
+        stderr(&r)
+    );
 }

@@ -60,13 +60,24 @@ pub fn main(args: BenchArgs, runner: &dyn Runner) -> ExitCode {
     };
     let n = study.points.len();
     let cpus = std::thread::available_parallelism().map_or(1, |c| c.get());
-    println!("sweep-bench: {} ({n} points), {cpus} CPUs", args.file.display());
+    println!(
+        "sweep-bench: {} ({n} points), {cpus} CPUs",
+        args.file.display()
+    );
     let mut reference: Option<(f64, Vec<u8>)> = None;
     for &jobs in &args.jobs {
         let out = std::env::temp_dir().join(format!("sweep-bench-{}-{jobs}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let timed = Timed { inner: runner, seconds: Mutex::new(0.0) };
-        let opts = Options { jobs, out: out.clone(), keep_runs: false, progress: false };
+        let timed = Timed {
+            inner: runner,
+            seconds: Mutex::new(0.0),
+        };
+        let opts = Options {
+            jobs,
+            out: out.clone(),
+            keep_runs: false,
+            progress: false,
+        };
         let load_before = load_average();
         let t = Instant::now();
         let o = match engine::run_sweep(&study, &timed, &opts, None) {
@@ -99,7 +110,11 @@ pub fn main(args: BenchArgs, runner: &dyn Runner) -> ExitCode {
                 ));
             }
         }
-        println!("{line}; {} failed; load average {load_before} -> {}", o.failed, load_average());
+        println!(
+            "{line}; {} failed; load average {load_before} -> {}",
+            o.failed,
+            load_average()
+        );
     }
     println!("targets (issue 12): speed-up >= 1.8 with 2 jobs on 2 cores; overhead <= 5 ms per point. Figures under load are not the machine's best.");
     ExitCode::SUCCESS

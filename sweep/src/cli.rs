@@ -62,7 +62,10 @@ pub struct TuneArgs {
 }
 
 fn default_out(file: &Path) -> PathBuf {
-    PathBuf::from("out").join(file.file_stem().map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned()))
+    PathBuf::from("out").join(
+        file.file_stem()
+            .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned()),
+    )
 }
 
 fn jobs(j: Option<usize>) -> usize {
@@ -77,7 +80,10 @@ pub fn parse_points(s: &str) -> Result<Vec<usize>, String> {
         let bad = || format!("--points: \"{part}\" is not an index or a range a-b");
         match part.split_once('-') {
             Some((a, b)) => {
-                let (a, b): (usize, usize) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+                let (a, b): (usize, usize) = (
+                    a.trim().parse().map_err(|_| bad())?,
+                    b.trim().parse().map_err(|_| bad())?,
+                );
                 if b < a {
                     return Err(bad());
                 }
@@ -118,13 +124,24 @@ pub fn plan_json(study: &Study) -> serde_json::Value {
 /// The files a run of this study reads (sweep file, base scenario, FMUs), absolute, so a
 /// distributed runner can ship them to workers.
 pub fn plan_files(study: &Study) -> Vec<String> {
-    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string();
+    let abs = |p: &Path| {
+        std::fs::canonicalize(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .display()
+            .to_string()
+    };
     let mut files = vec![abs(&study.file)];
     if study.base_file != study.file {
         files.push(abs(&study.base_file));
     }
     let dir = study.base_file.parent().unwrap_or(Path::new("."));
-    for f in study.base.get("fmus").and_then(|v| v.as_array()).into_iter().flatten() {
+    for f in study
+        .base
+        .get("fmus")
+        .and_then(|v| v.as_array())
+        .into_iter()
+        .flatten()
+    {
         if let Some(p) = f.get("path").and_then(|v| v.as_str()) {
             files.push(abs(&dir.join(p)));
         }
@@ -146,17 +163,30 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
         return ExitCode::from(EXIT_BAD_INPUT);
     }
     if args.plan {
-        println!("{}", serde_json::to_string_pretty(&plan_json(&study)).expect("json"));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&plan_json(&study)).expect("json")
+        );
         return ExitCode::from(EXIT_OK);
     }
     let out = args.out.clone().unwrap_or_else(|| default_out(&args.file));
-    let opts = Options { jobs: jobs(args.jobs), out: out.clone(), keep_runs: args.keep_runs, progress: !args.quiet };
+    let opts = Options {
+        jobs: jobs(args.jobs),
+        out: out.clone(),
+        keep_runs: args.keep_runs,
+        progress: !args.quiet,
+    };
     let (failed, total) = if args.assemble {
-        let records = match engine::prepare_out(&out).map_err(EngineError::from).and_then(|_| engine::existing_records(&study, &out)) {
+        let records = match engine::prepare_out(&out)
+            .map_err(EngineError::from)
+            .and_then(|_| engine::existing_records(&study, &out))
+        {
             Ok(r) => r,
             Err(e) => return fail("sweep", &e),
         };
-        let missing: Vec<usize> = (0..study.points.len()).filter(|i| !records.contains_key(i)).collect();
+        let missing: Vec<usize> = (0..study.points.len())
+            .filter(|i| !records.contains_key(i))
+            .collect();
         if !missing.is_empty() {
             eprintln!("harness sweep: error: --assemble: {} of {} points have no record in {} (first: {:?})", missing.len(), study.points.len(), out.join("points").display(), &missing[..missing.len().min(10)]);
             return ExitCode::from(EXIT_BAD_INPUT);
@@ -192,7 +222,11 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
         match crate::figures::draw(&study, &out) {
             Ok(files) => {
                 if !args.quiet {
-                    eprintln!("harness sweep: {} figures in {}", files.len(), out.join("figures").display());
+                    eprintln!(
+                        "harness sweep: {} figures in {}",
+                        files.len(),
+                        out.join("figures").display()
+                    );
                 }
             }
             Err(m) => {
@@ -224,7 +258,12 @@ pub fn tune_main(args: TuneArgs, runner: &dyn Runner) -> ExitCode {
         }
     };
     let out = args.out.clone().unwrap_or_else(|| default_out(&args.file));
-    let opts = Options { jobs: jobs(args.jobs), out, keep_runs: args.keep_runs, progress: !args.quiet };
+    let opts = Options {
+        jobs: jobs(args.jobs),
+        out,
+        keep_runs: args.keep_runs,
+        progress: !args.quiet,
+    };
     match crate::tune::run_tune(&study, runner, &opts) {
         Ok(o) => {
             if !args.quiet {
@@ -233,14 +272,16 @@ pub fn tune_main(args: TuneArgs, runner: &dyn Runner) -> ExitCode {
                     o.evaluations, o.resumed, o.failed, o.seconds, o.results.display()
                 );
                 match (&o.best, &o.fragment) {
-                    (Some(b), Some(f)) => eprintln!(
+                    (Some(b), Some(f)) => {
+                        eprintln!(
                         "harness tune: best {} = {} at evaluation {} ({}); scenario fragment in {}",
                         study.spec.tune.as_ref().map_or("", |t| t.objective.as_str()),
                         b.objective.map_or(String::new(), crate::target::fmt_f64),
                         b.index,
                         crate::tune::describe(&study, b),
                         f.display()
-                    ),
+                    )
+                    }
                     _ => eprintln!("harness tune: no evaluation gave a finite objective"),
                 }
             }

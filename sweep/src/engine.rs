@@ -118,12 +118,21 @@ pub fn existing_records(study: &Study, out: &Path) -> Result<BTreeMap<usize, Rec
             let _ = std::fs::remove_file(e.path());
             continue;
         }
-        let Some(stem) = name.strip_suffix(".json") else { continue };
-        let Ok(index) = stem.parse::<usize>() else { continue };
-        let text = std::fs::read_to_string(e.path())
-            .map_err(|err| EngineError::Output(format!("cannot read {}: {err}", e.path().display())))?;
+        let Some(stem) = name.strip_suffix(".json") else {
+            continue;
+        };
+        let Ok(index) = stem.parse::<usize>() else {
+            continue;
+        };
+        let text = std::fs::read_to_string(e.path()).map_err(|err| {
+            EngineError::Output(format!("cannot read {}: {err}", e.path().display()))
+        })?;
         let r: Record = serde_json::from_str(&text).map_err(|err| {
-            EngineError::BadInput(SweepError::new(&e.path(), "", format!("not a point record: {err}")))
+            EngineError::BadInput(SweepError::new(
+                &e.path(),
+                "",
+                format!("not a point record: {err}"),
+            ))
         })?;
         if r.fingerprint != fp || r.index != index {
             return Err(EngineError::BadInput(SweepError::new(
@@ -174,7 +183,9 @@ pub fn evaluate(
     opts: &Options,
 ) -> Record {
     let started = Instant::now();
-    let keep = opts.keep_runs.then(|| opts.out.join("runs").join(index.to_string()));
+    let keep = opts
+        .keep_runs
+        .then(|| opts.out.join("runs").join(index.to_string()));
     let result: Result<(Vec<String>, Vec<Option<f64>>), String> = (|| {
         let scn = study.scenario(values).map_err(|(_, m)| m)?;
         let summary = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -226,10 +237,16 @@ pub fn evaluate(
 }
 
 /// Write `out/results.csv` (atomically) from the records, sorted by index.
-pub fn assemble(study: &Study, out: &Path, records: &BTreeMap<usize, Record>) -> Result<PathBuf, EngineError> {
+pub fn assemble(
+    study: &Study,
+    out: &Path,
+    records: &BTreeMap<usize, Record>,
+) -> Result<PathBuf, EngineError> {
     let path = out.join("results.csv");
     let tmp = out.join(format!(".results.csv.tmp-{}", std::process::id()));
-    let io = |e: &dyn std::fmt::Display| EngineError::Output(format!("cannot write {}: {e}", path.display()));
+    let io = |e: &dyn std::fmt::Display| {
+        EngineError::Output(format!("cannot write {}: {e}", path.display()))
+    };
     {
         let mut w = csv::WriterBuilder::new()
             .terminator(csv::Terminator::Any(b'\n'))
@@ -250,7 +267,8 @@ pub fn progress_bar(n: u64, show: bool, what: &str) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }
-    let b = indicatif::ProgressBar::with_draw_target(Some(n), indicatif::ProgressDrawTarget::stderr());
+    let b =
+        indicatif::ProgressBar::with_draw_target(Some(n), indicatif::ProgressDrawTarget::stderr());
     b.set_style(
         indicatif::ProgressStyle::with_template(&format!(
             "{what} [{{bar:40}}] {{pos}}/{{len}} points, {{msg}} {{elapsed}} (eta {{eta}})"
@@ -285,7 +303,11 @@ pub fn run_sweep(
             return Err(EngineError::BadInput(SweepError::new(
                 Path::new("--points"),
                 "",
-                format!("point {i} does not exist (the plan has {} points, 0..{})", study.points.len(), study.points.len().saturating_sub(1)),
+                format!(
+                    "point {i} does not exist (the plan has {} points, 0..{})",
+                    study.points.len(),
+                    study.points.len().saturating_sub(1)
+                ),
             )));
         }
     }
@@ -294,7 +316,11 @@ pub fn run_sweep(
         Some(l) => l.to_vec(),
         None => (0..study.points.len()).collect(),
     };
-    let todo: Vec<usize> = wanted.iter().copied().filter(|i| !records.contains_key(i)).collect();
+    let todo: Vec<usize> = wanted
+        .iter()
+        .copied()
+        .filter(|i| !records.contains_key(i))
+        .collect();
     let resumed = wanted.len() - todo.len();
     let bar = progress_bar(wanted.len() as u64, opts.progress, "sweep");
     bar.set_position(resumed as u64);
@@ -305,7 +331,8 @@ pub fn run_sweep(
             .with_max_len(1)
             .map(|&i| {
                 let r = evaluate(study, runner, i, None, &study.points[i], opts);
-                write_record(&opts.out, &r).map_err(|e| format!("cannot write the record of point {i}: {e}"))?;
+                write_record(&opts.out, &r)
+                    .map_err(|e| format!("cannot write the record of point {i}: {e}"))?;
                 if !r.ok {
                     let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(format!("{n} failed,"));
@@ -326,6 +353,16 @@ pub fn run_sweep(
     } else {
         opts.out.join("points")
     };
-    let failed = wanted.iter().filter(|i| records.get(i).is_some_and(|r| !r.ok)).count();
-    Ok(Outcome { total: wanted.len(), resumed, ran, failed, results, seconds: started.elapsed().as_secs_f64() })
+    let failed = wanted
+        .iter()
+        .filter(|i| records.get(i).is_some_and(|r| !r.ok))
+        .count();
+    Ok(Outcome {
+        total: wanted.len(),
+        resumed,
+        ran,
+        failed,
+        results,
+        seconds: started.elapsed().as_secs_f64(),
+    })
 }

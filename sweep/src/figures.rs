@@ -35,7 +35,10 @@ fn ensure_font() -> Result<(), String> {
                 }
             }
         }
-        Err(format!("no TrueType font for the labels; set HARNESS_FONT (tried {})", FONTS.join(", ")))
+        Err(format!(
+            "no TrueType font for the labels; set HARNESS_FONT (tried {})",
+            FONTS.join(", ")
+        ))
     })
     .clone()
 }
@@ -62,7 +65,10 @@ impl Positions {
         if self.numeric {
             v.as_f64().unwrap_or(f64::NAN)
         } else {
-            self.labels.iter().position(|l| *l == cell(v)).map_or(f64::NAN, |i| i as f64)
+            self.labels
+                .iter()
+                .position(|l| *l == cell(v))
+                .map_or(f64::NAN, |i| i as f64)
         }
     }
 }
@@ -76,13 +82,23 @@ fn range(xs: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    let pad = if hi > lo { 0.06 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
+    let pad = if hi > lo {
+        0.06 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
     (lo - pad, hi + pad)
 }
 
 /// Viridis-like colour ramp, u in [0, 1].
 fn ramp(u: f64) -> RGBColor {
-    const STOPS: [(u8, u8, u8); 5] = [(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)];
+    const STOPS: [(u8, u8, u8); 5] = [
+        (68, 1, 84),
+        (59, 82, 139),
+        (33, 145, 140),
+        (94, 201, 98),
+        (253, 231, 37),
+    ];
     let u = u.clamp(0.0, 1.0) * 4.0;
     let i = (u.floor() as usize).min(3);
     let f = u - i as f64;
@@ -102,9 +118,16 @@ pub fn draw(study: &Study, out: &Path) -> Result<Vec<PathBuf>, String> {
     let records = engine::existing_records(study, out).map_err(e)?;
     let dir = out.join("figures");
     std::fs::create_dir_all(&dir).map_err(|x| format!("cannot create {}: {x}", dir.display()))?;
-    let design: Vec<usize> = (0..study.columns.len()).filter(|&c| study.columns[c].kind == ColumnKind::Design).collect();
+    let design: Vec<usize> = (0..study.columns.len())
+        .filter(|&c| study.columns[c].kind == ColumnKind::Design)
+        .collect();
     let first_out = 1 + usize::from(study.is_tune()) + study.columns.len();
-    let names: Vec<String> = study.metrics.iter().map(|m| m.name.clone()).chain(study.objectives.iter().map(|o| o.name.clone())).collect();
+    let names: Vec<String> = study
+        .metrics
+        .iter()
+        .map(|m| m.name.clone())
+        .chain(study.objectives.iter().map(|o| o.name.clone()))
+        .collect();
     let mut files = Vec::new();
     for (k, name) in names.iter().enumerate() {
         // (point values, metric) of the points that gave a number.
@@ -145,7 +168,11 @@ fn line_figure(
     let mut groups: BTreeMap<u64, (f64, Vec<f64>)> = BTreeMap::new();
     for (v, y) in data {
         let x = pos.at(&v[c]);
-        groups.entry(x.to_bits() ^ (1 << 63)).or_insert((x, Vec::new())).1.push(*y);
+        groups
+            .entry(x.to_bits() ^ (1 << 63))
+            .or_insert((x, Vec::new()))
+            .1
+            .push(*y);
     }
     let mut stats: Vec<(f64, f64, f64, f64)> = groups
         .values()
@@ -157,11 +184,18 @@ fn line_figure(
         })
         .collect();
     stats.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let xr = if pos.numeric { range(stats.iter().map(|s| s.0)) } else { (-0.5, pos.labels.len() as f64 - 0.5) };
+    let xr = if pos.numeric {
+        range(stats.iter().map(|s| s.0))
+    } else {
+        (-0.5, pos.labels.len() as f64 - 0.5)
+    };
     let yr = range(data.iter().map(|d| d.1));
     let reps = data.len() as f64 / stats.len().max(1) as f64;
     let mut chart = ChartBuilder::on(root)
-        .caption(format!("{caption}, mean and min-max over {reps:.0} repetitions"), ("sans-serif", 20))
+        .caption(
+            format!("{caption}, mean and min-max over {reps:.0} repetitions"),
+            ("sans-serif", 20),
+        )
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(80)
@@ -174,33 +208,84 @@ fn line_figure(
             format!("{x}")
         } else {
             let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 { labels.get(i as usize).cloned().unwrap_or_default() } else { String::new() }
+            if (x - i).abs() < 1e-6 && i >= 0.0 {
+                labels.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
         }
     };
     let mut mesh = chart.configure_mesh();
-    mesh.x_desc(col.name.as_str()).y_desc(name).label_style(("sans-serif", 15)).axis_desc_style(("sans-serif", 17)).x_label_formatter(&fmt);
+    mesh.x_desc(col.name.as_str())
+        .y_desc(name)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .x_label_formatter(&fmt);
     if !numeric {
         mesh.x_labels(pos.labels.len().max(2));
     }
     mesh.draw().map_err(e)?;
     let blue = RGBColor(0, 114, 178);
     if stats.len() > 1 && numeric {
-        let band: Vec<(f64, f64)> = stats.iter().map(|s| (s.0, s.3)).chain(stats.iter().rev().map(|s| (s.0, s.2))).collect();
-        chart.draw_series(std::iter::once(Polygon::new(band, blue.mix(0.18)))).map_err(e)?.label("min-max").legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], blue.mix(0.18).filled()));
+        let band: Vec<(f64, f64)> = stats
+            .iter()
+            .map(|s| (s.0, s.3))
+            .chain(stats.iter().rev().map(|s| (s.0, s.2)))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, blue.mix(0.18))))
+            .map_err(e)?
+            .label("min-max")
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 20, y + 5)], blue.mix(0.18).filled())
+            });
     } else {
-        chart.draw_series(stats.iter().map(|s| PathElement::new(vec![(s.0, s.2), (s.0, s.3)], blue.stroke_width(3)))).map_err(e)?;
+        chart
+            .draw_series(
+                stats
+                    .iter()
+                    .map(|s| PathElement::new(vec![(s.0, s.2), (s.0, s.3)], blue.stroke_width(3))),
+            )
+            .map_err(e)?;
     }
     chart
-        .draw_series(data.iter().map(|(v, y)| Circle::new((pos.at(&v[c]), *y), 3, RGBColor(90, 90, 90).filled())))
+        .draw_series(
+            data.iter()
+                .map(|(v, y)| Circle::new((pos.at(&v[c]), *y), 3, RGBColor(90, 90, 90).filled())),
+        )
         .map_err(e)?
         .label("each repetition")
         .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(90, 90, 90).filled()));
+    // Categories are not on a line: their means are short bars.
+    let mean_series: Vec<PathElement<(f64, f64)>> = if numeric {
+        vec![PathElement::new(
+            stats.iter().map(|s| (s.0, s.1)).collect::<Vec<_>>(),
+            blue.stroke_width(2),
+        )]
+    } else {
+        stats
+            .iter()
+            .map(|s| {
+                PathElement::new(
+                    vec![(s.0 - 0.2, s.1), (s.0 + 0.2, s.1)],
+                    blue.stroke_width(2),
+                )
+            })
+            .collect()
+    };
     chart
-        .draw_series(LineSeries::new(stats.iter().map(|s| (s.0, s.1)), blue.stroke_width(2)))
+        .draw_series(mean_series)
         .map_err(e)?
         .label("mean")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2)));
-    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).label_font(("sans-serif", 15)).background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(e)?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
     Ok(())
 }
 
@@ -214,25 +299,54 @@ fn heat_map(
     data: &[(&[Value], f64)],
 ) -> Result<(), Err> {
     // Cells by category (plan order), so a log range or a string axis is a regular grid.
-    let px = Positions { numeric: false, ..Positions::new(&study.points.iter().map(|p| &p[a]).collect::<Vec<_>>()) };
-    let py = Positions { numeric: false, ..Positions::new(&study.points.iter().map(|p| &p[b]).collect::<Vec<_>>()) };
+    let px = Positions {
+        numeric: false,
+        ..Positions::new(&study.points.iter().map(|p| &p[a]).collect::<Vec<_>>())
+    };
+    let py = Positions {
+        numeric: false,
+        ..Positions::new(&study.points.iter().map(|p| &p[b]).collect::<Vec<_>>())
+    };
     let mut cells: BTreeMap<(usize, usize), Vec<f64>> = BTreeMap::new();
     for (v, y) in data {
-        cells.entry((px.at(&v[a]) as usize, py.at(&v[b]) as usize)).or_default().push(*y);
+        cells
+            .entry((px.at(&v[a]) as usize, py.at(&v[b]) as usize))
+            .or_default()
+            .push(*y);
     }
-    let means: Vec<((usize, usize), f64)> = cells.iter().map(|(k, ys)| (*k, ys.iter().sum::<f64>() / ys.len() as f64)).collect();
-    let (lo, hi) = means.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (_, m)| (l.min(*m), h.max(*m)));
+    let means: Vec<((usize, usize), f64)> = cells
+        .iter()
+        .map(|(k, ys)| (*k, ys.iter().sum::<f64>() / ys.len() as f64))
+        .collect();
+    let (lo, hi) = means
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (_, m)| {
+            (l.min(*m), h.max(*m))
+        });
     let (nx, ny) = (px.labels.len(), py.labels.len());
     let mut chart = ChartBuilder::on(root)
-        .caption(format!("{caption}, mean per cell ({lo:.4} dark .. {hi:.4} bright)"), ("sans-serif", 20))
+        .caption(
+            format!("{caption}, mean per cell ({lo:.4} dark .. {hi:.4} bright)"),
+            ("sans-serif", 20),
+        )
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(90)
         .build_cartesian_2d(-0.5..nx as f64 - 0.5, -0.5..ny as f64 - 0.5)
         .map_err(e)?;
     let (lx, ly) = (px.labels.clone(), py.labels.clone());
-    let fx = move |x: &f64| lx.get(x.round().max(0.0) as usize).filter(|_| (x - x.round()).abs() < 1e-6).cloned().unwrap_or_default();
-    let fy = move |y: &f64| ly.get(y.round().max(0.0) as usize).filter(|_| (y - y.round()).abs() < 1e-6).cloned().unwrap_or_default();
+    let fx = move |x: &f64| {
+        lx.get(x.round().max(0.0) as usize)
+            .filter(|_| (x - x.round()).abs() < 1e-6)
+            .cloned()
+            .unwrap_or_default()
+    };
+    let fy = move |y: &f64| {
+        ly.get(y.round().max(0.0) as usize)
+            .filter(|_| (y - y.round()).abs() < 1e-6)
+            .cloned()
+            .unwrap_or_default()
+    };
     chart
         .configure_mesh()
         .disable_mesh()
@@ -250,7 +364,10 @@ fn heat_map(
     chart
         .draw_series(means.iter().map(|((i, j), m)| {
             let (x, y) = (*i as f64, *j as f64);
-            Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], ramp((m - lo) / span).filled())
+            Rectangle::new(
+                [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)],
+                ramp((m - lo) / span).filled(),
+            )
         }))
         .map_err(e)?;
     if nx * ny <= 400 {
@@ -258,7 +375,11 @@ fn heat_map(
             .draw_series(means.iter().map(|((i, j), m)| {
                 let u = (m - lo) / span;
                 let color = if u > 0.6 { BLACK } else { WHITE };
-                Text::new(format!("{m:.3}"), (*i as f64 - 0.2, *j as f64), ("sans-serif", 14).into_font().color(&color))
+                Text::new(
+                    format!("{m:.3}"),
+                    (*i as f64 - 0.2, *j as f64),
+                    ("sans-serif", 14).into_font().color(&color),
+                )
             }))
             .map_err(e)?;
     }
@@ -288,11 +409,21 @@ fn histogram(
         .y_label_area_size(70)
         .build_cartesian_2d(lo..hi, 0.0..top)
         .map_err(e)?;
-    chart.configure_mesh().x_desc(name).y_desc("points").label_style(("sans-serif", 15)).axis_desc_style(("sans-serif", 17)).draw().map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(name)
+        .y_desc("points")
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(e)?;
     chart
         .draw_series(counts.iter().enumerate().map(|(i, n)| {
             let x0 = lo + i as f64 * w;
-            Rectangle::new([(x0, 0.0), (x0 + w, *n as f64)], RGBColor(0, 114, 178).mix(0.7).filled())
+            Rectangle::new(
+                [(x0, 0.0), (x0 + w, *n as f64)],
+                RGBColor(0, 114, 178).mix(0.7).filled(),
+            )
         }))
         .map_err(e)?;
     Ok(())

@@ -46,7 +46,10 @@ fn scaled(lo: f64, hi: f64, u: f64, scale: Scale) -> f64 {
 
 fn check_bounds(lo: f64, hi: f64, scale: Scale, field: &str) -> Result<(), (String, String)> {
     if !lo.is_finite() || !hi.is_finite() {
-        return Err((field.into(), format!("bounds must be finite, got {lo} and {hi}")));
+        return Err((
+            field.into(),
+            format!("bounds must be finite, got {lo} and {hi}"),
+        ));
     }
     if scale == Scale::Log && (lo <= 0.0 || hi <= 0.0) {
         return Err((
@@ -57,13 +60,16 @@ fn check_bounds(lo: f64, hi: f64, scale: Scale, field: &str) -> Result<(), (Stri
     Ok(())
 }
 
+/// Rows of an axis (one value per column) and its columns' names and kinds.
+pub type AxisValues = (Vec<Vec<Value>>, Vec<(String, ColumnKind)>);
+
 /// The values of one axis (`field`: its path, for errors) and their kind. Errors are
 /// `(field path, message)`.
 pub fn axis_values(
     a: &AxisSpec,
     seed: u64,
     field: &str,
-) -> Result<(Vec<Vec<Value>>, Vec<(String, ColumnKind)>), (String, String)> {
+) -> Result<AxisValues, (String, String)> {
     let kinds = [
         a.values.is_some(),
         a.range.is_some(),
@@ -83,7 +89,12 @@ pub fn axis_values(
         ));
     }
     let stream = rng::stream_id(&a.name);
-    let one = |v: Vec<Value>, kind| (v.into_iter().map(|x| vec![x]).collect(), vec![(a.name.clone(), kind)]);
+    let one = |v: Vec<Value>, kind| {
+        (
+            v.into_iter().map(|x| vec![x]).collect(),
+            vec![(a.name.clone(), kind)],
+        )
+    };
     if let Some(vs) = &a.values {
         if vs.is_empty() {
             return Err((format!("{field}.values"), "is empty".into()));
@@ -96,7 +107,10 @@ pub fn axis_values(
                 ));
             }
             if vs[..i].contains(v) {
-                return Err((format!("{field}.values[{i}]"), format!("{v} is listed twice")));
+                return Err((
+                    format!("{field}.values[{i}]"),
+                    format!("{v} is listed twice"),
+                ));
             }
         }
         return Ok(one(vs.clone(), ColumnKind::Design));
@@ -106,7 +120,13 @@ pub fn axis_values(
         count_ok(r.count, &f)?;
         check_bounds(r.from, r.to, r.scale, &f)?;
         if r.count > 1 && r.from == r.to {
-            return Err((f, format!("from = to = {} with count {}: the values repeat", r.from, r.count)));
+            return Err((
+                f,
+                format!(
+                    "from = to = {} with count {}: the values repeat",
+                    r.from, r.count
+                ),
+            ));
         }
         let n = r.count;
         let v = (0..n)
@@ -128,10 +148,20 @@ pub fn axis_values(
         count_ok(u.count, &f)?;
         check_bounds(u.low, u.high, Scale::Linear, &f)?;
         if u.high <= u.low {
-            return Err((f, format!("high ({}) must be above low ({})", u.high, u.low)));
+            return Err((
+                f,
+                format!("high ({}) must be above low ({})", u.high, u.low),
+            ));
         }
         let v = (0..u.count as u64)
-            .map(|k| num(scaled(u.low, u.high, rng::unit(rng::draw(seed, stream, k, 0)), Scale::Linear)))
+            .map(|k| {
+                num(scaled(
+                    u.low,
+                    u.high,
+                    rng::unit(rng::draw(seed, stream, k, 0)),
+                    Scale::Linear,
+                ))
+            })
             .collect();
         return Ok(one(v, ColumnKind::Random));
     }
@@ -139,7 +169,13 @@ pub fn axis_values(
         let f = format!("{field}.normal");
         count_ok(nm.count, &f)?;
         if !(nm.sd > 0.0 && nm.sd.is_finite() && nm.mean.is_finite()) {
-            return Err((f, format!("needs a finite mean and a positive sd, got {} and {}", nm.mean, nm.sd)));
+            return Err((
+                f,
+                format!(
+                    "needs a finite mean and a positive sd, got {} and {}",
+                    nm.mean, nm.sd
+                ),
+            ));
         }
         let v = (0..nm.count as u64)
             .map(|k| num(nm.mean + nm.sd * rng::std_normal(seed, stream, k)))
@@ -150,7 +186,13 @@ pub fn axis_values(
         let f = format!("{field}.lognormal");
         count_ok(ln.count, &f)?;
         if !(ln.median > 0.0 && ln.sigma > 0.0 && ln.median.is_finite() && ln.sigma.is_finite()) {
-            return Err((f, format!("needs a positive median and sigma, got {} and {}", ln.median, ln.sigma)));
+            return Err((
+                f,
+                format!(
+                    "needs a positive median and sigma, got {} and {}",
+                    ln.median, ln.sigma
+                ),
+            ));
         }
         let v = (0..ln.count as u64)
             .map(|k| num(ln.median * (ln.sigma * rng::std_normal(seed, stream, k)).exp()))
@@ -172,7 +214,10 @@ pub fn axis_values(
         return Err((format!("{f}.dims"), "is empty".into()));
     }
     if a.target.is_some() {
-        return Err((format!("{field}.target"), "a Latin hypercube has its targets in `dims`".into()));
+        return Err((
+            format!("{field}.target"),
+            "a Latin hypercube has its targets in `dims`".into(),
+        ));
     }
     let n = l.count;
     let mut cols = Vec::new();
@@ -181,7 +226,10 @@ pub fn axis_values(
         let df = format!("{f}.dims[{j}]");
         check_bounds(d.low, d.high, d.scale, &df)?;
         if d.high <= d.low {
-            return Err((df, format!("high ({}) must be above low ({})", d.high, d.low)));
+            return Err((
+                df,
+                format!("high ({}) must be above low ({})", d.high, d.low),
+            ));
         }
         let s = rng::stream_id(&format!("{}/{}", a.name, d.name));
         // One stratum per sample: a Fisher-Yates permutation of 0..n, then a uniform
@@ -313,9 +361,29 @@ mod tests {
 
     #[test]
     fn linear_and_log_ranges_include_both_ends() {
-        let (rows, _) = axis_values(&axis(json!({"name": "v", "range": {"from": 30, "to": 120, "count": 4}})), 0, "a").unwrap();
-        assert_eq!(rows, vec![vec![json!(30.0)], vec![json!(60.0)], vec![json!(90.0)], vec![json!(120.0)]]);
-        let (rows, _) = axis_values(&axis(json!({"name": "k", "range": {"from": 1, "to": 100, "count": 3, "scale": "log"}})), 0, "a").unwrap();
+        let (rows, _) = axis_values(
+            &axis(json!({"name": "v", "range": {"from": 30, "to": 120, "count": 4}})),
+            0,
+            "a",
+        )
+        .unwrap();
+        assert_eq!(
+            rows,
+            vec![
+                vec![json!(30.0)],
+                vec![json!(60.0)],
+                vec![json!(90.0)],
+                vec![json!(120.0)]
+            ]
+        );
+        let (rows, _) = axis_values(
+            &axis(
+                json!({"name": "k", "range": {"from": 1, "to": 100, "count": 3, "scale": "log"}}),
+            ),
+            0,
+            "a",
+        )
+        .unwrap();
         assert_eq!(rows[2][0], json!(100.0));
         assert!((rows[1][0].as_f64().unwrap() - 10.0).abs() < 1e-12);
     }
@@ -328,7 +396,9 @@ mod tests {
         assert_eq!(p.rows[3], vec![json!(2), json!(10)]);
         let z = zip(vec![block(0, &[1, 2]), block(1, &[10, 20])]).unwrap();
         assert_eq!(z.rows[1], vec![json!(2), json!(20)]);
-        assert!(zip(vec![block(0, &[1, 2]), block(1, &[10])]).unwrap_err().contains("2 and 1"));
+        assert!(zip(vec![block(0, &[1, 2]), block(1, &[10])])
+            .unwrap_err()
+            .contains("2 and 1"));
     }
 
     #[test]
@@ -339,7 +409,9 @@ mod tests {
         let (r3, _) = axis_values(&a, 8, "a").unwrap();
         assert_eq!(r1, r2);
         assert_ne!(r1, r3);
-        assert!(r1.iter().all(|r| (280.0..380.0).contains(&r[0].as_f64().unwrap())));
+        assert!(r1
+            .iter()
+            .all(|r| (280.0..380.0).contains(&r[0].as_f64().unwrap())));
         // The first 10 samples of a 10-sample axis are the first 10 of a 50-sample one.
         let short = axis(json!({"name": "m", "uniform": {"low": 280, "high": 380, "count": 10}}));
         let (r4, _) = axis_values(&short, 7, "a").unwrap();
@@ -348,13 +420,18 @@ mod tests {
 
     #[test]
     fn latin_hypercube_puts_one_sample_in_each_stratum_of_every_dimension() {
-        let a = axis(json!({"name": "lhs", "latin_hypercube": {"count": 16, "dims": [
+        let a = axis(
+            json!({"name": "lhs", "latin_hypercube": {"count": 16, "dims": [
             {"name": "v", "target": {"stop_time": true}, "low": 0, "high": 16},
-            {"name": "m", "target": {"stop_time": true}, "low": 100, "high": 116}]}}));
+            {"name": "m", "target": {"stop_time": true}, "low": 100, "high": 116}]}}),
+        );
         let (rows, cols) = axis_values(&a, 3, "a").unwrap();
         assert_eq!(cols.len(), 2);
         for (j, lo) in [(0, 0.0), (1, 100.0)] {
-            let mut strata: Vec<usize> = rows.iter().map(|r| (r[j].as_f64().unwrap() - lo).floor() as usize).collect();
+            let mut strata: Vec<usize> = rows
+                .iter()
+                .map(|r| (r[j].as_f64().unwrap() - lo).floor() as usize)
+                .collect();
             strata.sort();
             assert_eq!(strata, (0..16).collect::<Vec<_>>());
         }
@@ -362,7 +439,12 @@ mod tests {
 
     #[test]
     fn seeds_are_31_bit_integers() {
-        let (rows, cols) = axis_values(&axis(json!({"name": "road", "seeds": {"count": 8}})), 1, "a").unwrap();
+        let (rows, cols) = axis_values(
+            &axis(json!({"name": "road", "seeds": {"count": 8}})),
+            1,
+            "a",
+        )
+        .unwrap();
         assert_eq!(cols[0].1, ColumnKind::Seed);
         assert!(rows.iter().all(|r| r[0].as_u64().unwrap() < (1 << 31)));
     }
@@ -371,9 +453,19 @@ mod tests {
     fn bad_axes_name_their_field() {
         let e = axis_values(&axis(json!({"name": "v", "values": []})), 0, "axes[2]").unwrap_err();
         assert_eq!(e.0, "axes[2].values");
-        let e = axis_values(&axis(json!({"name": "v", "range": {"from": 0, "to": 1, "count": 0}})), 0, "axes[0]").unwrap_err();
+        let e = axis_values(
+            &axis(json!({"name": "v", "range": {"from": 0, "to": 1, "count": 0}})),
+            0,
+            "axes[0]",
+        )
+        .unwrap_err();
         assert_eq!(e.0, "axes[0].range.count");
-        let e = axis_values(&axis(json!({"name": "v", "range": {"from": 0, "to": 1, "count": 2, "scale": "log"}})), 0, "axes[0]").unwrap_err();
+        let e = axis_values(
+            &axis(json!({"name": "v", "range": {"from": 0, "to": 1, "count": 2, "scale": "log"}})),
+            0,
+            "axes[0]",
+        )
+        .unwrap_err();
         assert!(e.1.contains("positive"), "{e:?}");
         let e = axis_values(&axis(json!({"name": "v"})), 0, "axes[0]").unwrap_err();
         assert!(e.1.contains("exactly one"), "{e:?}");

@@ -66,28 +66,39 @@ impl Study {
         Self::from_spec(spec, file, runner)
     }
 
-    pub fn from_spec(spec: SweepSpec, file: &Path, runner: &dyn Runner) -> Result<Study, SweepError> {
+    pub fn from_spec(
+        spec: SweepSpec,
+        file: &Path,
+        runner: &dyn Runner,
+    ) -> Result<Study, SweepError> {
         let err = |field: &str, m: String| SweepError::new(file, field, m);
         let dir = file.parent().unwrap_or(Path::new("."));
-        let (base, base_file) = match &spec.base {
-            Value::String(p) => {
-                let path = dir.join(p);
-                let text = std::fs::read_to_string(&path).map_err(|e| {
-                    err("base", format!("\"{p}\": cannot read {}: {e}", path.display()))
-                })?;
-                let v: Value = serde_json::from_str(&text).map_err(|e| {
-                    err("base", format!("\"{p}\": {} is not JSON: {e}", path.display()))
-                })?;
-                (v, path)
-            }
-            v @ Value::Object(_) => (v.clone(), file.to_path_buf()),
-            other => {
-                return Err(err(
+        let (base, base_file) =
+            match &spec.base {
+                Value::String(p) => {
+                    let path = dir.join(p);
+                    let text = std::fs::read_to_string(&path).map_err(|e| {
+                        err(
+                            "base",
+                            format!("\"{p}\": cannot read {}: {e}", path.display()),
+                        )
+                    })?;
+                    let v: Value = serde_json::from_str(&text).map_err(|e| {
+                        err(
+                            "base",
+                            format!("\"{p}\": {} is not JSON: {e}", path.display()),
+                        )
+                    })?;
+                    (v, path)
+                }
+                v @ Value::Object(_) => (v.clone(), file.to_path_buf()),
+                other => return Err(err(
                     "base",
-                    format!("must be a scenario file name or an inline scenario object, got {other}"),
-                ))
-            }
-        };
+                    format!(
+                        "must be a scenario file name or an inline scenario object, got {other}"
+                    ),
+                )),
+            };
         let catalog = runner
             .describe(&base, &base_file)
             .map_err(|m| err("base", m))?;
@@ -110,26 +121,48 @@ impl Study {
         for (i, a) in spec.axes.iter().enumerate() {
             let f = format!("axes[{i}]");
             if !is_ident(&a.name) {
-                return Err(err(&format!("{f}.name"), format!("\"{}\" is not a name (letters, digits, '_')", a.name)));
+                return Err(err(
+                    &format!("{f}.name"),
+                    format!("\"{}\" is not a name (letters, digits, '_')", a.name),
+                ));
             }
             let (rows, cols) = plan::axis_values(a, spec.seed, &f).map_err(|(p, m)| err(&p, m))?;
             let first = columns.len();
             for (j, (name, kind)) in cols.into_iter().enumerate() {
                 let (t, tf) = match &a.latin_hypercube {
-                    Some(l) => (&l.dims[j].target, format!("{f}.latin_hypercube.dims[{j}].target")),
+                    Some(l) => (
+                        &l.dims[j].target,
+                        format!("{f}.latin_hypercube.dims[{j}].target"),
+                    ),
                     None => (
-                        a.target.as_ref().ok_or_else(|| err(&f, format!("axis \"{}\" has no `target`", a.name)))?,
+                        a.target.as_ref().ok_or_else(|| {
+                            err(&f, format!("axis \"{}\" has no `target`", a.name))
+                        })?,
                         format!("{f}.target"),
                     ),
                 };
                 let write = resolve(t, &tf)?;
-                columns.push(Column { name, kind, write, field: tf });
+                columns.push(Column {
+                    name,
+                    kind,
+                    write,
+                    field: tf,
+                });
             }
-            blocks.push((a.name.clone(), Block { columns: (first..columns.len()).collect(), rows }));
+            blocks.push((
+                a.name.clone(),
+                Block {
+                    columns: (first..columns.len()).collect(),
+                    rows,
+                },
+            ));
         }
         if let Some(t) = &spec.tune {
             if !spec.axes.is_empty() {
-                return Err(err("axes", "a tune file has no axes: its parameters are in `tune.parameters`".into()));
+                return Err(err(
+                    "axes",
+                    "a tune file has no axes: its parameters are in `tune.parameters`".into(),
+                ));
             }
             if t.parameters.is_empty() {
                 return Err(err("tune.parameters", "is empty".into()));
@@ -137,7 +170,10 @@ impl Study {
             for (i, p) in t.parameters.iter().enumerate() {
                 let f = format!("tune.parameters[{i}]");
                 if !is_ident(&p.name) {
-                    return Err(err(&format!("{f}.name"), format!("\"{}\" is not a name", p.name)));
+                    return Err(err(
+                        &format!("{f}.name"),
+                        format!("\"{}\" is not a name", p.name),
+                    ));
                 }
                 if !(p.low.is_finite() && p.high.is_finite() && p.high > p.low)
                     || (p.scale == spec::Scale::Log && p.low <= 0.0)
@@ -146,22 +182,47 @@ impl Study {
                 }
                 let write = resolve(&p.target, &format!("{f}.target"))?;
                 if write.var_type != crate::runner::VarType::Real {
-                    return Err(err(&format!("{f}.target"), format!("{} is {}; tuning needs Real targets", write.what, write.var_type)));
+                    return Err(err(
+                        &format!("{f}.target"),
+                        format!(
+                            "{} is {}; tuning needs Real targets",
+                            write.what, write.var_type
+                        ),
+                    ));
                 }
-                columns.push(Column { name: p.name.clone(), kind: ColumnKind::Design, write, field: format!("{f}.target") });
+                columns.push(Column {
+                    name: p.name.clone(),
+                    kind: ColumnKind::Design,
+                    write,
+                    field: format!("{f}.target"),
+                });
             }
             if t.population.is_some_and(|n| n < 2) {
                 return Err(err("tune.population", "must be at least 2".into()));
             }
         } else if spec.axes.is_empty() {
-            return Err(err("axes", "no axes: a sweep needs at least one (or use `tune` with `harness tune`)".into()));
+            return Err(err(
+                "axes",
+                "no axes: a sweep needs at least one (or use `tune` with `harness tune`)".into(),
+            ));
         }
 
         // Names unique; no two targets write the same place.
-        let mut names: Vec<String> = vec!["index".into(), "generation".into(), "status".into(), "reason".into()];
+        let mut names: Vec<String> = vec![
+            "index".into(),
+            "generation".into(),
+            "status".into(),
+            "reason".into(),
+        ];
         for c in &columns {
             if names.contains(&c.name) {
-                return Err(err(&c.field.replace(".target", ".name"), format!("\"{}\" is used twice (or is a reserved column name)", c.name)));
+                return Err(err(
+                    &c.field.replace(".target", ".name"),
+                    format!(
+                        "\"{}\" is used twice (or is a reserved column name)",
+                        c.name
+                    ),
+                ));
             }
             names.push(c.name.clone());
         }
@@ -174,8 +235,16 @@ impl Study {
             .collect();
         for (i, (fa, a)) in all_writes.iter().enumerate() {
             for (fb, b) in &all_writes[..i] {
-                if a.pointers().any(|p| b.pointers().any(|q| target::overlaps(p, q))) {
-                    return Err(err(fa, format!("writes {} like `{fb}` ({}): two targets write the same variable", a.what, b.what)));
+                if a.pointers()
+                    .any(|p| b.pointers().any(|q| target::overlaps(p, q)))
+                {
+                    return Err(err(
+                        fa,
+                        format!(
+                            "writes {} like `{fb}` ({}): two targets write the same variable",
+                            a.what, b.what
+                        ),
+                    ));
                 }
             }
         }
@@ -188,13 +257,22 @@ impl Study {
                 let mut used = vec![false; blocks.len()];
                 let c = spec.combine.clone().unwrap_or_else(|| {
                     Combine::Node(spec::CombineNode {
-                        product: Some(blocks.iter().map(|(n, _)| Combine::Axis(n.clone())).collect()),
+                        product: Some(
+                            blocks
+                                .iter()
+                                .map(|(n, _)| Combine::Axis(n.clone()))
+                                .collect(),
+                        ),
                         zip: None,
                     })
                 });
-                let b = plan::combine(&c, "combine", &blocks, &mut used).map_err(|(p, m)| err(&p, m))?;
+                let b = plan::combine(&c, "combine", &blocks, &mut used)
+                    .map_err(|(p, m)| err(&p, m))?;
                 if let Some(i) = used.iter().position(|u| !u) {
-                    return Err(err("combine", format!("axis \"{}\" is not used", blocks[i].0)));
+                    return Err(err(
+                        "combine",
+                        format!("axis \"{}\" is not used", blocks[i].0),
+                    ));
                 }
                 b
             };
@@ -215,40 +293,62 @@ impl Study {
         for (i, m) in spec.collect.iter().enumerate() {
             let f = format!("collect[{i}]");
             if !is_ident(&m.name) {
-                return Err(err(&format!("{f}.name"), format!("\"{}\" is not a name (letters, digits, '_')", m.name)));
+                return Err(err(
+                    &format!("{f}.name"),
+                    format!("\"{}\" is not a name (letters, digits, '_')", m.name),
+                ));
             }
             if names.contains(&m.name) {
-                return Err(err(&format!("{f}.name"), format!("\"{}\" is used twice", m.name)));
+                return Err(err(
+                    &format!("{f}.name"),
+                    format!("\"{}\" is used twice", m.name),
+                ));
             }
             names.push(m.name.clone());
             match catalog.summary_shape.pointer(&m.pointer) {
                 None => {
-                    return Err(err(&format!("{f}.pointer"), format!(
-                        "\"{}\" matches nothing in a run's summary.json ({})",
-                        m.pointer,
-                        pointer_hint(&catalog.summary_shape, &m.pointer)
-                    )))
+                    return Err(err(
+                        &format!("{f}.pointer"),
+                        format!(
+                            "\"{}\" matches nothing in a run's summary.json ({})",
+                            m.pointer,
+                            pointer_hint(&catalog.summary_shape, &m.pointer)
+                        ),
+                    ))
                 }
                 Some(Value::Object(_)) | Some(Value::Array(_)) => {
-                    return Err(err(&format!("{f}.pointer"), format!(
-                        "\"{}\" is an object or a list in summary.json, not a value ({})",
-                        m.pointer,
-                        pointer_hint(&catalog.summary_shape, &m.pointer)
-                    )))
+                    return Err(err(
+                        &format!("{f}.pointer"),
+                        format!(
+                            "\"{}\" is an object or a list in summary.json, not a value ({})",
+                            m.pointer,
+                            pointer_hint(&catalog.summary_shape, &m.pointer)
+                        ),
+                    ))
                 }
                 Some(_) => {}
             }
-            metrics.push(Metric { name: m.name.clone(), pointer: m.pointer.clone() });
+            metrics.push(Metric {
+                name: m.name.clone(),
+                pointer: m.pointer.clone(),
+            });
         }
         let mut objectives: Vec<Objective> = Vec::new();
         for (i, o) in spec.objectives.iter().enumerate() {
             let f = format!("objectives[{i}]");
             if !is_ident(&o.name) || names.contains(&o.name) {
-                return Err(err(&format!("{f}.name"), format!("\"{}\" is not a new name", o.name)));
+                return Err(err(
+                    &format!("{f}.name"),
+                    format!("\"{}\" is not a new name", o.name),
+                ));
             }
             let node = evalexpr::build_operator_tree::<DefaultNumericTypes>(&o.expr)
                 .map_err(|e| err(&format!("{f}.expr"), format!("\"{}\": {e}", o.expr)))?;
-            let known: Vec<String> = metrics.iter().map(|m| m.name.clone()).chain(objectives.iter().map(|o| o.name.clone())).collect();
+            let known: Vec<String> = metrics
+                .iter()
+                .map(|m| m.name.clone())
+                .chain(objectives.iter().map(|o| o.name.clone()))
+                .collect();
             for v in node.iter_variable_identifiers() {
                 if !known.iter().any(|k| k == v) && v != "pi" {
                     return Err(err(&format!("{f}.expr"), format!(
@@ -259,25 +359,56 @@ impl Study {
                 }
             }
             names.push(o.name.clone());
-            objectives.push(Objective { name: o.name.clone(), expr: o.expr.clone(), node });
+            objectives.push(Objective {
+                name: o.name.clone(),
+                expr: o.expr.clone(),
+                node,
+            });
         }
         if let Some(t) = &spec.tune {
-            if !metrics.iter().any(|m| m.name == t.objective) && !objectives.iter().any(|o| o.name == t.objective) {
-                let known: Vec<String> = metrics.iter().map(|m| m.name.clone()).chain(objectives.iter().map(|o| o.name.clone())).collect();
-                return Err(err("tune.objective", format!("\"{}\" is not a collected metric or an objective (nearest: {})", t.objective, target::nearest_names(&t.objective, &known))));
+            if !metrics.iter().any(|m| m.name == t.objective)
+                && !objectives.iter().any(|o| o.name == t.objective)
+            {
+                let known: Vec<String> = metrics
+                    .iter()
+                    .map(|m| m.name.clone())
+                    .chain(objectives.iter().map(|o| o.name.clone()))
+                    .collect();
+                return Err(err(
+                    "tune.objective",
+                    format!(
+                        "\"{}\" is not a collected metric or an objective (nearest: {})",
+                        t.objective,
+                        target::nearest_names(&t.objective, &known)
+                    ),
+                ));
             }
         }
 
-        let study = Study { file: file.to_path_buf(), spec, base, base_file, catalog, fixed, columns, points, metrics, objectives };
+        let study = Study {
+            file: file.to_path_buf(),
+            spec,
+            base,
+            base_file,
+            catalog,
+            fixed,
+            columns,
+            points,
+            metrics,
+            objectives,
+        };
         // Every point is built and checked before any run.
         for (i, p) in study.points.iter().enumerate() {
             let s = study.scenario(p).map_err(|(c, m)| {
                 let col = &study.columns[c];
-                err(&col.field, format!("point {i}, {} = {}: {m}", col.name, cell(&p[c])))
+                err(
+                    &col.field,
+                    format!("point {i}, {} = {}: {m}", col.name, cell(&p[c])),
+                )
             })?;
-            runner.check(&s, &study.base_file).map_err(|m| {
-                err("", format!("point {i} ({}): {m}", study.describe_point(p)))
-            })?;
+            runner
+                .check(&s, &study.base_file)
+                .map_err(|m| err("", format!("point {i} ({}): {m}", study.describe_point(p))))?;
         }
         Ok(study)
     }
@@ -353,7 +484,10 @@ impl Study {
             }
         }
         if let Some(t) = &self.spec.tune {
-            eat(&format!("{:?}", (t.population, t.generations, self.spec.seed, &t.objective)));
+            eat(&format!(
+                "{:?}",
+                (t.population, t.generations, self.spec.seed, &t.objective)
+            ));
             for p in &t.parameters {
                 eat(&format!("{}:{}:{}:{:?}", p.name, p.low, p.high, p.scale));
             }
@@ -369,7 +503,10 @@ impl Study {
         let mut missing: Vec<&str> = Vec::new();
         for m in &self.metrics {
             let v = summary.pointer(&m.pointer).ok_or_else(|| {
-                format!("metric `{}`: pointer \"{}\" matches nothing in this run's summary.json", m.name, m.pointer)
+                format!(
+                    "metric `{}`: pointer \"{}\" matches nothing in this run's summary.json",
+                    m.name, m.pointer
+                )
             })?;
             cells.push(cell(v));
             let x = v.as_f64();
@@ -380,7 +517,10 @@ impl Study {
             }
         }
         for o in &self.objectives {
-            let reads_missing = o.node.iter_variable_identifiers().any(|v| missing.contains(&v));
+            let reads_missing = o
+                .node
+                .iter_variable_identifiers()
+                .any(|v| missing.contains(&v));
             let x = if reads_missing {
                 None
             } else {
@@ -388,7 +528,12 @@ impl Study {
                     Ok(evalexpr::Value::Float(f)) if f.is_finite() => Some(f),
                     Ok(evalexpr::Value::Int(i)) => Some(i as f64),
                     Ok(evalexpr::Value::Boolean(b)) => Some(f64::from(u8::from(b))),
-                    Ok(other) => return Err(format!("objective `{}` = \"{}\" gave {other}, not a finite number", o.name, o.expr)),
+                    Ok(other) => {
+                        return Err(format!(
+                            "objective `{}` = \"{}\" gave {other}, not a finite number",
+                            o.name, o.expr
+                        ))
+                    }
                     Err(e) => return Err(format!("objective `{}` = \"{}\": {e}", o.name, o.expr)),
                 }
             };
@@ -404,7 +549,11 @@ impl Study {
 }
 
 fn set_var(ctx: &mut evalexpr::HashMapContext<DefaultNumericTypes>, name: &str, x: f64) {
-    let _ = evalexpr::ContextWithMutableVariables::set_value(ctx, name.into(), evalexpr::Value::Float(x));
+    let _ = evalexpr::ContextWithMutableVariables::set_value(
+        ctx,
+        name.into(),
+        evalexpr::Value::Float(x),
+    );
 }
 
 /// Where a pointer stops matching, and what keys are there instead.
@@ -433,9 +582,19 @@ fn pointer_hint(doc: &Value, pointer: &str) -> String {
                     Value::Array(a) => format!("a list of {} there", a.len()),
                     v => format!("{v} there"),
                 };
-                return format!("\"{}\" has no \"{key}\"; {there}", if at.is_empty() { "/" } else { &at });
+                return format!(
+                    "\"{}\" has no \"{key}\"; {there}",
+                    if at.is_empty() { "/" } else { &at }
+                );
             }
         }
     }
-    format!("it is {}", if cur.is_object() { "an object" } else { "a list" })
+    format!(
+        "it is {}",
+        if cur.is_object() {
+            "an object"
+        } else {
+            "a list"
+        }
+    )
 }

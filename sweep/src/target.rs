@@ -155,7 +155,9 @@ pub fn resolve(t: &TargetSpec, base: &Value, cat: &Catalog) -> Result<Write, Str
         let is_param = t.parameter.is_some();
         let (fmu, var) = split_ref(r)?;
         let i = fmu_index(base, cat, fmu)?;
-        let f = cat.fmu(fmu).ok_or_else(|| format!("no catalog for FMU \"{fmu}\""))?;
+        let f = cat
+            .fmu(fmu)
+            .ok_or_else(|| format!("no catalog for FMU \"{fmu}\""))?;
         let wanted = |c: &str| {
             if is_param {
                 c == "parameter"
@@ -223,7 +225,9 @@ pub fn resolve(t: &TargetSpec, base: &Value, cat: &Catalog) -> Result<Write, Str
             }],
             (SignalOp::Set, Some(rows)) => {
                 let table = s.get("table").and_then(Value::as_array).ok_or_else(|| {
-                    format!("`rows` needs a signal with a `table`; the signal into \"{r}\" has none")
+                    format!(
+                        "`rows` needs a signal with a `table`; the signal into \"{r}\" has none"
+                    )
                 })?;
                 if rows.is_empty() {
                     return Err("`rows` is empty".into());
@@ -437,7 +441,10 @@ impl Write {
                     if f.fract() == 0.0 && f.abs() <= i32::MAX as f64 {
                         Ok(Value::from(f as i64))
                     } else {
-                        Err(format!("{v} is not a whole number; {} is Integer", self.what))
+                        Err(format!(
+                            "{v} is not a whole number; {} is Integer",
+                            self.what
+                        ))
                     }
                 }
             }
@@ -471,19 +478,33 @@ fn apply_leaf(scn: &mut Value, leaf: &Leaf, v: &Value) -> Result<(), String> {
     let p = &leaf.pointer;
     match leaf.op {
         LeafOp::Set => {
-            if let Some(slot) = scn.pointer_mut(p) {
-                *slot = v.clone();
-                return Ok(());
+            // Missing object keys on the way are created (an FMU without `parameters`).
+            let mut cur = scn;
+            let segs: Vec<String> = p
+                .split('/')
+                .skip(1)
+                .map(|k| k.replace("~1", "/").replace("~0", "~"))
+                .collect();
+            for (i, key) in segs.iter().enumerate() {
+                let last = i + 1 == segs.len();
+                cur = match cur {
+                    Value::Object(m) => m.entry(key.clone()).or_insert_with(|| {
+                        if last {
+                            Value::Null
+                        } else {
+                            Value::Object(Default::default())
+                        }
+                    }),
+                    Value::Array(a) => key
+                        .parse::<usize>()
+                        .ok()
+                        .and_then(|k| a.get_mut(k))
+                        .ok_or_else(|| format!("{p} is not in the scenario"))?,
+                    _ => return Err(format!("{p} is not in the scenario")),
+                };
             }
-            let (parent, key) = p.rsplit_once('/').unwrap_or(("", p));
-            let key = key.replace("~1", "/").replace("~0", "~");
-            match scn.pointer_mut(parent) {
-                Some(Value::Object(m)) => {
-                    m.insert(key, v.clone());
-                    Ok(())
-                }
-                _ => Err(format!("{p} is not in the scenario")),
-            }
+            *cur = v.clone();
+            Ok(())
         }
         LeafOp::SignalConst => {
             let s = scn
@@ -498,21 +519,33 @@ fn apply_leaf(scn: &mut Value, leaf: &Leaf, v: &Value) -> Result<(), String> {
             Ok(())
         }
         LeafOp::Scale | LeafOp::Offset => {
-            let slot = scn.pointer_mut(p).ok_or_else(|| format!("{p} is not in the scenario"))?;
+            let slot = scn
+                .pointer_mut(p)
+                .ok_or_else(|| format!("{p} is not in the scenario"))?;
             let a = slot
                 .as_f64()
                 .ok_or_else(|| format!("{p} is {slot}, not a number"))?;
             let b = v.as_f64().ok_or_else(|| format!("{v} is not a number"))?;
-            *slot = json_f64(if leaf.op == LeafOp::Scale { a * b } else { a + b })?;
+            *slot = json_f64(if leaf.op == LeafOp::Scale {
+                a * b
+            } else {
+                a + b
+            })?;
             Ok(())
         }
         LeafOp::ScaleExpr | LeafOp::OffsetExpr => {
-            let slot = scn.pointer_mut(p).ok_or_else(|| format!("{p} is not in the scenario"))?;
+            let slot = scn
+                .pointer_mut(p)
+                .ok_or_else(|| format!("{p} is not in the scenario"))?;
             let e = slot
                 .as_str()
                 .ok_or_else(|| format!("{p} is {slot}, not an expression"))?;
             let b = v.as_f64().ok_or_else(|| format!("{v} is not a number"))?;
-            let sym = if leaf.op == LeafOp::ScaleExpr { '*' } else { '+' };
+            let sym = if leaf.op == LeafOp::ScaleExpr {
+                '*'
+            } else {
+                '+'
+            };
             // A float literal, so evalexpr never divides or multiplies as integers.
             let lit = if b.fract() == 0.0 && b.abs() < 1e15 {
                 format!("{b:.1}")
@@ -571,13 +604,24 @@ mod tests {
         let mut s = base();
         w.apply(&mut s, &json!(90)).unwrap();
         assert_eq!(s["fmus"][0]["parameters"]["v"], json!(90));
+        // An FMU without a `parameters` object gets one.
+        let w = resolve(&target(json!({"start": "plant.m_s"})), &base(), &cat()).unwrap();
+        w.apply(&mut s, &json!(300)).unwrap();
+        assert_eq!(s["fmus"][0]["start"], json!({"m_s": 300}));
     }
 
     #[test]
     fn unknown_parameter_offers_the_nearest_names() {
-        let e = resolve(&target(json!({"parameter": "plant.road_sed"})), &base(), &cat())
-            .unwrap_err();
-        assert!(e.contains("\"road_sed\"") && e.contains("nearest parameters: road_seed"), "{e}");
+        let e = resolve(
+            &target(json!({"parameter": "plant.road_sed"})),
+            &base(),
+            &cat(),
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("\"road_sed\"") && e.contains("nearest parameters: road_seed"),
+            "{e}"
+        );
         let e = resolve(&target(json!({"parameter": "plnt.v"})), &base(), &cat()).unwrap_err();
         assert!(e.contains("nearest: plant"), "{e}");
         let e = resolve(&target(json!({"parameter": "plant.m_s"})), &base(), &cat()).unwrap_err();
@@ -586,20 +630,34 @@ mod tests {
 
     #[test]
     fn integer_target_refuses_a_fraction() {
-        let w = resolve(&target(json!({"parameter": "plant.road_seed"})), &base(), &cat())
-            .unwrap();
+        let w = resolve(
+            &target(json!({"parameter": "plant.road_seed"})),
+            &base(),
+            &cat(),
+        )
+        .unwrap();
         assert_eq!(w.value_for(&json!(3.0)).unwrap(), json!(3));
-        assert!(w.value_for(&json!(3.5)).unwrap_err().contains("whole number"));
+        assert!(w
+            .value_for(&json!(3.5))
+            .unwrap_err()
+            .contains("whole number"));
     }
 
     #[test]
     fn signal_ops_set_rows_scale_and_offset() {
         let b = base();
-        let rows = resolve(&target(json!({"signal": "plant.m_s", "rows": [2]})), &b, &cat())
-            .unwrap();
+        let rows = resolve(
+            &target(json!({"signal": "plant.m_s", "rows": [2]})),
+            &b,
+            &cat(),
+        )
+        .unwrap();
         let mut s = b.clone();
         rows.apply(&mut s, &json!(360.0)).unwrap();
-        assert_eq!(s["signals"][0]["table"], json!([[0, 300], [4, 300], [4.5, 360.0]]));
+        assert_eq!(
+            s["signals"][0]["table"],
+            json!([[0, 300], [4, 300], [4.5, 360.0]])
+        );
 
         let off = resolve(
             &target(json!({"signal": "plant.m_s", "op": "offset", "expr": "x - 300"})),
@@ -609,13 +667,23 @@ mod tests {
         .unwrap();
         let mut s = b.clone();
         off.apply(&mut s, &json!(280)).unwrap();
-        assert_eq!(s["signals"][0]["table"], json!([[0, 280.0], [4, 280.0], [4.5, 310.0]]));
+        assert_eq!(
+            s["signals"][0]["table"],
+            json!([[0, 280.0], [4, 280.0], [4.5, 310.0]])
+        );
 
-        let sc = resolve(&target(json!({"signal": "plant.d_n", "op": "scale"})), &b, &cat())
-            .unwrap();
+        let sc = resolve(
+            &target(json!({"signal": "plant.d_n", "op": "scale"})),
+            &b,
+            &cat(),
+        )
+        .unwrap();
         let mut s = b.clone();
         sc.apply(&mut s, &json!(2)).unwrap();
-        assert_eq!(s["signals"][1]["expr"], json!("(0.018*math::cos(0.01*t))*(2.0)"));
+        assert_eq!(
+            s["signals"][1]["expr"],
+            json!("(0.018*math::cos(0.01*t))*(2.0)")
+        );
 
         let set = resolve(&target(json!({"signal": "plant.m_s"})), &b, &cat()).unwrap();
         let mut s = b;
@@ -633,7 +701,10 @@ mod tests {
         .unwrap();
         let mut s = base();
         w.apply(&mut s, &json!(1.5)).unwrap();
-        assert_eq!(s["connections"][0]["delay"], json!("0.03 + 1.5*0.005*math::cos(pi*t)"));
+        assert_eq!(
+            s["connections"][0]["delay"],
+            json!("0.03 + 1.5*0.005*math::cos(pi*t)")
+        );
         let e = resolve(&target(json!({"delay": "plant.w"})), &base(), &cat()).unwrap_err();
         assert!(e.contains("plant.u"), "{e}");
     }

@@ -50,7 +50,10 @@ fn bits(x: &[f64]) -> Vec<String> {
 impl Problem<'_> {
     /// Search space (log where asked) to parameter values.
     fn values(&self, p: &[f64]) -> Vec<f64> {
-        p.iter().zip(&self.log).map(|(x, l)| if *l { x.exp() } else { *x }).collect()
+        p.iter()
+            .zip(&self.log)
+            .map(|(x, l)| if *l { x.exp() } else { *x })
+            .collect()
     }
 
     fn evaluate_generation(&self, params: &[&Vec<f64>]) -> Vec<f64> {
@@ -60,7 +63,9 @@ impl Problem<'_> {
             s.next_index += params.len();
             let g = s.generation;
             s.generation += 1;
-            let done: Vec<Option<Record>> = (first..first + params.len()).map(|i| s.records.get(&i).cloned()).collect();
+            let done: Vec<Option<Record>> = (first..first + params.len())
+                .map(|i| s.records.get(&i).cloned())
+                .collect();
             (first, g, done)
         };
         let costs: Vec<Result<f64, EngineError>> = self.pool.install(|| {
@@ -148,10 +153,18 @@ pub struct TuneOutcome {
 
 /// Run a tune file's search and write results.csv, best.json (a scenario fragment) and
 /// best_scenario.json (the base with the best values, runnable as it is).
-pub fn run_tune(study: &Study, runner: &dyn Runner, opts: &Options) -> Result<TuneOutcome, EngineError> {
+pub fn run_tune(
+    study: &Study,
+    runner: &dyn Runner,
+    opts: &Options,
+) -> Result<TuneOutcome, EngineError> {
     let started = std::time::Instant::now();
     let t = study.spec.tune.as_ref().ok_or_else(|| {
-        EngineError::BadInput(SweepError::new(&study.file, "tune", "this file has no `tune` section (run it with `harness sweep`)"))
+        EngineError::BadInput(SweepError::new(
+            &study.file,
+            "tune",
+            "this file has no `tune` section (run it with `harness sweep`)",
+        ))
     })?;
     engine::prepare_out(&opts.out)?;
     let records = engine::existing_records(study, &opts.out)?;
@@ -161,8 +174,18 @@ pub fn run_tune(study: &Study, runner: &dyn Runner, opts: &Options) -> Result<Tu
     let total = population * (generations + 1);
     let log: Vec<bool> = t.parameters.iter().map(|p| p.scale == Scale::Log).collect();
     let map = |x: f64, l: bool| if l { x.ln() } else { x };
-    let lower: Vec<f64> = t.parameters.iter().zip(&log).map(|(p, l)| map(p.low, *l)).collect();
-    let upper: Vec<f64> = t.parameters.iter().zip(&log).map(|(p, l)| map(p.high, *l)).collect();
+    let lower: Vec<f64> = t
+        .parameters
+        .iter()
+        .zip(&log)
+        .map(|(p, l)| map(p.low, *l))
+        .collect();
+    let upper: Vec<f64> = t
+        .parameters
+        .iter()
+        .zip(&log)
+        .map(|(p, l)| map(p.high, *l))
+        .collect();
     let bar = engine::progress_bar(total as u64, opts.progress, "tune");
     let problem = Problem {
         study,
@@ -170,7 +193,12 @@ pub fn run_tune(study: &Study, runner: &dyn Runner, opts: &Options) -> Result<Tu
         opts,
         pool: engine::pool(opts.jobs)?,
         log,
-        state: Mutex::new(TuneState { next_index: 0, generation: 0, records, fatal: None }),
+        state: Mutex::new(TuneState {
+            next_index: 0,
+            generation: 0,
+            records,
+            fatal: None,
+        }),
         bar: bar.clone(),
     };
     let rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(study.spec.seed);
@@ -181,8 +209,14 @@ pub fn run_tune(study: &Study, runner: &dyn Runner, opts: &Options) -> Result<Tu
     bar.finish_and_clear();
     let (problem, reason) = match res {
         Ok(r) => {
-            let reason = r.state().get_termination_reason().map(|r| r.text().to_string());
-            (r.problem.problem.expect("the executor returns its problem"), reason)
+            let reason = r
+                .state()
+                .get_termination_reason()
+                .map(|r| r.text().to_string());
+            (
+                r.problem.problem.expect("the executor returns its problem"),
+                reason,
+            )
         }
         Err(e) => {
             return Err(EngineError::Output(format!("the optimizer stopped: {e}")));
@@ -199,13 +233,26 @@ pub fn run_tune(study: &Study, runner: &dyn Runner, opts: &Options) -> Result<Tu
     let best = records
         .values()
         .filter(|r| r.objective.is_some_and(f64::is_finite))
-        .min_by(|a, b| a.objective.partial_cmp(&b.objective).unwrap_or(std::cmp::Ordering::Equal).then(a.index.cmp(&b.index)))
+        .min_by(|a, b| {
+            a.objective
+                .partial_cmp(&b.objective)
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then(a.index.cmp(&b.index))
+        })
         .cloned();
     let fragment = match &best {
         Some(b) => Some(write_best(study, &opts.out, b)?),
         None => None,
     };
-    Ok(TuneOutcome { evaluations: records.len(), resumed, failed, best, results, fragment, seconds: started.elapsed().as_secs_f64() })
+    Ok(TuneOutcome {
+        evaluations: records.len(),
+        resumed,
+        failed,
+        best,
+        results,
+        fragment,
+        seconds: started.elapsed().as_secs_f64(),
+    })
 }
 
 /// The values of a record's parameters (from their exact bits).
@@ -218,9 +265,13 @@ pub fn record_values(r: &Record) -> Vec<f64> {
 
 fn write_best(study: &Study, out: &Path, best: &Record) -> Result<PathBuf, EngineError> {
     let vals: Vec<Value> = record_values(best).into_iter().map(|v| json!(v)).collect();
-    let full = study.scenario(&vals).map_err(|(_, m)| EngineError::Output(m))?;
+    let full = study
+        .scenario(&vals)
+        .map_err(|(_, m)| EngineError::Output(m))?;
     let frag = fragment(study, &full);
-    let io = |p: &Path, e: std::io::Error| EngineError::Output(format!("cannot write {}: {e}", p.display()));
+    let io = |p: &Path, e: std::io::Error| {
+        EngineError::Output(format!("cannot write {}: {e}", p.display()))
+    };
     let fp = out.join("best.json");
     let doc = json!({
         "objective": study.spec.tune.as_ref().map(|t| t.objective.clone()),
@@ -230,9 +281,17 @@ fn write_best(study: &Study, out: &Path, best: &Record) -> Result<PathBuf, Engin
         "values": study.columns.iter().zip(&vals).map(|(c, v)| (c.name.clone(), v.clone())).collect::<serde_json::Map<_, _>>(),
         "scenario_fragment": frag,
     });
-    std::fs::write(&fp, serde_json::to_string_pretty(&doc).expect("json") + "\n").map_err(|e| io(&fp, e))?;
+    std::fs::write(
+        &fp,
+        serde_json::to_string_pretty(&doc).expect("json") + "\n",
+    )
+    .map_err(|e| io(&fp, e))?;
     let sp = out.join("best_scenario.json");
-    std::fs::write(&sp, serde_json::to_string_pretty(&full).expect("json") + "\n").map_err(|e| io(&sp, e))?;
+    std::fs::write(
+        &sp,
+        serde_json::to_string_pretty(&full).expect("json") + "\n",
+    )
+    .map_err(|e| io(&sp, e))?;
     Ok(fp)
 }
 
@@ -249,18 +308,31 @@ pub fn fragment(study: &Study, full: &Value) -> Value {
                     let fmu = &full["fmus"][i.parse::<usize>().unwrap_or(0)];
                     let name = fmu["name"].clone();
                     let var = var.replace("~1", "/").replace("~0", "~");
-                    let list = out.entry("fmus").or_insert_with(|| json!([])).as_array_mut().expect("list");
-                    let pos = list.iter().position(|f| f["name"] == name).unwrap_or_else(|| {
-                        list.push(json!({"name": name}));
-                        list.len() - 1
-                    });
+                    let list = out
+                        .entry("fmus")
+                        .or_insert_with(|| json!([]))
+                        .as_array_mut()
+                        .expect("list");
+                    let pos = list
+                        .iter()
+                        .position(|f| f["name"] == name)
+                        .unwrap_or_else(|| {
+                            list.push(json!({"name": name}));
+                            list.len() - 1
+                        });
                     let entry = list[pos].as_object_mut().expect("object");
-                    let sec = entry.entry(section.to_string()).or_insert_with(|| json!({}));
+                    let sec = entry
+                        .entry(section.to_string())
+                        .or_insert_with(|| json!({}));
                     sec[&var] = fmu[*section][&var].clone();
                 }
                 [key @ ("signals" | "connections"), i, ..] => {
                     let item = full[*key][i.parse::<usize>().unwrap_or(0)].clone();
-                    let list = out.entry(key.to_string()).or_insert_with(|| json!([])).as_array_mut().expect("list");
+                    let list = out
+                        .entry(key.to_string())
+                        .or_insert_with(|| json!([]))
+                        .as_array_mut()
+                        .expect("list");
                     if !list.contains(&item) {
                         list.push(item);
                     }

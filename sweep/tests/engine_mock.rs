@@ -16,7 +16,11 @@ struct Mock {
 }
 
 fn var(n: &str, c: &str, t: VarType) -> VarInfo {
-    VarInfo { name: n.into(), causality: c.into(), var_type: t }
+    VarInfo {
+        name: n.into(),
+        causality: c.into(),
+        var_type: t,
+    }
 }
 
 impl Runner for Mock {
@@ -41,7 +45,12 @@ impl Runner for Mock {
         let p = &s["fmus"][0]["parameters"];
         let a = p["a"].as_f64().unwrap_or(0.0);
         let b = p["b"].as_f64().unwrap_or(0.0);
-        *self.calls.lock().unwrap().entry(format!("{a},{b},{}", p["seed"])).or_default() += 1;
+        *self
+            .calls
+            .lock()
+            .unwrap()
+            .entry(format!("{a},{b},{}", p["seed"]))
+            .or_default() += 1;
         if a == 13.0 {
             return Err("FMU 'm' returned fmi2Error from fmi2DoStep at t = 0.5 s".into());
         }
@@ -82,15 +91,23 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn opts(out: &Path, jobs: usize) -> Options {
-    Options { jobs, out: out.to_path_buf(), keep_runs: false, progress: false }
+    Options {
+        jobs,
+        out: out.to_path_buf(),
+        keep_runs: false,
+        progress: false,
+    }
 }
 
 fn product_sweep(dir: &Path) -> PathBuf {
-    write_sweep(dir, json!({"axes": [
-        {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 3, 13]},
-        {"name": "b", "target": {"parameter": "m.b"}, "range": {"from": -2, "to": 0, "count": 3}},
-        {"name": "seed", "target": {"parameter": "m.seed"}, "seeds": {"count": 2}}
-    ]}))
+    write_sweep(
+        dir,
+        json!({"axes": [
+            {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 3, 13]},
+            {"name": "b", "target": {"parameter": "m.b"}, "range": {"from": -2, "to": 0, "count": 3}},
+            {"name": "seed", "target": {"parameter": "m.seed"}, "seeds": {"count": 2}}
+        ]}),
+    )
 }
 
 #[test]
@@ -104,7 +121,10 @@ fn product_sweep_writes_one_row_per_point_with_metrics_and_failures() {
     assert_eq!((o.total, o.ran, o.resumed, o.failed), (18, 18, 0, 6));
     let text = std::fs::read_to_string(d.join("out/results.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "index,a,b,seed,f,g,maybe,score,uses_null,status,reason");
+    assert_eq!(
+        lines[0],
+        "index,a,b,seed,f,g,maybe,score,uses_null,status,reason"
+    );
     assert_eq!(lines.len(), 19);
     // Point 2: a = 1, b = -2 (first axis slowest), seed sample 0. f = 4 + 1.
     let r: Vec<&str> = lines[3].split(',').collect();
@@ -118,9 +138,14 @@ fn product_sweep_writes_one_row_per_point_with_metrics_and_failures() {
     assert_eq!(r[8], "", "an objective of a null metric is empty");
     assert_eq!(r[9], "ok");
     // a = 13 rows failed with the reason, the sweep went on.
-    let failed: Vec<&&str> = lines[1..].iter().filter(|l| l.contains(",failed,")).collect();
+    let failed: Vec<&&str> = lines[1..]
+        .iter()
+        .filter(|l| l.contains(",failed,"))
+        .collect();
     assert_eq!(failed.len(), 6);
-    assert!(failed.iter().all(|l| l.split(',').nth(1) == Some("13") && l.contains("fmi2DoStep")));
+    assert!(failed
+        .iter()
+        .all(|l| l.split(',').nth(1) == Some("13") && l.contains("fmi2DoStep")));
 }
 
 #[test]
@@ -155,12 +180,23 @@ fn a_resumed_sweep_runs_only_the_missing_points() {
     let first = std::fs::read(out.join("points/3.json")).unwrap();
     let o = engine::run_sweep(&study, &m, &opts(&out, 3), None).unwrap();
     assert_eq!((o.resumed, o.ran), (5, 13));
-    assert!(m.calls.lock().unwrap().values().all(|n| *n == 1), "a point ran twice: {:?}", m.calls.lock().unwrap());
-    assert_eq!(std::fs::read(out.join("points/3.json")).unwrap(), first, "a finished record was rewritten");
+    assert!(
+        m.calls.lock().unwrap().values().all(|n| *n == 1),
+        "a point ran twice: {:?}",
+        m.calls.lock().unwrap()
+    );
+    assert_eq!(
+        std::fs::read(out.join("points/3.json")).unwrap(),
+        first,
+        "a finished record was rewritten"
+    );
     assert!(!out.join("points/.7.json.tmp-1-1").exists());
     // Same bytes as an uninterrupted sweep.
     engine::run_sweep(&study, &m, &opts(&d.join("whole"), 1), None).unwrap();
-    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), std::fs::read(d.join("whole/results.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(out.join("results.csv")).unwrap(),
+        std::fs::read(d.join("whole/results.csv")).unwrap()
+    );
     // A third run resumes everything and runs nothing.
     let o = engine::run_sweep(&study, &m, &opts(&out, 2), None).unwrap();
     assert_eq!((o.resumed, o.ran), (18, 0));
@@ -173,7 +209,10 @@ fn records_of_another_plan_are_refused() {
     let m = Mock::default();
     let study = Study::load(&f, &m).unwrap();
     engine::run_sweep(&study, &m, &opts(&d.join("out"), 2), Some(&[0])).unwrap();
-    let f2 = write_sweep(&d, json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]}]}));
+    let f2 = write_sweep(
+        &d,
+        json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]}]}),
+    );
     let other = Study::load(&f2, &m).unwrap();
     let e = engine::run_sweep(&other, &m, &opts(&d.join("out"), 2), None).unwrap_err();
     assert_eq!(e.exit_code(), sweep::EXIT_BAD_INPUT);
@@ -183,16 +222,19 @@ fn records_of_another_plan_are_refused() {
 #[test]
 fn zip_latin_hypercube_and_signal_targets() {
     let d = tmp("zip");
-    let f = write_sweep(&d, json!({
-        "axes": [
-            {"name": "a", "target": {"parameter": "m.a"}, "uniform": {"low": 0, "high": 1, "count": 4}},
-            {"name": "stop", "target": {"stop_time": true}, "values": [1, 2, 3, 4]},
-            {"name": "lhs", "latin_hypercube": {"count": 2, "dims": [
-                {"name": "b", "target": {"parameter": "m.b"}, "low": 0, "high": 1},
-                {"name": "u_level", "target": {"signal": "m.u", "rows": [1]}, "low": 5, "high": 6}]}}
-        ],
-        "combine": {"product": [{"zip": ["a", "stop"]}, "lhs"]}
-    }));
+    let f = write_sweep(
+        &d,
+        json!({
+            "axes": [
+                {"name": "a", "target": {"parameter": "m.a"}, "uniform": {"low": 0, "high": 1, "count": 4}},
+                {"name": "stop", "target": {"stop_time": true}, "values": [1, 2, 3, 4]},
+                {"name": "lhs", "latin_hypercube": {"count": 2, "dims": [
+                    {"name": "b", "target": {"parameter": "m.b"}, "low": 0, "high": 1},
+                    {"name": "u_level", "target": {"signal": "m.u", "rows": [1]}, "low": 5, "high": 6}]}}
+            ],
+            "combine": {"product": [{"zip": ["a", "stop"]}, "lhs"]}
+        }),
+    );
     let m = Mock::default();
     let study = Study::load(&f, &m).unwrap();
     assert_eq!(study.points.len(), 8);
@@ -215,11 +257,16 @@ fn load_err(body: Value) -> sweep::SweepError {
 
 #[test]
 fn bad_input_names_the_field_and_the_value() {
-    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.aa"}, "values": [1]}]}));
+    let e =
+        load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.aa"}, "values": [1]}]}));
     assert_eq!(e.field, "axes[0].target");
-    assert!(e.message.contains("\"aa\"") && e.message.contains("nearest parameters: a"), "{e}");
+    assert!(
+        e.message.contains("\"aa\"") && e.message.contains("nearest parameters: a"),
+        "{e}"
+    );
 
-    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": []}]}));
+    let e =
+        load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": []}]}));
     assert_eq!(e.field, "axes[0].values");
 
     let e = load_err(json!({"axes": [
@@ -246,19 +293,36 @@ fn bad_input_names_the_field_and_the_value() {
         "combine": {"product": ["a"]}}));
     assert!(e.message.contains("\"b\" is not used"), "{e}");
 
-    let e = load_err(json!({"axes": [{"name": "s", "target": {"parameter": "m.seed"}, "values": [1, 2.5]}]}));
+    let e = load_err(
+        json!({"axes": [{"name": "s", "target": {"parameter": "m.seed"}, "values": [1, 2.5]}]}),
+    );
     assert_eq!(e.field, "axes[0].target");
-    assert!(e.message.contains("point 1") && e.message.contains("2.5") && e.message.contains("whole number"), "{e}");
+    assert!(
+        e.message.contains("point 1")
+            && e.message.contains("2.5")
+            && e.message.contains("whole number"),
+        "{e}"
+    );
 
-    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
-        "collect": [{"name": "f", "pointer": "/metrics/ff"}]}));
+    let e = load_err(
+        json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+        "collect": [{"name": "f", "pointer": "/metrics/ff"}]}),
+    );
     assert_eq!(e.field, "collect[0].pointer");
-    assert!(e.message.contains("/metrics/ff") && e.message.contains("nearest keys there: f"), "{e}");
+    assert!(
+        e.message.contains("/metrics/ff") && e.message.contains("nearest keys there: f"),
+        "{e}"
+    );
 
-    let e = load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
-        "objectives": [{"name": "o", "expr": "f + gg"}]}));
+    let e = load_err(
+        json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+        "objectives": [{"name": "o", "expr": "f + gg"}]}),
+    );
     assert_eq!(e.field, "objectives[0].expr");
-    assert!(e.message.contains("\"gg\"") && e.message.contains("nearest: g"), "{e}");
+    assert!(
+        e.message.contains("\"gg\"") && e.message.contains("nearest: g"),
+        "{e}"
+    );
 
     let e = load_err(json!({"axes": []}));
     assert_eq!(e.field, "axes");
@@ -281,7 +345,10 @@ fn an_unwritable_output_folder_is_bad_input() {
 #[test]
 fn keep_runs_keeps_each_runs_files() {
     let d = tmp("keep");
-    let f = write_sweep(&d, json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]}]}));
+    let f = write_sweep(
+        &d,
+        json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]}]}),
+    );
     let m = Mock::default();
     let study = Study::load(&f, &m).unwrap();
     let mut o = opts(&d.join("out"), 1);
@@ -294,9 +361,12 @@ fn keep_runs_keeps_each_runs_files() {
 }
 
 fn tune_file(d: &Path) -> PathBuf {
-    write_sweep(d, json!({"tune": {"objective": "f", "population": 10, "generations": 12, "parameters": [
+    write_sweep(
+        d,
+        json!({"tune": {"objective": "f", "population": 10, "generations": 12, "parameters": [
         {"name": "a", "target": {"parameter": "m.a"}, "low": -10, "high": 10},
-        {"name": "b", "target": {"parameter": "m.b"}, "low": 0.01, "high": 100, "scale": "log"}]}}))
+        {"name": "b", "target": {"parameter": "m.b"}, "low": 0.01, "high": 100, "scale": "log"}]}}),
+    )
 }
 
 #[test]
@@ -316,11 +386,21 @@ fn tune_finds_the_minimum_deterministically_and_resumes() {
     let m3 = Mock::default();
     let o3 = sweep::tune::run_tune(&study, &m3, &opts(&d.join("t3"), 3)).unwrap();
     assert_eq!(o3.best.unwrap().params_bits, best.params_bits);
-    assert_eq!(std::fs::read(d.join("t1/results.csv")).unwrap(), std::fs::read(d.join("t3/results.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(d.join("t1/results.csv")).unwrap(),
+        std::fs::read(d.join("t3/results.csv")).unwrap()
+    );
     // The fragment names the FMU and the tuned parameters only.
-    let frag: Value = serde_json::from_str(&std::fs::read_to_string(d.join("t1/best.json")).unwrap()).unwrap();
+    let frag: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("t1/best.json")).unwrap()).unwrap();
     assert_eq!(frag["scenario_fragment"]["fmus"][0]["name"], json!("m"));
-    assert_eq!(frag["scenario_fragment"]["fmus"][0]["parameters"]["a"].as_f64().unwrap().to_bits(), v[0].to_bits());
+    assert_eq!(
+        frag["scenario_fragment"]["fmus"][0]["parameters"]["a"]
+            .as_f64()
+            .unwrap()
+            .to_bits(),
+        v[0].to_bits()
+    );
     assert!(frag["scenario_fragment"].get("signals").is_none());
     // Resume: delete the last 40 records; only those run again.
     for i in 90..130 {
@@ -330,5 +410,8 @@ fn tune_finds_the_minimum_deterministically_and_resumes() {
     let o4 = sweep::tune::run_tune(&study, &m4, &opts(&d.join("t1"), 2)).unwrap();
     assert_eq!(o4.resumed, 90);
     assert_eq!(m4.calls.lock().unwrap().values().sum::<usize>(), 40);
-    assert_eq!(std::fs::read(d.join("t1/results.csv")).unwrap(), std::fs::read(d.join("t3/results.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(d.join("t1/results.csv")).unwrap(),
+        std::fs::read(d.join("t3/results.csv")).unwrap()
+    );
 }
