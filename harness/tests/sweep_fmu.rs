@@ -305,3 +305,71 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
         stderr(&r)
     );
 }
+
+#[test]
+fn tune_writes_a_best_scenario_that_reproduces_its_objective() {
+    need_fmus();
+    let d = tmp("tune");
+    let base = repo().join("scenarios/table3_adaptive.json");
+    let text = format!(
+        r#"{{"base": "{}", "seed": 5, "set": [{{"target": {{"stop_time": true}}, "value": 1.0}}],
+            "collect": [{{"name": "rmse_mm", "pointer": "/metrics/tracking/0/raw/rmse_mm"}}],
+            "tune": {{"objective": "rmse_mm", "population": 3, "generations": 1, "parameters": [
+                {{"name": "k1", "target": {{"parameter": "controller.k1"}}, "low": 1, "high": 50, "scale": "log"}}]}}}}"#,
+        base.display()
+    );
+    let f = d.join("tune.json");
+    std::fs::write(&f, text).unwrap();
+    let out = d.join("out");
+    let r = Command::new(HARNESS)
+        .args([
+            "tune",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", stderr(&r));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows[0], "index,generation,k1,rmse_mm,status,reason");
+    assert_eq!(rows.len(), 1 + 6, "{csv}");
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
+    let min = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(3).unwrap().parse::<f64>().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(best["value"].as_f64().unwrap(), min);
+    let k1 = best["scenario_fragment"]["fmus"][0]["parameters"]["k1"]
+        .as_f64()
+        .unwrap();
+    assert!((1.0..=50.0).contains(&k1), "{best}");
+    assert_eq!(best["scenario_fragment"]["fmus"][0]["name"], "controller");
+    // The best scenario, run on its own where it was written, gives the same objective
+    // to the bit.
+    let best_scn = out.join("best_scenario.json");
+    let run = Command::new(HARNESS)
+        .args([
+            "run",
+            best_scn.to_str().unwrap(),
+            "--out",
+            d.join("run").to_str().unwrap(),
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", stderr(&run));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("run/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        summary["metrics"]["tracking"][0]["raw"]["rmse_mm"]
+            .as_f64()
+            .unwrap(),
+        min
+    );
+}

@@ -65,11 +65,7 @@ pub type AxisValues = (Vec<Vec<Value>>, Vec<(String, ColumnKind)>);
 
 /// The values of one axis (`field`: its path, for errors) and their kind. Errors are
 /// `(field path, message)`.
-pub fn axis_values(
-    a: &AxisSpec,
-    seed: u64,
-    field: &str,
-) -> Result<AxisValues, (String, String)> {
+pub fn axis_values(a: &AxisSpec, seed: u64, field: &str) -> Result<AxisValues, (String, String)> {
     let kinds = [
         a.values.is_some(),
         a.range.is_some(),

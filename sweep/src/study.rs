@@ -73,32 +73,33 @@ impl Study {
     ) -> Result<Study, SweepError> {
         let err = |field: &str, m: String| SweepError::new(file, field, m);
         let dir = file.parent().unwrap_or(Path::new("."));
-        let (base, base_file) =
-            match &spec.base {
-                Value::String(p) => {
-                    let path = dir.join(p);
-                    let text = std::fs::read_to_string(&path).map_err(|e| {
-                        err(
-                            "base",
-                            format!("\"{p}\": cannot read {}: {e}", path.display()),
-                        )
-                    })?;
-                    let v: Value = serde_json::from_str(&text).map_err(|e| {
-                        err(
-                            "base",
-                            format!("\"{p}\": {} is not JSON: {e}", path.display()),
-                        )
-                    })?;
-                    (v, path)
-                }
-                v @ Value::Object(_) => (v.clone(), file.to_path_buf()),
-                other => return Err(err(
+        let (base, base_file) = match &spec.base {
+            Value::String(p) => {
+                let path = dir.join(p);
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    err(
+                        "base",
+                        format!("\"{p}\": cannot read {}: {e}", path.display()),
+                    )
+                })?;
+                let v: Value = serde_json::from_str(&text).map_err(|e| {
+                    err(
+                        "base",
+                        format!("\"{p}\": {} is not JSON: {e}", path.display()),
+                    )
+                })?;
+                (v, path)
+            }
+            v @ Value::Object(_) => (v.clone(), file.to_path_buf()),
+            other => {
+                return Err(err(
                     "base",
                     format!(
                         "must be a scenario file name or an inline scenario object, got {other}"
                     ),
-                )),
-            };
+                ))
+            }
+        };
         let catalog = runner
             .describe(&base, &base_file)
             .map_err(|m| err("base", m))?;

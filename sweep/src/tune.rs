@@ -265,10 +265,23 @@ pub fn record_values(r: &Record) -> Vec<f64> {
 
 fn write_best(study: &Study, out: &Path, best: &Record) -> Result<PathBuf, EngineError> {
     let vals: Vec<Value> = record_values(best).into_iter().map(|v| json!(v)).collect();
-    let full = study
+    let mut full = study
         .scenario(&vals)
         .map_err(|(_, m)| EngineError::Output(m))?;
     let frag = fragment(study, &full);
+    // best_scenario.json lives in `out`: its FMU paths are made absolute so it runs there.
+    let dir = study.base_file.parent().unwrap_or(Path::new("."));
+    for f in full
+        .get_mut("fmus")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        if let Some(p) = f.get("path").and_then(Value::as_str) {
+            let abs = std::fs::canonicalize(dir.join(p)).unwrap_or_else(|_| dir.join(p));
+            f["path"] = json!(abs.display().to_string());
+        }
+    }
     let io = |p: &Path, e: std::io::Error| {
         EngineError::Output(format!("cannot write {}: {e}", p.display()))
     };
