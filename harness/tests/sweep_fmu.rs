@@ -373,3 +373,38 @@ fn tune_writes_a_best_scenario_that_reproduces_its_objective() {
         min
     );
 }
+
+#[test]
+fn the_robustness_study_plans_600_paired_points_within_its_ranges() {
+    need_fmus();
+    let f = repo().join("studies/robustness.json");
+    let r = sweep(&[f.to_str().unwrap(), "--plan"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let plan: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(plan["count"], 600);
+    let pts = plan["points"].as_array().unwrap();
+    let vals = |i: usize| -> Vec<String> {
+        pts[i]["values"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect()
+    };
+    for i in 0..200 {
+        let (a, h, p) = (vals(i), vals(200 + i), vals(400 + i));
+        assert_eq!(
+            (a[0].as_str(), h[0].as_str(), p[0].as_str()),
+            ("adaptive", "hmpc", "pi")
+        );
+        // The same conditions for the three laws.
+        assert_eq!(a[1..], h[1..]);
+        assert_eq!(a[1..], p[1..]);
+        let num = |k: usize| a[k].parse::<f64>().unwrap();
+        assert!((30.0..120.0).contains(&num(2)), "{a:?}");
+        assert!((280.0..380.0).contains(&num(3)), "{a:?}");
+        assert!((0.0..2.0).contains(&num(4)), "{a:?}");
+    }
+    let seeds: std::collections::BTreeSet<String> = (0..200).map(|i| vals(i)[1].clone()).collect();
+    assert_eq!(seeds.len(), 200, "road seeds repeat");
+}
