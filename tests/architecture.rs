@@ -75,6 +75,13 @@ fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
                 "study" if d == "crosscheck" || d == "harness" || is_fmu(d) => {
                     Some("the study runs FMUs through cosim, never through the cross-check")
                 }
+                "sweep"
+                    if ["cosim", "suspension", "study", "crosscheck", "harness"]
+                        .contains(&d.as_str())
+                        || is_fmu(d) =>
+                {
+                    Some("the sweep engine reaches a master only through its Runner trait")
+                }
                 // serde_json: the RBF network's file format (rbf.rs) predates this rule.
                 "suspension" if !["serde", "serde_json", "nalgebra"].contains(&d.as_str()) => {
                     Some("the physics depends on serde and nalgebra only")
@@ -99,6 +106,7 @@ fn no_forbidden_edge_in_the_workspace() {
         "cosim",
         "crosscheck",
         "study",
+        "sweep",
         "harness",
         "suspension",
         "fmi2-export",
@@ -130,6 +138,7 @@ fn the_rules_catch_each_kind_of_forbidden_edge() {
     add(&mut g, "study", "crosscheck");
     add(&mut g, "suspension", "rayon");
     add(&mut g, "fmi2-export", "suspension");
+    add(&mut g, "sweep", "cosim");
     let bad = violations(&g);
-    assert_eq!(bad.len(), 7, "{bad:#?}");
+    assert_eq!(bad.len(), 8, "{bad:#?}");
 }

@@ -1,6 +1,7 @@
 //! `harness`: the command line of the co-simulation master and the project's tools. Each
 //! subcommand is one call into a library: `cosim` (run), `study` (package, rig, train,
-//! reproduce, bench), `crosscheck`.
+//! reproduce, bench), `crosscheck`, `sweep` (sweep, tune, sweep-bench; run by `study`'s
+//! runner so every point gets the study's metrics).
 
 use clap::{Parser, Subcommand};
 mod run;
@@ -35,6 +36,12 @@ enum Command {
     Crosscheck(crosscheck::Args),
     /// Print performance figures.
     Bench(bench::Args),
+    /// Run a parameter study or Monte Carlo described by a sweep file (studies/README.md).
+    Sweep(sweep::cli::SweepArgs),
+    /// Minimise an objective over bounded parameters (a sweep file with `tune`).
+    Tune(sweep::cli::TuneArgs),
+    /// Speed figures of sweeps: --jobs 2 vs 1, the engine's overhead per point.
+    SweepBench(sweep::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -47,5 +54,8 @@ fn main() -> ExitCode {
         Command::Reproduce(a) => reproduce::main(a),
         Command::Crosscheck(a) => crosscheck::main(a),
         Command::Bench(a) => bench::main(a),
+        Command::Sweep(a) => sweep::cli::sweep_main(a, &study::sweep_runner::StudyRunner),
+        Command::Tune(a) => sweep::cli::tune_main(a, &study::sweep_runner::StudyRunner),
+        Command::SweepBench(a) => sweep::bench::main(a, &study::sweep_runner::StudyRunner),
     }
 }
