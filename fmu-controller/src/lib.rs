@@ -20,6 +20,8 @@ use suspension::control::hmpc::{HmpcModel, MAX_HORIZON};
 use suspension::control::{
     Controller, ControllerInputs, ControllerOutputs, ControllerParams, Law, ReferenceMode,
 };
+// Robust estimation (issue 13).
+use suspension::control::{AccelSource, FilterScope};
 use suspension::rbf::RbfNetwork;
 
 /// File the network is read from, inside the FMU's resources directory.
@@ -303,6 +305,30 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
                 .describe("A duty was clipped at 1 in the last step"),
             V::integer("mode", Causality::Output, Variability::Discrete, |m: &ControllerFmu| m.outputs().mode)
                 .describe("Valve mode of the last step: +1 inflate, 0 hold, -1 deflate"),
+            // ---- BEGIN robust estimation (issue 13, docs/control.md): every entry off by
+            // default; appended last so earlier value references do not move. ----
+            input!("a_s", "m/s2", "Body acceleration (accelerometer; kinematic, up positive, 0 at rest), used only with pe_rate > 0 and pe_accel = a_s_input", a_s),
+            V::string("meas_filter_scope", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.meas_filter_scope.name().to_string())
+                .describe("What the measurement low-pass (meas_filter_hz) feeds: all (x1, x2 filtered everywhere) or feedback (x1, x2 and S filtered for the feedback law; the estimators on the raw signals)")
+                .set_string(|m: &mut ControllerFmu, s: &str| -> SetResult {
+                    m.params.meas_filter_scope = FilterScope::parse(s).ok_or_else(|| format!("unknown meas_filter_scope \"{s}\"; allowed: {}", FilterScope::NAMES))?;
+                    Ok(None)
+                }),
+            param!("pe_rate", "1/s", "Rate of the prediction-error (composite) term of the mass estimator, w_hat' += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)", pe_rate),
+            V::string("pe_accel", Causality::Parameter, Variability::Fixed, |m: &ControllerFmu| m.params.pe_accel.name().to_string())
+                .describe("Acceleration of the prediction error: a_s_input (the a_s input) or rate_derivative (filtered derivative of x2)")
+                .set_string(|m: &mut ControllerFmu, s: &str| -> SetResult {
+                    m.params.pe_accel = AccelSource::parse(s).ok_or_else(|| format!("unknown pe_accel \"{s}\"; allowed: {}", AccelSource::NAMES))?;
+                    Ok(None)
+                }),
+            param!("pe_filter_hz", "Hz", "Corner of the second-order low-pass on both sides of the prediction error", pe_filter_hz),
+            param!("sigma_mass", "1/s", "Leakage (sigma-modification) of w_hat toward its start value (0: off)", sigma_mass),
+            param!("sigma_nn", "1/s", "Leakage of the network weights toward their trained values (0: off)", sigma_nn),
+            flag!("leak_e_mod", "e-modification: scale sigma_mass and sigma_nn by |e2|", leak_e_mod),
+            param!("e2_dead_zone", "", "Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)", e2_dead_zone),
+            param!("nn_weight_bound", "N", "Largest change of a network weight from its trained value (0: no bound)", nn_weight_bound),
+            flag!("mass_windup_limit", "Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)", mass_windup_limit),
+            // ---- END robust estimation ----
         ]
     }
 

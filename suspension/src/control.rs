@@ -77,6 +77,62 @@ impl ReferenceMode {
     }
 }
 
+/// Where the prediction-error term of the mass estimator takes the body acceleration from
+/// (docs/control.md section 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AccelSource {
+    /// The `a_s` input: a body accelerometer (kinematic acceleration, up positive, 0 at
+    /// rest; a sensor that reads specific force must have `g` removed).
+    Input,
+    /// The filtered derivative of the measured rate `x2` (no extra sensor; in the
+    /// ride-height connection `x2` is the deflection rate, so this sees `a_s - a_u`).
+    RateDerivative,
+}
+
+impl AccelSource {
+    pub const NAMES: &'static str = "a_s_input, rate_derivative";
+    pub fn name(&self) -> &'static str {
+        match self {
+            AccelSource::Input => "a_s_input",
+            AccelSource::RateDerivative => "rate_derivative",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "a_s_input" => Some(AccelSource::Input),
+            "rate_derivative" => Some(AccelSource::RateDerivative),
+            _ => None,
+        }
+    }
+}
+
+/// Which signals the measurement low-pass (`meas_filter_hz`) feeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FilterScope {
+    /// Filtered `x1, x2` replace the measurements everywhere (feedback and estimators).
+    All,
+    /// Filtered `x1, x2` and `S` feed the feedback law only; the mass estimator and the
+    /// network adaptation run on the raw signals.
+    Feedback,
+}
+
+impl FilterScope {
+    pub const NAMES: &'static str = "all, feedback";
+    pub fn name(&self) -> &'static str {
+        match self {
+            FilterScope::All => "all",
+            FilterScope::Feedback => "feedback",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "all" => Some(FilterScope::All),
+            "feedback" => Some(FilterScope::Feedback),
+            _ => None,
+        }
+    }
+}
+
 /// Every gain, constant and option of the controller. `Default` holds the defaults of
 /// controller.md section 8 (the one place they live). Units: SI, pressures in bar
 /// absolute, pressure rates in bar/s.
@@ -129,6 +185,8 @@ pub struct ControllerParams {
 
     /// First-order low-pass on `x1, x2`, cut-off in Hz (0: off).
     pub meas_filter_hz: f64,
+    /// What the low-pass feeds (`All`: today's filter).
+    pub meas_filter_scope: FilterScope,
 
     // Adaptive law (sections 3-5, Table 2).
     pub k1: f64,
@@ -155,6 +213,29 @@ pub struct ControllerParams {
     pub adaptation: bool,
     /// Weight adaptation gain `gamma_w`.
     pub gamma_w: f64,
+
+    // Robust estimation (docs/control.md). Every one is off by default (the paper's law,
+    // bit for bit).
+    /// Rate of the prediction-error (composite) term of the mass estimator, 1/s (0: off).
+    pub pe_rate: f64,
+    /// Acceleration the prediction error compares with.
+    pub pe_accel: AccelSource,
+    /// Corner of the second-order low-pass applied to both sides of the prediction error,
+    /// Hz.
+    pub pe_filter_hz: f64,
+    /// Leakage of `w_hat` toward its start value (sigma-modification), 1/s (0: off).
+    pub sigma_mass: f64,
+    /// Leakage of the network weights toward their trained values, 1/s (0: off).
+    pub sigma_nn: f64,
+    /// e-modification: both leakages scaled by `|e2|` (sigma then per unit of `e2`).
+    pub leak_e_mod: bool,
+    /// Dead zone on `e2` for the tracking-error-driven adaptation of both laws (0: off).
+    pub e2_dead_zone: f64,
+    /// Largest change of any network weight from its trained value, N (0: no bound).
+    pub nn_weight_bound: f64,
+    /// Hold `w_hat` within `MASS_WINDUP_RHOS * rho` of the projection band, so it cannot
+    /// wind up beyond a bound (recovery after the bound is then immediate).
+    pub mass_windup_limit: bool,
     /// Hold `e_n` while a duty is clipped at 1.
     pub anti_windup: bool,
     /// Use the `air_temperature` input for the heat-flow estimate and the outflow
@@ -214,6 +295,7 @@ impl Default for ControllerParams {
             ref_rate_limit: 0.0,
             ref_start_at_measured: true,
             meas_filter_hz: 0.0,
+            meas_filter_scope: FilterScope::All,
             k1: 1.0,
             k2: 5.0,
             k3: 10.0,
@@ -229,6 +311,15 @@ impl Default for ControllerParams {
             m_s_hat0: 330.0,
             adaptation: true,
             gamma_w: DEFAULT_GAMMA_W,
+            pe_rate: 0.0,
+            pe_accel: AccelSource::Input,
+            pe_filter_hz: 2.0,
+            sigma_mass: 0.0,
+            sigma_nn: 0.0,
+            leak_e_mod: false,
+            e2_dead_zone: 0.0,
+            nn_weight_bound: 0.0,
+            mass_windup_limit: false,
             anti_windup: true,
             use_air_temperature: false,
             h_heat: 500.0,
@@ -297,6 +388,12 @@ impl ControllerParams {
             ("m_max", self.m_max),
             ("m_s_hat0", self.m_s_hat0),
             ("gamma_w", self.gamma_w),
+            ("pe_rate", self.pe_rate),
+            ("pe_filter_hz", self.pe_filter_hz),
+            ("sigma_mass", self.sigma_mass),
+            ("sigma_nn", self.sigma_nn),
+            ("e2_dead_zone", self.e2_dead_zone),
+            ("nn_weight_bound", self.nn_weight_bound),
             ("h_heat", self.h_heat),
             ("heat_area", self.heat_area),
             ("T_amb", self.t_ambient),
@@ -326,6 +423,7 @@ impl ControllerParams {
             ("C_q", self.orifice.c_q),
             ("S_x", self.orifice.area),
             ("omega_ref", self.omega_ref),
+            ("pe_filter_hz", self.pe_filter_hz),
             ("eps_r", self.eps_r),
             ("rho", self.rho),
             ("m_min", self.m_min),
@@ -350,6 +448,11 @@ impl ControllerParams {
             ("tau_k", self.tau_k),
             ("lambda", self.lambda),
             ("gamma_w", self.gamma_w),
+            ("pe_rate", self.pe_rate),
+            ("sigma_mass", self.sigma_mass),
+            ("sigma_nn", self.sigma_nn),
+            ("e2_dead_zone", self.e2_dead_zone),
+            ("nn_weight_bound", self.nn_weight_bound),
             ("h_heat", self.h_heat),
             ("heat_area", self.heat_area),
             ("hmpc_q", self.hmpc_q),
@@ -440,6 +543,9 @@ pub struct ControllerInputs {
     pub x_d_dddot: f64,
     /// Spring air temperature, K (used with `use_air_temperature`).
     pub air_temperature: f64,
+    /// Body acceleration, m/s^2, up positive, 0 at rest (used with `pe_rate > 0` and
+    /// `pe_accel = a_s_input`).
+    pub a_s: f64,
 }
 
 /// What the controller outputs after a step (the command for that step) and the signals
@@ -604,6 +710,13 @@ impl Controller {
                 i.air_temperature,
                 self.params.use_air_temperature,
             ),
+            (
+                "a_s",
+                i.a_s,
+                self.params.law == Law::Adaptive
+                    && self.params.pe_rate > 0.0
+                    && self.params.pe_accel == AccelSource::Input,
+            ),
         ];
         for (name, v, used) in checked {
             if used && !v.is_finite() {
@@ -716,12 +829,27 @@ impl Controller {
         } else {
             (p.t_nominal, 0.0)
         };
+        // With the filter on the feedback only, the estimators see the raw signals.
+        let feedback_only = meas.is_some() && p.meas_filter_scope == FilterScope::Feedback;
+        let (x1_est, x2_est) = if feedback_only {
+            (i.x1, i.x2)
+        } else {
+            (x1, x2)
+        };
         let m = Measured {
             x1,
             x2,
             x3: i.x3,
             t_air,
             q_dot_hat,
+            x1_est,
+            x2_est,
+            feedback_filter: if feedback_only {
+                Some(1.0 - (-2.0 * std::f64::consts::PI * p.meas_filter_hz * h).exp())
+            } else {
+                None
+            },
+            a_s: i.a_s,
         };
         let valves = p.valve_model();
         let mut out = ControllerOutputs {
@@ -743,6 +871,7 @@ impl Controller {
                     &m,
                     &r,
                     h,
+                    &mut self.warnings,
                 )?;
                 out.duty_inflate = s.duties.inflate;
                 out.duty_deflate = s.duties.deflate;

@@ -6,7 +6,7 @@
 use super::duty::{Duties, ValveModel};
 use super::projection::Projection;
 use super::reference::Reference;
-use super::{ControlError, ControllerParams};
+use super::{AccelSource, ControlError, ControllerParams};
 use crate::damper_tanh::smoothed_sign;
 use crate::rbf::{Evaluation, RbfNetwork};
 use serde::{Deserialize, Serialize};
@@ -73,6 +73,17 @@ impl DelayLine {
     }
 }
 
+/// `w_hat` may lie at most this many `rho` beyond the projection band with
+/// `mass_windup_limit` (there `p' = exp(-5)`: the estimate is at its bound).
+pub const MASS_WINDUP_RHOS: f64 = 5.0;
+
+/// The estimate counts as pinned at a bound after this long outside the band, s.
+pub const BOUND_WARNING_AFTER: f64 = 1.0;
+
+/// Floor of the prediction-error normalisation `phi^2 + PHI_FLOOR^2`, N (the regressor is
+/// the body weight, about 3 kN, so this only guards the division).
+pub const PHI_FLOOR: f64 = 1.0;
+
 /// Integrator and estimator states of the adaptive law.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AdaptiveState {
@@ -81,6 +92,31 @@ pub struct AdaptiveState {
     /// Estimate of `w = 1/m_s`, 1/kg (before projection).
     pub w_hat: f64,
     pub delay: DelayLine,
+    /// States of the robust-estimation additions (docs/control.md).
+    pub robust: RobustState,
+}
+
+/// States of the robust-estimation additions. Filters start at the first sample's values.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobustState {
+    /// Filters initialised (first sample seen).
+    pub started: bool,
+    /// Two-stage low-pass of the regressor `S`, N.
+    pub phi: [f64; 2],
+    /// Two-stage low-pass of the acceleration source: `a_s` (m/s^2) or `x2` (m/s).
+    pub acc: [f64; 2],
+    /// Feedback low-pass of `S` (filter scope `feedback`), N.
+    pub s_fb: f64,
+    /// Leakage target of `w_hat`: its start value, 1/kg.
+    pub w0: f64,
+    /// Network weights as trained (leakage target and centre of the weight bound).
+    pub w_trained: Vec<f64>,
+    /// Consecutive steps with `w_hat` outside the projection band.
+    pub outside_steps: u64,
+    /// Time spent outside the band in those steps, s.
+    pub outside_time: f64,
+    /// A pinned-estimate warning was given: bit 0 for m_min, bit 1 for m_max.
+    pub warned: u8,
 }
 
 /// Everything the law computes at one sample.
@@ -105,6 +141,7 @@ pub struct AdaptiveSample {
 /// Measured (possibly filtered) signals the law uses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measured {
+    /// Height and rate the feedback uses (filtered when the measurement filter is on).
     pub x1: f64,
     pub x2: f64,
     pub x3: f64,
@@ -112,6 +149,14 @@ pub struct Measured {
     pub t_air: f64,
     /// Heat flow estimate into the spring, W (0 without a temperature input).
     pub q_dot_hat: f64,
+    /// Height and rate the estimators use (equal to `x1, x2` unless the filter feeds the
+    /// feedback only).
+    pub x1_est: f64,
+    pub x2_est: f64,
+    /// Filter scope `feedback`: the per-step coefficient of the low-pass on `S`.
+    pub feedback_filter: Option<f64>,
+    /// Body acceleration input, m/s^2.
+    pub a_s: f64,
 }
 
 impl AdaptiveState {
@@ -120,44 +165,72 @@ impl AdaptiveState {
             e_n: 0.0,
             w_hat: 1.0 / m_s_hat0,
             delay: DelayLine::default(),
+            robust: RobustState {
+                w0: 1.0 / m_s_hat0,
+                ..RobustState::default()
+            },
         }
     }
 
     /// One controller step: computes `u` and the duties from the sample, then advances
     /// `e_n`, `w_hat`, `W_hat` and the delay line once by `h` (explicit Euler: the
-    /// derivatives are those at the sample).
+    /// derivatives are those at the sample). With every robust-estimation switch off the
+    /// arithmetic is the paper's law's, operation for operation.
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
         p: &ControllerParams,
         valves: &ValveModel,
-        network: Option<&mut RbfNetwork>,
+        mut network: Option<&mut RbfNetwork>,
         basis: &mut Vec<f64>,
         m: &Measured,
         r: &Reference,
         h: f64,
+        warnings: &mut Vec<String>,
     ) -> Result<AdaptiveSample, ControlError> {
         let proj = Projection::from_masses(p.m_min, p.m_max, p.rho);
         let gas = &p.gas;
         let abar = p.a_as * p.s_p; // N/bar
         let (x1, x2, x3) = (m.x1, m.x2, m.x3);
+        let (x1e, x2e) = (m.x1_est, m.x2_est);
 
-        // Nominal damper force, the paper's tanh model at (x1, x2).
+        // Nominal damper force, the paper's tanh model, at the estimators' (x1, x2).
         let k = p.damper.coefficients(p.damper_current);
-        let s1 = smoothed_sign(x1, p.sign_width);
-        let th = (k.alpha * x2 + k.beta * s1).tanh();
-        let f_d = k.f * th + k.c * x2;
+        let s1 = smoothed_sign(x1e, p.sign_width);
+        let th = (k.alpha * x2e + k.beta * s1).tanh();
+        let f_d = k.f * th + k.c * x2e;
         let f_as = abar * (x3 - p.p_atm);
 
         // Network term.
         let mut eval = Evaluation::default();
         if let Some(net) = network.as_deref() {
             basis.resize(net.len(), 0.0);
-            let chi = net.scale(x1, x2, p.damper_current);
+            let chi = net.scale(x1e, x2e, p.damper_current);
             eval = net.evaluate(&chi, basis);
         }
         let f_delta_hat = eval.output;
-        let s = f_as - f_d - f_delta_hat;
+        // `S` as measured (the estimators' regressor).
+        let s_est = f_as - f_d - f_delta_hat;
+
+        // First sample: filters start at rest at the sampled values.
+        let rb = &mut self.robust;
+        if !rb.started {
+            rb.started = true;
+            rb.phi = [s_est; 2];
+            rb.acc = match p.pe_accel {
+                AccelSource::Input => [m.a_s; 2],
+                AccelSource::RateDerivative => [x2e; 2],
+            };
+            rb.s_fb = s_est;
+            if let Some(net) = network.as_deref() {
+                if p.sigma_nn > 0.0 || p.nn_weight_bound > 0.0 {
+                    rb.w_trained = net.weights().to_vec();
+                }
+            }
+        }
+        // The feedback's `S`: low-passed with the filter scope `feedback`.
+        let s_fb_next = m.feedback_filter.map(|a| rb.s_fb + a * (s_est - rb.s_fb));
+        let s = s_fb_next.unwrap_or(s_est);
 
         // Backstepping errors (eq. 16-31).
         let ac = p.alpha_c;
@@ -177,12 +250,65 @@ impl AdaptiveState {
         let z_a = self.delay.integral(p.tau_k);
         let e3 = p.k2 * e2 + eta + e2_dot + z_a;
 
-        // Estimation laws (eq. 28, 29).
-        let w_hat_dot = p.lambda * e2 * s;
+        // The estimators' e2: from the raw signals when the filter feeds the feedback only.
+        let e2_est = if m.feedback_filter.is_some() {
+            let e1r = x1e - r.x_d;
+            let xir = self.e_n + ac * e1r;
+            (x2e - r.x_d_dot) + p.k1 * (ac * xir + e1r) + xir
+        } else {
+            e2
+        };
+        // Dead zone: no tracking-driven adaptation while |e2| is inside it (continuous).
+        let e2_adapt = if p.e2_dead_zone > 0.0 {
+            let excess = e2_est.abs() - p.e2_dead_zone;
+            if excess > 0.0 {
+                excess.copysign(e2_est)
+            } else {
+                0.0
+            }
+        } else {
+            e2_est
+        };
+        // Leakage factor (sigma-, or with e-modification sigma*|e2|).
+        let leak_scale = if p.leak_e_mod { e2_est.abs() } else { 1.0 };
+
+        // Estimation laws (eq. 28, 29), with the additions.
+        let mut w_hat_dot = p.lambda * e2_adapt * s_est;
+        // Prediction error: filtered measured acceleration against the model's, both
+        // through the same low-pass F: F[a] + g = w F[S] for a constant mass.
+        let mut acc_next = rb.acc;
+        let mut phi_next = rb.phi;
+        if p.pe_rate > 0.0 {
+            let b = 1.0 - (-2.0 * std::f64::consts::PI * p.pe_filter_hz * h).exp();
+            phi_next[0] += b * (s_est - phi_next[0]);
+            phi_next[1] += b * (phi_next[0] - phi_next[1]);
+            let source = match p.pe_accel {
+                AccelSource::Input => m.a_s,
+                AccelSource::RateDerivative => x2e,
+            };
+            acc_next[0] += b * (source - acc_next[0]);
+            acc_next[1] += b * (acc_next[0] - acc_next[1]);
+            let acc_f = match p.pe_accel {
+                AccelSource::Input => acc_next[1],
+                // F[x2'] = (F[x2])' : the step's difference of the filtered rate.
+                AccelSource::RateDerivative => (acc_next[1] - rb.acc[1]) / h,
+            };
+            let phi = phi_next[1];
+            let eps = acc_f + p.g - pw * phi;
+            w_hat_dot += p.pe_rate * phi * eps / (phi * phi + PHI_FLOOR * PHI_FLOOR);
+        }
+        if p.sigma_mass > 0.0 {
+            w_hat_dot -= p.sigma_mass * leak_scale * (self.w_hat - rb.w0);
+        }
         let p_dot = proj.dp(self.w_hat) * w_hat_dot;
         let adapt = p.adaptation && network.is_some();
         let w_rate = if adapt {
-            -p.gamma_w * e2 / p.m_min
+            -p.gamma_w * e2_adapt / p.m_min
+        } else {
+            0.0
+        };
+        let sigma_nn = if adapt && p.sigma_nn > 0.0 && !rb.w_trained.is_empty() {
+            p.sigma_nn * leak_scale
         } else {
             0.0
         };
@@ -197,9 +323,26 @@ impl AdaptiveState {
                 + g[0] * chi_dot[0]
                 + g[1] * chi_dot[1]
                 + g[2] * chi_dot[2];
+            if sigma_nn > 0.0 {
+                let drift: f64 = net
+                    .weights()
+                    .iter()
+                    .zip(&rb.w_trained)
+                    .zip(basis.iter())
+                    .map(|((w, w0), hj)| (w - w0) * hj)
+                    .sum();
+                f_delta_hat_dot -= sigma_nn * drift;
+            }
         }
 
-        // Rate of the model damper force along the estimated motion.
+        // Rate of the model damper force along the estimated motion (at the feedback's
+        // state: with the filter on the feedback only, the filtered one).
+        let (s1, th) = if m.feedback_filter.is_some() {
+            let s1f = smoothed_sign(x1, p.sign_width);
+            (s1f, (k.alpha * x2 + k.beta * s1f).tanh())
+        } else {
+            (s1, th)
+        };
         let sech2 = 1.0 - th * th;
         let mut f_d_dot = k.f * k.alpha * a_hat * sech2 + k.c * a_hat;
         if p.damper_rate_position_term && p.sign_width > 0.0 {
@@ -230,16 +373,45 @@ impl AdaptiveState {
         let e_n_frozen = p.anti_windup && duties.saturated;
 
         // Advance the integrals once by h.
+        let rb = &mut self.robust;
+        rb.acc = acc_next;
+        rb.phi = phi_next;
+        if let Some(v) = s_fb_next {
+            rb.s_fb = v;
+        }
         if !e_n_frozen {
             self.e_n += h * e1;
         }
         self.w_hat += h * w_hat_dot;
+        if p.mass_windup_limit {
+            let margin = MASS_WINDUP_RHOS * p.rho;
+            self.w_hat = self.w_hat.clamp(proj.w_min - margin, proj.w_max + margin);
+        }
         if adapt {
-            if let Some(net) = network {
-                net.add_scaled_basis(basis, h * w_rate);
+            if let Some(net) = network.as_deref_mut() {
+                if sigma_nn > 0.0 {
+                    let rate = w_rate;
+                    for ((w, w0), hj) in net
+                        .weights_mut()
+                        .iter_mut()
+                        .zip(&rb.w_trained)
+                        .zip(basis.iter())
+                    {
+                        *w += h * (rate * hj - sigma_nn * (*w - w0));
+                    }
+                } else {
+                    net.add_scaled_basis(basis, h * w_rate);
+                }
+                if p.nn_weight_bound > 0.0 && !rb.w_trained.is_empty() {
+                    let b = p.nn_weight_bound;
+                    for (w, w0) in net.weights_mut().iter_mut().zip(&rb.w_trained) {
+                        *w = w.clamp(w0 - b, w0 + b);
+                    }
+                }
             }
         }
         self.delay.push(h, u, p.tau_k);
+        Self::watch_bounds(rb, &proj, p, self.w_hat, h, warnings);
 
         Ok(AdaptiveSample {
             u,
@@ -254,5 +426,44 @@ impl AdaptiveState {
             duties,
             e_n_frozen,
         })
+    }
+}
+
+impl AdaptiveState {
+    /// Counts the time `w_hat` spends outside the projection band and, once it has been
+    /// there [`BOUND_WARNING_AFTER`] without a break, warns once per bound: the true mass
+    /// is probably outside `[m_min, m_max]` (or the estimator drifts), and the law is
+    /// running on the bound's mass.
+    fn watch_bounds(
+        rb: &mut RobustState,
+        proj: &Projection,
+        p: &ControllerParams,
+        w_hat: f64,
+        h: f64,
+        warnings: &mut Vec<String>,
+    ) {
+        // Above the band in w is below m_min.
+        let side = if w_hat > proj.w_max {
+            Some((0u8, "lower", "m_min", p.m_min, "below"))
+        } else if w_hat < proj.w_min {
+            Some((1u8, "upper", "m_max", p.m_max, "above"))
+        } else {
+            None
+        };
+        let Some((bit, which, name, value, rel)) = side else {
+            rb.outside_steps = 0;
+            rb.outside_time = 0.0;
+            return;
+        };
+        rb.outside_steps += 1;
+        rb.outside_time += h;
+        let mask = 1u8 << bit;
+        if rb.warned & mask == 0 && rb.outside_time >= BOUND_WARNING_AFTER * (1.0 - 1e-9) {
+            rb.warned |= mask;
+            warnings.push(format!(
+                "m_s_hat has been held at its {which} bound {name} = {value} kg for {:.3} s ({} steps): the sprung mass is probably {rel} {name} (or the estimator drifts); the law now uses {value} kg. Widen [m_min, m_max] = [{}, {}] kg if the load can be {rel} it",
+                rb.outside_time, rb.outside_steps, p.m_min, p.m_max
+            ));
+        }
     }
 }
