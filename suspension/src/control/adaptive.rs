@@ -461,7 +461,7 @@ impl AdaptiveState {
         if rb.warned & mask == 0 && rb.outside_time >= BOUND_WARNING_AFTER * (1.0 - 1e-9) {
             rb.warned |= mask;
             warnings.push(format!(
-                "m_s_hat has been held at its {which} bound {name} = {value} kg for {:.3} s ({} steps): the sprung mass is probably {rel} {name} (or the estimator drifts); the law now uses {value} kg. Widen [m_min, m_max] = [{}, {}] kg if the load can be {rel} it",
+                "m_s_hat has been held at its {which} bound {name} = {value} kg for {:.3} s ({} steps): the sprung mass is probably {rel} {name} (or the estimator drifts), and the law runs on about {value} kg. Widen [m_min, m_max] = [{}, {}] kg if the load can be {rel} it",
                 rb.outside_time, rb.outside_steps, p.m_min, p.m_max
             ));
         }

@@ -24,9 +24,17 @@ pub struct MatchedPlant {
     pub x: [f64; 3],
     /// Extra force on the body the controller's model lacks, N, as a function of (x1, x2).
     pub extra_force: fn(f64, f64) -> f64,
+    /// Extra force on the body as a function of time, N (a disturbance).
+    pub force_of_time: fn(f64) -> f64,
+    /// Plant time, s (advanced by [`Self::advance`]).
+    pub t: f64,
 }
 
 fn no_force(_: f64, _: f64) -> f64 {
+    0.0
+}
+
+fn no_force_t(_: f64) -> f64 {
     0.0
 }
 
@@ -39,10 +47,18 @@ impl MatchedPlant {
             mass,
             x: [0.0, 0.0, p.p_atm + mass * p.g / abar],
             extra_force: no_force,
+            force_of_time: no_force_t,
+            t: 0.0,
         }
     }
 
-    fn rhs(&self, x: &[f64; 3], valve_rate: &dyn Fn(&[f64; 3]) -> f64) -> [f64; 3] {
+    /// Body acceleration at the current state and time, m/s^2 (what an accelerometer on
+    /// the body reads, gravity removed).
+    pub fn acceleration(&self) -> f64 {
+        self.rhs(self.t, &self.x, &|_: &[f64; 3]| 0.0)[1]
+    }
+
+    fn rhs(&self, t: f64, x: &[f64; 3], valve_rate: &dyn Fn(&[f64; 3]) -> f64) -> [f64; 3] {
         let p = &self.p;
         let d = &p.damper;
         let i = p.damper_current;
@@ -59,7 +75,9 @@ impl MatchedPlant {
         };
         let f_d = f * (alpha * x[1] + beta * s).tanh() + c * x[1];
         let f_as = p.a_as * p.s_p * (x[2] - p.p_atm);
-        let acc = (f_as - f_d - (self.extra_force)(x[0], x[1])) / self.mass - p.g;
+        let acc = (f_as - f_d - (self.extra_force)(x[0], x[1]) - (self.force_of_time)(t))
+            / self.mass
+            - p.g;
         let v = p.a_as * (p.h0 + x[0]);
         let x3_dot = -p.gas.gamma * p.a_as * x[1] * x[2] / v + valve_rate(x);
         [x[1], acc, x3_dot]
@@ -97,13 +115,15 @@ impl MatchedPlant {
             let add = |a: &[f64; 3], k: &[f64; 3], s: f64| {
                 [a[0] + s * k[0], a[1] + s * k[1], a[2] + s * k[2]]
             };
-            let k1 = self.rhs(&x, &rate);
-            let k2 = self.rhs(&add(&x, &k1, dt / 2.0), &rate);
-            let k3 = self.rhs(&add(&x, &k2, dt / 2.0), &rate);
-            let k4 = self.rhs(&add(&x, &k3, dt), &rate);
+            let t = self.t;
+            let k1 = self.rhs(t, &x, &rate);
+            let k2 = self.rhs(t + dt / 2.0, &add(&x, &k1, dt / 2.0), &rate);
+            let k3 = self.rhs(t + dt / 2.0, &add(&x, &k2, dt / 2.0), &rate);
+            let k4 = self.rhs(t + dt, &add(&x, &k3, dt), &rate);
             for j in 0..3 {
                 self.x[j] = x[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
             }
+            self.t += dt;
         }
     }
 }
