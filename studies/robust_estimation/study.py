@@ -52,6 +52,10 @@ DZ = {"e2_dead_zone": 0.01}
 DZ05 = {"e2_dead_zone": 0.05}
 DZ2 = {"e2_dead_zone": 0.2}
 BOUND = {"nn_weight_bound": 50.0, "mass_windup_limit": True}
+BOUND20 = {"nn_weight_bound": 20.0, "mass_windup_limit": True}
+NOADAPT = {"adaptation": False}
+PE5_DER1 = {"pe_rate": 5.0, "pe_accel": "rate_derivative", "pe_filter_hz": 1.0}
+SIGMA_NN = {"sigma_nn": 0.2}
 
 
 def cfg(*parts):
@@ -87,6 +91,17 @@ CONFIGS = {
     "paper+pe20+sigma+fb": cfg(PE20, SIGMA, FB),
     "paper+pe20+dz2+fb+bound": cfg(PE20, DZ2, FB, BOUND),
     "paper+pe20_der+dz2+fb+bound": cfg(PE20_DER, DZ2, FB, BOUND),
+    "paper+pe20+bound20": cfg(PE20, BOUND20),
+    "paper+pe20+noadapt": cfg(PE20, NOADAPT),
+    "paper+pe20+signn": cfg(PE20, SIGMA_NN),
+    "paper+pe5_der1+noadapt": cfg(PE5_DER1, NOADAPT),
+    "paper+pe20+noadapt+fb": cfg(PE20, NOADAPT, FB),
+    "paper+pe20+bound20+fb": cfg(PE20, BOUND20, FB),
+    "fast+pe20+noadapt": cfg(FAST, PE20, NOADAPT),
+    "fast+pe20": cfg(FAST, PE20),
+    "fast+pe20+dz2+fb+bound": cfg(FAST, PE20, DZ2, FB, BOUND),
+    "soft+pe20+dz2+fb+bound": cfg(SOFT, PE20, DZ2, FB, BOUND),
+    "fast+pe20+noadapt+fb": cfg(FAST, PE20, NOADAPT, FB),
     "fast": cfg(FAST),
     "fast+pe": cfg(FAST, PE),
     "fast+pe+dz": cfg(FAST, PE, DZ),

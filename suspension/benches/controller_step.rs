@@ -4,7 +4,9 @@
 
 use std::hint::black_box;
 use std::time::Instant;
-use suspension::control::{Controller, ControllerInputs, ControllerParams, Law};
+use suspension::control::{
+    AccelSource, Controller, ControllerInputs, ControllerParams, FilterScope, Law,
+};
 use suspension::rbf::RbfNetwork;
 
 const BATCH: usize = 1000;
@@ -18,6 +20,7 @@ fn inputs(k: usize) -> ControllerInputs {
         x2: 0.028 * (7.0 * t).cos(),
         x3: 5.5 + 0.05 * (7.0 * t).sin(),
         height_setpoint: 0.05,
+        a_s: -0.196 * (7.0 * t).sin(),
         ..ControllerInputs::default()
     }
 }
@@ -77,6 +80,37 @@ fn main() {
     time_steps(
         "adaptive (no network)",
         Controller::new(ControllerParams::default(), None).unwrap(),
+    );
+    // Every robust-estimation addition on (docs/control.md): prediction error with the
+    // accelerometer, leakage with e-modification on both laws, the dead zone, the weight
+    // bound, the windup limit and the feedback-only measurement filter.
+    let all = ControllerParams {
+        pe_rate: 20.0,
+        pe_filter_hz: 5.0,
+        sigma_mass: 0.05,
+        sigma_nn: 0.05,
+        leak_e_mod: true,
+        e2_dead_zone: 1e-3,
+        nn_weight_bound: 50.0,
+        mass_windup_limit: true,
+        meas_filter_hz: 0.7,
+        meas_filter_scope: FilterScope::Feedback,
+        ..ControllerParams::default()
+    };
+    time_steps(
+        "adaptive, every robust-estimation addition on (default grid, adaptation on)",
+        Controller::new(all.clone(), Some(grid.clone())).unwrap(),
+    );
+    time_steps(
+        "adaptive, every addition on, pe from the rate derivative",
+        Controller::new(
+            ControllerParams {
+                pe_accel: AccelSource::RateDerivative,
+                ..all
+            },
+            Some(grid.clone()),
+        )
+        .unwrap(),
     );
     // A network whose centres moved off the grid (as after centre training): no factor tables.
     let mut moved = grid.clone();

@@ -324,14 +324,14 @@ impl AdaptiveState {
                 + g[1] * chi_dot[1]
                 + g[2] * chi_dot[2];
             if sigma_nn > 0.0 {
-                let drift: f64 = net
-                    .weights()
+                // (W - W_trained)'h = F_delta_hat - W_trained'h: one pass.
+                let trained: f64 = rb
+                    .w_trained
                     .iter()
-                    .zip(&rb.w_trained)
                     .zip(basis.iter())
-                    .map(|((w, w0), hj)| (w - w0) * hj)
+                    .map(|(a, b)| a * b)
                     .sum();
-                f_delta_hat_dot -= sigma_nn * drift;
+                f_delta_hat_dot -= sigma_nn * (f_delta_hat - trained);
             }
         }
 
@@ -389,24 +389,25 @@ impl AdaptiveState {
         }
         if adapt {
             if let Some(net) = network.as_deref_mut() {
-                if sigma_nn > 0.0 {
-                    let rate = w_rate;
+                let bound = if p.nn_weight_bound > 0.0 && !rb.w_trained.is_empty() {
+                    p.nn_weight_bound
+                } else {
+                    f64::INFINITY
+                };
+                if sigma_nn > 0.0 || bound.is_finite() {
+                    // Leakage and the bound in one pass over the weights.
+                    let (rate, sig) = (h * w_rate, h * sigma_nn);
                     for ((w, w0), hj) in net
                         .weights_mut()
                         .iter_mut()
                         .zip(&rb.w_trained)
                         .zip(basis.iter())
                     {
-                        *w += h * (rate * hj - sigma_nn * (*w - w0));
+                        let next = *w + rate * hj - sig * (*w - w0);
+                        *w = next.clamp(w0 - bound, w0 + bound);
                     }
                 } else {
                     net.add_scaled_basis(basis, h * w_rate);
-                }
-                if p.nn_weight_bound > 0.0 && !rb.w_trained.is_empty() {
-                    let b = p.nn_weight_bound;
-                    for (w, w0) in net.weights_mut().iter_mut().zip(&rb.w_trained) {
-                        *w = w.clamp(w0 - b, w0 + b);
-                    }
                 }
             }
         }
