@@ -16,6 +16,7 @@ fn prime_shows_the_static_balance_mass_and_the_first_step_keeps_it() {
         x_d_ddot: 0.0,
         x_d_dddot: 0.0,
         air_temperature: 293.15,
+        a_s: 0.0,
     };
     let mut c = Controller::new(ControllerParams::default(), None).unwrap();
     assert_eq!(

@@ -311,7 +311,7 @@ fn a_mass_above_m_max_is_reported_once_naming_the_bound() {
     // 1/(1/m_max - rho).
     let last = r.m_hat[r.m_hat.len() - 1];
     assert!(
-        last >= 380.0 && last <= 1.0 / (1.0 / 380.0 - 1e-5) + 1e-9,
+        (380.0..=1.0 / (1.0 / 380.0 - 1e-5) + 1e-9).contains(&last),
         "{last}"
     );
     // Inside the band: no warning.

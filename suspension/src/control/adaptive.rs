@@ -181,7 +181,7 @@ impl AdaptiveState {
         &mut self,
         p: &ControllerParams,
         valves: &ValveModel,
-        mut network: Option<&mut RbfNetwork>,
+        network: Option<&mut RbfNetwork>,
         basis: &mut Vec<f64>,
         m: &Measured,
         r: &Reference,
@@ -388,7 +388,7 @@ impl AdaptiveState {
             self.w_hat = self.w_hat.clamp(proj.w_min - margin, proj.w_max + margin);
         }
         if adapt {
-            if let Some(net) = network.as_deref_mut() {
+            if let Some(net) = network {
                 let bound = if p.nn_weight_bound > 0.0 && !rb.w_trained.is_empty() {
                     p.nn_weight_bound
                 } else {
