@@ -27,6 +27,7 @@
     <Unit name="1/kg"><BaseUnit kg="-1"/></Unit>
     <Unit name="1/m"><BaseUnit m="-1"/></Unit>
     <Unit name="1/m2"><BaseUnit m="-2"/></Unit>
+    <Unit name="1/s"><BaseUnit s="-1"/></Unit>
     <Unit name="A"><BaseUnit A="1"/></Unit>
     <Unit name="Hz"><BaseUnit s="-1"/></Unit>
     <Unit name="J/(kg.K)"><BaseUnit m="2" s="-2" K="-1"/></Unit>
@@ -416,6 +417,50 @@
     <!-- 89 -->
     <ScalarVariable name="mode" valueReference="2" description="Valve mode of the last step: +1 inflate, 0 hold, -1 deflate" causality="output" variability="discrete">
       <Integer/>
+    </ScalarVariable>
+    <!-- 90 -->
+    <ScalarVariable name="a_s" valueReference="75" description="Body acceleration (accelerometer; kinematic, up positive, 0 at rest), used only with pe_rate &gt; 0 and pe_accel = a_s_input" causality="input" variability="continuous">
+      <Real unit="m/s2" start="0.0"/>
+    </ScalarVariable>
+    <!-- 91 -->
+    <ScalarVariable name="meas_filter_scope" valueReference="3" description="What the measurement low-pass (meas_filter_hz) feeds: all (x1, x2 filtered everywhere) or feedback (x1, x2 and S filtered for the feedback law; the estimators on the raw signals)" causality="parameter" variability="fixed">
+      <String start="all"/>
+    </ScalarVariable>
+    <!-- 92 -->
+    <ScalarVariable name="pe_rate" valueReference="76" description="Rate of the prediction-error (composite) term of the mass estimator, w_hat&apos; += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- 93 -->
+    <ScalarVariable name="pe_accel" valueReference="4" description="Acceleration of the prediction error: a_s_input (the a_s input) or rate_derivative (filtered derivative of x2)" causality="parameter" variability="fixed">
+      <String start="a_s_input"/>
+    </ScalarVariable>
+    <!-- 94 -->
+    <ScalarVariable name="pe_filter_hz" valueReference="77" description="Corner of the second-order low-pass on both sides of the prediction error" causality="parameter" variability="fixed">
+      <Real unit="Hz" start="2.0"/>
+    </ScalarVariable>
+    <!-- 95 -->
+    <ScalarVariable name="sigma_mass" valueReference="78" description="Leakage (sigma-modification) of w_hat toward its start value (0: off)" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- 96 -->
+    <ScalarVariable name="sigma_nn" valueReference="79" description="Leakage of the network weights toward their trained values (0: off)" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- 97 -->
+    <ScalarVariable name="leak_e_mod" valueReference="8" description="e-modification: scale sigma_mass and sigma_nn by |e2|" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 98 -->
+    <ScalarVariable name="e2_dead_zone" valueReference="80" description="Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)" causality="parameter" variability="fixed">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- 99 -->
+    <ScalarVariable name="nn_weight_bound" valueReference="81" description="Largest change of a network weight from its trained value (0: no bound)" causality="parameter" variability="fixed">
+      <Real unit="N" start="0.0"/>
+    </ScalarVariable>
+    <!-- 100 -->
+    <ScalarVariable name="mass_windup_limit" valueReference="9" description="Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
