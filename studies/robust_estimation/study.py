@@ -250,6 +250,23 @@ def metrics(d, s):
                     w += 1
         wrong.append(w * s["step"] * 1e3)
     out["wrong_ms"] = wrong
+    # The same on the 0.5 Hz view of e1 (causal first-order): on a road the raw height
+    # leaves the +-2 mm band by road motion alone.
+    a = 1.0 - math.exp(-2.0 * math.pi * 0.5 * s["step"])
+    y = e1[0]
+    e1_lp = []
+    for v in e1:
+        y += a * (v - y)
+        e1_lp.append(y)
+    wrong_lp = []
+    for lo_t, hi_t in zip(events, events[1:]):
+        w = 0
+        for k in range(n):
+            if lo_t <= t[k] < hi_t:
+                if (p["mdot_out"][k] > 0 and e1_lp[k] < -2e-3) or (p["mdot_in"][k] > 0 and e1_lp[k] > 2e-3):
+                    w += 1
+        wrong_lp.append(w * s["step"] * 1e3)
+    out["wrong_lp_ms"] = wrong_lp
     mhat = c["m_s_hat"][1:n]
     lo_b, hi_b = 280.0, 380.0
     ctrl = next(f for f in s["fmus"] if f["name"] == "controller")
@@ -273,14 +290,17 @@ def fmt(v, nd=2):
 
 
 def table(configs, scens=None):
+    # Metrics recomputed from the runs on disk (the budget file is the log of runs).
     rows = {}
-    with open(BUDGET) as f:
-        for line in f:
-            r = json.loads(line)
-            rows[(r["config"], r["scenario"])] = r["metrics"]  # latest wins
+    for c in configs:
+        for sc in scens or SCENARIOS:
+            d = os.path.join(OUT, c, sc)
+            if os.path.exists(os.path.join(d, "scenario.json")):
+                with open(os.path.join(d, "scenario.json")) as f:
+                    rows[(c, sc)] = metrics(d, json.load(f))
     for scen in scens or SCENARIOS:
         print(f"\n### {scen}\n")
-        print("| config | sink mm | conv s (raw, per event) | mass err kg (from 2 s) | bound dist kg | RMSE raw mm | RMSE 0.5 Hz mm | wrong-way ms | air g |")
+        print("| config | sink mm (0.5 Hz view) | conv s (raw, per event) | mass err kg (from 2 s) | bound dist kg | RMSE raw mm | RMSE 0.5 Hz mm | wrong-way ms (0.5 Hz view) | air g |")
         print("|---|---|---|---|---|---|---|---|---|")
         for c in configs:
             m = rows.get((c, scen))
@@ -289,10 +309,11 @@ def table(configs, scens=None):
             if m.get("error"):
                 print(f"| {c} | failed: {m['error'][:80]} |")
                 continue
-            print("| " + " | ".join([c, fmt(m.get("sink_mm"), 1) + " (lp " + fmt(m.get("sink_lp_mm"), 1) + ")", fmt(m.get("conv_s"), 2),
+            print("| " + " | ".join([c, fmt(m.get("sink_mm"), 1) + " (" + fmt(m.get("sink_lp_mm"), 1) + ")", fmt(m.get("conv_s"), 2),
                                      fmt(m.get("mass_err_kg"), 1), fmt(m.get("bound_dist_kg"), 1),
                                      fmt(m.get("rmse_raw"), 2), fmt(m.get("rmse_lp"), 2),
-                                     fmt(m.get("wrong_ms"), 0), fmt(m.get("air_g"), 1)]) + " |")
+                                     fmt(m.get("wrong_ms"), 0) + " (" + fmt(m.get("wrong_lp_ms"), 0) + ")",
+                                     fmt(m.get("air_g"), 1)]) + " |")
 
 
 if __name__ == "__main__":

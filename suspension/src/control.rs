@@ -744,10 +744,14 @@ impl Controller {
     fn first_sample(&mut self, i: &ControllerInputs, x1: f64) {
         let p = &self.params;
         let mut m0 = p.m_s_hat0;
+        // Which bound the start warning named (the pinned-estimate warning then stays
+        // silent for it: one warning per bound).
+        let mut warned = 0u8;
         if p.static_balance_start {
             let m = p.static_balance_mass(i.x3);
             m0 = m.clamp(p.m_min, p.m_max);
             if m0 != m {
+                warned = if m > p.m_max { 2 } else { 1 };
                 self.warnings.push(format!(
                     "static-balance start mass {m:.1} kg (x3 = {} bar) is outside [m_min, m_max] = [{}, {}] kg; clamped to {m0:.1} kg",
                     i.x3, p.m_min, p.m_max
@@ -755,6 +759,7 @@ impl Controller {
             }
         }
         self.adaptive = AdaptiveState::new(m0);
+        self.adaptive.robust.warned = warned;
         self.hmpc.mass = m0;
         let level = if p.ref_start_at_measured {
             x1

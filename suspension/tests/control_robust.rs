@@ -325,3 +325,29 @@ fn a_mass_above_m_max_is_reported_once_naming_the_bound() {
     );
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
 }
+
+#[test]
+fn a_start_above_m_max_is_reported_once() {
+    // The static balance at 400 kg is clamped to m_max with a warning; the estimate then
+    // sits at the bound, and no second warning repeats it.
+    let p = ControllerParams {
+        pe_rate: 20.0,
+        pe_filter_hz: 5.0,
+        ..matched()
+    };
+    let r = run(
+        p.clone(),
+        None,
+        MatchedPlant::at_rest(&p, 400.0),
+        |_| 400.0,
+        |_| 0.0,
+        5.0,
+    );
+    assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
+    assert!(
+        r.warnings[0].contains("[m_min, m_max] = [280, 380] kg"),
+        "{:?}",
+        r.warnings
+    );
+    assert!(r.m_hat[r.m_hat.len() - 1] >= 380.0);
+}
