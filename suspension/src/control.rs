@@ -777,7 +777,10 @@ impl Controller {
             return Ok(());
         }
         self.check_inputs(inputs)?;
+        // The first step samples again and warns then: no warning twice.
+        let n = self.warnings.len();
         self.first_sample(inputs, inputs.x1);
+        self.warnings.truncate(n);
         // first_sample set every law's start mass (adaptive and hmpc alike).
         self.outputs.m_s_hat = self.hmpc.mass;
         let r = self.reference.output();
