@@ -804,8 +804,10 @@ impl Controller {
     fn step_inner(&mut self, i: &ControllerInputs, h: f64) -> Result<(), ControlError> {
         // Measurement low-pass (exact discretisation of a first-order lag). State changes
         // are committed only after the law succeeded, so a failed step changes nothing.
+        let mut filter_coef = None;
         let meas = if self.params.meas_filter_hz > 0.0 {
             let a = 1.0 - (-2.0 * std::f64::consts::PI * self.params.meas_filter_hz * h).exp();
+            filter_coef = Some(a);
             let mut f = self
                 .meas
                 .unwrap_or(MeasurementFilter { x1: i.x1, x2: i.x2 });
@@ -852,11 +854,7 @@ impl Controller {
             q_dot_hat,
             x1_est,
             x2_est,
-            feedback_filter: if feedback_only {
-                Some(1.0 - (-2.0 * std::f64::consts::PI * p.meas_filter_hz * h).exp())
-            } else {
-                None
-            },
+            feedback_filter: if feedback_only { filter_coef } else { None },
             a_s: i.a_s,
         };
         let valves = p.valve_model();

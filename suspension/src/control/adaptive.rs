@@ -117,6 +117,9 @@ pub struct RobustState {
     pub outside_time: f64,
     /// A pinned-estimate warning was given: bit 0 for m_min, bit 1 for m_max.
     pub warned: u8,
+    /// `(pe_filter_hz * h, coefficient)` of the prediction-error filter (the step rarely
+    /// changes; `exp` is slow).
+    pub pe_coef: (f64, f64),
 }
 
 /// Everything the law computes at one sample.
@@ -279,7 +282,12 @@ impl AdaptiveState {
         let mut acc_next = rb.acc;
         let mut phi_next = rb.phi;
         if p.pe_rate > 0.0 {
-            let b = 1.0 - (-2.0 * std::f64::consts::PI * p.pe_filter_hz * h).exp();
+            let key = p.pe_filter_hz * h;
+            if rb.pe_coef.0 != key {
+                let b = 1.0 - (-2.0 * std::f64::consts::PI * p.pe_filter_hz * h).exp();
+                rb.pe_coef = (key, b);
+            }
+            let b = rb.pe_coef.1;
             phi_next[0] += b * (s_est - phi_next[0]);
             phi_next[1] += b * (phi_next[0] - phi_next[1]);
             let source = match p.pe_accel {
