@@ -18,8 +18,8 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use suspension::control::hmpc::HmpcModel;
 use suspension::control::{
-    check_input, check_integer_parameter, check_real_parameter, Controller, ControllerInputs,
-    ControllerOutputs, ControllerParams, Law, ReferenceMode,
+    check_input, check_integer_parameter, check_real_parameter, AccelSource, Controller,
+    ControllerInputs, ControllerOutputs, ControllerParams, FilterScope, Law, ReferenceMode,
 };
 use suspension::rbf::RbfNetwork;
 
@@ -214,6 +214,21 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [output Real "mdot_des" in "kg/s", "Demanded air-mass rate (positive into the spring)", |m| m.outputs().mdot_des],
             [output Boolean "duty_saturated", "A duty was clipped at 1 in the last step", |m| m.outputs().duty_saturated],
             [output Integer "mode", "Valve mode of the last step: +1 inflate, 0 hold, -1 deflate", |m| m.outputs().mode],
+            // Robust estimation (docs/control.md): every entry off by default (the paper's
+            // law bit for bit); appended last so earlier value references do not move.
+            [input Real "a_s" in "m/s2", "Body acceleration (accelerometer; kinematic, up positive, 0 at rest), used only with pe_rate > 0 and pe_accel = a_s_input", inputs.a_s, check = input],
+            [parameter String "meas_filter_scope", "What the measurement low-pass (meas_filter_hz) feeds: all (x1, x2 filtered everywhere) or feedback (x1, x2 and S filtered for the feedback law; the estimators on the raw signals)",
+                params.meas_filter_scope, show = FilterScope::name, parse = option(FilterScope::parse, FilterScope::NAMES)],
+            [parameter Real "pe_rate" in "1/s", "Rate of the prediction-error (composite) term of the mass estimator, w_hat' += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)", params.pe_rate, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter String "pe_accel", "Acceleration of the prediction error: a_s_input (the a_s input) or rate_derivative (filtered derivative of x2)",
+                params.pe_accel, show = AccelSource::name, parse = option(AccelSource::parse, AccelSource::NAMES)],
+            [parameter Real "pe_filter_hz" in "Hz", "Corner of the second-order low-pass on both sides of the prediction error", params.pe_filter_hz, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "sigma_mass" in "1/s", "Leakage (sigma-modification) of w_hat toward its start value (0: off)", params.sigma_mass, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "sigma_nn" in "1/s", "Leakage of the network weights toward their trained values (0: off)", params.sigma_nn, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Boolean "leak_e_mod", "e-modification: scale sigma_mass and sigma_nn by |e2|", params.leak_e_mod],
+            [parameter Real "e2_dead_zone", "Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)", params.e2_dead_zone, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "nn_weight_bound" in "N", "Largest change of a network weight from its trained value (0: no bound)", params.nn_weight_bound, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Boolean "mass_windup_limit", "Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)", params.mass_windup_limit],
         ]
     }
 

@@ -78,6 +78,62 @@ impl ReferenceMode {
     }
 }
 
+/// Where the prediction-error term of the mass estimator takes the body acceleration from
+/// (docs/control.md section 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AccelSource {
+    /// The `a_s` input: a body accelerometer (kinematic acceleration, up positive, 0 at
+    /// rest; a sensor that reads specific force must have `g` removed).
+    Input,
+    /// The filtered derivative of the measured rate `x2` (no extra sensor; in the
+    /// ride-height connection `x2` is the deflection rate, so this sees `a_s - a_u`).
+    RateDerivative,
+}
+
+impl AccelSource {
+    pub const NAMES: &'static str = "a_s_input, rate_derivative";
+    pub fn name(&self) -> &'static str {
+        match self {
+            AccelSource::Input => "a_s_input",
+            AccelSource::RateDerivative => "rate_derivative",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "a_s_input" => Some(AccelSource::Input),
+            "rate_derivative" => Some(AccelSource::RateDerivative),
+            _ => None,
+        }
+    }
+}
+
+/// Which signals the measurement low-pass (`meas_filter_hz`) feeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FilterScope {
+    /// Filtered `x1, x2` replace the measurements everywhere (feedback and estimators).
+    All,
+    /// Filtered `x1, x2` and `S` feed the feedback law only; the mass estimator and the
+    /// network adaptation run on the raw signals.
+    Feedback,
+}
+
+impl FilterScope {
+    pub const NAMES: &'static str = "all, feedback";
+    pub fn name(&self) -> &'static str {
+        match self {
+            FilterScope::All => "all",
+            FilterScope::Feedback => "feedback",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "all" => Some(FilterScope::All),
+            "feedback" => Some(FilterScope::Feedback),
+            _ => None,
+        }
+    }
+}
+
 /// Every gain, constant and option of the controller. `Default` holds the defaults of
 /// controller.md section 8 (the one place they live). Units: SI, pressures in bar
 /// absolute, pressure rates in bar/s.
@@ -130,6 +186,8 @@ pub struct ControllerParams {
 
     /// First-order low-pass on `x1, x2`, cut-off in Hz (0: off).
     pub meas_filter_hz: f64,
+    /// What the low-pass feeds (`All`: today's filter).
+    pub meas_filter_scope: FilterScope,
 
     // Adaptive law (sections 3-5, Table 2).
     pub k1: f64,
@@ -156,6 +214,29 @@ pub struct ControllerParams {
     pub adaptation: bool,
     /// Weight adaptation gain `gamma_w`.
     pub gamma_w: f64,
+
+    // Robust estimation (docs/control.md). Every one is off by default (the paper's law,
+    // bit for bit).
+    /// Rate of the prediction-error (composite) term of the mass estimator, 1/s (0: off).
+    pub pe_rate: f64,
+    /// Acceleration the prediction error compares with.
+    pub pe_accel: AccelSource,
+    /// Corner of the second-order low-pass applied to both sides of the prediction error,
+    /// Hz.
+    pub pe_filter_hz: f64,
+    /// Leakage of `w_hat` toward its start value (sigma-modification), 1/s (0: off).
+    pub sigma_mass: f64,
+    /// Leakage of the network weights toward their trained values, 1/s (0: off).
+    pub sigma_nn: f64,
+    /// e-modification: both leakages scaled by `|e2|` (sigma then per unit of `e2`).
+    pub leak_e_mod: bool,
+    /// Dead zone on `e2` for the tracking-error-driven adaptation of both laws (0: off).
+    pub e2_dead_zone: f64,
+    /// Largest change of any network weight from its trained value, N (0: no bound).
+    pub nn_weight_bound: f64,
+    /// Hold `w_hat` within `MASS_WINDUP_RHOS * rho` of the projection band, so it cannot
+    /// wind up beyond a bound (recovery after the bound is then immediate).
+    pub mass_windup_limit: bool,
     /// Hold `e_n` while a duty is clipped at 1.
     pub anti_windup: bool,
     /// Use the `air_temperature` input for the heat-flow estimate and the outflow
@@ -215,6 +296,7 @@ impl Default for ControllerParams {
             ref_rate_limit: 0.0,
             ref_start_at_measured: true,
             meas_filter_hz: 0.0,
+            meas_filter_scope: FilterScope::All,
             k1: 1.0,
             k2: 5.0,
             k3: 10.0,
@@ -230,6 +312,15 @@ impl Default for ControllerParams {
             m_s_hat0: 330.0,
             adaptation: true,
             gamma_w: DEFAULT_GAMMA_W,
+            pe_rate: 0.0,
+            pe_accel: AccelSource::Input,
+            pe_filter_hz: 2.0,
+            sigma_mass: 0.0,
+            sigma_nn: 0.0,
+            leak_e_mod: false,
+            e2_dead_zone: 0.0,
+            nn_weight_bound: 0.0,
+            mass_windup_limit: false,
             anti_windup: true,
             use_air_temperature: false,
             h_heat: 500.0,
@@ -257,7 +348,7 @@ pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
     /// Every Real parameter by its FMU name.
-    pub fn real_fields(&self) -> [(&'static str, f64); 49] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 55] {
         [
             ("A_as", self.a_as),
             ("h0", self.h0),
@@ -298,6 +389,12 @@ impl ControllerParams {
             ("m_max", self.m_max),
             ("m_s_hat0", self.m_s_hat0),
             ("gamma_w", self.gamma_w),
+            ("pe_rate", self.pe_rate),
+            ("pe_filter_hz", self.pe_filter_hz),
+            ("sigma_mass", self.sigma_mass),
+            ("sigma_nn", self.sigma_nn),
+            ("e2_dead_zone", self.e2_dead_zone),
+            ("nn_weight_bound", self.nn_weight_bound),
             ("h_heat", self.h_heat),
             ("A_heat", self.heat_area),
             ("T_amb", self.t_ambient),
@@ -431,6 +528,9 @@ pub struct ControllerInputs {
     pub x_d_dddot: f64,
     /// Spring air temperature, K (used with `use_air_temperature`).
     pub air_temperature: f64,
+    /// Body acceleration, m/s^2, up positive, 0 at rest (used with `pe_rate > 0` and
+    /// `pe_accel = a_s_input`).
+    pub a_s: f64,
 }
 
 /// What the controller outputs after a step (the command for that step) and the signals
@@ -604,6 +704,13 @@ impl Controller {
                 i.air_temperature,
                 self.params.use_air_temperature,
             ),
+            (
+                "a_s",
+                i.a_s,
+                self.params.law == Law::Adaptive
+                    && self.params.pe_rate > 0.0
+                    && self.params.pe_accel == AccelSource::Input,
+            ),
         ];
         for (name, v, used) in checked {
             if used {
@@ -617,10 +724,14 @@ impl Controller {
     fn first_sample(&mut self, i: &ControllerInputs, x1: f64) {
         let p = &self.params;
         let mut m0 = p.m_s_hat0;
+        // Which bound the start warning named (the pinned-estimate warning then stays
+        // silent for it: one warning per bound).
+        let mut warned = 0u8;
         if p.static_balance_start {
             let m = p.static_balance_mass(i.x3);
             m0 = m.clamp(p.m_min, p.m_max);
             if m0 != m {
+                warned = if m > p.m_max { 2 } else { 1 };
                 self.warnings.push(format!(
                     "static-balance start mass {m:.1} kg (x3 = {} bar) is outside [m_min, m_max] = [{}, {}] kg; clamped to {m0:.1} kg",
                     i.x3, p.m_min, p.m_max
@@ -628,6 +739,7 @@ impl Controller {
             }
         }
         self.adaptive = AdaptiveState::new(m0);
+        self.adaptive.robust.warned = warned;
         self.hmpc.mass = m0;
         let level = if p.ref_start_at_measured {
             x1
@@ -645,7 +757,10 @@ impl Controller {
             return Ok(());
         }
         self.check_inputs(inputs)?;
+        // The first step samples again and warns then: no warning twice.
+        let n = self.warnings.len();
         self.first_sample(inputs, inputs.x1);
+        self.warnings.truncate(n);
         // first_sample set every law's start mass (adaptive and hmpc alike).
         self.outputs.m_s_hat = self.hmpc.mass;
         let r = self.reference.output();
@@ -670,8 +785,10 @@ impl Controller {
     fn step_inner(&mut self, i: &ControllerInputs, h: f64) -> Result<(), ControlError> {
         // Measurement low-pass (exact discretisation of a first-order lag). State changes
         // are committed only after the law succeeded, so a failed step changes nothing.
+        let mut filter_coef = None;
         let meas = if self.params.meas_filter_hz > 0.0 {
             let a = 1.0 - (-2.0 * std::f64::consts::PI * self.params.meas_filter_hz * h).exp();
+            filter_coef = Some(a);
             let mut f = self
                 .meas
                 .unwrap_or(MeasurementFilter { x1: i.x1, x2: i.x2 });
@@ -703,12 +820,23 @@ impl Controller {
         } else {
             (p.t_nominal, 0.0)
         };
+        // With the filter on the feedback only, the estimators see the raw signals.
+        let feedback_only = meas.is_some() && p.meas_filter_scope == FilterScope::Feedback;
+        let (x1_est, x2_est) = if feedback_only {
+            (i.x1, i.x2)
+        } else {
+            (x1, x2)
+        };
         let m = Measured {
             x1,
             x2,
             x3: i.x3,
             t_air,
             q_dot_hat,
+            x1_est,
+            x2_est,
+            feedback_filter: if feedback_only { filter_coef } else { None },
+            a_s: i.a_s,
         };
         let valves = p.valve_model();
         let mut out = ControllerOutputs {
@@ -730,6 +858,7 @@ impl Controller {
                     &m,
                     &r,
                     h,
+                    &mut self.warnings,
                 )?;
                 out.duty_inflate = s.duties.inflate;
                 out.duty_deflate = s.duties.deflate;
