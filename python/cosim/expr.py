@@ -1,10 +1,10 @@
 """Expressions of time `t` in the scenario files (evalexpr syntax), evaluated in Python.
 
 The harness evaluates these strings with the Rust crate evalexpr (cosim/src/expr.rs).
-This module reads the same text without `eval`: a small tokenizer and parser for the
-subset below, evaluated with evalexpr's rules so both masters get the same bits:
+This module is an independent reader of the subset scenarios need, without `eval`: a
+small tokenizer and parser, evaluated in floating point (IEEE doubles, libm):
 
-- numbers: `2` is an integer, `2.0`, `.5`, `1e-3` are floats; `true`, `false`;
+- numbers: `2`, `2.0`, `.5`, `1e-3` (all read as floats);
 - names: `t` (s), `pi`, `math::pi`, `e`, `math::e`, and the paper's delay profiles in
   seconds `tau1 = 0.010 + 0.005*sin(pi*t)`, `tau2 = 0.020 + 0.005*cos(0.5*pi*t)`,
   `tau3 = 0.030 + 0.005*cos(pi*t)*sin(0.5*pi*t)`;
@@ -15,10 +15,15 @@ subset below, evaluated with evalexpr's rules so both masters get the same bits:
   atan2 sinh cosh tanh asinh acosh atanh exp exp2 ln log log2 log10 pow sqrt cbrt abs`,
   `floor`, `ceil`, `round`, `min`, `max`, `if(cond, a, b)`.
 
-evalexpr's arithmetic: two integers give an integer (`1/2` is 0, truncated; an overflow
-is an error), anything with a float gives a float; `==` compares type and value (`1 ==
-1.0` is false). Everything else (strings, assignments, `;`, `random`, a function without
-parentheses, `a^-b`: write `a^(-b)`) is refused with a message naming the text.
+Where evalexpr's integer rules would give another value than floating point, the
+expression is refused when parsed, naming the rewrite, rather than evaluated differently:
+`/` or `%` between two integer-valued operands (`1/2` is 0 in evalexpr: write `1.0/2`),
+`==`/`!=` between an integer and a float (evalexpr compares the type too), and integer
+literals beyond 2^53 (not exact as a float). An integer overflow inside integer-only
+arithmetic below that (evalexpr: an error) is not detected, nor `min`/`max` beyond 2^63
+or of NaNs only (evalexpr starts from the i64 bounds). Everything else (strings,
+`true`/`false`, assignments, `;`, `random`, a function without parentheses, `a^-b`:
+write `a^(-b)`) is refused with a message naming the text.
 """
 
 from __future__ import annotations
@@ -30,8 +35,7 @@ import re
 
 PI = math.pi
 E = math.e
-I64_MIN = -(2**63)
-I64_MAX = 2**63 - 1
+EXACT_INT_MAX = 2**53
 
 
 def tau1(t: float) -> float:
@@ -112,7 +116,7 @@ def _round(x: float) -> float:
     return math.copysign(r, x)
 
 
-# name -> (number of arguments, function of floats); the result is a float.
+# name -> (number of arguments, function of floats).
 _FLOAT_FUNCTIONS = {
     "math::ln": (1, _ln),
     "math::log": (2, lambda a, b: _ln(a) / _ln(b)),
@@ -136,11 +140,12 @@ _FLOAT_FUNCTIONS = {
     "math::atan2": (2, _libm2("atan2")),
     "math::sqrt": (1, _libm1("sqrt")),
     "math::cbrt": (1, _libm1("cbrt")),
+    "math::abs": (1, abs),
     "floor": (1, _floor),
     "ceil": (1, _ceil),
     "round": (1, _round),
 }
-_OTHER_FUNCTIONS = ("math::abs", "min", "max", "if")
+_OTHER_FUNCTIONS = ("min", "max", "if")
 FUNCTIONS = tuple(_FLOAT_FUNCTIONS) + _OTHER_FUNCTIONS
 
 _pow = _libm2("pow")
@@ -256,16 +261,19 @@ class _Parser:
         if kind is None:
             raise self.error("it ends where a value is expected")
         if kind == "num":
-            if re.fullmatch(r"\d+", v) and int(v) <= I64_MAX:
-                return ("const", int(v))
+            if re.fullmatch(r"\d+", v):
+                if int(v) > EXACT_INT_MAX:
+                    raise self.error(
+                        f"the integer {v} at character {pos + 1} is beyond 2^53, not exact as a float "
+                        "(and an integer to the Rust evaluator): write it as a float"
+                    )
+                return ("int", float(v))
             return ("const", float(v))
         if kind == "op" and v == "(":
             node = self.binary(0)
             self.expect(")")
             return node
         if kind == "name":
-            if v in ("true", "false"):
-                return ("const", v == "true")
             k2, v2, _ = self.peek()
             if k2 == "op" and v2 == "(":
                 if v not in FUNCTIONS:
@@ -291,33 +299,73 @@ class _Parser:
         raise self.error(f'unexpected "{v}" at character {pos + 1}')
 
 
-def _type_name(v) -> str:
-    if isinstance(v, bool):
-        return "boolean"
-    if isinstance(v, int):
+# Static kinds: "int" (evalexpr would compute an integer), "float", "bool".
+_KIND_NAMES = {"int": "an integer", "float": "a float", "bool": "a boolean"}
+
+
+def _kind(node, err) -> str:
+    tag = node[0]
+    if tag == "int":
         return "int"
-    return "float"
+    if tag in ("const", "name"):
+        return "float"
+    if tag == "neg":
+        return _number_kind(_kind(node[1], err), '"-"', err)
+    if tag == "not":
+        if _kind(node[1], err) != "bool":
+            raise err('"!" needs a boolean (a comparison)')
+        return "bool"
+    if tag == "bin":
+        op = node[1]
+        a, b = _kind(node[2], err), _kind(node[3], err)
+        if op in ("&&", "||"):
+            if a != "bool" or b != "bool":
+                raise err(f'"{op}" needs booleans (comparisons), got {_KIND_NAMES[a]} and {_KIND_NAMES[b]}')
+            return "bool"
+        if op in ("==", "!="):
+            if a != b:
+                raise err(
+                    f'"{op}" between {_KIND_NAMES[a]} and {_KIND_NAMES[b]}: the Rust evaluator '
+                    "compares the type too (1 == 1.0 is false there); write both sides as floats"
+                )
+            return "bool"
+        a, b = _number_kind(a, f'"{op}"', err), _number_kind(b, f'"{op}"', err)
+        if op in ("<", "<=", ">", ">="):
+            return "bool"
+        if op in ("/", "%") and a == b == "int":
+            raise err(
+                f'"{op}" between two integers: the Rust evaluator divides integers as integers '
+                "(1/2 is 0 there); write one of them as a float, e.g. 1.0/2"
+            )
+        if op == "^":
+            return "float"
+        return "int" if a == b == "int" else "float"
+    name, args = node[1], node[2]
+    kinds = [_kind(a, err) for a in args]
+    if name == "if":
+        if len(args) != 3:
+            raise err(f"if takes 3 arguments (condition, then, else), got {len(args)}")
+        if kinds[0] != "bool":
+            raise err(f"the condition of if must be a boolean (a comparison), got {_KIND_NAMES[kinds[0]]}")
+        if "bool" in kinds[1:]:
+            raise err("the branches of if must be numbers")
+        return "int" if kinds[1] == kinds[2] == "int" else "float"
+    for k in kinds:
+        _number_kind(k, name, err)
+    if name in ("min", "max"):
+        if len(args) < 2:
+            raise err(f"{name} takes a list of at least 2 numbers, got {len(args)}")
+        return "int" if all(k == "int" for k in kinds) else "float"
+    n = _FLOAT_FUNCTIONS[name][0]
+    if len(args) != n:
+        raise err(f"{name} takes {n} argument{'s' if n > 1 else ''}, got {len(args)}")
+    return kinds[0] if name == "math::abs" else "float"
 
 
-def _checked(i: int) -> int:
-    if i < I64_MIN or i > I64_MAX:
-        raise ExprError("integer overflow")
-    return i
-
-
-def _number(v) -> float:
-    if isinstance(v, bool):
-        raise ExprError(f"expected a number, got the boolean {str(v).lower()}")
-    return float(v)
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _trunc_div(a: int, b: int) -> int:
-    q = abs(a) // abs(b)
-    return q if (a >= 0) == (b >= 0) else -q
+def _number_kind(k: str, what: str, err) -> str:
+    if k == "bool":
+        raise err(f"{what} needs numbers, got a boolean")
+    return k
 
 
 def _fdiv(a: float, b: float) -> float:
@@ -336,85 +384,38 @@ def _fmod(a: float, b: float) -> float:
         return math.nan
 
 
-def _binary(op: str, a, b):
-    if op in ("==", "!="):
-        same = type(a) is type(b) and a == b
-        return same if op == "==" else not same
-    if op in ("&&", "||"):
-        if not (isinstance(a, bool) and isinstance(b, bool)):
-            raise ExprError(f'"{op}" needs booleans, got {_type_name(a)} and {_type_name(b)}')
-        return (a and b) if op == "&&" else (a or b)
-    if op in ("<", "<=", ">", ">="):
-        if _is_int(a) and _is_int(b):
-            x, y = a, b
-        else:
-            x, y = _number(a), _number(b)
-        return {"<": x < y, "<=": x <= y, ">": x > y, ">=": x >= y}[op]
-    if op == "^":
-        return _pow(_number(a), _number(b))
-    if _is_int(a) and _is_int(b):
-        if op == "+":
-            return _checked(a + b)
-        if op == "-":
-            return _checked(a - b)
-        if op == "*":
-            return _checked(a * b)
-        if b == 0:
-            raise ExprError("integer division by zero")
-        q = _checked(_trunc_div(a, b))
-        return q if op == "/" else a - b * q
-    x, y = _number(a), _number(b)
-    if op == "+":
-        return x + y
-    if op == "-":
-        return x - y
-    if op == "*":
-        return x * y
-    if op == "/":
-        return _fdiv(x, y)
-    return _fmod(x, y)
+_BINARY = {
+    "||": lambda a, b: a or b,
+    "&&": lambda a, b: a and b,
+    "==": lambda a, b: a == b,
+    "!=": lambda a, b: a != b,
+    "<": lambda a, b: a < b,
+    "<=": lambda a, b: a <= b,
+    ">": lambda a, b: a > b,
+    ">=": lambda a, b: a >= b,
+    "+": lambda a, b: a + b,
+    "-": lambda a, b: a - b,
+    "*": lambda a, b: a * b,
+    "/": _fdiv,
+    "%": _fmod,
+    "^": _pow,
+}
 
 
 def _minmax(name: str, args):
-    is_min = name == "min"
-    best_int = I64_MAX if is_min else I64_MIN
-    best_float = math.inf if is_min else -math.inf
-    for a in args:
-        if _is_int(a):
-            best_int = min(best_int, a) if is_min else max(best_int, a)
-        elif isinstance(a, float):
-            # Rust's f64::min/max ignore NaN.
-            if not math.isnan(a):
-                best_float = min(best_float, a) if is_min else max(best_float, a)
-        else:
-            raise ExprError(f"{name} needs numbers, got a boolean")
-    if (float(best_int) < best_float) if is_min else (float(best_int) > best_float):
-        return best_int
-    return best_float
+    # Rust's f64::min/max ignore NaN.
+    finite = [a for a in args if not math.isnan(a)]
+    if not finite:
+        return math.nan
+    return min(finite) if name == "min" else max(finite)
 
 
 def _call(name: str, args):
     if name in _FLOAT_FUNCTIONS:
-        n, f = _FLOAT_FUNCTIONS[name]
-        if len(args) != n:
-            raise ExprError(f"{name} takes {n} argument{'s' if n > 1 else ''}, got {len(args)}")
-        return f(*(_number(a) for a in args))
-    if name == "math::abs":
-        if len(args) != 1:
-            raise ExprError(f"math::abs takes 1 argument, got {len(args)}")
-        a = args[0]
-        if _is_int(a):
-            return _checked(abs(a))
-        return abs(_number(a))
+        return _FLOAT_FUNCTIONS[name][1](*args)
     if name in ("min", "max"):
-        if len(args) < 2:
-            raise ExprError(f"{name} takes a list of at least 2 numbers, got {len(args)}")
         return _minmax(name, args)
     # if(cond, a, b): every argument is evaluated, as in evalexpr.
-    if len(args) != 3:
-        raise ExprError(f"if takes 3 arguments (condition, then, else), got {len(args)}")
-    if not isinstance(args[0], bool):
-        raise ExprError(f"the condition of if must be a boolean, got {_type_name(args[0])}")
     return args[1] if args[0] else args[2]
 
 
@@ -425,17 +426,18 @@ class TimeExpr:
         if not isinstance(text, str):
             raise ExprError(f"an expression must be a string, got {text!r}")
         self.text = text
-        self.node = _Parser(text).parse()
+        parser = _Parser(text)
+        self.node = parser.parse()
+        if _kind(self.node, parser.error) == "bool":
+            raise parser.error("it gives a boolean, not a number")
         self.uses_tau = self._uses_tau(self.node)
-        # Evaluate once so a type error (a boolean result) shows before the run.
-        self.eval(0.0)
 
     @staticmethod
     def _uses_tau(node) -> bool:
         kind = node[0]
         if kind == "name":
             return node[1].startswith("tau")
-        if kind == "const":
+        if kind in ("const", "int"):
             return False
         if kind in ("neg", "not"):
             return TimeExpr._uses_tau(node[1])
@@ -445,30 +447,20 @@ class TimeExpr:
 
     def _value(self, node, env):
         kind = node[0]
-        if kind == "const":
+        if kind in ("const", "int"):
             return node[1]
         if kind == "name":
             return env[node[1]]
         if kind == "bin":
-            return _binary(node[1], self._value(node[2], env), self._value(node[3], env))
+            return _BINARY[node[1]](self._value(node[2], env), self._value(node[3], env))
         if kind == "neg":
-            v = self._value(node[1], env)
-            return _checked(-v) if _is_int(v) else -_number(v)
+            return -self._value(node[1], env)
         if kind == "not":
-            v = self._value(node[1], env)
-            if not isinstance(v, bool):
-                raise ExprError(f'"!" needs a boolean, got {_type_name(v)}')
-            return not v
+            return not self._value(node[1], env)
         return _call(node[1], [self._value(a, env) for a in node[2]])
 
     def eval(self, t: float) -> float:
         env = {"t": t, "pi": PI, "math::pi": PI, "e": E, "math::e": E}
         if self.uses_tau:
             env.update(tau1=tau1(t), tau2=tau2(t), tau3=tau3(t))
-        try:
-            v = self._value(self.node, env)
-        except ExprError as e:
-            raise ExprError(f'expression "{self.text}" fails at t = {t}: {e}') from None
-        if isinstance(v, bool):
-            raise ExprError(f'expression "{self.text}" gives {str(v).lower()} at t = {t}, not a number')
-        return float(v)
+        return self._value(self.node, env)

@@ -1,6 +1,6 @@
 """The shared expression cases (cosim/tests/expr_cases.json, also checked by the Rust
 evaluator in cosim/tests/expr_cases.rs): every value and every refusal, from the Python
-evaluator."""
+evaluator, which refuses the `integer_only` cases (evalexpr's integer rules)."""
 
 import json
 import math
@@ -22,6 +22,12 @@ def _expected(v):
 
 @pytest.mark.parametrize("case", CASES, ids=[f"{c['expr']}@{c.get('t', '-')}" for c in CASES])
 def test_shared_case_holds_in_python(case):
+    if case.get("integer_only"):
+        # evalexpr's integer rules: the floating-point evaluator refuses rather than differ.
+        with pytest.raises(cexpr.ExprError) as e:
+            cexpr.TimeExpr(case["expr"])
+        assert "integer" in str(e.value), str(e.value)
+        return
     if case.get("error"):
         with pytest.raises(cexpr.ExprError) as e:
             cexpr.TimeExpr(case["expr"])
@@ -29,6 +35,7 @@ def test_shared_case_holds_in_python(case):
             assert case["message"] in str(e.value), str(e.value)
         return
     got = cexpr.TimeExpr(case["expr"]).eval(float(case["t"]))
+    assert isinstance(got, float), got
     want = _expected(case["value"])
     if math.isnan(want):
         assert math.isnan(got)

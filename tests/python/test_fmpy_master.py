@@ -128,7 +128,7 @@ def _variant(tmp_path: Path, base: str, edit) -> Path:
 # Every delay form, Jacobi coupling, and an expression signal that uses the whole evalexpr
 # subset; the inputs are recorded (the master's copies), so the expression's bits and the
 # delay lines' interpolation are compared directly.
-EXPR = ("1e-4*(0.018*math::cos(0.01*t) + 1/2 + 7%3 + 7.0/2 - 2^3^0.5 + -t^2"
+EXPR = ("1e-4*(0.018*math::cos(0.01*t) + 1.0/2 + 7%3.0 + 7.0/2 - 2^3^0.5 + -t^2"
         " + if(t > 0.5 && !(t >= 1.5), math::exp(-t), math::ln(1 + t)) + min(t, 0.3, 1)"
         " + max(2, t) + math::abs(-3) + floor(t*10)/10 + round(2.5) + ceil(t) + math::sqrt(t)"
         " + math::atan2(t, 1) + math::log(8, 2) + math::tanh(t) + math::pow(t, 1.5)"
@@ -240,12 +240,12 @@ def test_paper_profiles_are_the_formulas_of_scenarios_md():
     assert ev("0.018*math::cos(0.01*t)", 3.0) == 0.018 * math.cos(0.03)
 
 
-def test_evalexpr_arithmetic_rules():
-    assert ev("1/2") == 0.0 and ev("1.0/2") == 0.5 and ev("-7/2") == -3.0 and ev("-7%3") == -1.0
+def test_floating_point_arithmetic_in_evalexpr_syntax():
+    assert ev("1.0/2") == 0.5 and ev("-7.0/2") == -3.5 and ev("-7.0%3") == -1.0 and ev("1/2.0") == 0.5
     assert ev("2^3^2") == 64.0  # left to right
     assert ev("-2^2") == -4.0  # power binds tighter than the sign
     assert ev("2*3+4*5") == 26.0 and ev("2*(3+4)*5") == 70.0
-    assert ev("if(1 == 1.0, 1, 2)") == 2.0  # evalexpr compares type and value
+    assert ev("if(2 == 2, 1, 2)") == 1.0 and ev("if(t != 0.7, 1, 2)", 0.7) == 2.0
     assert ev("if(t < 1 && t > 0.5, 10, 20)", 0.7) == 10.0
     assert ev("round(2.5) + round(-2.5)") == 0.0 and ev("round(0.49999999999999994)") == 0.0
     assert ev("min(3, 2.5, t)", 0.7) == 0.7 and ev("max(3, 2.5)") == 3.0
@@ -264,8 +264,13 @@ def test_evalexpr_arithmetic_rules():
     ("math::sin t", "parentheses"),
     ("2^-1", "a^(-b)"),
     ("t > 1", "not a number"),
-    ("1/0", "division by zero"),
-    ("9223372036854775807 + 1", "overflow"),
+    ("1/0", "two integers"),
+    ("1/2", "1.0/2"),
+    ("(3+4)/2", "two integers"),
+    ("-7%3", "two integers"),
+    ("if(1 == 1.0, 1, 2)", "compares the type"),
+    ("true", "unknown name"),
+    ("9223372036854775807 + 1", "2^53"),
     ("", "empty"),
     ("(t", 'expected ")"'),
 ])
