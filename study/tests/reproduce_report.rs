@@ -448,12 +448,12 @@ fn a_second_invocation_writes_the_same_report() {
 struct Written {
     summary: Value,
     bench: Value,
-    specs: Vec<harness::reproduce::plan::RunSpec>,
-    runs: std::collections::BTreeMap<String, harness::reproduce::exec::RunData>,
+    specs: Vec<study::reproduce::plan::RunSpec>,
+    runs: std::collections::BTreeMap<String, study::reproduce::exec::RunData>,
 }
 
 fn read_written(dir: &Path) -> Written {
-    use harness::reproduce::{exec::RunData, plan, traces::Traces};
+    use study::reproduce::{exec::RunData, plan, traces::Traces};
     let specs = plan::runs();
     let mut runs = std::collections::BTreeMap::new();
     for s in &specs {
@@ -485,8 +485,8 @@ fn render_written(
     quick_stop: Option<f64>,
     template: &str,
     claims: &str,
-) -> Result<harness::reproduce::report::Report, String> {
-    use harness::reproduce::{numbers, report};
+) -> Result<study::reproduce::report::Report, String> {
+    use study::reproduce::{numbers, report};
     let figures: Vec<String> = w.summary["figures"]
         .as_array()
         .unwrap()
@@ -517,7 +517,7 @@ fn render_written(
 /// The report rendered again from a written report folder's runs, bench and provenance:
 /// (REPORT.md with the folder's timing line, numbers, verdicts, console).
 fn render_from(dir: &Path, quick_stop: Option<f64>) -> (String, Value, Value, String) {
-    use harness::reproduce::report;
+    use study::reproduce::report;
     let w = read_written(dir);
     let rep = render_written(&w, quick_stop, report::TEMPLATE, report::CLAIMS)
         .unwrap_or_else(|e| panic!("{e}"));
@@ -536,12 +536,12 @@ fn render_from(dir: &Path, quick_stop: Option<f64>) -> (String, Value, Value, St
 }
 
 fn checked_in() -> Written {
-    read_written(&harness::package::workspace_root().join("report"))
+    read_written(&study::package::workspace_root().join("report"))
 }
 
 #[test]
 fn a_template_naming_a_key_the_registry_lacks_is_an_error_naming_it() {
-    use harness::reproduce::report::{CLAIMS, TEMPLATE};
+    use study::reproduce::report::{CLAIMS, TEMPLATE};
     let w = checked_in();
     let good = "{{ cell(sum('fig6a_tau3', '/metrics/tracking/0/raw/rmse_mm'), 2) }}";
     let rep = render_written(&w, None, good, CLAIMS).unwrap();
@@ -590,7 +590,7 @@ fn a_template_naming_a_key_the_registry_lacks_is_an_error_naming_it() {
 
 #[test]
 fn a_verdict_flips_when_its_number_crosses_the_bound() {
-    use harness::reproduce::report::{Verdict, CLAIMS, TEMPLATE};
+    use study::reproduce::report::{Verdict, CLAIMS, TEMPLATE};
     // The Fig. 8 claim: max abs(F_d - F_tanh - F_delta_hat) within 20 N, flat and road B.
     let verdict = |flat: f64, road: f64| -> Verdict {
         let mut w = checked_in();
@@ -651,7 +651,7 @@ fn through_text(v: &impl serde::Serialize) -> Value {
 
 #[test]
 fn the_checked_in_runs_render_the_checked_in_report() {
-    let dir = harness::package::workspace_root().join("report");
+    let dir = study::package::workspace_root().join("report");
     let summary = read_json(&dir.join("summary.json"));
     let (md, numbers, verdicts, _) = render_from(&dir, summary["quick_stop_s"].as_f64());
     let old = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
