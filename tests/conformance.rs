@@ -2,6 +2,7 @@
 //! line is testable, run against the packaged test FMU `oscillator` through its C ABI
 //! exactly as a foreign host would load it.
 
+use mrd_aas::fmi_seq::{legal, Function, St};
 use mrd_aas::*;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
@@ -305,15 +306,8 @@ fn freeing_null_instance_and_null_state_are_no_ops() {
 
 // ------------------------------------------------------------------ state machine
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum St {
-    Instantiated,
-    Init,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-}
+// The state table is `fmi_seq::legal` (one copy, shared with the sequence fuzzer);
+// fatal is left out: no call here leads there.
 const STATES: [St; 6] = [
     St::Instantiated,
     St::Init,
@@ -323,52 +317,36 @@ const STATES: [St; 6] = [
     St::Error,
 ];
 
-/// Legality per the co-simulation state table of the FMI 2.0 standard (section 4.2.4),
-/// written here independently of the layer's masks.
-fn legal(function: &str, s: St) -> bool {
-    use St::*;
-    let get = [Init, StepComplete, StepFailed, Terminated, Error];
-    let set = [Instantiated, Init, StepComplete];
-    let fmu_state = [
-        Instantiated,
-        Init,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-    ];
-    let list: &[St] = match function {
-        "fmi2SetDebugLogging" | "fmi2Reset" => &STATES,
-        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => &[Instantiated],
-        "fmi2ExitInitializationMode" => &[Init],
-        "fmi2Terminate" => &[StepComplete, StepFailed],
-        "fmi2GetReal"
-        | "fmi2GetInteger"
-        | "fmi2GetBoolean"
-        | "fmi2GetString"
-        | "fmi2GetDirectionalDerivative" => &get,
-        "fmi2SetReal"
-        | "fmi2SetInteger"
-        | "fmi2SetBoolean"
-        | "fmi2SetString"
-        | "fmi2SetRealInputDerivatives" => &set,
+/// The row of the state table that the C function `function` falls under.
+fn row(function: &str) -> Function {
+    use Function::*;
+    match function {
+        "fmi2SetDebugLogging" => SetDebugLogging,
+        "fmi2Reset" => Reset,
+        "fmi2SetupExperiment" => SetupExperiment,
+        "fmi2EnterInitializationMode" => EnterInitializationMode,
+        "fmi2ExitInitializationMode" => ExitInitializationMode,
+        "fmi2Terminate" => Terminate,
+        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => Get,
+        "fmi2GetDirectionalDerivative" => GetDirectionalDerivative,
+        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => Set,
+        "fmi2SetRealInputDerivatives" => SetRealInputDerivatives,
         "fmi2GetFMUstate"
         | "fmi2SetFMUstate"
         | "fmi2FreeFMUstate"
         | "fmi2SerializedFMUstateSize"
         | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => &fmu_state,
-        "fmi2GetRealOutputDerivatives" => &[StepComplete, StepFailed, Terminated, Error],
-        "fmi2DoStep" => &[StepComplete],
-        "fmi2CancelStep" => &[], // only in stepInProgress, which a synchronous FMU never enters
+        | "fmi2DeSerializeFMUstate" => FmuState,
+        "fmi2GetRealOutputDerivatives" => GetRealOutputDerivatives,
+        "fmi2DoStep" => DoStep,
+        "fmi2CancelStep" => CancelStep,
         "fmi2GetStatus"
         | "fmi2GetRealStatus"
         | "fmi2GetIntegerStatus"
         | "fmi2GetBooleanStatus"
-        | "fmi2GetStringStatus" => &[StepComplete, StepFailed, Terminated],
+        | "fmi2GetStringStatus" => GetStatus,
         other => panic!("no table row for {other}"),
-    };
-    list.contains(&s)
+    }
 }
 
 /// An instance driven into state `s`.
@@ -548,7 +526,7 @@ fn every_function_in_every_state_follows_the_standard_table() {
             let illegal_logged = lines
                 .iter()
                 .any(|l| l.message.contains("illegal call sequence"));
-            if legal(name, s) {
+            if legal(row(name), s) {
                 assert!(
                     !illegal_logged,
                     "{name} in {s:?} is legal but was refused: {lines:?}"
