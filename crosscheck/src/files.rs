@@ -59,6 +59,11 @@ impl Table {
                 t >= t0 - time_tol(t0) && t <= t1 + time_tol(t1)
             })
             .collect();
+        self.rows(&keep)
+    }
+
+    /// The rows `keep` (indices, in order).
+    fn rows(&self, keep: &[usize]) -> Table {
         Table {
             names: self.names.clone(),
             time: keep.iter().map(|&k| self.time[k]).collect(),
@@ -75,15 +80,7 @@ impl Table {
         let every = every.max(1);
         let n = self.len();
         let keep: Vec<usize> = (0..n).filter(|&k| k % every == 0 || k + 1 == n).collect();
-        Table {
-            names: self.names.clone(),
-            time: keep.iter().map(|&k| self.time[k]).collect(),
-            columns: self
-                .columns
-                .iter()
-                .map(|c| keep.iter().map(|&k| c[k]).collect())
-                .collect(),
-        }
+        self.rows(&keep)
     }
 }
 
@@ -311,59 +308,63 @@ pub struct RefOptions {
     pub output_interval: Option<f64>,
 }
 
+/// A `.opt` key and the field it sets: one table for reading and writing.
+type OptField = fn(&mut RefOptions) -> &mut Option<f64>;
+const OPT_KEYS: [(&str, OptField); 6] = [
+    ("StartTime", |o| &mut o.start_time),
+    ("StopTime", |o| &mut o.stop_time),
+    ("StepSize", |o| &mut o.step_size),
+    ("RelTol", |o| &mut o.rel_tol),
+    ("AbsTol", |o| &mut o.abs_tol),
+    ("OutputIntervalLength", |o| &mut o.output_interval),
+];
+
+/// The text of `path`, with the path in the error.
+fn read_text(path: &Path) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// The lines of `text` that say something once `comment` and what follows it are cut
+/// off, trimmed, with their 1-based line numbers.
+fn content_lines<'a>(text: &'a str, comment: &'a str) -> impl Iterator<Item = (usize, &'a str)> {
+    text.lines()
+        .enumerate()
+        .map(move |(i, line)| (i + 1, line.split(comment).next().unwrap_or("").trim()))
+        .filter(|(_, line)| !line.is_empty())
+}
+
 /// Reads `Key, value` lines (`//` comments allowed); unknown keys are ignored.
 pub fn read_opt(path: &Path) -> Result<RefOptions, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let text = read_text(path)?;
     let mut o = RefOptions::default();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.split("//").next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
+    for (n, line) in content_lines(&text, "//") {
         let Some((key, value)) = line.split_once(',') else {
             return Err(format!(
-                "{}: line {}: expected `Key, value`, got \"{line}\"",
-                path.display(),
-                i + 1
+                "{}: line {n}: expected `Key, value`, got \"{line}\"",
+                path.display()
             ));
         };
         let (key, value) = (key.trim(), value.trim());
-        let num = || -> Result<Option<f64>, String> {
-            value.parse().map(Some).map_err(|_| {
+        if let Some((_, field)) = OPT_KEYS.iter().find(|(k, _)| *k == key) {
+            *field(&mut o) = Some(value.parse().map_err(|_| {
                 format!(
-                    "{}: line {}: {key} = \"{value}\" is not a number",
-                    path.display(),
-                    i + 1
+                    "{}: line {n}: {key} = \"{value}\" is not a number",
+                    path.display()
                 )
-            })
-        };
-        match key {
-            "StartTime" => o.start_time = num()?,
-            "StopTime" => o.stop_time = num()?,
-            "StepSize" => o.step_size = num()?,
-            "RelTol" => o.rel_tol = num()?,
-            "AbsTol" => o.abs_tol = num()?,
-            "OutputIntervalLength" => o.output_interval = num()?,
-            _ => {}
+            })?);
         }
     }
     Ok(o)
 }
 
 pub fn write_opt(path: &Path, o: &RefOptions) -> Result<(), String> {
+    let mut o = *o;
     let mut s = String::new();
-    let mut line = |k: &str, v: Option<f64>| {
-        if let Some(v) = v {
-            let _ = writeln!(s, "{k}, {v}");
+    for (key, field) in OPT_KEYS {
+        if let Some(v) = *field(&mut o) {
+            let _ = writeln!(s, "{key}, {v}");
         }
-    };
-    line("StartTime", o.start_time);
-    line("StopTime", o.stop_time);
-    line("StepSize", o.step_size);
-    line("RelTol", o.rel_tol);
-    line("AbsTol", o.abs_tol);
-    line("OutputIntervalLength", o.output_interval);
+    }
     std::fs::write(path, s).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
@@ -381,20 +382,12 @@ pub fn parse_assignment(s: &str) -> Result<(String, String), String> {
 
 /// Reads a start values file: one `name=value` per line, `#` comments.
 pub fn read_start_file(path: &Path) -> Result<Vec<(String, String)>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        out.push(
-            parse_assignment(line)
-                .map_err(|e| format!("{}: line {}: {e}", path.display(), i + 1))?,
-        );
-    }
-    Ok(out)
+    let text = read_text(path)?;
+    content_lines(&text, "#")
+        .map(|(n, line)| {
+            parse_assignment(line).map_err(|e| format!("{}: line {n}: {e}", path.display()))
+        })
+        .collect()
 }
 
 /// The files of one case in a Cross-Check directory.

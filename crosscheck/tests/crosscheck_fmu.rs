@@ -3,27 +3,16 @@
 //! parameter moves; renamed outputs and changed units are reported, not guessed; the exit
 //! codes are 0 / 1 / 2.
 
+mod support;
+
 use crosscheck::compare::Status;
 use crosscheck::{crosscheck, Options};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-
-fn plant_fmu() -> PathBuf {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../target/fmu")
-        .join("mrd_aas_plant.fmu");
-    assert!(
-        p.is_file(),
-        "{} is missing: build the FMUs first with `cargo run -p harness -- package`",
-        p.display()
-    );
-    p
-}
+use support::plant_fmu;
 
 fn case(name: &str) -> PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(name)
+    support::cases_dir().join(name)
 }
 
 fn inputs(name: &str) -> PathBuf {

@@ -7,25 +7,11 @@
 //! `cargo run --release -p harness -- crosscheck target/fmu/mrd_aas_plant.fmu
 //! --write-reference crosscheck` and review the diff.
 
+mod support;
+
 use crosscheck::compare::Status;
 use crosscheck::{crosscheck, files, reference, Options, Source};
-use std::path::PathBuf;
-
-fn plant_fmu() -> PathBuf {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../target/fmu")
-        .join("mrd_aas_plant.fmu");
-    assert!(
-        p.is_file(),
-        "{} is missing: build the FMUs first with `cargo run -p harness -- package`",
-        p.display()
-    );
-    p
-}
-
-fn cases_dir() -> PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases")
-}
+use support::{cases_dir, plant_fmu};
 
 #[test]
 fn shipped_cases_are_the_defined_scenarios_with_their_inputs() {
