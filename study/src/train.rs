@@ -586,26 +586,33 @@ pub fn fig3(
         corrected.0.push((s.time, fc));
         corrected.1.push((s.velocity, fc));
     }
-    let colours = [(0, 0, 0), (213, 94, 0), (0, 114, 178)];
-    let (m, t, c) = (measured, tanh, corrected);
+    // The same three curves against time and against velocity.
+    let panel = |x_label: &str, title: &str, [m, t, c]: [Vec<(f64, f64)>; 3], at| {
+        Panel::new(x_label, "damper force [N]")
+            .title(title)
+            .series(
+                Series::line("measured (bench)", m)
+                    .color((0, 0, 0))
+                    .width(3),
+            )
+            .series(Series::line("tanh model", t).color((213, 94, 0)).dashed())
+            .series(Series::line("tanh model + network", c).color((0, 114, 178)))
+            .legend(at)
+    };
     let fig = Figure::new(format!(
         "Fig. 3: damper force, held-out stroke 15 mm at 0.75 Hz around +20 mm, {current} A (smooth_hysteretic bench)"
     ))
-    .panel(
-        Panel::new("time [s]", "damper force [N]")
-            .title("force vs time")
-            .series(Series::line("measured (bench)", m.0).color(colours[0]).width(3))
-            .series(Series::line("tanh model", t.0).color(colours[1]).dashed())
-            .series(Series::line("tanh model + network", c.0).color(colours[2]))
-            .legend(LegendPosition::UpperRight),
-    )
-    .panel(
-        Panel::new("velocity [m/s]", "damper force [N]")
-            .title("force vs velocity")
-            .series(Series::line("measured (bench)", m.1).color(colours[0]).width(3))
-            .series(Series::line("tanh model", t.1).color(colours[1]).dashed())
-            .series(Series::line("tanh model + network", c.1).color(colours[2]))
-            .legend(LegendPosition::UpperLeft),
-    );
+    .panel(panel(
+        "time [s]",
+        "force vs time",
+        [measured.0, tanh.0, corrected.0],
+        LegendPosition::UpperRight,
+    ))
+    .panel(panel(
+        "velocity [m/s]",
+        "force vs velocity",
+        [measured.1, tanh.1, corrected.1],
+        LegendPosition::UpperLeft,
+    ));
     fig.save_png(path).map_err(|e| e.to_string())
 }

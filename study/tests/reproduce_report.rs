@@ -6,9 +6,12 @@
 //! paper's numbers are re-done here, not taken from the code under test. Needs the
 //! packaged FMUs (`cargo run -p harness -- package`).
 
+mod support;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+use support::require_fmus;
 
 const QUICK_STOP: f64 = 1.0;
 
@@ -56,17 +59,6 @@ const PAPER: [(&str, [Option<f64>; 6]); 5] = [
         [Some(1.0783), Some(0.1626), Some(84.92), None, None, None],
     ),
 ];
-
-fn require_fmus() {
-    for name in ["mrd_aas_plant", "mrd_aas_controller"] {
-        let p = study::package::fmu_dir().join(format!("{name}.fmu"));
-        assert!(
-            p.is_file(),
-            "{} is missing: build the FMUs first with `cargo run -p harness -- package`",
-            p.display()
-        );
-    }
-}
 
 fn reproduce_into(tag: &str) -> PathBuf {
     require_fmus();

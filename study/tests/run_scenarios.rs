@@ -2,10 +2,13 @@
 //! asks, every name in them exists in the packaged FMUs, and a short closed-loop run is
 //! complete and bit-identical on rerun. The FMUs come from `cargo run -p harness -- package`.
 
+mod support;
+
 use cosim::run::Options;
 use cosim::LoadedScenario;
 use std::path::PathBuf;
 use study::run::run_loaded;
+use support::require_fmus;
 
 fn scenario_dir() -> PathBuf {
     study::package::workspace_root().join("scenarios")
@@ -26,17 +29,6 @@ fn all() -> Vec<LoadedScenario> {
 
 fn stem(s: &LoadedScenario) -> String {
     s.file.file_stem().unwrap().to_string_lossy().into_owned()
-}
-
-fn require_fmus() {
-    for name in ["mrd_aas_plant", "mrd_aas_controller"] {
-        let p = study::package::fmu_dir().join(format!("{name}.fmu"));
-        assert!(
-            p.is_file(),
-            "{} is missing: build the FMUs first with `cargo run -p harness -- package`",
-            p.display()
-        );
-    }
 }
 
 #[test]

@@ -100,30 +100,26 @@ fn truncated_bench_file_is_refused() {
     assert!(e.contains(&file) && e.contains("no header"), "{e}");
 }
 
+/// `text` with field `col` of the CSV line `from_end` lines before the end set to `value`.
+fn with_field(text: &str, from_end: usize, col: usize, value: &str) -> String {
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let k = lines.len() - from_end;
+    let mut f: Vec<&str> = lines[k].split(',').collect();
+    f[col] = value;
+    lines[k] = f.join(",");
+    lines.join("\n") + "\n"
+}
+
 #[test]
 fn wrong_shape_and_non_finite_fields_are_named() {
     let (e, file) = error_after("header", |t| t.replace("force_tanh_n", "force_model_n"));
     assert!(e.contains(&file) && e.contains("header"), "{e}");
-    let (e, file) = error_after("nan", |t| {
-        let mut lines: Vec<String> = t.lines().map(String::from).collect();
-        let k = lines.len() - 5;
-        let mut f: Vec<String> = lines[k].split(',').map(String::from).collect();
-        f[5] = "NaN".into();
-        lines[k] = f.join(",");
-        lines.join("\n") + "\n"
-    });
+    let (e, file) = error_after("nan", |t| with_field(&t, 5, 5, "NaN"));
     assert!(
         e.contains(&file) && e.contains("`force_measured_n`") && e.contains("finite"),
         "{e}"
     );
-    let (e, _) = error_after("inf", |t| {
-        let mut lines: Vec<String> = t.lines().map(String::from).collect();
-        let k = lines.len() - 1;
-        let mut f: Vec<String> = lines[k].split(',').map(String::from).collect();
-        f[2] = "inf".into();
-        lines[k] = f.join(",");
-        lines.join("\n") + "\n"
-    });
+    let (e, _) = error_after("inf", |t| with_field(&t, 1, 2, "inf"));
     assert!(e.contains("`displacement_m`"), "{e}");
     let (e, _) = error_after("extra", |t| {
         let mut lines: Vec<String> = t.lines().map(String::from).collect();
