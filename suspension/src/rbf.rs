@@ -152,6 +152,20 @@ struct Factorisation {
     tensor: bool,
 }
 
+impl Factorisation {
+    /// Each axis's factors `exp(-(chi_i - phi)^2 / (2 b^2))` at `chi`.
+    fn factors(&self, chi: &[f64; 3]) -> [[f64; MAX_AXIS_FACTORS]; 3] {
+        let mut table = [[0.0f64; MAX_AXIS_FACTORS]; 3];
+        for i in 0..3 {
+            for (k, &(phi, inv)) in self.axis[i].iter().enumerate() {
+                let d = chi[i] - phi;
+                table[i][k] = (-(d * d) * inv).exp();
+            }
+        }
+        table
+    }
+}
+
 /// A Gaussian RBF network with three inputs and one output (N).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "NetworkData", into = "NetworkData")]
@@ -304,15 +318,17 @@ impl RbfNetwork {
                 }
             }
         }
-        if d.widths.len() != n {
-            return Err(err(
-                "widths".into(),
-                format!(
-                    "expected {n} entries (one per centre), found {}",
-                    d.widths.len()
-                ),
-            ));
-        }
+        let one_per_centre = |field: &str, len: usize| {
+            if len == n {
+                Ok(())
+            } else {
+                Err(err(
+                    field.into(),
+                    format!("expected {n} entries (one per centre), found {len}"),
+                ))
+            }
+        };
+        one_per_centre("widths", d.widths.len())?;
         for (j, b) in d.widths.iter().enumerate() {
             if !b.is_finite() || *b <= 0.0 {
                 return Err(err(
@@ -321,15 +337,7 @@ impl RbfNetwork {
                 ));
             }
         }
-        if d.weights.len() != n {
-            return Err(err(
-                "weights".into(),
-                format!(
-                    "expected {n} entries (one per centre), found {}",
-                    d.weights.len()
-                ),
-            ));
-        }
+        one_per_centre("weights", d.weights.len())?;
         for (j, w) in d.weights.iter().enumerate() {
             if !w.is_finite() {
                 return Err(err(format!("weights[{j}]"), format!("not finite: {w}")));
@@ -519,13 +527,7 @@ impl RbfNetwork {
         assert_eq!(h.len(), self.len(), "basis buffer length");
         match &self.factorisation {
             Some(f) => {
-                let mut table = [[0.0f64; MAX_AXIS_FACTORS]; 3];
-                for i in 0..3 {
-                    for (k, &(phi, inv)) in f.axis[i].iter().enumerate() {
-                        let d = chi[i] - phi;
-                        table[i][k] = (-(d * d) * inv).exp();
-                    }
-                }
+                let table = f.factors(chi);
                 for (hj, idx) in h.iter_mut().zip(&f.index) {
                     *hj = table[0][idx[0] as usize]
                         * table[1][idx[1] as usize]
@@ -561,13 +563,7 @@ impl RbfNetwork {
         match &self.factorisation {
             Some(f) if f.tensor => return self.evaluate_tensor(f, chi, h),
             Some(f) => {
-                let mut table = [[0.0f64; MAX_AXIS_FACTORS]; 3];
-                for i in 0..3 {
-                    for (k, &(phi, inv)) in f.axis[i].iter().enumerate() {
-                        let d = chi[i] - phi;
-                        table[i][k] = (-(d * d) * inv).exp();
-                    }
-                }
+                let table = f.factors(chi);
                 for (j, (hj, idx)) in h.iter_mut().zip(&f.index).enumerate() {
                     *hj = table[0][idx[0] as usize]
                         * table[1][idx[1] as usize]
