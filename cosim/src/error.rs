@@ -4,8 +4,13 @@
 //! |---|---|
 //! | 0 | the run completed |
 //! | 1 | the results could not be written |
-//! | 2 | bad input: the scenario, an FMU that cannot be loaded, a value an FMU refuses before initialization, a delay beyond its declared bound |
-//! | 3 | the simulation failed: an FMU returned `fmi2Discard`, `fmi2Error` or `fmi2Fatal` during initialization or stepping |
+//! | 2 | bad input: the scenario, an FMU that cannot be loaded, a value from the scenario an FMU refuses when it is set (a parameter, a start value, or a signal at any time, `t = 0` or later), a delay beyond its declared bound |
+//! | 3 | the simulation failed: an FMU returned `fmi2Discard`, `fmi2Error` or `fmi2Fatal` from a mode change, `fmi2DoStep` or a getter, or refused a value another FMU sent it over a connection |
+//! | 4 | `--strict` only: the run completed but an FMU returned `fmi2Warning` or logged a warning |
+//!
+//! The rule between 2 and 3: who supplied what the FMU refused. A value the user wrote
+//! (refused by the `fmi2Set*` call that carries it) is bad input; a failure of the FMU's
+//! own computation, or of a value the system produced, is a failed simulation.
 
 use crate::scenario::ScenarioError;
 use crate::slave::FailStatus;
@@ -28,6 +33,9 @@ pub enum SimError {
         /// Communication point of the step (or the start time during initialization).
         time: f64,
         detail: String,
+        /// The call was a setter carrying a value the scenario supplied (a signal): the
+        /// FMU refused the user's input, so it is bad input, not a failed simulation.
+        refused_input: bool,
     },
     /// A delay asked for more history than its bound allows, or became negative.
     Delay {
@@ -46,6 +54,10 @@ pub enum SimError {
 impl SimError {
     pub fn exit_code(&self) -> u8 {
         match self {
+            SimError::Fmu {
+                refused_input: true,
+                ..
+            } => EXIT_BAD_INPUT,
             SimError::Fmu { .. } => EXIT_SIMULATION_FAILED,
             SimError::Delay { .. } | SimError::Signal { .. } => EXIT_BAD_INPUT,
         }
@@ -70,11 +82,15 @@ impl fmt::Display for SimError {
                 status,
                 time,
                 detail,
+                refused_input,
             } => {
                 write!(
                     f,
                     "FMU '{fmu}' ({model}) returned {status} from {call} at t = {time} s"
                 )?;
+                if *refused_input {
+                    f.write_str(" (it refused a value the scenario's signals give)")?;
+                }
                 if !detail.is_empty() {
                     write!(f, ": {detail}")?;
                 }

@@ -292,6 +292,7 @@ fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
             status,
             time,
             detail,
+            ..
         }) => json!({
             "kind": "fmu", "message": e.to_string(), "fmu": fmu, "model": model, "call": call,
             "status": status.to_string(), "time": time, "detail": detail,

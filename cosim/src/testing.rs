@@ -17,6 +17,8 @@
 //! | 8 | `label` | String | parameter (fixed) | start "mock" |
 //! | 9 | `label_out` | String | output | copy of `label` |
 //! | 10 | `u2` | Real | input | second input, added to `u` |
+//!
+//! Any Real set at or below [`REFUSED_AT_OR_BELOW`] is refused with fmi2Error.
 
 use crate::slave::{
     Causality, FailStatus, Initial, Slave, SlaveError, SlaveResult, VarType, Variability,
@@ -108,6 +110,9 @@ pub struct MockSlave {
     /// Record calls in `record` (off for benchmarks: the lock costs more than the master).
     recording: bool,
 }
+
+/// Every Real at or below this is refused with fmi2Error, as an FMU's range check would.
+pub const REFUSED_AT_OR_BELOW: f64 = -1000.0;
 
 const VR_U: u32 = 0;
 const VR_Y: u32 = 1;
@@ -408,6 +413,10 @@ impl Slave for MockSlave {
     }
 
     fn terminate(&mut self) -> SlaveResult {
+        if !matches!(self.phase, Phase::StepComplete) {
+            self.violation(format!("fmi2Terminate in {:?}", self.phase));
+            return Err(SlaveError::new("fmi2Terminate", FailStatus::Error));
+        }
         self.phase = Phase::Terminated;
         self.record.lock().unwrap().terminated = true;
         Ok(())
@@ -431,6 +440,13 @@ impl Slave for MockSlave {
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> SlaveResult {
         for (vr, v) in vrs.iter().zip(values) {
             self.before_set(*vr, "fmi2SetReal")?;
+            if *v <= REFUSED_AT_OR_BELOW {
+                return Err(SlaveError {
+                    call: "fmi2SetReal",
+                    status: FailStatus::Error,
+                    detail: format!("mock refuses {v} (<= {REFUSED_AT_OR_BELOW})"),
+                });
+            }
             match *vr {
                 VR_U => self.u = *v,
                 VR_U2 => self.u2 = *v,

@@ -183,6 +183,9 @@ pub struct Simulation {
     pub(crate) stop_time: f64,
     /// FMUs that returned fmi2Error/fmi2Fatal: only fmi2FreeInstance is legal for them.
     pub(crate) broken: Vec<bool>,
+    /// FMUs past fmi2ExitInitializationMode: only these may be sent fmi2Terminate (in
+    /// the instantiated and initialization states only fmi2FreeInstance is legal).
+    pub(crate) initialized: Vec<bool>,
 }
 
 /// The slave owning global index `g` of an exchange array with starts `at`.
@@ -199,6 +202,7 @@ pub(crate) fn sim_err(slaves: &[Box<dyn Slave>], i: usize, time: f64, e: SlaveEr
         status: e.status,
         time,
         detail: e.detail,
+        refused_input: false,
     }
 }
 
@@ -367,6 +371,7 @@ impl Simulation {
             self.slaves[i]
                 .exit_initialization_mode()
                 .map_err(|e| sim_err(&self.slaves, i, t0, e))?;
+            self.initialized[i] = true;
         }
         for i in 0..self.slaves.len() {
             self.read_outputs(i, t0)?;
@@ -493,10 +498,21 @@ impl Simulation {
         let mut r = Ok(());
         let (a, b) = (x.rin_at[i], x.rin_at[i + 1]);
         if a < b {
-            r = s.set_real(&x.rin_vrs[a..b], &x.rin[a..b]);
+            if let Err(e) = s.set_real(&x.rin_vrs[a..b], &x.rin[a..b]) {
+                // A refused scenario signal is bad input (exit 2), whenever it comes; a
+                // refused value from another FMU is a failed simulation (exit 3).
+                let from_scenario = x.rsrc[a..b]
+                    .iter()
+                    .any(|src| matches!(src, RealSource::Signal(_)));
+                let mut err = sim_err(&self.slaves, i, t, e);
+                if let SimError::Fmu { refused_input, .. } = &mut err {
+                    *refused_input = from_scenario;
+                }
+                return Err(err);
+            }
         }
         let (a, b) = (x.iin_at[i], x.iin_at[i + 1]);
-        if r.is_ok() && a < b {
+        if a < b {
             r = s.set_integer(&x.iin_vrs[a..b], &x.iin[a..b]);
         }
         let (a, b) = (x.bin_at[i], x.bin_at[i + 1]);
@@ -632,13 +648,19 @@ impl Simulation {
         Ok(())
     }
 
-    /// `fmi2Terminate` on every FMU (after a complete or a failed run) except those that
-    /// returned fmi2Error/fmi2Fatal (the standard allows only freeing them); errors are
-    /// returned as sentences.
+    /// `fmi2Terminate` on every FMU (after a complete or a failed run) that reached step
+    /// mode, except those that returned fmi2Error/fmi2Fatal (for them, as for instances
+    /// still instantiated or in initialization mode, the standard allows only freeing);
+    /// errors are returned as sentences.
     pub fn terminate(&mut self) -> Vec<String> {
         let mut errs = Vec::new();
-        for (s, broken) in self.slaves.iter_mut().zip(&self.broken) {
-            if *broken {
+        for ((s, broken), initialized) in self
+            .slaves
+            .iter_mut()
+            .zip(&self.broken)
+            .zip(&self.initialized)
+        {
+            if *broken || !*initialized {
                 continue;
             }
             if let Err(e) = s.terminate() {

@@ -594,6 +594,7 @@ impl Simulation {
             connections,
             stop_time: s.stop_time,
             broken: vec![false; s.slaves.len()],
+            initialized: vec![false; s.slaves.len()],
         })
     }
 }

@@ -1,0 +1,106 @@
+//! Issue 16 (D5-D9): what the master does after a refused value or an early failure, on
+//! mock slaves: the exit code of a refused value, the FMI state machine after a failure,
+//! and the result folder it leaves.
+
+use cosim::run::{run_loaded, Options};
+use cosim::{LoadedScenario, Slave};
+use std::path::{Path, PathBuf};
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cosim-safety-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn load(text: &str) -> LoadedScenario {
+    LoadedScenario::parse(text, Path::new("/scenarios/test.json")).unwrap()
+}
+
+fn mocks(sc: &LoadedScenario) -> (Vec<Box<dyn Slave>>, Vec<cosim::testing::MockProbe>) {
+    cosim::testing::scenario_mocks(sc)
+}
+
+const TWO: &str = r#"{
+  "fmus": [
+    {"name": "src", "path": "gain", "parameters": {"k": 2.0}},
+    {"name": "acc", "path": "integrator", "parameters": {"k": 1.0}, "start": {"x": 1.0}}
+  ],
+  "stop_time": 0.1, "step": 0.001,
+  "coupling": {"scheme": "gauss-seidel", "order": ["src", "acc"]},
+  "connections": [{"from": "src.y", "to": "acc.u"}],
+  "signals": [{"to": "src.u", "table": [[0, 0], [0.05, 0.25]], "interpolation": "step"}]
+}"#;
+
+fn no_violations(probes: &[cosim::testing::MockProbe]) {
+    for p in probes {
+        let p = p.lock().unwrap();
+        assert!(p.violations.is_empty(), "{:?}", p.violations);
+    }
+}
+
+/// D8: a parameter refused before initialization leaves every instance instantiated;
+/// only fmi2FreeInstance is legal then, never fmi2Terminate.
+#[test]
+fn refused_parameter_terminates_no_instance_in_the_instantiated_state() {
+    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
+    let (slaves, probes) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d8-param"))).unwrap();
+    assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
+    no_violations(&probes);
+    for p in &probes {
+        assert!(!p.lock().unwrap().terminated);
+    }
+}
+
+/// D8: a start input refused in initialization mode: nobody left initialization mode.
+#[test]
+fn refused_start_input_terminates_no_instance_in_initialization_mode() {
+    let sc = load(&TWO.replace(r#""x": 1.0"#, r#""x": 1.0, "u2": -5000.0"#));
+    let (slaves, probes) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d8-init"))).unwrap();
+    assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
+    no_violations(&probes);
+    for p in &probes {
+        assert!(!p.lock().unwrap().terminated);
+    }
+}
+
+/// D7: a signal value the FMU refuses when it is set is bad input (exit 2), at t = 0 in
+/// initialization mode as well as later in step mode.
+#[test]
+fn refused_signal_value_is_bad_input_at_t0_and_later() {
+    for (table, time) in [
+        ("[[0, -3000], [1, -3000]]", 0.0),
+        ("[[0, 0], [0.05, -3000]]", 0.05),
+    ] {
+        let text = TWO.replace("[[0, 0], [0.05, 0.25]]", table);
+        let sc = load(&text);
+        let (slaves, probes) = mocks(&sc);
+        let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d7"))).unwrap();
+        let e = o.failure.as_ref().expect("the run fails");
+        assert_eq!(o.exit_code(), 2, "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("'src'") && msg.contains("fmi2SetReal"),
+            "{msg}"
+        );
+        assert!(msg.contains(&format!("t = {time} s")), "{msg}");
+        assert_eq!(o.summary["exit_code"], 2);
+        no_violations(&probes);
+    }
+}
+
+/// D7: a value another FMU sends over a connection and the receiver refuses is a failed
+/// simulation (exit 3): the user wrote nothing wrong.
+#[test]
+fn refused_connected_value_is_a_failed_simulation() {
+    // src.y = k*u = 2 * -600 = -1200, refused by acc.u.
+    let text = TWO.replace("[[0, 0], [0.05, 0.25]]", "[[0, 0], [0.05, -600]]");
+    let sc = load(&text);
+    let (slaves, probes) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d7-conn"))).unwrap();
+    let e = o.failure.as_ref().expect("the run fails");
+    assert_eq!(o.exit_code(), 3, "{e}");
+    assert!(e.to_string().contains("'acc'"), "{e}");
+    no_violations(&probes);
+}
