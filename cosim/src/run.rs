@@ -221,34 +221,51 @@ pub fn run_loaded(
 }
 
 /// [`run_loaded`] with more observers; their summary sections join `summary.json`.
+///
+/// The results are written into a temporary folder beside `out_dir` and moved into place
+/// as a whole once the run has at least one row: an earlier result set is never replaced
+/// by nothing (a value refused before the first row), and never mixed with the new one
+/// (a stale `controller.csv` next to plant-only results).
 pub fn run_loaded_with(
     sc: &LoadedScenario,
     slaves: Vec<Box<dyn Slave>>,
     opts: &Options,
     extra: Vec<Box<dyn Observer>>,
 ) -> Result<RunOutcome, RunError> {
-    let mut ex = sc.execution(slaves);
-    ex.add_observer(CsvObserver::new(&opts.out_dir));
-    if opts.progress {
-        ex.add_observer(ProgressObserver::new(stem(&sc.file)));
+    if opts.out_dir.exists() && !opts.out_dir.is_dir() {
+        return Err(RunError::Output(format!(
+            "--out {} is a file, not a folder",
+            opts.out_dir.display()
+        )));
     }
-    for o in extra {
-        ex.add_boxed_observer(o);
-    }
-    let done = ex.simulate_until(sc.scenario.stop_time)?;
-    let summary = summary(sc, &done);
-    let summary_path = opts.out_dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
-    std::fs::write(&summary_path, text + "\n")
-        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", summary_path.display())))?;
+    let staging = staging_dir(&opts.out_dir, "partial");
+    let _ = std::fs::remove_dir_all(&staging);
+    let r = run_into(sc, slaves, opts, extra, &staging);
+    let kept = match &r {
+        Ok((done, _)) if done.last_time.is_some() => {
+            replace_dir(&staging, &opts.out_dir).map_err(RunError::Output)
+        }
+        _ => Ok(false),
+    };
+    let _ = std::fs::remove_dir_all(&staging);
+    let (done, summary) = r?;
+    kept?;
+    let kept = done.last_time.is_some();
     let n = done.steps_planned;
     let (init_seconds, wall_seconds) = (done.init_seconds, done.wall_seconds);
     if let Some(e) = &done.failure {
-        eprintln!(
-            "harness run: INCOMPLETE: {e}. Results up to t = {} written to {} (marked incomplete in summary.json).",
-            done.last_time.map_or("- (no rows)".to_string(), |t| format!("{t} s")),
-            opts.out_dir.display()
-        );
+        if kept {
+            eprintln!(
+                "harness run: INCOMPLETE: {e}. Results up to t = {} written to {} (marked incomplete in summary.json).",
+                done.last_time.map_or("-".to_string(), |t| format!("{t} s")),
+                opts.out_dir.display()
+            );
+        } else {
+            eprintln!(
+                "harness run: FAILED before the first row: {e}. Nothing written; {} left as it was.",
+                opts.out_dir.display()
+            );
+        }
     } else if opts.verbose {
         let simulated = done.stop_time - done.start_time;
         eprintln!(
@@ -261,24 +278,96 @@ pub fn run_loaded_with(
         );
     }
     // In slave order (the summary's map is sorted by name).
-    let csv_files = done
-        .slaves
-        .iter()
-        .filter_map(|s| summary["files"][s.name.as_str()].as_str())
-        .map(|f| opts.out_dir.join(f))
-        .collect();
+    let csv_files = if kept {
+        done.slaves
+            .iter()
+            .filter_map(|s| summary["files"][s.name.as_str()].as_str())
+            .map(|f| opts.out_dir.join(f))
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(RunOutcome {
         complete: done.complete(),
         steps_done: done.steps_done,
         n_steps: n,
         last_time: done.last_time,
         csv_files,
-        summary_path,
+        summary_path: opts.out_dir.join("summary.json"),
         summary,
         init_seconds,
         wall_seconds,
         failure: done.failure,
     })
+}
+
+/// Run and write every result file into `dir`.
+fn run_into(
+    sc: &LoadedScenario,
+    slaves: Vec<Box<dyn Slave>>,
+    opts: &Options,
+    extra: Vec<Box<dyn Observer>>,
+    dir: &Path,
+) -> Result<(ExecutionOutcome, serde_json::Value), RunError> {
+    let mut ex = sc.execution(slaves);
+    ex.add_observer(CsvObserver::new(dir));
+    if opts.progress {
+        ex.add_observer(ProgressObserver::new(stem(&sc.file)));
+    }
+    for o in extra {
+        ex.add_boxed_observer(o);
+    }
+    let done = ex.simulate_until(sc.scenario.stop_time)?;
+    let summary = summary(sc, &done);
+    let summary_path = dir.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
+    std::fs::write(&summary_path, text + "\n")
+        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", summary_path.display())))?;
+    Ok((done, summary))
+}
+
+/// `<parent>/.<name>.<what>-<pid>`: beside `out`, so the final rename stays on one file
+/// system.
+fn staging_dir(out: &Path, what: &str) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    parent.join(format!(".{name}.{what}-{}", std::process::id()))
+}
+
+/// Put `staged` in place of `out` as a whole (the old folder, if any, is moved aside
+/// first and removed once the new one is in place; restored if that fails).
+fn replace_dir(staged: &Path, out: &Path) -> Result<bool, String> {
+    let old = staging_dir(out, "old");
+    let _ = std::fs::remove_dir_all(&old);
+    let had_old = out.exists();
+    if had_old {
+        std::fs::rename(out, &old).map_err(|e| {
+            format!(
+                "cannot move the earlier results {} aside: {e}",
+                out.display()
+            )
+        })?;
+    }
+    if let Err(e) = std::fs::rename(staged, out) {
+        if had_old {
+            let _ = std::fs::rename(&old, out);
+        }
+        return Err(format!(
+            "cannot move the results from {} to {}: {e}",
+            staged.display(),
+            out.display()
+        ));
+    }
+    if had_old {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(true)
 }
 
 /// `summary.json`: run status, coupling and delays, and the observers' sections.

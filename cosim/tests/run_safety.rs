@@ -104,3 +104,78 @@ fn refused_connected_value_is_a_failed_simulation() {
     assert!(e.to_string().contains("'acc'"), "{e}");
     no_violations(&probes);
 }
+
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The folder `out_dir` lives in, holding nothing but `out_dir` (so a staging folder
+/// left behind shows).
+fn fresh_parent(name: &str) -> PathBuf {
+    let parent = out_dir(name);
+    std::fs::create_dir_all(&parent).unwrap();
+    parent.join("results")
+}
+
+/// D6: a run that fails before its first row (a refused parameter) leaves the earlier
+/// results exactly as they were, and no temporary folder.
+#[test]
+fn failure_before_the_first_row_keeps_the_earlier_results() {
+    let out = fresh_parent("d6");
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert!(o.complete);
+    let before: Vec<(String, Vec<u8>)> = listing(&out)
+        .into_iter()
+        .map(|f| (f.clone(), std::fs::read(out.join(&f)).unwrap()))
+        .collect();
+    assert_eq!(before.len(), 3, "src.csv, acc.csv, summary.json");
+
+    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert_eq!(o.exit_code(), 2);
+    assert!(o.csv_files.is_empty());
+    let after: Vec<(String, Vec<u8>)> = listing(&out)
+        .into_iter()
+        .map(|f| (f.clone(), std::fs::read(out.join(&f)).unwrap()))
+        .collect();
+    assert_eq!(before, after);
+    assert_eq!(listing(out.parent().unwrap()), vec!["results"]);
+}
+
+/// D6: with no earlier results, a run without a row creates no folder at all.
+#[test]
+fn failure_before_the_first_row_creates_nothing() {
+    let out = fresh_parent("d6-new");
+    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert_eq!(o.exit_code(), 2);
+    assert!(listing(out.parent().unwrap()).is_empty());
+}
+
+/// D9: new results replace the folder as a whole: a file of the earlier run (a
+/// controller.csv next to plant-only results) does not survive; an incomplete run with
+/// rows replaces it too.
+#[test]
+fn new_results_replace_the_folder_as_a_whole() {
+    let out = fresh_parent("d9");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("controller.csv"), "stale\n").unwrap();
+    let sc = load(&TWO.replace(r#""path": "integrator""#, r#""path": "gain-fail@0.05""#));
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert_eq!(o.exit_code(), 3);
+    assert_eq!(listing(&out), vec!["acc.csv", "src.csv", "summary.json"]);
+    assert_eq!(listing(out.parent().unwrap()), vec!["results"]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["complete"], false);
+}
