@@ -132,12 +132,18 @@ impl LoadedScenario {
         let scenario: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            let message = inner
+            let mut message = inner
                 .to_string()
                 .split(" at line ")
                 .next()
                 .unwrap_or_default()
                 .to_string();
+            if let Some(word) = non_json_number(text, inner.line(), inner.column()) {
+                message = format!(
+                    "{message}: found `{word}`, which JSON has no number for; \
+                     write a finite number (NaN and infinities are not values)"
+                );
+            }
             ScenarioError {
                 file: file.to_path_buf(),
                 location: Location::LineColumn(inner.line(), inner.column()),
@@ -257,6 +263,28 @@ pub fn split_ref(r: &str) -> Option<(&str, &str)> {
     }
 }
 
+/// The word at 1-based `line`:`column` (where serde_json stopped) if it is one of the
+/// non-JSON spellings of a float (`NaN`, `Infinity`, `inf`...), which serde_json reports
+/// only as "expected value".
+fn non_json_number(text: &str, line: usize, column: usize) -> Option<String> {
+    let l = text.lines().nth(line.checked_sub(1)?)?;
+    let start = l
+        .char_indices()
+        .nth(column.saturating_sub(1))
+        .map_or(l.len(), |(i, _)| i);
+    // serde_json points at the token's first or last character: look at the whole word.
+    let is_word = |c: char| c.is_ascii_alphabetic() || c == '-' || c == '+';
+    let begin = l[..start]
+        .char_indices()
+        .rev()
+        .take_while(|&(_, c)| is_word(c))
+        .last()
+        .map_or(start, |(i, _)| i);
+    let word: String = l[begin..].chars().take_while(|&c| is_word(c)).collect();
+    let bare = word.trim_start_matches(['-', '+']).to_ascii_lowercase();
+    matches!(bare.as_str(), "nan" | "inf" | "infinity").then_some(word)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -284,6 +312,18 @@ mod tests {
         let msg = e.to_string();
         assert!(msg.starts_with("s.json:4:"), "{msg}");
         assert!(msg.contains("stepp"), "{msg}");
+    }
+
+    #[test]
+    fn nan_or_infinity_in_a_table_is_named() {
+        for word in ["NaN", "-Infinity", "Infinity"] {
+            let text = MIN.replace("\"stop_time\": 1.0", &format!("\"stop_time\": {word}"));
+            let e = LoadedScenario::parse(&text, Path::new("s.json")).unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.starts_with("s.json:3:"), "{msg}");
+            assert!(msg.contains(&format!("`{word}`")), "{msg}");
+            assert!(msg.contains("stop_time"), "{msg}");
+        }
     }
 
     #[test]

@@ -14,7 +14,8 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Stop at this time instead of the scenario's stop_time (s), for a quick look.
-    #[arg(long)]
+    // Negative numbers reach the range check, which names the value.
+    #[arg(long, allow_negative_numbers = true)]
     pub stop_time: Option<f64>,
     /// No progress bar, no FMU log echo, no messages except errors.
     #[arg(long, short)]

@@ -43,8 +43,17 @@ impl Fmi2Slave {
     /// Unpack, parse and instantiate `path` as CS instance `instance_name`.
     /// Errors are plain sentences naming the file.
     pub fn load(path: &Path, instance_name: &str) -> Result<Self, String> {
-        if !path.is_file() {
+        if path.is_dir() {
+            return Err(format!(
+                "{} is a directory; an FMU is a .fmu file (a zip archive)",
+                path.display()
+            ));
+        }
+        if !path.exists() {
             return Err(format!("FMU file {} does not exist", path.display()));
+        }
+        if !path.is_file() {
+            return Err(format!("{} is not a regular file", path.display()));
         }
         let import: Fmi2Import = fmi::import::from_path(path)
             .map_err(|e| format!("cannot load FMU {}: {e}", path.display()))?;

@@ -1,0 +1,173 @@
+//! `harness run` end to end on the project's FMUs (issue 16, D6, D7, D10): exit codes, the
+//! messages of bad input, and the result folder after a failure.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("harness-run-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `table3_adaptive_flat.json` with `edit` applied, written into `dir` (FMU paths made
+/// absolute).
+fn scenario(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    let fmu = root().join("target/fmu");
+    assert!(
+        fmu.join("mrd_aas_plant.fmu").is_file(),
+        "run scripts/package first"
+    );
+    let text = std::fs::read_to_string(root().join("scenarios/table3_adaptive_flat.json"))
+        .unwrap()
+        .replace("../target/fmu", fmu.to_str().unwrap());
+    let p = dir.join("s.json");
+    std::fs::write(&p, edit(text)).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .arg("run")
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    )
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn negative_stop_time_reaches_the_range_check() {
+    let d = tmp("neg");
+    let s = scenario(&d, |t| t);
+    let (code, msg) = run(&[s.to_str().unwrap(), "--stop-time", "-1", "-q"]);
+    assert_eq!(code, 2, "{msg}");
+    assert!(
+        msg.contains("--stop-time") && msg.contains("-1 is not within"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_directory_as_the_fmu_is_called_a_directory() {
+    let d = tmp("dir");
+    let fmu_dir = d.join("plant.fmu");
+    std::fs::create_dir_all(&fmu_dir).unwrap();
+    let s = scenario(&d, |t| {
+        t.replacen(
+            &root()
+                .join("target/fmu/mrd_aas_plant.fmu")
+                .display()
+                .to_string(),
+            fmu_dir.to_str().unwrap(),
+            1,
+        )
+    });
+    let (code, msg) = run(&[
+        s.to_str().unwrap(),
+        "-q",
+        "--out",
+        d.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{msg}");
+    assert!(msg.contains("is a directory"), "{msg}");
+    assert!(!msg.contains("does not exist"), "{msg}");
+}
+
+#[test]
+fn nan_in_a_table_is_named() {
+    let d = tmp("nan");
+    let s = scenario(&d, |t| t.replace("[5, 0.05]", "[5, NaN]"));
+    let (code, msg) = run(&[s.to_str().unwrap(), "-q"]);
+    assert_eq!(code, 2, "{msg}");
+    assert!(
+        msg.contains("`NaN`") && msg.contains("signals[1].table"),
+        "{msg}"
+    );
+}
+
+/// D7: a mass signal the plant refuses at t = 0 is bad input.
+#[test]
+fn a_refused_mass_signal_is_exit_2() {
+    let d = tmp("mass");
+    let s = scenario(&d, |t| t.replace("\"value\": 300.0", "\"value\": -300.0"));
+    let out = d.join("o");
+    let (code, msg) = run(&[
+        s.to_str().unwrap(),
+        "-q",
+        "--stop-time",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{msg}");
+    assert!(msg.contains("m_s") || msg.contains("fmi2SetReal"), "{msg}");
+}
+
+/// D6: refused parameters leave the earlier results as they were, and no temporary folder.
+#[test]
+fn a_refused_parameter_keeps_the_earlier_results() {
+    let d = tmp("keep");
+    let out = d.join("o");
+    let good = scenario(&d, |t| t);
+    let (code, msg) = run(&[
+        good.to_str().unwrap(),
+        "-q",
+        "--stop-time",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{msg}");
+    let before = files(&out);
+    assert!(before.iter().any(|(f, _)| f == "controller.csv"));
+    for (from, to) in [
+        ("\"road_class\": \"flat\"", "\"road_class\": \"Z\""),
+        ("\"law\": \"adaptive\"", "\"law\": \"foo\""),
+        ("\"v\": 40.0", "\"v\": 40.0, \"m_u\": -30.0"),
+    ] {
+        let bad = scenario(&d, |t| t.replace(from, to));
+        let (code, msg) = run(&[
+            bad.to_str().unwrap(),
+            "-q",
+            "--stop-time",
+            "0.05",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{to}: {msg}");
+        assert_eq!(files(&out), before, "{to}");
+        let mut names: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, vec!["o", "s.json"], "{to}");
+    }
+}
