@@ -20,6 +20,8 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_OUTPUT: u8 = 1;
 pub const EXIT_BAD_INPUT: u8 = 2;
 pub const EXIT_SIMULATION_FAILED: u8 = 3;
+/// `--strict`: the run completed, but an FMU returned fmi2Warning.
+pub const EXIT_STRICT_WARNINGS: u8 = 4;
 
 /// A failure while initializing or stepping.
 #[derive(Debug, Clone, PartialEq)]

@@ -23,6 +23,8 @@ pub struct Execution {
 pub struct SlaveSummary {
     pub name: String,
     pub model_name: String,
+    /// Calls that returned fmi2Warning.
+    pub warnings: u64,
 }
 
 /// What a run did. Problems found before the first slave call are `Err` from
@@ -261,6 +263,7 @@ impl Execution {
                 .map(|s| SlaveSummary {
                     name: s.instance_name().to_string(),
                     model_name: s.model_name().to_string(),
+                    warnings: s.warnings(),
                 })
                 .collect(),
             connections: sim.connections().to_vec(),

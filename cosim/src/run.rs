@@ -91,6 +91,8 @@ pub struct Options {
     /// Print the closing line on stderr.
     pub verbose: bool,
     pub stop_time: Option<f64>,
+    /// Fail a completed run (exit 4) if any FMU returned fmi2Warning.
+    pub strict: bool,
 }
 
 impl Options {
@@ -100,6 +102,7 @@ impl Options {
             progress: false,
             verbose: false,
             stop_time: None,
+            strict: false,
         }
     }
 }
@@ -121,13 +124,23 @@ pub struct RunOutcome {
     pub init_seconds: f64,
     /// Seconds from initialization to the last row (stepping and recording).
     pub wall_seconds: f64,
+    /// Calls that returned fmi2Warning, all FMUs together.
+    pub warnings: u64,
+    /// The run was `--strict` (any warning fails it).
+    pub strict: bool,
 }
 
 impl RunOutcome {
     pub fn exit_code(&self) -> u8 {
-        self.failure
-            .as_ref()
-            .map_or(error::EXIT_OK, RunError::exit_code)
+        exit_code(self.failure.as_ref(), self.strict, self.warnings)
+    }
+}
+
+fn exit_code(failure: Option<&RunError>, strict: bool, warnings: u64) -> u8 {
+    match failure {
+        Some(e) => e.exit_code(),
+        None if strict && warnings > 0 => error::EXIT_STRICT_WARNINGS,
+        None => error::EXIT_OK,
     }
 }
 
@@ -248,8 +261,23 @@ pub fn run_loaded_with(
         _ => Ok(false),
     };
     let _ = std::fs::remove_dir_all(&staging);
+    crate::fmi2::logging::finish_echo();
     let (done, summary) = r?;
     kept?;
+    let warnings: u64 = done.slaves.iter().map(|s| s.warnings).sum();
+    if warnings > 0 && (opts.verbose || opts.strict) {
+        let per: Vec<String> = done
+            .slaves
+            .iter()
+            .filter(|s| s.warnings > 0)
+            .map(|s| format!("'{}' {}", s.name, s.warnings))
+            .collect();
+        eprintln!(
+            "harness run: {}FMU calls returned fmi2Warning: {} (warnings per FMU in summary.json)",
+            if opts.strict { "--strict: " } else { "" },
+            per.join(", ")
+        );
+    }
     let kept = done.last_time.is_some();
     let n = done.steps_planned;
     let (init_seconds, wall_seconds) = (done.init_seconds, done.wall_seconds);
@@ -298,6 +326,8 @@ pub fn run_loaded_with(
         init_seconds,
         wall_seconds,
         failure: done.failure,
+        warnings,
+        strict: opts.strict,
     })
 }
 
@@ -318,7 +348,7 @@ fn run_into(
         ex.add_boxed_observer(o);
     }
     let done = ex.simulate_until(sc.scenario.stop_time)?;
-    let summary = summary(sc, &done);
+    let summary = summary(sc, &done, opts.strict);
     let summary_path = dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
     std::fs::write(&summary_path, text + "\n")
@@ -371,7 +401,7 @@ fn replace_dir(staged: &Path, out: &Path) -> Result<bool, String> {
 }
 
 /// `summary.json`: run status, coupling and delays, and the observers' sections.
-fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
+fn summary(sc: &LoadedScenario, done: &ExecutionOutcome, strict: bool) -> serde_json::Value {
     let failure = done.failure.as_ref();
     let error_json = failure.map(|e| match e {
         RunError::Sim(SimError::Fmu {
@@ -397,10 +427,11 @@ fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
         .map(|(f, s)| {
             json!({
                 "name": f.name, "path": f.path, "model_name": s.model_name,
-                "parameters": f.parameters, "start": f.start,
+                "parameters": f.parameters, "start": f.start, "warnings": s.warnings,
             })
         })
         .collect();
+    let warnings: u64 = done.slaves.iter().map(|s| s.warnings).sum();
     let order: Vec<&str> = match &sc.scenario.coupling.order {
         Some(o) => o.iter().map(String::as_str).collect(),
         None => done.slaves.iter().map(|s| s.name.as_str()).collect(),
@@ -410,7 +441,9 @@ fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
         "description": sc.scenario.description,
         "complete": failure.is_none(),
         "error": error_json,
-        "exit_code": failure.map_or(error::EXIT_OK, RunError::exit_code),
+        "exit_code": exit_code(failure, strict, warnings),
+        "warnings": warnings,
+        "strict": strict,
         "start_time": done.start_time,
         "stop_time": done.stop_time,
         "step": done.step,

@@ -172,6 +172,10 @@ pub trait Slave {
     fn model_name(&self) -> &str;
     /// Every variable, in modelDescription.xml order.
     fn variables(&self) -> &[VariableInfo];
+    /// Calls so far that returned fmi2Warning (the value was changed or is doubtful).
+    fn warnings(&self) -> u64 {
+        0
+    }
 
     fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> SlaveResult;
     fn enter_initialization_mode(&mut self) -> SlaveResult;

@@ -18,7 +18,8 @@
 //! | 9 | `label_out` | String | output | copy of `label` |
 //! | 10 | `u2` | Real | input | second input, added to `u` |
 //!
-//! Any Real set at or below [`REFUSED_AT_OR_BELOW`] is refused with fmi2Error.
+//! Any Real set at or below [`REFUSED_AT_OR_BELOW`] is refused with fmi2Error; one at or
+//! above [`CLAMPED_AT_OR_ABOVE`] is clamped to it with a warning ([`Slave::warnings`]).
 
 use crate::slave::{
     Causality, FailStatus, Initial, Slave, SlaveError, SlaveResult, VarType, Variability,
@@ -106,6 +107,7 @@ pub struct MockSlave {
     h_first: Option<f64>,
     set_since_step: bool,
     fail_at: Option<(f64, FailStatus)>,
+    warnings: u64,
     record: MockProbe,
     /// Record calls in `record` (off for benchmarks: the lock costs more than the master).
     recording: bool,
@@ -113,6 +115,8 @@ pub struct MockSlave {
 
 /// Every Real at or below this is refused with fmi2Error, as an FMU's range check would.
 pub const REFUSED_AT_OR_BELOW: f64 = -1000.0;
+/// Every Real at or above this is clamped to it and counted as an fmi2Warning.
+pub const CLAMPED_AT_OR_ABOVE: f64 = 1000.0;
 
 const VR_U: u32 = 0;
 const VR_Y: u32 = 1;
@@ -230,6 +234,7 @@ impl MockSlave {
             h_first: None,
             set_since_step: false,
             fail_at: None,
+            warnings: 0,
             record: Arc::default(),
             recording: true,
         }
@@ -353,6 +358,10 @@ impl Slave for MockSlave {
         &self.variables
     }
 
+    fn warnings(&self) -> u64 {
+        self.warnings
+    }
+
     fn setup_experiment(&mut self, start_time: f64, _stop_time: Option<f64>) -> SlaveResult {
         if self.phase != Phase::Instantiated {
             self.violation("fmi2SetupExperiment twice or late".into());
@@ -447,6 +456,13 @@ impl Slave for MockSlave {
                     detail: format!("mock refuses {v} (<= {REFUSED_AT_OR_BELOW})"),
                 });
             }
+            let v = &if *v >= CLAMPED_AT_OR_ABOVE {
+                // Stored changed: fmi2Warning, which the master takes as success.
+                self.warnings += 1;
+                CLAMPED_AT_OR_ABOVE
+            } else {
+                *v
+            };
             match *vr {
                 VR_U => self.u = *v,
                 VR_U2 => self.u2 = *v,

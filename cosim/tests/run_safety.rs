@@ -179,3 +179,39 @@ fn new_results_replace_the_folder_as_a_whole() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["complete"], false);
 }
+
+/// D5: fmi2Warning is counted per FMU in summary.json; `strict` turns a completed run with
+/// warnings into exit 4 (results written); without warnings strict changes nothing.
+#[test]
+fn warnings_are_counted_and_strict_fails_the_run() {
+    // src.u = 5000 from t = 0.05: clamped (a warning) at each of the 50 steps from there;
+    // so is acc.u = src.y = 2000.
+    let text = TWO.replace("[[0, 0], [0.05, 0.25]]", "[[0, 0], [0.05, 5000]]");
+    for strict in [false, true] {
+        let sc = load(&text);
+        let (slaves, probes) = mocks(&sc);
+        let dir = out_dir(&format!("d5-{strict}"));
+        let mut opts = Options::quiet(&dir);
+        opts.strict = strict;
+        let o = run_loaded(&sc, slaves, &opts).unwrap();
+        assert!(o.complete);
+        assert_eq!(o.warnings, 100);
+        assert_eq!(o.exit_code(), if strict { 4 } else { 0 });
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["warnings"], 100);
+        assert_eq!(s["exit_code"], if strict { 4 } else { 0 });
+        assert_eq!(s["fmus"][0]["name"], "src");
+        assert_eq!(s["fmus"][0]["warnings"], 50);
+        assert_eq!(s["fmus"][1]["warnings"], 50);
+        assert!(dir.join("src.csv").is_file());
+        no_violations(&probes);
+    }
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    let mut opts = Options::quiet(out_dir("d5-clean"));
+    opts.strict = true;
+    let o = run_loaded(&sc, slaves, &opts).unwrap();
+    assert_eq!((o.warnings, o.exit_code()), (0, 0));
+}

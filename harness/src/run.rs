@@ -20,11 +20,21 @@ pub struct Args {
     /// No progress bar, no FMU log echo, no messages except errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// What the FMUs log (the categories enabled with fmi2SetDebugLogging) and what is
+    /// echoed on stderr (the first 5 messages per FMU, then a count): off, error,
+    /// warning, info, all.
+    #[arg(long, value_name = "LEVEL", default_value = "warning")]
+    pub fmu_log: cosim::fmi2::logging::LogLevel,
+    /// Fail the run with exit code 4 if any FMU returns fmi2Warning (the results are
+    /// still written).
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// Entry point of `harness run`; the exit codes are `cosim::error`'s.
 pub fn main(args: Args) -> ExitCode {
     cosim::fmi2::logging::install(!args.quiet);
+    cosim::fmi2::logging::set_level(args.fmu_log);
     let opts = Options {
         out_dir: args
             .out
@@ -33,6 +43,7 @@ pub fn main(args: Args) -> ExitCode {
         progress: !args.quiet,
         verbose: !args.quiet,
         stop_time: args.stop_time,
+        strict: args.strict,
     };
     match study::run::run_scenario(&args.scenario, &opts) {
         Ok(o) => ExitCode::from(o.exit_code()),

@@ -26,6 +26,8 @@ pub struct Fmi2Slave {
     model_name: String,
     variables: Vec<VariableInfo>,
     bool_scratch: Vec<i32>,
+    /// Calls that returned fmi2Warning.
+    warnings: std::cell::Cell<u64>,
 }
 
 fn status(call: &'static str, e: Fmi2Error) -> SlaveError {
@@ -73,8 +75,15 @@ impl Fmi2Slave {
         }
         let model_name = md.model_name.clone();
         let variables = md.get_model_variables().map(variable_info).collect();
-        let instance = import
-            .instantiate_cs(instance_name, false, false)
+        let declared: Vec<String> = md
+            .log_categories
+            .as_ref()
+            .map(|c| c.categories.iter().map(|c| c.name.clone()).collect())
+            .unwrap_or_default();
+        let level = fmu_log::level();
+        let logging_on = level != fmu_log::LogLevel::Off;
+        let mut instance = import
+            .instantiate_cs(instance_name, false, logging_on)
             .map_err(|e| {
                 let logged = fmu_log::take_recent(instance_name).join("; ");
                 format!(
@@ -87,6 +96,16 @@ impl Fmi2Slave {
                     }
                 )
             })?;
+        if logging_on {
+            let declared: Vec<&str> = declared.iter().map(String::as_str).collect();
+            let categories = level.categories(&declared);
+            Common::set_debug_logging(&mut instance, true, &categories).map_err(|e| {
+                format!(
+                    "fmi2SetDebugLogging({categories:?}) of FMU {} (instance '{instance_name}') failed: {e}",
+                    path.display()
+                )
+            })?;
+        }
         Ok(Fmi2Slave {
             instance,
             import,
@@ -94,6 +113,7 @@ impl Fmi2Slave {
             model_name,
             variables,
             bool_scratch: Vec::new(),
+            warnings: std::cell::Cell::new(0),
         })
     }
 
@@ -110,7 +130,11 @@ impl Fmi2Slave {
 
     fn check(&self, call: &'static str, r: Result<Fmi2Res, Fmi2Error>) -> SlaveResult {
         match r {
-            Ok(Fmi2Res::OK) | Ok(Fmi2Res::Warning) => Ok(()),
+            Ok(Fmi2Res::OK) => Ok(()),
+            Ok(Fmi2Res::Warning) => {
+                self.warnings.set(self.warnings.get() + 1);
+                Ok(())
+            }
             Ok(Fmi2Res::Pending) => Err(SlaveError::new(call, FailStatus::Pending)),
             Err(e) => Err(self.fail(call, e)),
         }
@@ -173,6 +197,10 @@ impl Slave for Fmi2Slave {
 
     fn variables(&self) -> &[VariableInfo] {
         &self.variables
+    }
+
+    fn warnings(&self) -> u64 {
+        self.warnings.get()
     }
 
     fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> SlaveResult {
