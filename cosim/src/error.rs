@@ -6,7 +6,7 @@
 //! | 1 | the results could not be written |
 //! | 2 | bad input: the scenario, an FMU that cannot be loaded, a value from the scenario an FMU refuses when it is set (a parameter, a start value, or a signal at any time, `t = 0` or later), a delay beyond its declared bound |
 //! | 3 | the simulation failed: an FMU returned `fmi2Discard`, `fmi2Error` or `fmi2Fatal` from a mode change, `fmi2DoStep` or a getter, or refused a value another FMU sent it over a connection |
-//! | 4 | `--strict` only: the run completed but an FMU returned `fmi2Warning` or logged a warning |
+//! | 4 | `--strict` only: the run completed but an FMU returned `fmi2Warning` or logged a warning (results written) |
 //!
 //! The rule between 2 and 3: who supplied what the FMU refused. A value the user wrote
 //! (refused by the `fmi2Set*` call that carries it) is bad input; a failure of the FMU's
@@ -20,7 +20,7 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_OUTPUT: u8 = 1;
 pub const EXIT_BAD_INPUT: u8 = 2;
 pub const EXIT_SIMULATION_FAILED: u8 = 3;
-/// `--strict`: the run completed, but an FMU returned fmi2Warning.
+/// `--strict`: the run completed, but an FMU returned fmi2Warning or logged a warning.
 pub const EXIT_STRICT_WARNINGS: u8 = 4;
 
 /// A failure while initializing or stepping.

@@ -25,6 +25,8 @@ pub struct SlaveSummary {
     pub model_name: String,
     /// Calls that returned fmi2Warning.
     pub warnings: u64,
+    /// Warning messages it logged.
+    pub logged_warnings: u64,
 }
 
 /// What a run did. Problems found before the first slave call are `Err` from
@@ -264,6 +266,7 @@ impl Execution {
                     name: s.instance_name().to_string(),
                     model_name: s.model_name().to_string(),
                     warnings: s.warnings(),
+                    logged_warnings: s.logged_warnings(),
                 })
                 .collect(),
             connections: sim.connections().to_vec(),

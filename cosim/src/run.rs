@@ -91,7 +91,7 @@ pub struct Options {
     /// Print the closing line on stderr.
     pub verbose: bool,
     pub stop_time: Option<f64>,
-    /// Fail a completed run (exit 4) if any FMU returned fmi2Warning.
+    /// Fail a completed run (exit 4) if any FMU returned fmi2Warning or logged a warning.
     pub strict: bool,
 }
 
@@ -124,7 +124,7 @@ pub struct RunOutcome {
     pub init_seconds: f64,
     /// Seconds from initialization to the last row (stepping and recording).
     pub wall_seconds: f64,
-    /// Calls that returned fmi2Warning, all FMUs together.
+    /// fmi2Warning returns and warning messages, all FMUs together.
     pub warnings: u64,
     /// The run was `--strict` (any warning fails it).
     pub strict: bool,
@@ -264,16 +264,21 @@ pub fn run_loaded_with(
     crate::fmi2::logging::finish_echo();
     let (done, summary) = r?;
     kept?;
-    let warnings: u64 = done.slaves.iter().map(|s| s.warnings).sum();
+    let warnings = total_warnings(&done);
     if warnings > 0 && (opts.verbose || opts.strict) {
         let per: Vec<String> = done
             .slaves
             .iter()
-            .filter(|s| s.warnings > 0)
-            .map(|s| format!("'{}' {}", s.name, s.warnings))
+            .filter(|s| s.warnings + s.logged_warnings > 0)
+            .map(|s| {
+                format!(
+                    "'{}' {} fmi2Warning returns, {} warning messages",
+                    s.name, s.warnings, s.logged_warnings
+                )
+            })
             .collect();
         eprintln!(
-            "harness run: {}FMU calls returned fmi2Warning: {} (warnings per FMU in summary.json)",
+            "harness run: {}FMU warnings: {} (per FMU in summary.json)",
             if opts.strict { "--strict: " } else { "" },
             per.join(", ")
         );
@@ -400,6 +405,14 @@ fn replace_dir(staged: &Path, out: &Path) -> Result<bool, String> {
     Ok(true)
 }
 
+/// fmi2Warning returns and warning messages of every slave (what `--strict` fails on).
+fn total_warnings(done: &ExecutionOutcome) -> u64 {
+    done.slaves
+        .iter()
+        .map(|s| s.warnings + s.logged_warnings)
+        .sum()
+}
+
 /// `summary.json`: run status, coupling and delays, and the observers' sections.
 fn summary(sc: &LoadedScenario, done: &ExecutionOutcome, strict: bool) -> serde_json::Value {
     let failure = done.failure.as_ref();
@@ -428,10 +441,11 @@ fn summary(sc: &LoadedScenario, done: &ExecutionOutcome, strict: bool) -> serde_
             json!({
                 "name": f.name, "path": f.path, "model_name": s.model_name,
                 "parameters": f.parameters, "start": f.start, "warnings": s.warnings,
+                "logged_warnings": s.logged_warnings,
             })
         })
         .collect();
-    let warnings: u64 = done.slaves.iter().map(|s| s.warnings).sum();
+    let warnings = total_warnings(done);
     let order: Vec<&str> = match &sc.scenario.coupling.order {
         Some(o) => o.iter().map(String::as_str).collect(),
         None => done.slaves.iter().map(|s| s.name.as_str()).collect(),

@@ -176,6 +176,10 @@ pub trait Slave {
     fn warnings(&self) -> u64 {
         0
     }
+    /// Warning messages it logged so far (an FMU may warn and still return fmi2OK).
+    fn logged_warnings(&self) -> u64 {
+        0
+    }
 
     fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> SlaveResult;
     fn enter_initialization_mode(&mut self) -> SlaveResult;

@@ -171,3 +171,70 @@ fn a_refused_parameter_keeps_the_earlier_results() {
         assert_eq!(names, vec!["o", "s.json"], "{to}");
     }
 }
+
+fn summary(out: &Path) -> String {
+    std::fs::read_to_string(out.join("summary.json")).unwrap()
+}
+
+/// D5: a deflating duty of 1e6 (clamped by the plant, fmi2Warning at every step) shows on
+/// stderr (the first lines, then a count), is counted in summary.json, and fails the run
+/// under --strict (exit 4, results written); --fmu-log off silences the echo.
+#[test]
+fn fmu_warnings_are_shown_counted_and_fail_a_strict_run() {
+    let d = tmp("warn");
+    let out = d.join("o");
+    let s = scenario(&d, |t| {
+        t.replace(
+            "\"to\": \"plant.duty_deflate\"",
+            "\"to\": \"plant.duty_inflate_unused\"",
+        )
+        .replace(
+            "\"value\": 300.0",
+            "\"value\": 300.0 }, { \"to\": \"plant.duty_deflate\", \"value\": 1e6",
+        )
+    });
+    // The connection to duty_deflate must go for the signal to feed it.
+    let text = std::fs::read_to_string(&s).unwrap();
+    let text = text.replace(
+        "{\n      \"from\": \"controller.duty_deflate\",\n      \"to\": \"plant.duty_inflate_unused\"\n    },",
+        "",
+    );
+    std::fs::write(&s, text).unwrap();
+    let (s, o) = (s.to_str().unwrap(), out.to_str().unwrap());
+    let (code, msg) = run(&[s, "--stop-time", "0.05", "--out", o]);
+    assert_eq!(code, 0, "{msg}");
+    assert_eq!(msg.matches("[plant] WARN").count(), 5, "{msg}");
+    assert!(msg.contains("clamped to 1"), "{msg}");
+    assert!(msg.contains("[plant] 46 more FMU log messages"), "{msg}");
+    let sum = summary(&out);
+    assert!(sum.contains("\"warnings\": 51"), "{sum}");
+
+    let (code, msg) = run(&[s, "--stop-time", "0.05", "--out", o, "--strict", "-q"]);
+    assert_eq!(code, 4, "{msg}");
+    assert!(summary(&out).contains("\"exit_code\": 4"));
+    assert!(out.join("plant.csv").is_file());
+
+    let (code, msg) = run(&[s, "--stop-time", "0.05", "--out", o, "--fmu-log", "off"]);
+    assert_eq!(code, 0, "{msg}");
+    assert!(!msg.contains("WARN"), "{msg}");
+    let (code, msg) = run(&[s, "--fmu-log", "loud"]);
+    assert_eq!(code, 2, "{msg}");
+    assert!(msg.contains("loud"), "{msg}");
+}
+
+/// D5: the controller's warning that a 400 kg static-balance start was clamped to 380 kg
+/// (logged with fmi2OK) is shown and counted; --strict fails on it.
+#[test]
+fn a_logged_warning_with_ok_status_counts_too() {
+    let d = tmp("warn400");
+    let out = d.join("o");
+    let s = scenario(&d, |t| t.replace("\"value\": 300.0", "\"value\": 400.0"));
+    let (s, o) = (s.to_str().unwrap(), out.to_str().unwrap());
+    let (code, msg) = run(&[s, "--stop-time", "0.01", "--out", o, "--strict"]);
+    assert_eq!(code, 4, "{msg}");
+    assert!(
+        msg.contains("[controller] WARN") && msg.contains("clamped to 380"),
+        "{msg}"
+    );
+    assert!(summary(&out).contains("\"logged_warnings\": 1"));
+}

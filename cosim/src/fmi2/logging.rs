@@ -94,6 +94,8 @@ struct FmuLogger {
     recent: Mutex<HashMap<String, VecDeque<String>>>,
     /// Messages seen per instance since the last [`finish_echo`] (for the "N more" line).
     seen: Mutex<HashMap<String, u64>>,
+    /// Warning messages (status fmi2Warning) per instance name, echoed or not.
+    warnings: Mutex<HashMap<String, u64>>,
     echo: AtomicBool,
     level: AtomicU8,
 }
@@ -104,6 +106,7 @@ fn logger() -> &'static FmuLogger {
     LOGGER.get_or_init(|| FmuLogger {
         recent: Mutex::new(HashMap::new()),
         seen: Mutex::new(HashMap::new()),
+        warnings: Mutex::new(HashMap::new()),
         echo: AtomicBool::new(false),
         level: AtomicU8::new(LogLevel::default().code()),
     })
@@ -120,6 +123,11 @@ impl log::Log for FmuLogger {
             return;
         }
         let msg = format!("{}", record.args());
+        if record.level() == log::Level::Warn {
+            if let Ok(mut m) = self.warnings.lock() {
+                *m.entry(record.target().to_string()).or_default() += 1;
+            }
+        }
         let level = LogLevel::from_code(self.level.load(Ordering::Relaxed));
         if level.admits(record.level()) && self.echo.load(Ordering::Relaxed) {
             let n = self.seen.lock().map_or(0, |mut m| {
@@ -188,6 +196,27 @@ pub fn finish_echo() {
         eprintln!("[{name}] {} more FMU log messages", n - ECHO_FIRST);
     }
     seen.clear();
+}
+
+/// Warning messages instance `name` logged since [`reset_warnings`]. Counted by instance
+/// name: exact when one run at a time uses the name (as `harness run`).
+pub fn logged_warnings(name: &str) -> u64 {
+    LOGGER
+        .get()
+        .and_then(|l| {
+            l.warnings
+                .lock()
+                .ok()
+                .map(|m| m.get(name).copied().unwrap_or(0))
+        })
+        .unwrap_or(0)
+}
+
+/// Start counting instance `name`'s warning messages from 0.
+pub fn reset_warnings(name: &str) {
+    if let Some(Ok(mut m)) = LOGGER.get().map(|l| l.warnings.lock()) {
+        m.remove(name);
+    }
 }
 
 /// Take (and forget) the messages instance `name` logged since the last call.

@@ -82,6 +82,7 @@ impl Fmi2Slave {
             .unwrap_or_default();
         let level = fmu_log::level();
         let logging_on = level != fmu_log::LogLevel::Off;
+        fmu_log::reset_warnings(instance_name);
         let mut instance = import
             .instantiate_cs(instance_name, false, logging_on)
             .map_err(|e| {
@@ -201,6 +202,10 @@ impl Slave for Fmi2Slave {
 
     fn warnings(&self) -> u64 {
         self.warnings.get()
+    }
+
+    fn logged_warnings(&self) -> u64 {
+        fmu_log::logged_warnings(&self.name)
     }
 
     fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> SlaveResult {
