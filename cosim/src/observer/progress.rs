@@ -44,7 +44,7 @@ impl Observer for ProgressObserver {
 
     fn step_complete(&mut self, _t: f64, _row: &[Value]) {
         if let Some(b) = &self.bar {
-            if self.rows % self.tick == 0 {
+            if self.rows.is_multiple_of(self.tick) {
                 b.set_position(self.rows);
             }
         }
