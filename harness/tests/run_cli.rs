@@ -183,23 +183,15 @@ fn summary(out: &Path) -> String {
 fn fmu_warnings_are_shown_counted_and_fail_a_strict_run() {
     let d = tmp("warn");
     let out = d.join("o");
+    // The signal replaces the controller's connection to duty_deflate.
     let s = scenario(&d, |t| {
-        t.replace(
-            "\"to\": \"plant.duty_deflate\"",
-            "\"to\": \"plant.duty_inflate_unused\"",
-        )
-        .replace(
+        let conn = "    {\n      \"from\": \"controller.duty_deflate\",\n      \"to\": \"plant.duty_deflate\"\n    },\n";
+        assert!(t.contains(conn));
+        t.replace(conn, "").replace(
             "\"value\": 300.0",
             "\"value\": 300.0 }, { \"to\": \"plant.duty_deflate\", \"value\": 1e6",
         )
     });
-    // The connection to duty_deflate must go for the signal to feed it.
-    let text = std::fs::read_to_string(&s).unwrap();
-    let text = text.replace(
-        "{\n      \"from\": \"controller.duty_deflate\",\n      \"to\": \"plant.duty_inflate_unused\"\n    },",
-        "",
-    );
-    std::fs::write(&s, text).unwrap();
     let (s, o) = (s.to_str().unwrap(), out.to_str().unwrap());
     let (code, msg) = run(&[s, "--stop-time", "0.05", "--out", o]);
     assert_eq!(code, 0, "{msg}");
