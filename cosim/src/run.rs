@@ -91,6 +91,8 @@ pub struct Options {
     /// Print the closing line on stderr.
     pub verbose: bool,
     pub stop_time: Option<f64>,
+    /// Fail a completed run (exit 4) if any FMU returned fmi2Warning or logged a warning.
+    pub strict: bool,
 }
 
 impl Options {
@@ -100,6 +102,7 @@ impl Options {
             progress: false,
             verbose: false,
             stop_time: None,
+            strict: false,
         }
     }
 }
@@ -121,13 +124,23 @@ pub struct RunOutcome {
     pub init_seconds: f64,
     /// Seconds from initialization to the last row (stepping and recording).
     pub wall_seconds: f64,
+    /// fmi2Warning returns and warning messages, all FMUs together.
+    pub warnings: u64,
+    /// The run was `--strict` (any warning fails it).
+    pub strict: bool,
 }
 
 impl RunOutcome {
     pub fn exit_code(&self) -> u8 {
-        self.failure
-            .as_ref()
-            .map_or(error::EXIT_OK, RunError::exit_code)
+        exit_code(self.failure.as_ref(), self.strict, self.warnings)
+    }
+}
+
+fn exit_code(failure: Option<&RunError>, strict: bool, warnings: u64) -> u8 {
+    match failure {
+        Some(e) => e.exit_code(),
+        None if strict && warnings > 0 => error::EXIT_STRICT_WARNINGS,
+        None => error::EXIT_OK,
     }
 }
 
@@ -221,34 +234,71 @@ pub fn run_loaded(
 }
 
 /// [`run_loaded`] with more observers; their summary sections join `summary.json`.
+///
+/// The results are written into a temporary folder beside `out_dir` and moved into place
+/// as a whole once the run has at least one row: an earlier result set is never replaced
+/// by nothing (a value refused before the first row), and never mixed with the new one
+/// (a stale `controller.csv` next to plant-only results).
 pub fn run_loaded_with(
     sc: &LoadedScenario,
     slaves: Vec<Box<dyn Slave>>,
     opts: &Options,
     extra: Vec<Box<dyn Observer>>,
 ) -> Result<RunOutcome, RunError> {
-    let mut ex = sc.execution(slaves);
-    ex.add_observer(CsvObserver::new(&opts.out_dir));
-    if opts.progress {
-        ex.add_observer(ProgressObserver::new(stem(&sc.file)));
+    if opts.out_dir.exists() && !opts.out_dir.is_dir() {
+        return Err(RunError::Output(format!(
+            "--out {} is a file, not a folder",
+            opts.out_dir.display()
+        )));
     }
-    for o in extra {
-        ex.add_boxed_observer(o);
+    let staging = staging_dir(&opts.out_dir, "partial");
+    let _ = std::fs::remove_dir_all(&staging);
+    let r = run_into(sc, slaves, opts, extra, &staging);
+    let kept = match &r {
+        Ok((done, _)) if done.last_time.is_some() => {
+            replace_dir(&staging, &opts.out_dir).map_err(RunError::Output)
+        }
+        _ => Ok(false),
+    };
+    let _ = std::fs::remove_dir_all(&staging);
+    crate::fmi2::logging::finish_echo();
+    let (done, summary) = r?;
+    kept?;
+    let warnings = total_warnings(&done);
+    if warnings > 0 && (opts.verbose || opts.strict) {
+        let per: Vec<String> = done
+            .slaves
+            .iter()
+            .filter(|s| s.warnings + s.logged_warnings > 0)
+            .map(|s| {
+                format!(
+                    "'{}' {} fmi2Warning returns, {} warning messages",
+                    s.name, s.warnings, s.logged_warnings
+                )
+            })
+            .collect();
+        eprintln!(
+            "harness run: {}FMU warnings: {} (per FMU in summary.json)",
+            if opts.strict { "--strict: " } else { "" },
+            per.join(", ")
+        );
     }
-    let done = ex.simulate_until(sc.scenario.stop_time)?;
-    let summary = summary(sc, &done);
-    let summary_path = opts.out_dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
-    std::fs::write(&summary_path, text + "\n")
-        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", summary_path.display())))?;
+    let kept = done.last_time.is_some();
     let n = done.steps_planned;
     let (init_seconds, wall_seconds) = (done.init_seconds, done.wall_seconds);
     if let Some(e) = &done.failure {
-        eprintln!(
-            "harness run: INCOMPLETE: {e}. Results up to t = {} written to {} (marked incomplete in summary.json).",
-            done.last_time.map_or("- (no rows)".to_string(), |t| format!("{t} s")),
-            opts.out_dir.display()
-        );
+        if kept {
+            eprintln!(
+                "harness run: INCOMPLETE: {e}. Results up to t = {} written to {} (marked incomplete in summary.json).",
+                done.last_time.map_or("-".to_string(), |t| format!("{t} s")),
+                opts.out_dir.display()
+            );
+        } else {
+            eprintln!(
+                "harness run: FAILED before the first row: {e}. Nothing written; {} left as it was.",
+                opts.out_dir.display()
+            );
+        }
     } else if opts.verbose {
         let simulated = done.stop_time - done.start_time;
         eprintln!(
@@ -261,28 +311,110 @@ pub fn run_loaded_with(
         );
     }
     // In slave order (the summary's map is sorted by name).
-    let csv_files = done
-        .slaves
-        .iter()
-        .filter_map(|s| summary["files"][s.name.as_str()].as_str())
-        .map(|f| opts.out_dir.join(f))
-        .collect();
+    let csv_files = if kept {
+        done.slaves
+            .iter()
+            .filter_map(|s| summary["files"][s.name.as_str()].as_str())
+            .map(|f| opts.out_dir.join(f))
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(RunOutcome {
         complete: done.complete(),
         steps_done: done.steps_done,
         n_steps: n,
         last_time: done.last_time,
         csv_files,
-        summary_path,
+        summary_path: opts.out_dir.join("summary.json"),
         summary,
         init_seconds,
         wall_seconds,
         failure: done.failure,
+        warnings,
+        strict: opts.strict,
     })
 }
 
+/// Run and write every result file into `dir`.
+fn run_into(
+    sc: &LoadedScenario,
+    slaves: Vec<Box<dyn Slave>>,
+    opts: &Options,
+    extra: Vec<Box<dyn Observer>>,
+    dir: &Path,
+) -> Result<(ExecutionOutcome, serde_json::Value), RunError> {
+    let mut ex = sc.execution(slaves);
+    ex.add_observer(CsvObserver::new(dir));
+    if opts.progress {
+        ex.add_observer(ProgressObserver::new(stem(&sc.file)));
+    }
+    for o in extra {
+        ex.add_boxed_observer(o);
+    }
+    let done = ex.simulate_until(sc.scenario.stop_time)?;
+    let summary = summary(sc, &done, opts.strict);
+    let summary_path = dir.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
+    std::fs::write(&summary_path, text + "\n")
+        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", summary_path.display())))?;
+    Ok((done, summary))
+}
+
+/// `<parent>/.<name>.<what>-<pid>`: beside `out`, so the final rename stays on one file
+/// system.
+fn staging_dir(out: &Path, what: &str) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    parent.join(format!(".{name}.{what}-{}", std::process::id()))
+}
+
+/// Put `staged` in place of `out` as a whole (the old folder, if any, is moved aside
+/// first and removed once the new one is in place; restored if that fails).
+fn replace_dir(staged: &Path, out: &Path) -> Result<bool, String> {
+    let old = staging_dir(out, "old");
+    let _ = std::fs::remove_dir_all(&old);
+    let had_old = out.exists();
+    if had_old {
+        std::fs::rename(out, &old).map_err(|e| {
+            format!(
+                "cannot move the earlier results {} aside: {e}",
+                out.display()
+            )
+        })?;
+    }
+    if let Err(e) = std::fs::rename(staged, out) {
+        if had_old {
+            let _ = std::fs::rename(&old, out);
+        }
+        return Err(format!(
+            "cannot move the results from {} to {}: {e}",
+            staged.display(),
+            out.display()
+        ));
+    }
+    if had_old {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(true)
+}
+
+/// fmi2Warning returns and warning messages of every slave (what `--strict` fails on).
+fn total_warnings(done: &ExecutionOutcome) -> u64 {
+    done.slaves
+        .iter()
+        .map(|s| s.warnings + s.logged_warnings)
+        .sum()
+}
+
 /// `summary.json`: run status, coupling and delays, and the observers' sections.
-fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
+fn summary(sc: &LoadedScenario, done: &ExecutionOutcome, strict: bool) -> serde_json::Value {
     let failure = done.failure.as_ref();
     let error_json = failure.map(|e| match e {
         RunError::Sim(SimError::Fmu {
@@ -292,6 +424,7 @@ fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
             status,
             time,
             detail,
+            ..
         }) => json!({
             "kind": "fmu", "message": e.to_string(), "fmu": fmu, "model": model, "call": call,
             "status": status.to_string(), "time": time, "detail": detail,
@@ -307,10 +440,12 @@ fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
         .map(|(f, s)| {
             json!({
                 "name": f.name, "path": f.path, "model_name": s.model_name,
-                "parameters": f.parameters, "start": f.start,
+                "parameters": f.parameters, "start": f.start, "warnings": s.warnings,
+                "logged_warnings": s.logged_warnings,
             })
         })
         .collect();
+    let warnings = total_warnings(done);
     let order: Vec<&str> = match &sc.scenario.coupling.order {
         Some(o) => o.iter().map(String::as_str).collect(),
         None => done.slaves.iter().map(|s| s.name.as_str()).collect(),
@@ -320,7 +455,9 @@ fn summary(sc: &LoadedScenario, done: &ExecutionOutcome) -> serde_json::Value {
         "description": sc.scenario.description,
         "complete": failure.is_none(),
         "error": error_json,
-        "exit_code": failure.map_or(error::EXIT_OK, RunError::exit_code),
+        "exit_code": exit_code(failure, strict, warnings),
+        "warnings": warnings,
+        "strict": strict,
         "start_time": done.start_time,
         "stop_time": done.stop_time,
         "step": done.step,

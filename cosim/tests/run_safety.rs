@@ -1,0 +1,217 @@
+//! Issue 16 (D5-D9): what the master does after a refused value or an early failure, on
+//! mock slaves: the exit code of a refused value, the FMI state machine after a failure,
+//! and the result folder it leaves.
+
+use cosim::run::{run_loaded, Options};
+use cosim::{LoadedScenario, Slave};
+use std::path::{Path, PathBuf};
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cosim-safety-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn load(text: &str) -> LoadedScenario {
+    LoadedScenario::parse(text, Path::new("/scenarios/test.json")).unwrap()
+}
+
+fn mocks(sc: &LoadedScenario) -> (Vec<Box<dyn Slave>>, Vec<cosim::testing::MockProbe>) {
+    cosim::testing::scenario_mocks(sc)
+}
+
+const TWO: &str = r#"{
+  "fmus": [
+    {"name": "src", "path": "gain", "parameters": {"k": 2.0}},
+    {"name": "acc", "path": "integrator", "parameters": {"k": 1.0}, "start": {"x": 1.0}}
+  ],
+  "stop_time": 0.1, "step": 0.001,
+  "coupling": {"scheme": "gauss-seidel", "order": ["src", "acc"]},
+  "connections": [{"from": "src.y", "to": "acc.u"}],
+  "signals": [{"to": "src.u", "table": [[0, 0], [0.05, 0.25]], "interpolation": "step"}]
+}"#;
+
+fn no_violations(probes: &[cosim::testing::MockProbe]) {
+    for p in probes {
+        let p = p.lock().unwrap();
+        assert!(p.violations.is_empty(), "{:?}", p.violations);
+    }
+}
+
+/// D8: a parameter refused before initialization leaves every instance instantiated;
+/// only fmi2FreeInstance is legal then, never fmi2Terminate.
+#[test]
+fn refused_parameter_terminates_no_instance_in_the_instantiated_state() {
+    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
+    let (slaves, probes) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d8-param"))).unwrap();
+    assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
+    no_violations(&probes);
+    for p in &probes {
+        assert!(!p.lock().unwrap().terminated);
+    }
+}
+
+/// D8: a start input refused in initialization mode: nobody left initialization mode.
+#[test]
+fn refused_start_input_terminates_no_instance_in_initialization_mode() {
+    let sc = load(&TWO.replace(r#""x": 1.0"#, r#""x": 1.0, "u2": -5000.0"#));
+    let (slaves, probes) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d8-init"))).unwrap();
+    assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
+    no_violations(&probes);
+    for p in &probes {
+        assert!(!p.lock().unwrap().terminated);
+    }
+}
+
+/// D7: a signal value the FMU refuses when it is set is bad input (exit 2), at t = 0 in
+/// initialization mode as well as later in step mode.
+#[test]
+fn refused_signal_value_is_bad_input_at_t0_and_later() {
+    for (table, time) in [
+        ("[[0, -3000], [1, -3000]]", 0.0),
+        ("[[0, 0], [0.05, -3000]]", 0.05),
+    ] {
+        let text = TWO.replace("[[0, 0], [0.05, 0.25]]", table);
+        let sc = load(&text);
+        let (slaves, probes) = mocks(&sc);
+        let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d7"))).unwrap();
+        let e = o.failure.as_ref().expect("the run fails");
+        assert_eq!(o.exit_code(), 2, "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("'src'") && msg.contains("fmi2SetReal"),
+            "{msg}"
+        );
+        assert!(msg.contains(&format!("t = {time} s")), "{msg}");
+        assert_eq!(o.summary["exit_code"], 2);
+        no_violations(&probes);
+    }
+}
+
+/// D7: a value another FMU sends over a connection and the receiver refuses is a failed
+/// simulation (exit 3): the user wrote nothing wrong.
+#[test]
+fn refused_connected_value_is_a_failed_simulation() {
+    // src.y = k*u = 2 * -600 = -1200, refused by acc.u.
+    let text = TWO.replace("[[0, 0], [0.05, 0.25]]", "[[0, 0], [0.05, -600]]");
+    let sc = load(&text);
+    let (slaves, probes) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d7-conn"))).unwrap();
+    let e = o.failure.as_ref().expect("the run fails");
+    assert_eq!(o.exit_code(), 3, "{e}");
+    assert!(e.to_string().contains("'acc'"), "{e}");
+    no_violations(&probes);
+}
+
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The folder `out_dir` lives in, holding nothing but `out_dir` (so a staging folder
+/// left behind shows).
+fn fresh_parent(name: &str) -> PathBuf {
+    let parent = out_dir(name);
+    std::fs::create_dir_all(&parent).unwrap();
+    parent.join("results")
+}
+
+/// D6: a run that fails before its first row (a refused parameter) leaves the earlier
+/// results exactly as they were, and no temporary folder.
+#[test]
+fn failure_before_the_first_row_keeps_the_earlier_results() {
+    let out = fresh_parent("d6");
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert!(o.complete);
+    let before: Vec<(String, Vec<u8>)> = listing(&out)
+        .into_iter()
+        .map(|f| (f.clone(), std::fs::read(out.join(&f)).unwrap()))
+        .collect();
+    assert_eq!(before.len(), 3, "src.csv, acc.csv, summary.json");
+
+    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert_eq!(o.exit_code(), 2);
+    assert!(o.csv_files.is_empty());
+    let after: Vec<(String, Vec<u8>)> = listing(&out)
+        .into_iter()
+        .map(|f| (f.clone(), std::fs::read(out.join(&f)).unwrap()))
+        .collect();
+    assert_eq!(before, after);
+    assert_eq!(listing(out.parent().unwrap()), vec!["results"]);
+}
+
+/// D6: with no earlier results, a run without a row creates no folder at all.
+#[test]
+fn failure_before_the_first_row_creates_nothing() {
+    let out = fresh_parent("d6-new");
+    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert_eq!(o.exit_code(), 2);
+    assert!(listing(out.parent().unwrap()).is_empty());
+}
+
+/// D9: new results replace the folder as a whole: a file of the earlier run (a
+/// controller.csv next to plant-only results) does not survive; an incomplete run with
+/// rows replaces it too.
+#[test]
+fn new_results_replace_the_folder_as_a_whole() {
+    let out = fresh_parent("d9");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("controller.csv"), "stale\n").unwrap();
+    let sc = load(&TWO.replace(r#""path": "integrator""#, r#""path": "gain-fail@0.05""#));
+    let (slaves, _) = mocks(&sc);
+    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    assert_eq!(o.exit_code(), 3);
+    assert_eq!(listing(&out), vec!["acc.csv", "src.csv", "summary.json"]);
+    assert_eq!(listing(out.parent().unwrap()), vec!["results"]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["complete"], false);
+}
+
+/// D5: fmi2Warning is counted per FMU in summary.json; `strict` turns a completed run with
+/// warnings into exit 4 (results written); without warnings strict changes nothing.
+#[test]
+fn warnings_are_counted_and_strict_fails_the_run() {
+    // src.u = 5000 from t = 0.05: clamped (a warning) at each of the 50 steps from there;
+    // so is acc.u = src.y = 2000.
+    let text = TWO.replace("[[0, 0], [0.05, 0.25]]", "[[0, 0], [0.05, 5000]]");
+    for strict in [false, true] {
+        let sc = load(&text);
+        let (slaves, probes) = mocks(&sc);
+        let dir = out_dir(&format!("d5-{strict}"));
+        let mut opts = Options::quiet(&dir);
+        opts.strict = strict;
+        let o = run_loaded(&sc, slaves, &opts).unwrap();
+        assert!(o.complete);
+        assert_eq!(o.warnings, 100);
+        assert_eq!(o.exit_code(), if strict { 4 } else { 0 });
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["warnings"], 100);
+        assert_eq!(s["exit_code"], if strict { 4 } else { 0 });
+        assert_eq!(s["fmus"][0]["name"], "src");
+        assert_eq!(s["fmus"][0]["warnings"], 50);
+        assert_eq!(s["fmus"][1]["warnings"], 50);
+        assert!(dir.join("src.csv").is_file());
+        no_violations(&probes);
+    }
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    let mut opts = Options::quiet(out_dir("d5-clean"));
+    opts.strict = true;
+    let o = run_loaded(&sc, slaves, &opts).unwrap();
+    assert_eq!((o.warnings, o.exit_code()), (0, 0));
+}
