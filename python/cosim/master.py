@@ -793,7 +793,14 @@ class Simulation:
         a, o = self.arr[i], self.io[i]
         if a["rin"].n:
             a["rin"].values[:a["rin"].n] = o.real_in
-            self._call(i, "fmi2SetReal", t, a["rin"].vrs, a["rin"].n, a["rin"].values)
+            try:
+                self._call(i, "fmi2SetReal", t, a["rin"].vrs, a["rin"].n, a["rin"].values)
+            except SimulationError as e:
+                # As harness run (cosim/src/error.rs): a value the scenario supplies (a
+                # signal) that the FMU refuses is bad input, exit 2.
+                if self.signaled[i]:
+                    e.exit_code = EXIT_INPUT
+                raise
         if a["iin"].n:
             a["iin"].values[:a["iin"].n] = o.int_in
             self._call(i, "fmi2SetInteger", t, a["iin"].vrs, a["iin"].n, a["iin"].values)

@@ -55,11 +55,15 @@ fn every_controller_parameter_and_input_has_a_range_holding_its_default() {
         "x_d_ddot_in",
         "x_d_dddot_in",
         "air_temperature",
+        "a_s",
     ] {
         assert!(controller_range(name).is_some(), "{name}");
     }
-    // 49 Real parameters, 2 Integer ones, 9 inputs: nothing else in the table.
-    assert_eq!(CONTROLLER_RANGES.len(), 49 + 2 + 9);
+    // Every Real parameter, 2 Integer ones, 10 inputs: nothing else in the table.
+    assert_eq!(
+        CONTROLLER_RANGES.len(),
+        ControllerParams::default().real_fields().len() + 2 + 10
+    );
     check_input("x3", inputs().x3).unwrap();
     check_input("air_temperature", inputs().air_temperature).unwrap();
 }

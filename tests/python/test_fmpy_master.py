@@ -190,6 +190,22 @@ def test_a_delay_beyond_its_bound_stops_both_masters_at_the_same_row(tmp_path):
         assert s["complete"] is False and s["exit_code"] == 2
 
 
+def test_a_refused_signal_value_is_exit_2_in_both_masters(tmp_path):
+    need_fmus()
+
+    def edit(s):
+        s["signals"] = [g for g in s["signals"] if g["to"] != "plant.m_s"]
+        s["signals"].append({"to": "plant.m_s", "value": -300.0})
+    p = _variant(tmp_path, "fig6a_tau3_flat", edit)
+    r = subprocess.run([str(harness_binary()), "run", str(p), "--out", str(tmp_path / "h"), "-q"],
+                       capture_output=True, text=True)
+    r2 = subprocess.run([sys.executable, str(REPO / "python" / "run_scenario.py"), str(p),
+                         "--out", str(tmp_path / "p"), "-q"], capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    assert r2.returncode == 2, r2.stderr
+    assert "m_s" in r2.stderr and "-300" in r2.stderr, r2.stderr
+
+
 def test_the_readme_command_line_runs(tmp_path):
     need_fmus()
     out = tmp_path / "py"
