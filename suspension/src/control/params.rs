@@ -1,0 +1,388 @@
+//! [`ControllerParams`]: every gain, constant and option of the controller, their
+//! defaults (controller.md section 8), their FMU names and the range checks on parameters
+//! and inputs.
+
+use super::duty::ValveModel;
+use super::hmpc::HmpcModel;
+use super::{AccelSource, FilterScope, Law, ReferenceMode};
+use crate::damper_tanh::TanhDamper;
+use crate::gas::{Gas, G, PA_PER_BAR, P_ATM_PA};
+use crate::orifice::Orifice;
+use crate::ranges::{controller_range, Range};
+use serde::{Deserialize, Serialize};
+
+/// Every gain, constant and option of the controller. `Default` holds the defaults of
+/// controller.md section 8 (the one place they live). Units: SI, pressures in bar
+/// absolute, pressure rates in bar/s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerParams {
+    pub law: Law,
+
+    // The controller's model of the suspension (plant.md section 9).
+    /// Air spring effective area `A_as`, m^2.
+    pub a_as: f64,
+    /// Spring design height `h0`, m.
+    pub h0: f64,
+    /// Atmospheric pressure, bar.
+    pub p_atm: f64,
+    /// Pa per bar `s_p`.
+    pub s_p: f64,
+    /// Gravity, m/s^2.
+    pub g: f64,
+    pub gas: Gas,
+    /// Tanh damper model coefficients (Table 2).
+    pub damper: TanhDamper,
+    /// Damper current, A: passed through to the `damper_current` output and used by the
+    /// model.
+    pub damper_current: f64,
+    /// `x_w` of `s(x1) = tanh(x1/x_w)`, m; 0 gives the paper's `sign(x1)`.
+    pub sign_width: f64,
+    /// Include `beta s'(x1) x2` in the model damper force rate (the exact derivative of the
+    /// smoothed model; spec formula has only the velocity part). No effect when
+    /// `sign_width = 0`.
+    pub damper_rate_position_term: bool,
+
+    // Valve model (section 6).
+    /// Reservoir pressure `P_r`, bar absolute.
+    pub p_reservoir: f64,
+    /// Reservoir air temperature `T_s`, K.
+    pub t_supply: f64,
+    /// Nominal spring air temperature `T_nom`, K (outflow conversion, quasi-static hmpc).
+    pub t_nominal: f64,
+    /// Valve orifice (`C_q`, `S_x`, `r_lam`).
+    pub orifice: Orifice,
+
+    // Reference (section 2).
+    pub reference_mode: ReferenceMode,
+    /// Corner of the fourth-order setpoint filter, rad/s.
+    pub omega_ref: f64,
+    /// Rate limit in front of the filter, m/s (0: off).
+    pub ref_rate_limit: f64,
+    /// Start the filter at the first measured height (bumpless), not at the setpoint.
+    pub ref_start_at_measured: bool,
+
+    /// First-order low-pass on `x1, x2`, cut-off in Hz (0: off).
+    pub meas_filter_hz: f64,
+    /// What the low-pass feeds (`All`: today's filter).
+    pub meas_filter_scope: FilterScope,
+
+    // Adaptive law (sections 3-5, Table 2).
+    pub k1: f64,
+    pub k2: f64,
+    pub k3: f64,
+    pub alpha_c: f64,
+    /// Robust term's `eps_r`.
+    pub eps_r: f64,
+    /// Bound of the pressure disturbance, bar/s.
+    pub d_max: f64,
+    /// Delay compensator horizon `tau_k`, s.
+    pub tau_k: f64,
+    /// Mass-estimator gain `lambda` (SI).
+    pub lambda: f64,
+    /// Projection smoothing `rho`, 1/kg.
+    pub rho: f64,
+    pub m_min: f64,
+    pub m_max: f64,
+    /// Start `m_s_hat` from the static balance at the first sample.
+    pub static_balance_start: bool,
+    /// Start value of `m_s_hat` without the static balance start, kg.
+    pub m_s_hat0: f64,
+    /// Online adaptation of the network weights (eq. 29).
+    pub adaptation: bool,
+    /// Weight adaptation gain `gamma_w`.
+    pub gamma_w: f64,
+
+    // Robust estimation (docs/control.md). Every one is off by default (the paper's law,
+    // bit for bit).
+    /// Rate of the prediction-error (composite) term of the mass estimator, 1/s (0: off).
+    pub pe_rate: f64,
+    /// Acceleration the prediction error compares with.
+    pub pe_accel: AccelSource,
+    /// Corner of the second-order low-pass applied to both sides of the prediction error,
+    /// Hz.
+    pub pe_filter_hz: f64,
+    /// Leakage of `w_hat` toward its start value (sigma-modification), 1/s (0: off).
+    pub sigma_mass: f64,
+    /// Leakage of the network weights toward their trained values, 1/s (0: off).
+    pub sigma_nn: f64,
+    /// e-modification: both leakages scaled by `|e2|` (sigma then per unit of `e2`).
+    pub leak_e_mod: bool,
+    /// Dead zone on `e2` for the tracking-error-driven adaptation of both laws (0: off).
+    pub e2_dead_zone: f64,
+    /// Largest change of any network weight from its trained value, N (0: no bound).
+    pub nn_weight_bound: f64,
+    /// Hold `w_hat` within `MASS_WINDUP_RHOS * rho` of the projection band, so it cannot
+    /// wind up beyond a bound (recovery after the bound is then immediate).
+    pub mass_windup_limit: bool,
+    /// Hold `e_n` while a duty is clipped at 1.
+    pub anti_windup: bool,
+    /// Use the `air_temperature` input for the heat-flow estimate and the outflow
+    /// conversion (else `Qdot_hat = 0`, `T = T_nom`).
+    pub use_air_temperature: bool,
+    /// Heat transfer coefficient, W/(m^2 K).
+    pub h_heat: f64,
+    /// Heat exchange surface, m^2.
+    pub heat_area: f64,
+    /// Ambient temperature, K.
+    pub t_ambient: f64,
+
+    // hmpc baseline (section 7).
+    pub hmpc_horizon: usize,
+    /// Sample time `T_mpc`, s.
+    pub t_mpc: f64,
+    /// Height error weight `q`, 1/m^2.
+    pub hmpc_q: f64,
+    /// Valve activity weight `r`.
+    pub hmpc_r: f64,
+    /// Mode switch weight `s`.
+    pub hmpc_s: f64,
+    pub hmpc_model: HmpcModel,
+    /// Integration substeps per sample of the body-mode prediction.
+    pub hmpc_substeps: usize,
+
+    // pi baseline.
+    /// Duty per metre of height error, 1/m.
+    pub pi_kp: f64,
+    /// Duty per metre-second, 1/(m s).
+    pub pi_ki: f64,
+    /// Dead band on `|e1|`, m.
+    pub pi_dead_band: f64,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        let gas = Gas::default();
+        ControllerParams {
+            law: Law::Adaptive,
+            a_as: 0.0072,
+            h0: 0.2047,
+            p_atm: P_ATM_PA / PA_PER_BAR,
+            s_p: PA_PER_BAR,
+            g: G,
+            gas,
+            damper: TanhDamper::default(),
+            damper_current: 0.0,
+            sign_width: 2e-3,
+            damper_rate_position_term: true,
+            p_reservoir: 16.0,
+            t_supply: 293.15,
+            t_nominal: 293.15,
+            orifice: Orifice::default(),
+            reference_mode: ReferenceMode::Filter,
+            omega_ref: 2.0,
+            ref_rate_limit: 0.0,
+            ref_start_at_measured: true,
+            meas_filter_hz: 0.0,
+            meas_filter_scope: FilterScope::All,
+            k1: 1.0,
+            k2: 5.0,
+            k3: 10.0,
+            alpha_c: 1.0,
+            eps_r: 1e-2,
+            d_max: 0.02,
+            tau_k: 0.02,
+            lambda: 1e-6,
+            rho: 1e-5,
+            m_min: 280.0,
+            m_max: 380.0,
+            static_balance_start: true,
+            m_s_hat0: 330.0,
+            adaptation: true,
+            gamma_w: DEFAULT_GAMMA_W,
+            pe_rate: 0.0,
+            pe_accel: AccelSource::Input,
+            pe_filter_hz: 2.0,
+            sigma_mass: 0.0,
+            sigma_nn: 0.0,
+            leak_e_mod: false,
+            e2_dead_zone: 0.0,
+            nn_weight_bound: 0.0,
+            mass_windup_limit: false,
+            anti_windup: true,
+            use_air_temperature: false,
+            h_heat: 500.0,
+            heat_area: 0.0072,
+            t_ambient: 293.15,
+            hmpc_horizon: 5,
+            t_mpc: 0.05,
+            hmpc_q: 1e6,
+            hmpc_r: 0.05,
+            hmpc_s: 0.05,
+            hmpc_model: HmpcModel::BodyMode,
+            hmpc_substeps: 5,
+            pi_kp: 40.0,
+            pi_ki: 20.0,
+            pi_dead_band: 1e-3,
+        }
+    }
+}
+
+/// Default weight adaptation gain. Chosen for robustness, not for the best flat-road
+/// figure: on the plant of plant.md with a class B road, gamma_w >= 1e5 makes the weights
+/// drift (the law has no leakage) until m_s_hat sits at m_min, while 1e4 stays within
+/// about 20 % of the no-network error; on a flat road 1e6 cuts the error about 4x.
+pub const DEFAULT_GAMMA_W: f64 = 1e4;
+
+impl ControllerParams {
+    /// Every Real parameter by its FMU name.
+    pub fn real_fields(&self) -> [(&'static str, f64); 55] {
+        [
+            ("A_as", self.a_as),
+            ("h0", self.h0),
+            ("p_atm", self.p_atm),
+            ("s_p", self.s_p),
+            ("g", self.g),
+            ("gamma", self.gas.gamma),
+            ("R", self.gas.r),
+            ("f1", self.damper.f1),
+            ("f2", self.damper.f2),
+            ("a1", self.damper.a1),
+            ("a2", self.damper.a2),
+            ("b1", self.damper.b1),
+            ("b2", self.damper.b2),
+            ("c1", self.damper.c1),
+            ("c2", self.damper.c2),
+            ("I_damper", self.damper_current),
+            ("sign_width", self.sign_width),
+            ("P_r", self.p_reservoir),
+            ("T_s", self.t_supply),
+            ("T_nom", self.t_nominal),
+            ("C_q", self.orifice.c_q),
+            ("S_x", self.orifice.area),
+            ("r_lam", self.orifice.r_lam),
+            ("omega_ref", self.omega_ref),
+            ("ref_rate_limit", self.ref_rate_limit),
+            ("meas_filter_hz", self.meas_filter_hz),
+            ("k1", self.k1),
+            ("k2", self.k2),
+            ("k3", self.k3),
+            ("alpha_c", self.alpha_c),
+            ("eps_r", self.eps_r),
+            ("d_max", self.d_max),
+            ("tau_k", self.tau_k),
+            ("lambda", self.lambda),
+            ("rho", self.rho),
+            ("m_min", self.m_min),
+            ("m_max", self.m_max),
+            ("m_s_hat0", self.m_s_hat0),
+            ("gamma_w", self.gamma_w),
+            ("pe_rate", self.pe_rate),
+            ("pe_filter_hz", self.pe_filter_hz),
+            ("sigma_mass", self.sigma_mass),
+            ("sigma_nn", self.sigma_nn),
+            ("e2_dead_zone", self.e2_dead_zone),
+            ("nn_weight_bound", self.nn_weight_bound),
+            ("h_heat", self.h_heat),
+            ("A_heat", self.heat_area),
+            ("T_amb", self.t_ambient),
+            ("T_mpc", self.t_mpc),
+            ("hmpc_q", self.hmpc_q),
+            ("hmpc_r", self.hmpc_r),
+            ("hmpc_s", self.hmpc_s),
+            ("pi_kp", self.pi_kp),
+            ("pi_ki", self.pi_ki),
+            ("pi_dead_band", self.pi_dead_band),
+        ]
+    }
+
+    /// Checks every parameter against `crate::ranges::CONTROLLER_RANGES` and against each
+    /// other; the message names the parameter (by FMU name) and its value.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in self.real_fields() {
+            check_real_parameter(name, v)?;
+        }
+        // usize to i64 saturates: a huge value stays out of range.
+        let int = |v: usize| i64::try_from(v).unwrap_or(i64::MAX);
+        check_integer_parameter("hmpc_N", int(self.hmpc_horizon))?;
+        check_integer_parameter("hmpc_substeps", int(self.hmpc_substeps))?;
+        if self.gas.gamma <= 1.0 {
+            return Err(format!("parameter gamma = {} must be > 1", self.gas.gamma));
+        }
+        if !(self.orifice.r_lam > 0.0 && self.orifice.r_lam < 1.0) {
+            return Err(format!(
+                "parameter r_lam = {} must be in (0, 1)",
+                self.orifice.r_lam
+            ));
+        }
+        if self.m_max <= self.m_min {
+            return Err(format!(
+                "parameter m_max = {} must exceed m_min = {}",
+                self.m_max, self.m_min
+            ));
+        }
+        if self.rho >= 1.0 / self.m_max {
+            return Err(format!(
+                "parameter rho = {} must be much smaller than 1/m_max = {}",
+                self.rho,
+                1.0 / self.m_max
+            ));
+        }
+        Ok(())
+    }
+
+    /// The controller's valve and spring-volume model.
+    pub fn valve_model(&self) -> ValveModel {
+        ValveModel {
+            gas: self.gas,
+            orifice: self.orifice,
+            p_reservoir: self.p_reservoir,
+            t_supply: self.t_supply,
+            p_atm: self.p_atm,
+            s_p: self.s_p,
+            a_as: self.a_as,
+            h0: self.h0,
+        }
+    }
+
+    /// Static-balance mass at rest at pressure `x3` (bar): `A_as s_p (x3 - p_atm) / g`.
+    pub fn static_balance_mass(&self, x3: f64) -> f64 {
+        self.a_as * self.s_p * (x3 - self.p_atm) / self.g
+    }
+}
+
+fn range_violation(kind: &str, name: &str, value: String, range: &Range) -> String {
+    format!(
+        "{kind} {name} = {value} must lie in {} ({})",
+        range.describe(),
+        range.why
+    )
+}
+
+/// Checks one Real parameter of the controller on its own (by FMU name): finite and
+/// within its range of `crate::ranges::CONTROLLER_RANGES`.
+pub fn check_real_parameter(name: &str, value: f64) -> Result<(), String> {
+    let range = controller_range(name)
+        .ok_or_else(|| format!("parameter {name} = {value}: not a controller parameter"))?;
+    if !value.is_finite() {
+        return Err(format!("parameter {name} = {value} is not finite"));
+    }
+    if !range.contains(value) {
+        return Err(range_violation("parameter", name, value.to_string(), range));
+    }
+    Ok(())
+}
+
+/// Checks one Integer parameter of the controller (`hmpc_N`, `hmpc_substeps`).
+pub fn check_integer_parameter(name: &str, value: i64) -> Result<(), String> {
+    let range = controller_range(name)
+        .ok_or_else(|| format!("parameter {name} = {value}: not a controller parameter"))?;
+    // Exact: the bounds are small integers.
+    if (value as f64) < range.min || (value as f64) > range.max {
+        return Err(range_violation("parameter", name, value.to_string(), range));
+    }
+    Ok(())
+}
+
+/// Checks one input of the controller (by FMU name): finite and within its range of
+/// `crate::ranges::CONTROLLER_RANGES`.
+pub fn check_input(name: &str, value: f64) -> Result<(), String> {
+    let range = controller_range(name)
+        .ok_or_else(|| format!("input {name} = {value}: not a controller input"))?;
+    if !value.is_finite() {
+        return Err(format!("input {name} = {value} is not finite"));
+    }
+    if !range.contains(value) {
+        return Err(range_violation("input", name, value.to_string(), range));
+    }
+    Ok(())
+}
