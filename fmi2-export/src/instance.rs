@@ -1,5 +1,5 @@
 //! One FMU instance: the model, the FMI state machine, time counting and logging.
-//! Everything here is safe Rust; `api.rs` turns C pointers into calls on this.
+//! Everything here is safe Rust; the `api` module turns C pointers into calls on this.
 
 use crate::ffi::*;
 use crate::model::*;

@@ -1,5 +1,5 @@
 //! What a model provides to the export layer: its identity, its variable table and its
-//! physics callbacks. Nothing here knows about C; `api.rs` does the FFI.
+//! physics callbacks. Nothing here knows about C; the `api` module does the FFI.
 
 use serde::{de::DeserializeOwned, Serialize};
 use std::path::Path;
