@@ -198,8 +198,41 @@ pub fn finish_echo() {
     seen.clear();
 }
 
-/// Warning messages instance `name` logged since [`reset_warnings`]. Counted by instance
-/// name: exact when one run at a time uses the name (as `harness run`).
+/// Instance names in use by live instances of this process (see [`claim_name`]).
+static LIVE: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// The name to instantiate an FMU with so that its log messages are its own: the
+/// scenario's `name` when no live instance of this process uses it (so `harness run`
+/// and its messages show the plain name), else `name#k` with the smallest free k. The
+/// `fmi` crate reports each message under the instantiated name, and parallel runs in
+/// one process (a sweep, the reproduction) use the same scenario names: without this
+/// their messages and warning counts would mix. Give it back with [`release_name`].
+pub fn claim_name(name: &str) -> String {
+    let mut live = LIVE.lock().unwrap_or_else(|p| p.into_inner());
+    let key = (0..)
+        .map(|k| {
+            if k == 0 {
+                name.to_string()
+            } else {
+                format!("{name}#{k}")
+            }
+        })
+        .find(|c| !live.contains(c))
+        .unwrap_or_else(|| name.to_string());
+    live.push(key.clone());
+    key
+}
+
+/// Free a name from [`claim_name`] (the instance is gone).
+pub fn release_name(key: &str) {
+    let mut live = LIVE.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(i) = live.iter().position(|n| n == key) {
+        live.swap_remove(i);
+    }
+}
+
+/// Warning messages instance `name` (the name it was instantiated with, unique among
+/// live instances: [`claim_name`]) logged since [`reset_warnings`].
 pub fn logged_warnings(name: &str) -> u64 {
     LOGGER
         .get()
@@ -234,6 +267,25 @@ pub fn take_recent(name: &str) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn live_instances_get_distinct_log_names_and_a_freed_name_is_reused() {
+        let a = claim_name("claim_test_plant");
+        let b = claim_name("claim_test_plant");
+        let c = claim_name("claim_test_plant");
+        assert_eq!(
+            [a.as_str(), b.as_str(), c.as_str()],
+            [
+                "claim_test_plant",
+                "claim_test_plant#1",
+                "claim_test_plant#2"
+            ]
+        );
+        release_name(&a);
+        assert_eq!(claim_name("claim_test_plant"), "claim_test_plant");
+        release_name(&b);
+        assert_eq!(claim_name("claim_test_plant"), "claim_test_plant#1");
+    }
 
     #[test]
     fn levels_enable_the_declared_status_categories() {

@@ -23,6 +23,9 @@ pub struct Fmi2Slave {
     instance: Instance<CS>,
     import: Fmi2Import,
     name: String,
+    /// The name the FMU was instantiated with and logs under: `name`, or `name#k` while
+    /// another live instance of this process has `name` (`logging::claim_name`).
+    log_key: String,
     model_name: String,
     variables: Vec<VariableInfo>,
     bool_scratch: Vec<i32>,
@@ -82,25 +85,27 @@ impl Fmi2Slave {
             .unwrap_or_default();
         let level = fmu_log::level();
         let logging_on = level != fmu_log::LogLevel::Off;
-        fmu_log::reset_warnings(instance_name);
-        let mut instance = import
-            .instantiate_cs(instance_name, false, logging_on)
-            .map_err(|e| {
-                let logged = fmu_log::take_recent(instance_name).join("; ");
-                format!(
-                    "fmi2Instantiate of FMU {} (instance '{instance_name}') failed: {e}{}",
-                    path.display(),
-                    if logged.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" (FMU log: {logged})")
-                    }
-                )
-            })?;
+        let log_key = fmu_log::claim_name(instance_name);
+        fmu_log::reset_warnings(&log_key);
+        let instance = import.instantiate_cs(&log_key, false, logging_on);
+        let mut instance = instance.map_err(|e| {
+            let logged = fmu_log::take_recent(&log_key).join("; ");
+            fmu_log::release_name(&log_key);
+            format!(
+                "fmi2Instantiate of FMU {} (instance '{instance_name}') failed: {e}{}",
+                path.display(),
+                if logged.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (FMU log: {logged})")
+                }
+            )
+        })?;
         if logging_on {
             let declared: Vec<&str> = declared.iter().map(String::as_str).collect();
             let categories = level.categories(&declared);
             Common::set_debug_logging(&mut instance, true, &categories).map_err(|e| {
+                fmu_log::release_name(&log_key);
                 format!(
                     "fmi2SetDebugLogging({categories:?}) of FMU {} (instance '{instance_name}') failed: {e}",
                     path.display()
@@ -111,6 +116,7 @@ impl Fmi2Slave {
             instance,
             import,
             name: instance_name.to_string(),
+            log_key,
             model_name,
             variables,
             bool_scratch: Vec::new(),
@@ -125,7 +131,7 @@ impl Fmi2Slave {
 
     fn fail(&self, call: &'static str, e: Fmi2Error) -> SlaveError {
         let mut err = status(call, e);
-        err.detail = fmu_log::take_recent(&self.name).join("; ");
+        err.detail = fmu_log::take_recent(&self.log_key).join("; ");
         err
     }
 
@@ -205,7 +211,7 @@ impl Slave for Fmi2Slave {
     }
 
     fn logged_warnings(&self) -> u64 {
-        fmu_log::logged_warnings(&self.name)
+        fmu_log::logged_warnings(&self.log_key)
     }
 
     fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> SlaveResult {
@@ -321,7 +327,8 @@ impl Slave for Fmi2Slave {
 
 impl Drop for Fmi2Slave {
     fn drop(&mut self) {
-        // fmi2FreeInstance is called by the instance's own Drop; nothing else to release.
-        let _ = fmu_log::take_recent(&self.name);
+        // fmi2FreeInstance is called by the instance's own Drop; here the log name.
+        let _ = fmu_log::take_recent(&self.log_key);
+        fmu_log::release_name(&self.log_key);
     }
 }
