@@ -1,0 +1,198 @@
+//! Independence: instances side by side and on threads, reset, FMU state, load/unload
+//! cycles.
+
+use super::{osc, rerun_alone, trajectory};
+use mrd_aas::*;
+use std::ffi::{c_char, c_void, CString};
+use std::ptr::null_mut;
+
+#[test]
+fn two_instances_interleaved_and_on_two_threads_match_solo_runs() {
+    let f = osc();
+    let solo = |m: f64| {
+        let sink = LogSink::default();
+        let c = f.instantiate("solo", &sink);
+        assert_eq!(f.set_real(c, &[f.vr("m")], &[m]), OK);
+        assert_eq!(f.initialize(c, None), OK);
+        let t = trajectory(&f, c, 500);
+        f.free(c);
+        t
+    };
+    let (ra, rb) = (solo(1.0), solo(2.0));
+    assert_ne!(ra, rb);
+    // Interleaved in one thread.
+    let (sa, sb) = (LogSink::default(), LogSink::default());
+    let (a, b) = (f.instantiate("a", &sa), f.instantiate("b", &sb));
+    assert_eq!(f.set_real(b, &[f.vr("m")], &[2.0]), OK);
+    for c in [a, b] {
+        assert_eq!(f.initialize(c, None), OK);
+        assert_eq!(f.set_real(c, &[f.vr("F")], &[0.3]), OK);
+    }
+    let vrs = [f.vr("x"), f.vr("v"), f.vr("a")];
+    for k in 0..500 {
+        for (c, r) in [(a, &ra), (b, &rb)] {
+            assert_eq!(f.do_step(c, k as f64 * 1e-3, 1e-3), OK);
+            assert_eq!(f.get_real(c, &vrs).1.as_slice(), r[k].as_slice());
+        }
+    }
+    // Free in the other order than created.
+    f.free(b);
+    f.free(a);
+    // Two threads at once.
+    struct Send(Component);
+    unsafe impl std::marker::Send for Send {}
+    let f = std::sync::Arc::new(f);
+    let handles: Vec<_> = [(1.0, ra), (2.0, rb)]
+        .into_iter()
+        .map(|(m, reference)| {
+            let f = f.clone();
+            std::thread::spawn(move || {
+                let sink = LogSink::default();
+                let c = Send(f.instantiate("thread", &sink));
+                let c = c.0;
+                assert_eq!(f.set_real(c, &[f.vr("m")], &[m]), OK);
+                assert_eq!(f.initialize(c, None), OK);
+                let t = trajectory(&f, c, 500);
+                f.free(c);
+                assert_eq!(t, reference);
+            })
+        })
+        .collect();
+    for h in handles {
+        h.join().unwrap();
+    }
+}
+
+#[test]
+fn reset_behaves_exactly_like_a_fresh_instance_also_after_an_error() {
+    let f = osc();
+    let sink = LogSink::default();
+    let fresh = f.ready("fresh", &sink, None);
+    let reference = trajectory(&f, fresh, 300);
+    f.free(fresh);
+
+    let c = f.ready("reset", &sink, None);
+    trajectory(&f, c, 123);
+    assert_eq!(f.set_real(c, &[f.vr("F")], &[f64::NAN]), ERROR); // now in the error state
+    assert_eq!(unsafe { (f.fmi.fmi2Reset)(c) }, OK);
+    assert_eq!(f.initialize(c, None), OK);
+    assert_eq!(trajectory(&f, c, 300), reference);
+    f.free(c);
+}
+
+#[test]
+fn fmu_state_restore_and_serialization_are_bit_identical() {
+    let f = osc();
+    let sink = LogSink::default();
+    let c = f.ready("state", &sink, None);
+    trajectory(&f, c, 250);
+    let mut st: *mut c_void = null_mut();
+    assert_eq!(unsafe { (f.fmi.fmi2GetFMUstate)(c, &mut st) }, OK);
+    let after = |c: Component| {
+        let vrs = [f.vr("x"), f.vr("v"), f.vr("a")];
+        let mut out = Vec::new();
+        for k in 250..500 {
+            assert_eq!(f.do_step(c, k as f64 * 1e-3, 1e-3), OK);
+            out.push(f.get_real(c, &vrs).1);
+        }
+        out
+    };
+    let first = after(c);
+    assert_eq!(unsafe { (f.fmi.fmi2SetFMUstate)(c, st) }, OK);
+    assert_eq!(after(c), first, "set state, step again");
+
+    // Serialize, free everything, deserialize into a fresh instance.
+    let bytes = f.serialize_state(c, st);
+    let n = bytes.len();
+    assert_eq!(unsafe { (f.fmi.fmi2FreeFMUstate)(c, &mut st) }, OK);
+    assert!(st.is_null());
+    f.free(c);
+    let sink2 = LogSink::default();
+    let fresh = f.instantiate("fresh", &sink2);
+    assert_eq!(f.restore_serialized(fresh, &bytes), OK);
+    assert_eq!(after(fresh), first, "deserialized into a fresh instance");
+    // Damaged bytes are refused with a reason.
+    for damaged in [&bytes[..n / 2], &bytes[1..]] {
+        let mut st3: *mut c_void = null_mut();
+        let s = unsafe {
+            (f.fmi.fmi2DeSerializeFMUstate)(
+                fresh,
+                damaged.as_ptr() as *const c_char,
+                damaged.len(),
+                &mut st3,
+            )
+        };
+        assert_eq!(s, ERROR);
+        assert!(st3.is_null());
+    }
+    assert!(sink2.contains("fmi2DeSerializeFMUstate"));
+    f.free(fresh);
+}
+
+#[test]
+fn a_thousand_load_instantiate_free_unload_cycles() {
+    // Resident memory is per process and the other tests run in parallel threads, so the
+    // measurement runs alone in a child process: this test binary, re-run on this test.
+    if std::env::var_os("MRD_CYCLE_CHILD").is_none() {
+        let out = rerun_alone(
+            module_path!(),
+            "a_thousand_load_instantiate_free_unload_cycles",
+            &[("MRD_CYCLE_CHILD", "1")],
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        print!("{text}");
+        assert!(
+            out.status.success(),
+            "child failed: {text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains("RSS growth over 1000 cycles"),
+            "the child did not measure: {text}"
+        );
+        return;
+    }
+    let dir = unpack(&fmu_path("oscillator"));
+    let so = dir.join("binaries/linux64/oscillator.so");
+    let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
+    let guid = CString::new(attr(&xml, "guid").unwrap()).unwrap();
+    let name = CString::new("cycle").unwrap();
+    let res = CString::new(file_uri(&dir.join("resources"))).unwrap();
+    let cycle = || {
+        let fmi = Fmi2::load(&so);
+        let sink = LogSink::default();
+        let cb = callbacks(&sink);
+        unsafe {
+            let c = (fmi.fmi2Instantiate)(
+                name.as_ptr(),
+                CO_SIMULATION,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &*cb,
+                0,
+                1,
+            );
+            assert!(!c.is_null());
+            (fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0);
+            (fmi.fmi2EnterInitializationMode)(c);
+            (fmi.fmi2ExitInitializationMode)(c);
+            assert_eq!((fmi.fmi2DoStep)(c, 0.0, 1e-3, 1), OK);
+            (fmi.fmi2FreeInstance)(c);
+        }
+        fmi.lib.close().unwrap();
+    };
+    for _ in 0..50 {
+        cycle(); // warm up allocator pools
+    }
+    let before = rss_kb();
+    for _ in 0..1000 {
+        cycle();
+    }
+    let grown = rss_kb().saturating_sub(before);
+    println!("RSS growth over 1000 cycles: {grown} kB");
+    assert!(
+        grown < 4096,
+        "resident memory grew by {grown} kB over 1000 cycles"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
