@@ -1,6 +1,6 @@
 //! A hostile host (issue 16): nothing on the host's stderr, crafted FMU states.
 
-use super::{osc, rerun_alone};
+use super::{osc, rerun_alone, stepped_into_a_panic};
 use mrd_aas::*;
 use std::ffi::c_void;
 use std::ptr::null_mut;
@@ -15,13 +15,7 @@ fn a_caught_panic_prints_nothing_on_the_hosts_stderr() {
     if std::env::var_os(CHILD).is_some() {
         let f = osc();
         let sink = LogSink::default();
-        let c = f.ready("panic", &sink, None);
-        let flag = f.vr("panic_in_step");
-        assert_eq!(
-            unsafe { (f.fmi.fmi2SetBoolean)(c, &flag, 1, [1].as_ptr()) },
-            OK
-        );
-        assert_eq!(f.do_step(c, 0.0, 1e-3), FATAL);
+        let c = stepped_into_a_panic(&f, &sink);
         assert!(
             sink.contains("panic_in_step is set (test hook)") && sink.contains("lib.rs:"),
             "{:?}",

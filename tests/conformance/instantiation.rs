@@ -135,8 +135,9 @@ fn accepts_both_file_uri_forms_with_spaces_and_refuses_other_schemes() {
     );
     let encoded = file_uri(&path); // file:///...%20...
     let short = encoded.replacen("file://", "file:", 1); // file:/...
-    for uri in [encoded.as_str(), short.as_str()] {
-        let sink = LogSink::default();
+                                                         // The sink is boxed: its address is the componentEnvironment the instance keeps.
+    let with_resources = |uri: &str| {
+        let sink = Box::<LogSink>::default();
         let cb = callbacks(&sink);
         let c = instantiate_raw(
             &f,
@@ -146,19 +147,14 @@ fn accepts_both_file_uri_forms_with_spaces_and_refuses_other_schemes() {
             Some(uri),
             Some(&cb),
         );
+        (c, sink)
+    };
+    for uri in [encoded.as_str(), short.as_str()] {
+        let (c, sink) = with_resources(uri);
         assert!(!c.is_null(), "{uri}: {:?}", sink.take());
         f.free(c);
     }
-    let sink = LogSink::default();
-    let cb = callbacks(&sink);
-    let c = instantiate_raw(
-        &f,
-        Some("a"),
-        CO_SIMULATION,
-        Some(&f.guid),
-        Some("http://example/res"),
-        Some(&cb),
-    );
+    let (c, sink) = with_resources("http://example/res");
     assert!(c.is_null());
     assert!(sink.contains("fmuResourceLocation"), "{:?}", sink.take());
 }

@@ -32,6 +32,19 @@ fn trajectory(f: &Fmu, c: Component, n: usize) -> Vec<[f64; 3]> {
     out
 }
 
+/// A ready instance whose first step panicked inside the model (the test FMU's
+/// `panic_in_step` hook), so the step answered fmi2Fatal.
+fn stepped_into_a_panic(f: &Fmu, sink: &LogSink) -> Component {
+    let c = f.ready("panic", sink, None);
+    let flag = f.vr("panic_in_step");
+    assert_eq!(
+        unsafe { (f.fmi.fmi2SetBoolean)(c, &flag, 1, [1].as_ptr()) },
+        OK
+    );
+    assert_eq!(f.do_step(c, 0.0, 1e-3), FATAL);
+    c
+}
+
 /// Re-runs this test binary on the one test `test` of `module` (its `module_path!()`) in a
 /// child process with `env` set, so that what the test measures (stderr, resident memory)
 /// is the child's own.

@@ -1,7 +1,7 @@
 //! Stepping: accuracy, communication points, step sizes, stop time, discard, terminate,
 //! caught panics.
 
-use super::{osc, trajectory};
+use super::{osc, stepped_into_a_panic, trajectory};
 use mrd_aas::*;
 
 #[test]
@@ -136,13 +136,7 @@ fn getters_work_after_terminate() {
 fn panics_inside_the_model_are_caught() {
     let f = osc();
     let sink = LogSink::default();
-    let c = f.ready("panic", &sink, None);
-    let flag = f.vr("panic_in_step");
-    assert_eq!(
-        unsafe { (f.fmi.fmi2SetBoolean)(c, &flag, 1, [1].as_ptr()) },
-        OK
-    );
-    assert_eq!(f.do_step(c, 0.0, 1e-3), FATAL);
+    let c = stepped_into_a_panic(&f, &sink);
     assert!(sink.contains("panic"), "{:?}", sink.take());
     // After fmi2Fatal nothing but fmi2FreeInstance: every call is refused, none crashes.
     assert_ne!(f.do_step(c, 0.0, 1e-3), OK);
