@@ -3,6 +3,8 @@
 //! variable, the value and the range; a saved controller cannot bring in what `new`
 //! refuses; and no number a step is given makes a law panic.
 
+mod limits_common;
+use limits_common::{assert_ranges_hold, awkward};
 use suspension::control::{
     check_input, check_integer_parameter, check_real_parameter, Controller, ControllerInputs,
     ControllerParams, Law, ReferenceMode,
@@ -31,20 +33,14 @@ fn assert_names(msg: &str, name: &str, value: &str, range: &str) {
 #[test]
 fn every_controller_parameter_and_input_has_a_range_holding_its_default() {
     let d = ControllerParams::default();
-    for (name, v) in d.real_fields() {
-        let r = controller_range(name).unwrap_or_else(|| panic!("{name} has no range"));
-        assert!(
-            r.contains(v),
-            "default {name} = {v} outside {}",
-            r.describe()
-        );
-    }
-    for (name, v) in [
-        ("hmpc_N", d.hmpc_horizon as f64),
-        ("hmpc_substeps", d.hmpc_substeps as f64),
-    ] {
-        assert!(controller_range(name).unwrap().contains(v), "{name}");
-    }
+    assert_ranges_hold(d.real_fields(), controller_range);
+    assert_ranges_hold(
+        [
+            ("hmpc_N", d.hmpc_horizon as f64),
+            ("hmpc_substeps", d.hmpc_substeps as f64),
+        ],
+        controller_range,
+    );
     for name in [
         "x1",
         "x2",
@@ -165,28 +161,6 @@ fn a_saved_controller_with_a_parameter_new_refuses_is_not_read_back() {
     assert!(err.contains("hmpc_N") && err.contains("11"), "{err}");
     let back: Controller = serde_json::from_value(serde_json::to_value(&c).unwrap()).unwrap();
     assert_eq!(back, c);
-}
-
-/// Awkward numbers, chosen by a deterministic SplitMix64 stream.
-fn awkward(k: u64) -> f64 {
-    const VALUES: [f64; 14] = [
-        f64::NAN,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::MAX,
-        -f64::MAX,
-        f64::MIN_POSITIVE,
-        0.0,
-        -0.0,
-        1e300,
-        -1e300,
-        1e-300,
-        1.0,
-        -1.0,
-        0.05,
-    ];
-    let mut r = suspension::plant::SplitMix64::new(k);
-    VALUES[(r.next_u64() % VALUES.len() as u64) as usize]
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! ever (D2) or panic (D3) are refused with an error naming the variable, the value and
 //! the allowed range, before any work; and no number a step is given makes it panic.
 
+mod limits_common;
+use limits_common::{assert_ranges_hold, awkward};
 use suspension::plant::{
     check_input, check_integer_parameter, check_real_parameter, Plant, PlantError, PlantInputs,
     PlantParams, Road, RoadClass, ValveMode,
@@ -293,31 +295,26 @@ fn inputs_out_of_range_are_refused_or_clamped_as_the_table_says() {
 #[test]
 fn every_plant_parameter_and_input_has_a_range_holding_its_default() {
     let d = PlantParams::default();
-    for (name, v) in d.real_fields() {
-        let r = plant_range(name).unwrap_or_else(|| panic!("{name} has no range"));
-        assert!(
-            r.contains(v),
-            "default {name} = {v} outside {}",
-            r.describe()
-        );
-    }
-    for (name, v) in [
-        ("N_road", d.n_road as f64),
-        ("road_seed", d.road_seed as f64),
-    ] {
-        assert!(plant_range(name).unwrap().contains(v), "{name}");
-    }
+    assert_ranges_hold(d.real_fields(), plant_range);
+    assert_ranges_hold(
+        [
+            ("N_road", d.n_road as f64),
+            ("road_seed", d.road_seed as f64),
+        ],
+        plant_range,
+    );
     let i = PlantInputs::default();
-    for (name, v) in [
-        ("m_s", i.m_s),
-        ("duty_inflate", i.duty_inflate),
-        ("duty_deflate", i.duty_deflate),
-        ("damper_current", i.damper_current),
-        ("d_n", i.d_n),
-        ("z_r_ext", i.z_r_ext),
-    ] {
-        assert!(plant_range(name).unwrap().contains(v), "{name}");
-    }
+    assert_ranges_hold(
+        [
+            ("m_s", i.m_s),
+            ("duty_inflate", i.duty_inflate),
+            ("duty_deflate", i.duty_deflate),
+            ("damper_current", i.damper_current),
+            ("d_n", i.d_n),
+            ("z_r_ext", i.z_r_ext),
+        ],
+        plant_range,
+    );
     // 46 Real parameters, 2 Integer ones, 6 inputs: nothing else in the table.
     assert_eq!(PLANT_RANGES.len(), 46 + 2 + 6);
 }
@@ -343,30 +340,6 @@ fn a_saved_state_with_an_absurd_road_table_is_refused_without_building_it() {
     // The unmodified state comes back.
     let back: Plant = serde_json::from_value(serde_json::to_value(&p).unwrap()).unwrap();
     assert_eq!(back.state(), p.state());
-}
-
-/// A small deterministic generator (SplitMix64) of awkward numbers.
-fn awkward(k: u64) -> f64 {
-    const VALUES: [f64; 16] = [
-        f64::NAN,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::MAX,
-        -f64::MAX,
-        f64::MIN_POSITIVE,
-        -f64::MIN_POSITIVE,
-        0.0,
-        -0.0,
-        1e300,
-        -1e300,
-        1e-300,
-        1.0,
-        -1.0,
-        0.5,
-        1e-3,
-    ];
-    let mut r = suspension::plant::SplitMix64::new(k);
-    VALUES[(r.next_u64() % 16) as usize]
 }
 
 #[test]

@@ -1,0 +1,49 @@
+//! Shared by the range tests of the plant and the controller (`plant_limits.rs`,
+//! `control_limits.rs`): the awkward numbers thrown at a step, and the check that every
+//! default lies in its range.
+#![allow(dead_code)]
+
+use suspension::ranges::Range;
+
+/// The numbers no step may panic on: non-finite, extreme, subnormal-adjacent, signed
+/// zeros, and a few ordinary ones.
+pub const AWKWARD: [f64; 17] = [
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::MAX,
+    -f64::MAX,
+    f64::MIN_POSITIVE,
+    -f64::MIN_POSITIVE,
+    0.0,
+    -0.0,
+    1e300,
+    -1e300,
+    1e-300,
+    1.0,
+    -1.0,
+    0.5,
+    0.05,
+    1e-3,
+];
+
+/// The `k`-th awkward number of a small deterministic generator (SplitMix64).
+pub fn awkward(k: u64) -> f64 {
+    let mut r = suspension::plant::SplitMix64::new(k);
+    AWKWARD[(r.next_u64() % AWKWARD.len() as u64) as usize]
+}
+
+/// Every `(name, default)` has a range (by `range`) that holds the default.
+pub fn assert_ranges_hold<'a>(
+    defaults: impl IntoIterator<Item = (&'a str, f64)>,
+    range: impl Fn(&str) -> Option<&'static Range>,
+) {
+    for (name, v) in defaults {
+        let r = range(name).unwrap_or_else(|| panic!("{name} has no range"));
+        assert!(
+            r.contains(v),
+            "default {name} = {v} outside {}",
+            r.describe()
+        );
+    }
+}
