@@ -3,6 +3,7 @@
 //! `fmi` crate, `MockSlave` in pure Rust for tests.
 
 use std::fmt;
+use strsim::levenshtein;
 
 /// The base type of a variable. FMI enumerations are exchanged as integers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -204,24 +205,8 @@ pub trait Slave {
     }
 }
 
-/// Edit (Levenshtein) distance, for "did you mean" lists.
-pub fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    let mut cur = vec![0; b.len() + 1];
-    for (i, ca) in a.iter().enumerate() {
-        cur[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let subst = prev[j] + usize::from(ca != cb);
-            cur[j + 1] = subst.min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        std::mem::swap(&mut prev, &mut cur);
-    }
-    prev[b.len()]
-}
-
-/// Up to `n` candidates nearest to `name` by edit distance (ties in the given order).
+/// Up to `n` candidates nearest to `name` by edit (Levenshtein) distance over characters,
+/// case ignored (ties in the given order).
 pub fn nearest_names<'a>(
     name: &str,
     candidates: impl IntoIterator<Item = &'a str>,
@@ -230,7 +215,7 @@ pub fn nearest_names<'a>(
     let mut scored: Vec<(usize, usize, &str)> = candidates
         .into_iter()
         .enumerate()
-        .map(|(i, c)| (edit_distance(&name.to_lowercase(), &c.to_lowercase()), i, c))
+        .map(|(i, c)| (levenshtein(&name.to_lowercase(), &c.to_lowercase()), i, c))
         .collect();
     scored.sort();
     scored
@@ -246,10 +231,12 @@ mod tests {
 
     #[test]
     fn edit_distance_counts_insertions_deletions_substitutions() {
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
-        assert_eq!(edit_distance("", "abc"), 3);
-        assert_eq!(edit_distance("z_s", "z_s"), 0);
-        assert_eq!(edit_distance("delta_dot", "delta"), 4);
+        // The metric the "nearest" lists rely on (strsim's, over characters).
+        assert_eq!(levenshtein("kitten", "sitting"), 3);
+        assert_eq!(levenshtein("", "abc"), 3);
+        assert_eq!(levenshtein("z_s", "z_s"), 0);
+        assert_eq!(levenshtein("delta_dot", "delta"), 4);
+        assert_eq!(levenshtein("Δ_s", "z_s"), 1);
     }
 
     #[test]

@@ -54,7 +54,12 @@ pub fn overlaps(a: &str, b: &str) -> bool {
 fn nearest(name: &str, candidates: &[String]) -> String {
     let mut scored: Vec<(usize, &String)> = candidates
         .iter()
-        .map(|c| (edit_distance(&name.to_lowercase(), &c.to_lowercase()), c))
+        .map(|c| {
+            (
+                strsim::levenshtein(&name.to_lowercase(), &c.to_lowercase()),
+                c,
+            )
+        })
         .collect();
     scored.sort();
     let near: Vec<&str> = scored.iter().take(3).map(|(_, c)| c.as_str()).collect();
@@ -63,24 +68,6 @@ fn nearest(name: &str, candidates: &[String]) -> String {
     } else {
         near.join(", ")
     }
-}
-
-/// Levenshtein distance, for "nearest names" hints.
-pub fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    let mut cur = vec![0; b.len() + 1];
-    for (i, ca) in a.iter().enumerate() {
-        cur[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != cb))
-                .min(prev[j + 1] + 1)
-                .min(cur[j] + 1);
-        }
-        std::mem::swap(&mut prev, &mut cur);
-    }
-    prev[b.len()]
 }
 
 /// Nearest names from a list, for error messages.

@@ -102,27 +102,17 @@ fn refuses_bad_instantiation_arguments_and_says_why() {
         );
     }
     // No callbacks at all, or no logger: NULL, and nothing to crash on.
-    assert!(instantiate_raw(
-        &f,
-        Some("a"),
-        CO_SIMULATION,
-        Some(&f.guid),
-        Some(&res),
-        None
-    )
-    .is_null());
     let sink = LogSink::default();
-    let mut cb = callbacks(&sink);
-    cb.logger = null();
-    assert!(instantiate_raw(
-        &f,
-        Some("a"),
-        CO_SIMULATION,
-        Some(&f.guid),
-        Some(&res),
-        Some(&cb)
-    )
-    .is_null());
+    let mut no_logger = callbacks(&sink);
+    no_logger.logger = null();
+    for cb in [None, Some(&*no_logger)] {
+        let c = instantiate_raw(&f, Some("a"), CO_SIMULATION, Some(&f.guid), Some(&res), cb);
+        assert!(
+            c.is_null(),
+            "callbacks {:?}",
+            cb.map(|_| "without a logger")
+        );
+    }
 }
 
 #[test]
@@ -165,20 +155,15 @@ fn copies_instance_name_and_callbacks() {
     let sink = LogSink::default();
     let c = {
         let cb = callbacks(&sink);
-        let name = CString::new("copied-name").unwrap();
-        let guid = CString::new(f.guid.clone()).unwrap();
-        let res = CString::new(f.resource_uri()).unwrap();
-        let c = unsafe {
-            (f.fmi.fmi2Instantiate)(
-                name.as_ptr(),
-                CO_SIMULATION,
-                guid.as_ptr(),
-                res.as_ptr(),
-                &*cb,
-                0,
-                1,
-            )
-        };
+        // The name's memory is freed when this returns.
+        let c = instantiate_raw(
+            &f,
+            Some("copied-name"),
+            CO_SIMULATION,
+            Some(&f.guid),
+            Some(&f.resource_uri()),
+            Some(&cb),
+        );
         // Overwrite then free the caller's memory: the FMU must not read it again.
         let raw = Box::into_raw(cb);
         unsafe {
