@@ -1,21 +1,12 @@
 //! The `harness crosscheck` command line: exit codes 0 (pass), 1 (mismatch), 2 (bad
 //! input), and a Cross-Check case directory as the reference.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+use common::{harness, packaged_fmu, root};
+use std::path::PathBuf;
 
 fn plant_fmu() -> PathBuf {
-    let p = root().join("target/fmu/mrd_aas_plant.fmu");
-    assert!(
-        p.is_file(),
-        "{} is missing: run scripts/package first",
-        p.display()
-    );
-    p
+    packaged_fmu("mrd_aas_plant")
 }
 
 fn case(name: &str) -> PathBuf {
@@ -27,19 +18,7 @@ fn inputs(name: &str) -> PathBuf {
 }
 
 fn harness_cli(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_harness"))
-        .arg("crosscheck")
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        format!(
-            "{}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        ),
-    )
+    harness("crosscheck", args)
 }
 
 #[test]

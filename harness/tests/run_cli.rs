@@ -1,18 +1,12 @@
 //! `harness run` end to end on the project's FMUs (issue 16, D6, D7, D10): exit codes, the
 //! messages of bad input, and the result folder after a failure.
 
+mod common;
+use common::{harness, root, scratch};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("harness-run-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    scratch("harness-run-cli", name)
 }
 
 /// `table3_adaptive_flat.json` with `edit` applied, written into `dir` (FMU paths made
@@ -32,19 +26,7 @@ fn scenario(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
 }
 
 fn run(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_harness"))
-        .arg("run")
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        format!(
-            "{}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        ),
-    )
+    harness("run", args)
 }
 
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {

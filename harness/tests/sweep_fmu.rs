@@ -1,35 +1,20 @@
 //! `harness sweep` end to end on the packaged FMUs (scripts/package builds them):
 //! determinism across --jobs, kill and resume, failed points, bad input.
 
+mod common;
+use common::{packaged_fmu, root, scratch, HARNESS};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-const HARNESS: &str = env!("CARGO_BIN_EXE_harness");
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
-
 fn need_fmus() {
     for f in ["mrd_aas_plant", "mrd_aas_controller"] {
-        let p = repo().join(format!("target/fmu/{f}.fmu"));
-        assert!(
-            p.exists(),
-            "{} is missing: run scripts/package first",
-            p.display()
-        );
+        packaged_fmu(f);
     }
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sweep-fmu-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    scratch("sweep-fmu", name)
 }
 
 fn sweep(args: &[&str]) -> Output {
@@ -46,7 +31,7 @@ fn stderr(o: &Output) -> String {
 
 /// A sweep file in `dir` over the table3 scenario (absolute base path).
 fn sweep_file(dir: &Path, body: &str) -> PathBuf {
-    let base = repo().join("scenarios/table3_adaptive.json");
+    let base = root().join("scenarios/table3_adaptive.json");
     let text = format!(
         r#"{{"base": "{}", "seed": 11, "set": [{{"target": {{"stop_time": true}}, "value": 1.0}}], {body},
             "collect": [{{"name": "rmse_mm", "pointer": "/metrics/tracking/0/raw/rmse_mm"}}]}}"#,
@@ -61,7 +46,7 @@ fn sweep_file(dir: &Path, body: &str) -> PathBuf {
 fn smoke_sweep_is_the_same_with_one_or_two_jobs() {
     need_fmus();
     let d = tmp("smoke");
-    let smoke = repo().join("studies/smoke.json");
+    let smoke = root().join("studies/smoke.json");
     let s = smoke.to_str().unwrap();
     let a = sweep(&[
         s,
@@ -267,7 +252,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
     assert_eq!(r.status.code(), Some(2));
     assert!(stderr(&r).contains("same variable"), "{}", stderr(&r));
     // A metric pointer that matches nothing in a run's summary.
-    let base = repo().join("scenarios/table3_adaptive.json");
+    let base = root().join("scenarios/table3_adaptive.json");
     let text = format!(
         r#"{{"base": "{}", "axes": [{{"name": "s", "target": {{"parameter": "plant.road_seed"}}, "values": [1]}}],
         "collect": [{{"name": "r", "pointer": "/metrics/tracking/0/raw/rmse"}}]}}"#,
@@ -310,7 +295,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
 fn tune_writes_a_best_scenario_that_reproduces_its_objective() {
     need_fmus();
     let d = tmp("tune");
-    let base = repo().join("scenarios/table3_adaptive.json");
+    let base = root().join("scenarios/table3_adaptive.json");
     let text = format!(
         r#"{{"base": "{}", "seed": 5, "set": [{{"target": {{"stop_time": true}}, "value": 1.0}}],
             "collect": [{{"name": "rmse_mm", "pointer": "/metrics/tracking/0/raw/rmse_mm"}}],
@@ -377,7 +362,7 @@ fn tune_writes_a_best_scenario_that_reproduces_its_objective() {
 #[test]
 fn the_robustness_study_plans_600_paired_points_within_its_ranges() {
     need_fmus();
-    let f = repo().join("studies/robustness.json");
+    let f = root().join("studies/robustness.json");
     let r = sweep(&[f.to_str().unwrap(), "--plan"]);
     assert!(r.status.success(), "{}", stderr(&r));
     let plan: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
