@@ -25,6 +25,18 @@ fn sweep(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `harness sweep FILE --out OUT [--jobs N] -q`.
+fn sweep_quietly(file: &Path, out: &Path, jobs: Option<usize>) -> Output {
+    let (file, out) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let jobs = jobs.map(|j| j.to_string());
+    let mut args = vec![file, "--out", out];
+    if let Some(j) = &jobs {
+        args.extend(["--jobs", j]);
+    }
+    args.push("-q");
+    sweep(&args)
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -47,24 +59,9 @@ fn smoke_sweep_is_the_same_with_one_or_two_jobs() {
     need_fmus();
     let d = tmp("smoke");
     let smoke = root().join("studies/smoke.json");
-    let s = smoke.to_str().unwrap();
-    let a = sweep(&[
-        s,
-        "--out",
-        d.join("j1").to_str().unwrap(),
-        "--jobs",
-        "1",
-        "-q",
-    ]);
+    let a = sweep_quietly(&smoke, &d.join("j1"), Some(1));
     assert!(a.status.success(), "{}", stderr(&a));
-    let b = sweep(&[
-        s,
-        "--out",
-        d.join("j2").to_str().unwrap(),
-        "--jobs",
-        "2",
-        "-q",
-    ]);
+    let b = sweep_quietly(&smoke, &d.join("j2"), Some(2));
     assert!(b.status.success(), "{}", stderr(&b));
     let ra = std::fs::read_to_string(d.join("j1/results.csv")).unwrap();
     assert_eq!(
@@ -162,14 +159,7 @@ fn a_killed_sweep_resumes_without_losing_or_repeating_a_point() {
             "{name} was rewritten"
         );
     }
-    let whole = sweep(&[
-        f.to_str().unwrap(),
-        "--out",
-        d.join("whole").to_str().unwrap(),
-        "--jobs",
-        "2",
-        "-q",
-    ]);
+    let whole = sweep_quietly(&f, &d.join("whole"), Some(2));
     assert!(whole.status.success());
     assert_eq!(
         std::fs::read(out.join("results.csv")).unwrap(),
@@ -185,12 +175,7 @@ fn a_failing_point_is_a_row_with_its_reason_and_the_exit_code_says_so() {
         &d,
         r#""axes": [{"name": "delay_s", "target": {"delay": "plant.duty_inflate"}, "values": [0.0, -0.5, 0.01]}]"#,
     );
-    let r = sweep(&[
-        f.to_str().unwrap(),
-        "--out",
-        d.join("out").to_str().unwrap(),
-        "-q",
-    ]);
+    let r = sweep_quietly(&f, &d.join("out"), None);
     assert_eq!(r.status.code(), Some(3), "{}", stderr(&r));
     let csv = std::fs::read_to_string(d.join("out/results.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().collect();
@@ -235,7 +220,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
     ];
     for (body, words) in cases {
         let f = sweep_file(&d, body);
-        let r = sweep(&[f.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
+        let r = sweep_quietly(&f, &out, None);
         let msg = stderr(&r);
         assert_eq!(r.status.code(), Some(2), "{msg}");
         for w in words {
@@ -248,7 +233,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
         &d,
         r#""axes": [{"name": "t", "target": {"stop_time": true}, "values": [2.0]}]"#,
     );
-    let r = sweep(&[f.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
+    let r = sweep_quietly(&f, &out, None);
     assert_eq!(r.status.code(), Some(2));
     assert!(stderr(&r).contains("same variable"), "{}", stderr(&r));
     // A metric pointer that matches nothing in a run's summary.
@@ -259,12 +244,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
         base.display()
     );
     std::fs::write(d.join("p.json"), text).unwrap();
-    let r = sweep(&[
-        d.join("p.json").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-    ]);
+    let r = sweep_quietly(&d.join("p.json"), &out, None);
     assert_eq!(r.status.code(), Some(2));
     assert!(
         stderr(&r).contains("collect[0].pointer") && stderr(&r).contains("rmse_mm"),
@@ -277,12 +257,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
         &d,
         r#""axes": [{"name": "s", "target": {"parameter": "plant.road_seed"}, "values": [1]}]"#,
     );
-    let r = sweep(&[
-        f.to_str().unwrap(),
-        "--out",
-        d.join("file/out").to_str().unwrap(),
-        "-q",
-    ]);
+    let r = sweep_quietly(&f, &d.join("file/out"), None);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
     assert!(
         stderr(&r).contains("--out") && stderr(&r).contains("file/out"),
