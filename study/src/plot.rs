@@ -13,14 +13,13 @@
 //! fig.save_png(std::path::Path::new("target/force.png")).unwrap();
 //! ```
 //!
-//! Text needs a TrueType font: `plotters` is built with `ab_glyph`, which loads no system
-//! fonts by itself. The helper reads the file named by `HARNESS_FONT`, else the first of a
-//! few common system paths (DejaVu Sans, Liberation Sans, Arial).
+//! Text needs a TrueType font: [`sweep::font::ensure_font`] registers one (`HARNESS_FONT`,
+//! else a common system font), the same for the sweep's figures.
 
 use plotters::prelude::*;
 use std::fmt;
 use std::path::Path;
-use std::sync::OnceLock;
+use sweep::font::ensure_font;
 
 /// Colours given to series without one, in order (colour-blind friendly: Okabe-Ito).
 pub const PALETTE: [(u8, u8, u8); 8] = [
@@ -32,19 +31,6 @@ pub const PALETTE: [(u8, u8, u8); 8] = [
     (204, 121, 167),
     (86, 180, 233),
     (240, 228, 66),
-];
-
-/// Font files tried after `HARNESS_FONT`.
-const FONT_CANDIDATES: &[&str] = &[
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/liberation/LiberationSans-Regular.ttf",
-    "/Library/Fonts/Arial.ttf",
-    "/System/Library/Fonts/Supplemental/Arial.ttf",
-    "C:\\Windows\\Fonts\\arial.ttf",
 ];
 
 /// One line on a panel.
@@ -234,39 +220,6 @@ impl fmt::Display for PlotError {
 }
 
 impl std::error::Error for PlotError {}
-
-/// Registers a font for "sans-serif" once per process.
-fn ensure_font() -> Result<(), String> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let mut tried = Vec::new();
-        let from_env = std::env::var_os("HARNESS_FONT").map(std::path::PathBuf::from);
-        let candidates = from_env
-            .iter()
-            .cloned()
-            .chain(FONT_CANDIDATES.iter().map(std::path::PathBuf::from));
-        for path in candidates {
-            match std::fs::read(&path) {
-                Ok(bytes) => {
-                    // The font table wants 'static data: one leak per process.
-                    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                    if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-                        .is_ok()
-                    {
-                        return Ok(());
-                    }
-                    tried.push(format!("{} (not a usable TrueType font)", path.display()));
-                }
-                Err(_) => tried.push(path.display().to_string()),
-            }
-        }
-        Err(format!(
-            "no TrueType font found for the labels; set HARNESS_FONT to a .ttf file (tried: {})",
-            tried.join(", ")
-        ))
-    })
-    .clone()
-}
 
 /// Data range with a 5 % margin; a flat or empty range gets a unit span.
 fn auto_range(values: impl Iterator<Item = f64>) -> (f64, f64) {

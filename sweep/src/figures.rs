@@ -4,6 +4,7 @@
 //! repetition as a dot; with two, a heat map of the mean; otherwise a histogram.
 
 use crate::engine;
+use crate::font::ensure_font;
 use crate::plan::ColumnKind;
 use crate::study::Study;
 use crate::target::cell;
@@ -11,37 +12,6 @@ use plotters::prelude::*;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
-
-const FONTS: &[&str] = &[
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-];
-
-/// Register a TrueType font for "sans-serif" once (ab_glyph loads no system font itself);
-/// `HARNESS_FONT` names one explicitly.
-fn ensure_font() -> Result<(), String> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let env = std::env::var_os("HARNESS_FONT").map(PathBuf::from);
-        for p in env.into_iter().chain(FONTS.iter().map(PathBuf::from)) {
-            if let Ok(bytes) = std::fs::read(&p) {
-                // The font table wants 'static data: one leak per process.
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
-                    return Ok(());
-                }
-            }
-        }
-        Err(format!(
-            "no TrueType font for the labels; set HARNESS_FONT (tried {})",
-            FONTS.join(", ")
-        ))
-    })
-    .clone()
-}
 
 /// An x position: numbers as they are, other values as categories in plan order.
 struct Positions {

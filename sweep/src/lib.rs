@@ -9,6 +9,8 @@ pub mod cli;
 pub mod engine;
 #[cfg(feature = "plot")]
 pub mod figures;
+#[cfg(feature = "plot")]
+pub mod font;
 pub mod plan;
 pub mod rng;
 pub mod runner;
