@@ -31,21 +31,16 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+import harness_path
 
 
 def find_harness(explicit: str | None) -> Path:
-    cands = [Path(explicit)] if explicit else []
-    if os.environ.get("HARNESS"):
-        cands.append(Path(os.environ["HARNESS"]))
-    if os.environ.get("CARGO_TARGET_DIR"):
-        cands.append(Path(os.environ["CARGO_TARGET_DIR"]) / "release" / "harness")
-    cands.append(REPO / "target" / "release" / "harness")
-    for c in cands:
-        if c.is_file():
-            return c.resolve()
+    found = harness_path.find_harness(explicit)
+    if found is not None:
+        return found.resolve()
     sys.exit("sweep_dask: the harness binary is missing (looked for "
-             + ", ".join(map(str, cands)) + "); build it with `cargo build --release -p harness`")
+             + ", ".join(map(str, harness_path.harness_candidates(explicit)))
+             + "); build it with `cargo build --release -p harness`")
 
 
 def make_bundle(harness: Path, files: list[str]) -> dict:

@@ -2,9 +2,13 @@
 
 from pathlib import Path
 
+import sys
+
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "python"))
+from harness_path import find_harness, harness_candidates  # noqa: E402
 FMU_DIR = REPO / "target" / "fmu"
 
 
@@ -17,17 +21,9 @@ def fmu(name: str) -> Path:
 
 def harness_binary() -> Path:
     """The release harness: $HARNESS, else $CARGO_TARGET_DIR/release, else target/release."""
-    import os
-
-    candidates = []
-    if os.environ.get("HARNESS"):
-        candidates.append(Path(os.environ["HARNESS"]))
-    if os.environ.get("CARGO_TARGET_DIR"):
-        candidates.append(Path(os.environ["CARGO_TARGET_DIR"]) / "release" / "harness")
-    candidates.append(REPO / "target" / "release" / "harness")
-    for c in candidates:
-        if c.is_file():
-            return c
+    found = find_harness()
+    if found is not None:
+        return found
     pytest.fail("the harness binary is missing (looked for "
-                + ", ".join(str(c) for c in candidates)
+                + ", ".join(str(c) for c in harness_candidates())
                 + "): build it with `cargo build --release -p harness` (scripts/test does)")
