@@ -133,20 +133,11 @@ impl Toyed {
     fn new() -> Toyed {
         let sink = Box::new(Sink::default());
         let functions = fmi2CallbackFunctions {
-            // SAFETY: same ABI for the fixed arguments (see `logger`).
-            logger: Some(unsafe {
-                std::mem::transmute::<
-                    *const (),
-                    unsafe extern "C" fn(
-                        fmi2ComponentEnvironment,
-                        fmi2String,
-                        fmi2Status,
-                        fmi2String,
-                        fmi2String,
-                        ...
-                    ),
-                >(logger as *const ())
-            }),
+            // SAFETY: same ABI for the fixed arguments (see `logger`); a non-null function
+            // pointer is the `Some` of the `Option`.
+            logger: unsafe {
+                std::mem::transmute::<*const (), fmi2CallbackLogger>(logger as *const ())
+            },
             allocate_memory: None,
             free_memory: None,
             step_finished: None,
