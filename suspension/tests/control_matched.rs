@@ -84,11 +84,7 @@ fn estimate_started_30_kg_wrong_converges() {
     assert!((log[0].out.m_s_hat - 330.0).abs() < 1e-9, "started wrong");
     let mass_err = max_mass_error_from(&log, STEP_AT + 3.0, 300.0);
     let e7 = max_abs_e1_from(&log, STEP_AT + 7.0);
-    let lift = log
-        .iter()
-        .filter(|s| s.t < STEP_AT)
-        .map(|s| s.x[0].abs())
-        .fold(0.0, f64::max);
+    let lift = max_abs_x1_before(&log, STEP_AT);
     println!(
         "mass error from +3 s {mass_err:.4} kg, max |e1| from +7 s {:.5} mm, start-up excursion before the step {:.2} mm",
         e7 * 1e3,
@@ -131,11 +127,7 @@ fn wrong_start_through_saturating_valves_with_and_without_anti_windup() {
         let log = run(p, 300.0, Actuator::Duties, STEP_AT + 8.0);
         let sat = log.iter().filter(|s| s.out.duty_saturated).count();
         e7[k] = max_abs_e1_from(&log, STEP_AT + 7.0);
-        let lift = log
-            .iter()
-            .filter(|s| s.t < STEP_AT)
-            .map(|s| s.x[0].abs())
-            .fold(0.0, f64::max);
+        let lift = max_abs_x1_before(&log, STEP_AT);
         println!(
             "duties, anti_windup {anti_windup}: saturated steps {sat}, start-up excursion {:.2} mm, mass error from +3 s {:.4} kg, max |e1| from +2 s {:.4} mm, from +7 s {:.5} mm",
             lift * 1e3,

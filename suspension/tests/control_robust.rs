@@ -44,6 +44,12 @@ fn run(
 /// [`run`] with the actuator chosen and, with `inflate_fails`, an inflating valve that
 /// never opens (a persistent disturbance no law can reject).
 #[allow(clippy::too_many_arguments)]
+/// No network, the plant at rest under a constant true mass (kg), setpoint 0.
+fn at_rest(p: ControllerParams, mass: f64, seconds: f64) -> Run {
+    let plant = MatchedPlant::at_rest(&p, mass);
+    run(p, None, plant, move |_| mass, |_| 0.0, seconds)
+}
+
 fn run_with(
     p: ControllerParams,
     network: Option<RbfNetwork>,
@@ -296,14 +302,7 @@ fn a_mass_above_m_max_is_reported_once_naming_the_bound() {
         m_s_hat0: 330.0,
         ..matched()
     };
-    let r = run(
-        p.clone(),
-        None,
-        MatchedPlant::at_rest(&p, 400.0),
-        |_| 400.0,
-        |_| 0.0,
-        8.0,
-    );
+    let r = at_rest(p.clone(), 400.0, 8.0);
     println!("{:?}", r.warnings);
     assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
     assert!(r.warnings[0].contains("upper bound m_max = 380 kg"));
@@ -315,14 +314,7 @@ fn a_mass_above_m_max_is_reported_once_naming_the_bound() {
         "{last}"
     );
     // Inside the band: no warning.
-    let r = run(
-        p.clone(),
-        None,
-        MatchedPlant::at_rest(&p, 350.0),
-        |_| 350.0,
-        |_| 0.0,
-        8.0,
-    );
+    let r = at_rest(p, 350.0, 8.0);
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
 }
 
@@ -335,14 +327,7 @@ fn a_start_above_m_max_is_reported_once() {
         pe_filter_hz: 5.0,
         ..matched()
     };
-    let r = run(
-        p.clone(),
-        None,
-        MatchedPlant::at_rest(&p, 400.0),
-        |_| 400.0,
-        |_| 0.0,
-        5.0,
-    );
+    let r = at_rest(p, 400.0, 5.0);
     assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
     assert!(
         r.warnings[0].contains("[m_min, m_max] = [280, 380] kg"),

@@ -165,6 +165,14 @@ pub fn run_closed_loop(
     log
 }
 
+/// Largest |x1| (the height's excursion from the design position) before time `until`.
+pub fn max_abs_x1_before(log: &[Sample], until: f64) -> f64 {
+    log.iter()
+        .filter(|s| s.t < until)
+        .map(|s| s.x[0].abs())
+        .fold(0.0, f64::max)
+}
+
 /// Largest |e1| (plant height minus the controller's x_d) from time `from` on.
 pub fn max_abs_e1_from(log: &[Sample], from: f64) -> f64 {
     log.iter()
