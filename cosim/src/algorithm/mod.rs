@@ -30,7 +30,7 @@ mod delay;
 mod exchange;
 
 pub(crate) use delay::DelaySpec;
-pub use delay::{seconds_to_steps, Delay, DelayExceeded, DelayLine};
+pub use delay::{seconds_to_steps, Delay, DelayExceeded, DelayLine, DelayMode};
 pub(crate) use exchange::{Exchange, RealSource, SlaveIo};
 
 use crate::error::{RunError, SimError};
@@ -416,7 +416,7 @@ impl Simulation {
 
     /// Value of delay line `l` now (the sender's newest sample is its current time).
     fn read_line(&mut self, l: usize) -> Result<f64, SimError> {
-        let line = &self.lines[l];
+        let line = &mut self.lines[l];
         let k = line.delay.newest();
         let r = match line.kind {
             LineKind::Steps(n) => line.delay.read_steps(n),
@@ -429,7 +429,7 @@ impl Simulation {
                         time: ts,
                         message,
                     })?;
-                    if !tau.is_finite() || tau < 0.0 {
+                    if !transport_delay::is_valid_delay(tau) {
                         return Err(SimError::Delay {
                             connection: line.label.clone(),
                             time: ts,

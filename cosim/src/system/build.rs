@@ -3,7 +3,7 @@
 
 use super::{step_count, SignalSpec, SystemStructure};
 use crate::algorithm::{
-    seconds_to_steps, Column, ConnectionInfo, DelayLine, DelaySpec, Exchange, Line, LineKind,
+    seconds_to_steps, Column, ConnectionInfo, DelayLine, DelayMode, DelaySpec, Exchange, Line, LineKind,
     Probe, ProbeSource, Profile, RealSource, Simulation, SlaveIo, StartValue, Value,
 };
 use crate::error::RunError;
@@ -260,9 +260,15 @@ impl Simulation {
                         None => RealSource::Output { slave: si, slot },
                         Some(spec) => {
                             let field = format!("connections[{ci}].delay");
-                            let (kind, max_steps) = match &spec {
-                                DelaySpec::Steps(n) => (LineKind::Steps(*n), *n as f64),
-                                DelaySpec::Expr { expr, max_delay } => {
+                            let (kind, max_steps, mode) = match &spec {
+                                DelaySpec::Steps(n) => {
+                                    (LineKind::Steps(*n), *n as f64, DelayMode::Exact)
+                                }
+                                DelaySpec::Expr {
+                                    expr,
+                                    max_delay,
+                                    mode,
+                                } => {
                                     let max_s = match max_delay {
                                         Some(m) => *m,
                                         None => sample_max(sc, &field, expr, t0, h, n_steps)?,
@@ -282,10 +288,10 @@ impl Simulation {
                                             profiles.len() - 1
                                         }
                                     };
-                                    (LineKind::Profile(p), seconds_to_steps(max_s, h))
+                                    (LineKind::Profile(p), seconds_to_steps(max_s, h), *mode)
                                 }
                             };
-                            let delay = DelayLine::new(max_steps);
+                            let delay = DelayLine::new(max_steps, mode);
                             info.delay = Some(spec.describe());
                             info.delay_capacity_steps = Some(delay.capacity_steps());
                             lines.push(Line {
@@ -613,7 +619,7 @@ fn sample_max(
     for k in 0..=n {
         let t = t0 + k as f64 * h;
         let tau = e.eval(t).map_err(|m| sc.field_error(field, m))?;
-        if !tau.is_finite() || tau < 0.0 {
+        if !transport_delay::is_valid_delay(tau) {
             return Err(sc
                 .field_error(
                     field,
