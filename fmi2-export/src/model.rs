@@ -352,6 +352,10 @@ pub trait Model: Sized + Clone + Send + Serialize + DeserializeOwned + 'static {
     /// Identity and capabilities, written into modelDescription.xml.
     const INFO: ModelInfo;
 
+    /// `canHandleVariableCommunicationStepSize`: whether `fmi2DoStep` accepts a step size
+    /// other than the first one's (a model whose history is indexed by steps does not).
+    const VARIABLE_STEP: bool = true;
+
     /// The variable table (build it with [`variables!`](crate::variables)). Value
     /// references are assigned per base type in table order.
     fn variables() -> Vec<Variable<Self>>;

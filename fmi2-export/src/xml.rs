@@ -282,7 +282,10 @@ fn write_model_description<M: Model>(
             &[
                 ("modelIdentifier", info.model_identifier),
                 ("needsExecutionTool", "false"),
-                ("canHandleVariableCommunicationStepSize", "true"),
+                (
+                    "canHandleVariableCommunicationStepSize",
+                    if M::VARIABLE_STEP { "true" } else { "false" },
+                ),
                 ("canInterpolateInputs", "false"),
                 ("maxOutputDerivativeOrder", "0"),
                 ("canRunAsynchronuously", "false"),

@@ -31,6 +31,11 @@ pub const FMUS: &[FmuCrate] = &[
         resources: Some("fmu-controller/resources"),
     },
     FmuCrate {
+        package: "fmu-delay",
+        model_identifier: "mrd_aas_delay",
+        resources: None,
+    },
+    FmuCrate {
         package: "oscillator",
         model_identifier: "oscillator",
         resources: None,
