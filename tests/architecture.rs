@@ -89,6 +89,15 @@ fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
                 "fmi2-export" if workspace.contains(&d) => {
                     Some("the export layer depends on no workspace crate")
                 }
+                "transport-delay" if workspace.contains(&d) => {
+                    Some("the delay semantics depend on no workspace crate")
+                }
+                k if is_fmu(k)
+                    && workspace.contains(&d)
+                    && !["fmi2-export", "suspension", "transport-delay"].contains(&d.as_str()) =>
+                {
+                    Some("an FMU is a variable table over the export layer and a library")
+                }
                 _ => None,
             };
             if let Some(why) = why {
@@ -110,6 +119,8 @@ fn no_forbidden_edge_in_the_workspace() {
         "harness",
         "suspension",
         "fmi2-export",
+        "transport-delay",
+        "fmu-delay",
     ] {
         assert!(
             g.contains_key(k),
@@ -139,6 +150,8 @@ fn the_rules_catch_each_kind_of_forbidden_edge() {
     add(&mut g, "suspension", "rayon");
     add(&mut g, "fmi2-export", "suspension");
     add(&mut g, "sweep", "cosim");
+    add(&mut g, "transport-delay", "cosim");
+    add(&mut g, "fmu-delay", "cosim");
     let bad = violations(&g);
-    assert_eq!(bad.len(), 8, "{bad:#?}");
+    assert_eq!(bad.len(), 10, "{bad:#?}");
 }

@@ -92,3 +92,8 @@ fn write_fmu_state_seeds() {
         }
     }
 }
+
+#[test]
+fn delay_call_sequences_follow_the_state_table() {
+    sequences("mrd_aas_delay", &[], &[]);
+}

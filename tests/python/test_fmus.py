@@ -10,7 +10,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import fmu
 
-ALL = ["oscillator", "mrd_aas_plant", "mrd_aas_controller", "pyplant"]
+ALL = ["oscillator", "mrd_aas_plant", "mrd_aas_controller", "mrd_aas_delay", "pyplant"]
 
 
 @pytest.mark.parametrize("name", ALL)
