@@ -5,7 +5,12 @@ use mrd_aas::*;
 use std::io::Read;
 use std::process::Command;
 
-const FMUS: [&str; 4] = ["oscillator", "mrd_aas_plant", "mrd_aas_controller", "mrd_aas_delay"];
+const FMUS: [&str; 4] = [
+    "oscillator",
+    "mrd_aas_plant",
+    "mrd_aas_controller",
+    "mrd_aas_delay",
+];
 
 fn entries(id: &str) -> Vec<(String, zip::CompressionMethod)> {
     let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu_path(id)).unwrap()).unwrap();

@@ -98,7 +98,8 @@ impl Inputs {
 }
 
 fn parse_mode(s: &str) -> Result<DelayMode, String> {
-    DelayMode::parse(s).ok_or_else(|| format!("unknown mode \"{s}\"; allowed: {}", DelayMode::NAMES))
+    DelayMode::parse(s)
+        .ok_or_else(|| format!("unknown mode \"{s}\"; allowed: {}", DelayMode::NAMES))
 }
 
 impl DelayFmu {
@@ -218,7 +219,11 @@ fmi2Error. The same delay line as the mrd-aas master's delayed connections.",
         }
     }
 
-    fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+    fn exit_initialization(
+        &mut self,
+        start_time: f64,
+        log: &mut dyn Log,
+    ) -> Result<(), ModelError> {
         self.start_time = start_time;
         // The delay at the start is a delay too: a bad one fails here, not a step later.
         self.tau_used = self.delay_at(start_time)?;

@@ -43,7 +43,11 @@ fn with_line(delay: Option<Value>) -> Value {
             }
         }
     }
-    assert_eq!(delayed, DELAYED.len(), "the shipped scenario delays three connections");
+    assert_eq!(
+        delayed,
+        DELAYED.len(),
+        "the shipped scenario delays three connections"
+    );
     let mut record = vec![json!("plant.*"), json!("controller.*")];
     record.extend(DELAYED.iter().map(|v| json!(format!("plant.{v}"))));
     s["record"] = Value::Array(record);
@@ -114,7 +118,10 @@ fn assert_identical(a: &Path, b: &Path, what: &str) -> String {
                 .enumerate()
                 .find(|(_, (l, r))| l != r)
                 .unwrap();
-            panic!("{what}: {fmu}.csv differs first at line {}:\n  line: {l}\n  fmu:  {r}", i + 1);
+            panic!(
+                "{what}: {fmu}.csv differs first at line {}:\n  line: {l}\n  fmu:  {r}",
+                i + 1
+            );
         }
     }
     csv(a, "plant")
@@ -152,6 +159,9 @@ fn the_delay_fmu_equals_the_delay_lines_on_a_delay_that_jumps() {
         plants.push(assert_identical(&a, &b, mode));
     }
     // The modes differ on this delay: the comparison is not between two identical runs.
-    assert_ne!(plants[0], plants[1], "exact and causal give the same plant run");
+    assert_ne!(
+        plants[0], plants[1],
+        "exact and causal give the same plant run"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

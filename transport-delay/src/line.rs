@@ -291,7 +291,11 @@ mod tests {
             let n = i as f64 + 1.0;
             // Before the jump the value 10 steps back (0 before the start), after it
             // the value 40 steps back: at push 100 the line goes back from 89 to 60.
-            let expected = if n < 100.0 { (n - 10.0).max(0.0) } else { n - 40.0 };
+            let expected = if n < 100.0 {
+                (n - 10.0).max(0.0)
+            } else {
+                n - 40.0
+            };
             assert_eq!(v, expected, "push {n}");
         }
         assert_eq!(got[98..101], [89.0, 60.0, 61.0]);

@@ -13,10 +13,10 @@
 //! delivered position never goes backwards (see `transport_delay::line`).
 
 use crate::expr::TimeExpr;
-pub use transport_delay::{seconds_to_steps, DelayExceeded, DelayLine, DelayMode};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 use std::fmt;
+pub use transport_delay::{seconds_to_steps, DelayExceeded, DelayLine, DelayMode};
 
 /// A connection's delay.
 #[derive(Debug, Clone, PartialEq)]
@@ -157,4 +157,3 @@ impl DelaySpec {
         }
     }
 }
-

@@ -3,8 +3,8 @@
 
 use super::{step_count, SignalSpec, SystemStructure};
 use crate::algorithm::{
-    seconds_to_steps, Column, ConnectionInfo, DelayLine, DelayMode, DelaySpec, Exchange, Line, LineKind,
-    Probe, ProbeSource, Profile, RealSource, Simulation, SlaveIo, StartValue, Value,
+    seconds_to_steps, Column, ConnectionInfo, DelayLine, DelayMode, DelaySpec, Exchange, Line,
+    LineKind, Probe, ProbeSource, Profile, RealSource, Simulation, SlaveIo, StartValue, Value,
 };
 use crate::error::RunError;
 use crate::expr::TimeExpr;
