@@ -406,7 +406,7 @@ class Simulation:
         return len(vrs) - 1
 
     def _parse_delay(self, fieldname, d, n_steps):
-        """-> (steps | None, expr | None, max_steps, description)"""
+        """-> (steps | None, expr | None, max_steps, description, mode)"""
         def expr_of(text):
             try:
                 return TimeExpr(text)
@@ -433,21 +433,23 @@ class Simulation:
             if not math.isfinite(x) or x < 0.0:
                 raise self.field_error(fieldname, f"a delay must be >= 0 s, got {d}")
             e = expr_of(repr(x))
-            return None, e, seconds_to_steps(x, self.h), e.text
+            return None, e, seconds_to_steps(x, self.h), e.text, "exact"
         if isinstance(d, str):
             e = expr_of(d)
-            return None, e, seconds_to_steps(sample_max(e), self.h), e.text
+            return None, e, seconds_to_steps(sample_max(e), self.h), e.text, "exact"
         if isinstance(d, dict):
             for k in d:
-                if k not in ("steps", "expr", "max_delay"):
-                    raise self.field_error(fieldname, f"unknown key \"{k}\" (expected \"steps\", or \"expr\" with optional \"max_delay\")")
+                if k not in ("steps", "expr", "max_delay", "mode"):
+                    raise self.field_error(fieldname, f"unknown key \"{k}\" (expected \"steps\", or \"expr\" with optional \"max_delay\" and \"mode\")")
             if "steps" in d and "expr" not in d:
                 if "max_delay" in d:
                     raise self.field_error(fieldname, "\"max_delay\" goes with \"expr\", not \"steps\"")
+                if "mode" in d:
+                    raise self.field_error(fieldname, "\"mode\" goes with \"expr\", not \"steps\" (a constant delay is causal in either mode)")
                 n = d["steps"]
                 if isinstance(n, bool) or not isinstance(n, int) or n < 0:
                     raise self.field_error(fieldname, f"\"steps\" must be a whole number >= 0, got {json.dumps(n)}")
-                return n, None, float(n), f"{n} steps"
+                return n, None, float(n), f"{n} steps", "exact"
             if "expr" in d and "steps" not in d:
                 if not isinstance(d["expr"], str):
                     raise self.field_error(fieldname, f"\"expr\" must be a string, got {json.dumps(d['expr'])}")
@@ -459,7 +461,11 @@ class Simulation:
                     max_s = float(m)
                 else:
                     max_s = sample_max(e)
-                return None, e, seconds_to_steps(max_s, self.h), e.text
+                mode = d.get("mode", "exact")
+                if mode not in DelayLine.MODES:
+                    raise self.field_error(f"{fieldname}.mode", f"unknown variant {json.dumps(mode)}, expected `exact` or `causal`")
+                desc = e.text if mode == "exact" else f"{e.text} ({mode})"
+                return None, e, seconds_to_steps(max_s, self.h), desc, mode
             raise self.field_error(fieldname, "give exactly one of \"steps\" and \"expr\"")
         raise self.field_error(fieldname, f"{json.dumps(d)} is not a delay: give seconds (a number), an expression of t (a string), {{\"steps\": n}} or {{\"expr\": ..., \"max_delay\": s}}")
 
@@ -502,8 +508,8 @@ class Simulation:
                 if d is None:
                     src = ("out", si, slot)
                 else:
-                    steps, e, max_steps, desc = self._parse_delay(f"connections[{ci}].delay", d, self.n_steps)
-                    line = Line(DelayLine(max_steps), steps, e, si, slot,
+                    steps, e, max_steps, desc, mode = self._parse_delay(f"connections[{ci}].delay", d, self.n_steps)
+                    line = Line(DelayLine(max_steps, mode), steps, e, si, slot,
                                 f"connections[{ci}] ({c['from']} -> {c['to']})")
                     self.lines.append(line)
                     info["delay"] = desc

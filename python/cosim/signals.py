@@ -39,10 +39,15 @@ class DelayLine:
     """A ring buffer of a sender's outputs at communication points 0..=newest, sized for
     `max_steps` steps of delay (bounded memory); the initial value before the start."""
 
-    def __init__(self, max_steps: float):
+    MODES = ("exact", "causal")
+
+    def __init__(self, max_steps: float, mode: str = "exact"):
         self.buf = [0.0] * (int(math.ceil(max(max_steps, 0.0))) + 2)
         self.newest = 0
         self.initial = 0.0
+        # "causal": the delivered position never goes back (transport-delay's line.rs).
+        self.causal = mode == "causal"
+        self.position = 0.0
 
     @property
     def capacity_steps(self) -> int:
@@ -52,6 +57,7 @@ class DelayLine:
         self.newest = 0
         self.initial = initial
         self.buf[0] = initial
+        self.position = 0.0
 
     def push(self, value: float) -> None:
         self.newest += 1
@@ -59,10 +65,13 @@ class DelayLine:
 
     def read(self, steps: float) -> float:
         """The value `steps` (fractional) steps before the newest sample, linearly
-        interpolated between samples."""
+        interpolated between samples (in causal mode never older than the last read)."""
         if math.isnan(steps) or steps < 0.0 or steps > self.capacity_steps + 1e-9:
             raise DelayExceeded(steps, self.capacity_steps)
         q = float(self.newest) - steps
+        if self.causal and q < self.position:
+            q = self.position
+        self.position = q
         if q <= 0.0:
             return self.initial
         i = math.floor(q)

@@ -165,6 +165,23 @@ def test_gauss_seidel_plant_first_agrees_with_the_harness(tmp_path):
     check_agreement(_variant(tmp_path, "table3_pi_flat", edit), 1.0, tmp_path)
 
 
+@pytest.mark.parametrize("mode", ["exact", "causal"])
+def test_both_delay_modes_agree_with_the_harness_on_a_delay_that_jumps(mode, tmp_path):
+    # 10 -> 40 ms at 0.5 s: exact replays 30 ms of duties, causal holds the newest one.
+    jump = {"expr": "if(t < 0.5005, 0.010, 0.040)", "mode": mode}
+
+    def edit(s):
+        for c in s["connections"]:
+            if "delay" in c:
+                c["delay"] = jump
+        s["record"] = ["plant.*", "controller.*", "plant.duty_inflate", "plant.duty_deflate"]
+    res = check_agreement(_variant(tmp_path, "fig6a_tau3_flat", edit), 1.0, tmp_path)
+    assert res["plant.csv"][2], "plant.csv (with the delayed inputs) differs"
+    summary = json.loads((tmp_path / "fmpy" / "summary.json").read_text())
+    delays = {c["delay"] for c in summary["connections"] if c["delay"]}
+    assert delays == {jump["expr"] + ("" if mode == "exact" else " (causal)")}, delays
+
+
 def test_a_delay_beyond_its_bound_stops_both_masters_at_the_same_row(tmp_path):
     need_fmus()
 
