@@ -265,3 +265,61 @@ fn bad_settings_are_refused_with_their_reason() {
     );
     d.fmu.free(c);
 }
+
+#[test]
+fn a_corrupted_state_is_refused_or_steps_without_a_panic() {
+    // Byte flips of a real state (after 25 steps of the default profile): each is refused
+    // by fmi2DeSerializeFMUstate / fmi2SetFMUstate, or accepted and then stepped; a state
+    // that passed the model's checks but broke its invariants would panic (fmi2Fatal).
+    let runner = mrd_aas::fmi_seq::Runner::new("mrd_aas_delay", &[], &[]);
+    let blob = runner
+        .state_blobs()
+        .into_iter()
+        .find(|(name, _)| name == "stepcomplete")
+        .unwrap()
+        .1;
+    let f = &runner.fmu;
+    let (y1, u1) = (f.vr("y1"), f.vr("u1"));
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let (mut accepted, mut stepped, cases) = (0, 0, 3000);
+    for case in 0..cases {
+        let mut bytes = blob.clone();
+        for _ in 0..1 + next() % 4 {
+            let i = (next() % bytes.len() as u64) as usize;
+            bytes[i] ^= 1 << (next() % 8);
+        }
+        let sink = LogSink::default();
+        let c = f.instantiate("corrupt", &sink);
+        let s = f.restore_serialized(c, &bytes);
+        assert!(s == OK || s == ERROR, "case {case}: restore answered {s}");
+        if s == OK {
+            accepted += 1;
+            let t = unsafe {
+                let mut t = 0.0;
+                (f.fmi.fmi2GetRealStatus)(c, LAST_SUCCESSFUL_TIME, &mut t);
+                t
+            };
+            for k in 0..5 {
+                let s = f.set_real(c, &[u1], &[k as f64]);
+                let s2 = f.do_step(c, t + k as f64 * H, H);
+                let (s3, _) = f.get_real(c, &[y1]);
+                stepped += usize::from(s2 == OK);
+                assert!(
+                    [s, s2, s3].iter().all(|&s| s != FATAL),
+                    "case {case}: {:?}",
+                    sink.take()
+                );
+            }
+        }
+        f.free(c);
+    }
+    // Most flips land in stored values (samples, inputs): many states are accepted.
+    eprintln!("{accepted} of {cases} corrupted states accepted, {stepped} steps taken");
+    assert!(accepted > 0 && stepped > 0);
+}
