@@ -182,6 +182,44 @@ def test_both_delay_modes_agree_with_the_harness_on_a_delay_that_jumps(mode, tmp
     assert delays == {jump["expr"] + ("" if mode == "exact" else " (causal)")}, delays
 
 
+def test_the_delay_fmu_in_fmpy_equals_the_harness_delay_lines(tmp_path):
+    # The delay FMU inserted in the delayed connections (controller, delay, plant) and run
+    # by the fmpy master: the plant's results are the bytes of the harness run with the
+    # delay on the connections.
+    fmu = REPO / "target" / "fmu" / "mrd_aas_delay.fmu"
+    if not fmu.is_file():
+        pytest.fail(f"{fmu} is missing: run scripts/package first (scripts/test does)")
+    record = ["plant.*", "controller.*", "plant.duty_inflate", "plant.duty_deflate",
+              "plant.damper_current"]
+
+    def lines(s):
+        s["record"] = record
+
+    def inserted(s):
+        s["fmus"].append({"name": "delay", "path": str(fmu),
+                          "parameters": {"tau_expr": "tau3", "max_delay": 0.05}})
+        s["coupling"]["order"] = ["controller", "delay", "plant"]
+        conns, k = [], 0
+        for c in s["connections"]:
+            if "delay" in c:
+                k += 1
+                conns += [{"from": c["from"], "to": f"delay.u{k}"},
+                          {"from": f"delay.y{k}", "to": c["to"]}]
+            else:
+                conns.append(c)
+        assert k == 3
+        s["connections"] = conns
+        s["record"] = record
+    need_fmus()
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    run_harness(_variant(tmp_path / "a", "fig6a_tau3_flat", lines), tmp_path / "line", 3.0)
+    o = run_fmpy(_variant(tmp_path / "b", "fig6a_tau3_flat", inserted), tmp_path / "fmu", stop_time=3.0)
+    assert o.complete, o.error
+    for name in ("plant.csv", "controller.csv"):
+        assert (tmp_path / "line" / name).read_bytes() == (tmp_path / "fmu" / name).read_bytes(), name
+
+
 def test_a_delay_beyond_its_bound_stops_both_masters_at_the_same_row(tmp_path):
     need_fmus()
 
