@@ -3,7 +3,6 @@
 //! `fmi` crate, `MockSlave` in pure Rust for tests.
 
 use std::fmt;
-use strsim::levenshtein;
 
 /// The base type of a variable. FMI enumerations are exchanged as integers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -205,50 +204,12 @@ pub trait Slave {
     }
 }
 
-/// Up to `n` candidates nearest to `name` by edit (Levenshtein) distance over characters,
-/// case ignored (ties in the given order).
-pub fn nearest_names<'a>(
-    name: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-    n: usize,
-) -> Vec<String> {
-    let mut scored: Vec<(usize, usize, &str)> = candidates
-        .into_iter()
-        .enumerate()
-        .map(|(i, c)| (levenshtein(&name.to_lowercase(), &c.to_lowercase()), i, c))
-        .collect();
-    scored.sort();
-    scored
-        .into_iter()
-        .take(n)
-        .map(|(_, _, c)| c.to_string())
-        .collect()
-}
+/// "Did you mean" lists (shared with the delay expressions, which suggest names too).
+pub use transport_delay::names::{edit_distance, nearest_names};
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn edit_distance_counts_insertions_deletions_substitutions() {
-        // The metric the "nearest" lists rely on (strsim's, over characters).
-        assert_eq!(levenshtein("kitten", "sitting"), 3);
-        assert_eq!(levenshtein("", "abc"), 3);
-        assert_eq!(levenshtein("z_s", "z_s"), 0);
-        assert_eq!(levenshtein("delta_dot", "delta"), 4);
-        assert_eq!(levenshtein("Δ_s", "z_s"), 1);
-    }
-
-    #[test]
-    fn nearest_names_puts_closest_first() {
-        let names = ["z_s", "v_s", "a_s", "z_u", "delta", "delta_dot"];
-        assert_eq!(nearest_names("detla", names, 1), vec!["delta"]);
-        assert_eq!(
-            nearest_names("delta_dt", names, 2),
-            vec!["delta_dot", "delta"]
-        );
-        assert_eq!(nearest_names("Z_S", names, 1), vec!["z_s"]);
-    }
 
     #[test]
     fn default_initial_follows_the_fmi2_table() {
