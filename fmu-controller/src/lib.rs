@@ -12,10 +12,11 @@
 //! computed from its own state at `t` (no extra lag); a Jacobi master adds one step.
 
 use fmi2_export::{
-    variables, Log, Model, ModelError, ModelInfo, SetOutcome, StepOutcome, Variable,
+    variables, Causality, Log, Model, ModelError, ModelInfo, SetOutcome, StepOutcome, Variability,
+    Variable,
 };
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use suspension::control::hmpc::HmpcModel;
 use suspension::control::{
     check_input, check_integer_parameter, check_real_parameter, AccelSource, Controller,
@@ -23,7 +24,8 @@ use suspension::control::{
 };
 use suspension::rbf::RbfNetwork;
 
-/// File the network is read from, inside the FMU's resources directory.
+/// File the network is read from, inside the FMU's resources directory (the default of
+/// the `network_file` parameter).
 pub const NETWORK_FILE: &str = "rbf_network.json";
 
 /// The controller FMU: parameters and inputs as set by the master, the network read at
@@ -34,6 +36,10 @@ pub struct ControllerFmu {
     /// Use the network term (F_delta_hat); off gives the law without it.
     network_enabled: bool,
     inputs: ControllerInputs,
+    /// The `network_file` parameter: relative to `resources/`, or absolute.
+    network_file: String,
+    /// The decoded `fmuResourceLocation` (relative `network_file` values resolve here).
+    resources: Option<PathBuf>,
     network: Option<RbfNetwork>,
     controller: Option<Controller>,
     /// Outputs before the first step: valves shut.
@@ -50,6 +56,38 @@ impl ControllerFmu {
         match &self.controller {
             Some(c) => c.outputs(),
             None => &self.initial_outputs,
+        }
+    }
+
+    /// Setter of `network_file`: reads and validates the file now, so a missing or
+    /// malformed network is refused by `fmi2SetString` itself, naming the file and the
+    /// problem; the network in use changes only when the new one is valid.
+    fn set_network_file(&mut self, value: &str) -> SetOutcome {
+        if value.trim().is_empty() {
+            return SetOutcome::refused(format!(
+                "empty; give a file relative to resources/ (default {NETWORK_FILE}) or an absolute path"
+            ));
+        }
+        let given = Path::new(value);
+        let path = if given.is_absolute() {
+            given.to_path_buf()
+        } else {
+            match &self.resources {
+                Some(dir) => dir.join(given),
+                None => return SetOutcome::refused(format!(
+                    "a relative file but the FMU has no resources directory; give an absolute path"
+                )),
+            }
+        };
+        match RbfNetwork::load(&path) {
+            Ok(net) => {
+                self.network = Some(net);
+                self.network_file = value.to_string();
+                SetOutcome::Accepted
+            }
+            // The layer's log line names the variable and the value; `e` the file and
+            // the problem.
+            Err(e) => SetOutcome::refused(e),
         }
     }
 
@@ -97,7 +135,7 @@ the adaptive RBF-NN backstepping law with mass estimation and input-delay compen
 Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). \
 Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: \
 the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json \
-(6x9x4 Gaussian grid) is trained by `harness train` on the damper test-bench data of the plant's \
+(6x9x4 Gaussian grid; another file with the network_file parameter) is trained by `harness train` on the damper test-bench data of the plant's \
 default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false).",
         author: "mrd-aas project",
         version: env!("CARGO_PKG_VERSION"),
@@ -109,7 +147,7 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
 
     fn variables() -> Vec<Variable<Self>> {
         // min/max of every Real and Integer row: `suspension::ranges::CONTROLLER_RANGES`.
-        variables![ControllerFmu, ranges = suspension::ranges::CONTROLLER_RANGES;
+        let mut table = variables![ControllerFmu, ranges = suspension::ranges::CONTROLLER_RANGES;
             // Inputs.
             [input Real "x1" in "m", "Measured body height from the design position (up positive; the ride-height sensor's deflection in the default connection)", inputs.x1, check = input],
             [input Real "x2" in "m/s", "Measured vertical velocity matching x1", inputs.x2, check = input],
@@ -125,7 +163,7 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
                 params.law, show = Law::name, parse = option(Law::parse, Law::NAMES)],
             [parameter String "reference_mode", "Reference source: filter (height_setpoint through 1/(s/omega_ref+1)^4) or direct (inputs x_d_in .. x_d_dddot_in)",
                 params.reference_mode, show = ReferenceMode::name, parse = option(ReferenceMode::parse, "filter, direct")],
-            [parameter Boolean "network_enabled", "Use the RBF network term F_delta_hat (network from resources/rbf_network.json); false: the law without it",
+            [parameter Boolean "network_enabled", "Use the RBF network term F_delta_hat (the network of network_file, default resources/rbf_network.json); false: the law without it",
                 network_enabled],
             // Controller's model of the suspension.
             [parameter Real "A_as" in "m2", "Air-spring effective area", params.a_as, check = parameter, then = ControllerFmu::refresh_initial_outputs],
@@ -229,7 +267,20 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [parameter Real "e2_dead_zone", "Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)", params.e2_dead_zone, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Real "nn_weight_bound" in "N", "Largest change of a network weight from its trained value (0: no bound)", params.nn_weight_bound, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "mass_windup_limit", "Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)", params.mass_windup_limit],
-        ]
+        ];
+        // Appended last so earlier value references do not move; its setter reads the
+        // file (the table's free-text rows cannot refuse a value).
+        table.push(
+            Variable::string(
+                "network_file",
+                Causality::Parameter,
+                Variability::Fixed,
+                |m: &ControllerFmu| m.network_file.clone(),
+            )
+            .describe("RBF network file, relative to the FMU's resources/ or absolute; read when set (a missing or malformed file is refused). Shipped: rbf_network.json (the paper's bench strokes, default) and network_wide.json (strokes over -30 .. +80 mm)")
+            .set_string(ControllerFmu::set_network_file),
+        );
+        table
     }
 
     fn new_default() -> Self {
@@ -241,6 +292,8 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
                 air_temperature: 293.15,
                 ..ControllerInputs::default()
             },
+            network_file: NETWORK_FILE.to_string(),
+            resources: None,
             network: None,
             controller: None,
             initial_outputs: ControllerOutputs::default(),
@@ -272,6 +325,7 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             net.description()
         ));
         self.network = Some(net);
+        self.resources = Some(dir.to_path_buf());
         Ok(())
     }
 
@@ -282,7 +336,10 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
     ) -> Result<(), ModelError> {
         let network = if self.network_enabled {
             Some(self.network.clone().ok_or_else(|| {
-                ModelError::new(format!("network_enabled is true but no network was loaded from <resources>/{NETWORK_FILE}"))
+                ModelError::new(format!(
+                    "network_enabled is true but no network was loaded (network_file \"{}\")",
+                    self.network_file
+                ))
             })?)
         } else {
             None
@@ -296,7 +353,11 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             "controller ready: law {}, reference {}, network {}",
             self.params.law.name(),
             self.params.reference_mode.name(),
-            if self.network_enabled { "on" } else { "off" }
+            if self.network_enabled {
+                format!("on ({})", self.network_file)
+            } else {
+                "off".to_string()
+            }
         ));
         self.controller = Some(c);
         Ok(())

@@ -155,12 +155,8 @@ pub fn write_bench_csv(
         "# sign_width_m = {} (force_tanh_n column)",
         cfg.sign_width
     );
-    for (i, s) in set.strokes().iter().enumerate() {
-        let _ = writeln!(
-            head,
-            "# stroke {i}: amplitude_m = {}, frequency_hz = {}, mid_m = {}, current_a = {}",
-            s.amplitude, s.frequency, s.mid, s.current
-        );
+    for (i, s) in set.motions().iter().enumerate() {
+        let _ = writeln!(head, "# stroke {i}: {s}");
     }
     let _ = writeln!(head, "# rows = {}", samples.len());
     let _ = writeln!(head, "{}", COLUMNS.join(","));

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use suspension::plant::DamperModel;
-use suspension::rbf::RbfNetwork;
+use suspension::rbf::{InputScaling, RbfNetwork};
 use suspension::training::{
     errors_by_current, fit_least_squares, refine_gradient, residual_split, run_bench,
     target_failures, BenchConfig, BenchSample, CurrentErrors, Dataset, GradientConfig,
@@ -76,6 +76,22 @@ pub struct Args {
     /// sign_width of the nominal tanh model, m (default: the controller's).
     #[arg(long)]
     pub sign_width: Option<f64>,
+    /// Coefficients of the nominal tanh model where they differ from the controller's
+    /// defaults (Table 2), as NAME=VALUE with NAME in f1, f2, a1, a2, b1, b2, c1, c2: the
+    /// values the controller FMU is given, so the network learns what that model misses.
+    #[arg(long, value_delimiter = ',')]
+    pub tanh: Vec<String>,
+    /// Stroke set the network is fitted on: training (scenarios.md, -20 .. +60 mm) or
+    /// wide_training (-30 .. +80 mm, the closed loop's range). Every set is evaluated.
+    #[arg(long, default_value = "training")]
+    pub strokes: String,
+    /// Displacement range the network's first input maps onto [-1, 1], m, as LO,HI
+    /// [default: -0.025,0.065, the controller's scaling].
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub x_range: Option<Vec<f64>>,
+    /// Centres per axis (displacement x velocity x current), as AxBxC.
+    #[arg(long, default_value = "6x9x4")]
+    pub grid: String,
     /// Also run the closed-loop check (plant + controller, Table 3 setpoint, network off/on).
     #[arg(long)]
     pub closed_loop: bool,
@@ -91,6 +107,14 @@ pub fn default_network_path() -> PathBuf {
         .join("resources")
         .join("rbf_network.json")
 }
+
+/// File name of the wide-stroke network the controller FMU also ships (select it with
+/// the FMU's `network_file` parameter).
+pub const WIDE_NETWORK_FILE: &str = "network_wide.json";
+
+/// The `harness train` arguments that produce [`WIDE_NETWORK_FILE`] (bit for bit; a test
+/// runs them). Written to `fmu-controller/resources/` by default.
+pub const WIDE_NETWORK_ARGS: &str = "--strokes wide_training --x-range -0.03,0.08";
 
 /// Default report folder.
 pub fn default_report_dir() -> PathBuf {
@@ -110,15 +134,44 @@ pub fn main(args: Args) -> ExitCode {
     }
 }
 
-/// Bench data of both stroke sets.
+/// Bench data: the set the network is fitted on, the held-out strokes and any further
+/// evaluation sets.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchData {
+    /// Samples of `training_set`.
     pub training: Vec<BenchSample>,
     pub held_out: Vec<BenchSample>,
+    pub training_set: StrokeSet,
+    /// The other sets, evaluated only.
+    pub more: Vec<(StrokeSet, Vec<BenchSample>)>,
 }
 
-/// Reads the bench files of `model` from `dir`, or generates the data when `dir` is None.
-pub fn load_bench(dir: Option<&Path>, model: DamperModel) -> Result<BenchData, String> {
+impl BenchData {
+    /// Every set in table order: the training set, held_out, then the others.
+    pub fn sets(&self) -> Vec<(StrokeSet, &[BenchSample])> {
+        let mut v = vec![
+            (self.training_set, self.training.as_slice()),
+            (StrokeSet::HeldOut, self.held_out.as_slice()),
+        ];
+        v.extend(self.more.iter().map(|(s, d)| (*s, d.as_slice())));
+        v
+    }
+}
+
+/// Bench data for fitting on `training_set`: read from the files of `model` in `dir`
+/// (the training set and held_out required, the other sets used where their file
+/// exists), or generated in process for every set when `dir` is None.
+pub fn load_bench(
+    dir: Option<&Path>,
+    model: DamperModel,
+    training_set: StrokeSet,
+) -> Result<BenchData, String> {
+    if !training_set.is_training() {
+        return Err(format!(
+            "--strokes: {} is an evaluation set; fit on training or wide_training",
+            training_set.name()
+        ));
+    }
     let get = |set: StrokeSet| -> Result<Vec<BenchSample>, String> {
         match dir {
             Some(d) => {
@@ -142,10 +195,96 @@ pub fn load_bench(dir: Option<&Path>, model: DamperModel) -> Result<BenchData, S
             None => run_bench(model, set, &BenchConfig::default()).map_err(|e| e.to_string()),
         }
     };
+    let mut more = Vec::new();
+    for set in StrokeSet::ALL {
+        if set == training_set || set == StrokeSet::HeldOut {
+            continue;
+        }
+        if let Some(d) = dir {
+            if !bench_path(d, model, set).exists() {
+                continue;
+            }
+        }
+        more.push((set, get(set)?));
+    }
     Ok(BenchData {
-        training: get(StrokeSet::Training)?,
+        training: get(training_set)?,
         held_out: get(StrokeSet::HeldOut)?,
+        training_set,
+        more,
     })
+}
+
+/// The nominal model of `--sign-width` and `--tanh NAME=VALUE,...` over the controller's.
+pub fn nominal_model(sign_width: Option<f64>, tanh: &[String]) -> Result<NominalModel, String> {
+    let mut nominal = NominalModel::controller_default();
+    if let Some(w) = sign_width {
+        nominal.sign_width = w;
+    }
+    for item in tanh {
+        let (name, value) = item
+            .split_once('=')
+            .ok_or_else(|| format!("--tanh: expected NAME=VALUE, found {item:?}"))?;
+        let v: f64 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| format!("--tanh {name}: expected a finite number, found {value:?}"))?;
+        let d = &mut nominal.damper;
+        let slot = match name.trim() {
+            "f1" => &mut d.f1,
+            "f2" => &mut d.f2,
+            "a1" => &mut d.a1,
+            "a2" => &mut d.a2,
+            "b1" => &mut d.b1,
+            "b2" => &mut d.b2,
+            "c1" => &mut d.c1,
+            "c2" => &mut d.c2,
+            other => {
+                return Err(format!(
+                    "--tanh: unknown coefficient {other:?}; allowed: f1, f2, a1, a2, b1, b2, c1, c2"
+                ))
+            }
+        };
+        *slot = v;
+    }
+    Ok(nominal)
+}
+
+/// The untrained network of `--grid AxBxC` and `--x-range LO,HI` (None: the controller's
+/// scaling).
+pub fn untrained_network(grid: &str, x_range: Option<&[f64]>) -> Result<RbfNetwork, String> {
+    let shape: Vec<usize> = grid
+        .split('x')
+        .map(|n| n.trim().parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--grid: expected AxBxC (three counts), found {grid:?}"))?;
+    let shape: [usize; 3] = shape
+        .try_into()
+        .map_err(|_| format!("--grid: expected AxBxC (three counts), found {grid:?}"))?;
+    let net = RbfNetwork::grid(shape).map_err(|e| format!("--grid: {e}"))?;
+    let Some(r) = x_range else {
+        return Ok(net);
+    };
+    if !(r.len() == 2 && r[0].is_finite() && r[1].is_finite() && r[1] > r[0]) {
+        return Err(format!(
+            "--x-range: expected LO,HI with LO < HI in m, found {r:?}"
+        ));
+    }
+    let scaling = InputScaling {
+        x_centre: 0.5 * (r[0] + r[1]),
+        x_half_range: 0.5 * (r[1] - r[0]),
+        ..InputScaling::default()
+    };
+    RbfNetwork::from_parts(
+        scaling,
+        net.centres().to_vec(),
+        net.widths().to_vec(),
+        net.weights().to_vec(),
+        net.description().to_string(),
+    )
+    .map_err(|e| format!("--x-range: {e}"))
 }
 
 /// Everything a training run produces.
@@ -162,8 +301,10 @@ pub struct TrainingOutcome {
 }
 
 /// Settings of [`train_network`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrainSettings {
+    /// Grid and input scaling to start from (weights ignored).
+    pub start: RbfNetwork,
     pub nominal: NominalModel,
     pub least_squares: LeastSquaresConfig,
     pub gradient: GradientConfig,
@@ -172,6 +313,7 @@ pub struct TrainSettings {
 impl Default for TrainSettings {
     fn default() -> Self {
         TrainSettings {
+            start: RbfNetwork::default_grid(),
             nominal: NominalModel::controller_default(),
             least_squares: LeastSquaresConfig::default(),
             gradient: GradientConfig::default(),
@@ -184,7 +326,7 @@ pub fn train_network(
     training: &[BenchSample],
     s: &TrainSettings,
 ) -> Result<TrainingOutcome, String> {
-    let mut net = RbfNetwork::default_grid();
+    let mut net = s.start.clone();
     let data = Dataset::new(&net, training, &s.nominal);
     let t = Instant::now();
     let ls = fit_least_squares(&mut net, &data, &s.least_squares).map_err(|e| e.to_string())?;
@@ -223,6 +365,17 @@ impl ErrorTable {
             .map(|r| r.2.as_slice())
     }
 
+    /// Set names in table order.
+    pub fn set_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = Vec::new();
+        for r in &self.rows {
+            if !names.contains(&r.1) {
+                names.push(r.1.clone());
+            }
+        }
+        names
+    }
+
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
             "stage,set,current_a,samples,max_abs_n,rms_n,worst_stroke,worst_time_s,worst_displacement_m,worst_velocity_m_s\n",
@@ -257,7 +410,8 @@ impl ErrorTable {
             s.push_str("---|");
         }
         s.push('\n');
-        for set in ["training", "held_out"] {
+        for set in self.set_names() {
+            let set = set.as_str();
             let Some(first) = self.get(stages[0], set) else {
                 continue;
             };
@@ -285,7 +439,8 @@ pub fn error_table(
     stages: &[(&str, Option<&RbfNetwork>)],
 ) -> ErrorTable {
     let mut rows = Vec::new();
-    for (set, samples) in [("training", &bench.training), ("held_out", &bench.held_out)] {
+    for (set, samples) in bench.sets() {
+        let set = set.name();
         for (stage, net) in stages {
             let scale_net = net.cloned().unwrap_or_else(RbfNetwork::default_grid);
             let data = Dataset::new(&scale_net, samples, nominal);
@@ -332,11 +487,17 @@ fn run(args: &Args) -> Result<ExitCode, String> {
             args.refine
         )
     })?;
-    let mut nominal = NominalModel::controller_default();
-    if let Some(w) = args.sign_width {
-        nominal.sign_width = w;
-    }
+    let nominal = nominal_model(args.sign_width, &args.tanh)?;
+    let training_set = StrokeSet::parse(&args.strokes)
+        .filter(StrokeSet::is_training)
+        .ok_or_else(|| {
+            format!(
+                "--strokes: unknown training set {:?}; allowed: training, wide_training",
+                args.strokes
+            )
+        })?;
     let settings = TrainSettings {
+        start: untrained_network(&args.grid, args.x_range.as_deref())?,
         nominal,
         least_squares: LeastSquaresConfig { ridge: args.ridge },
         gradient: GradientConfig {
@@ -349,7 +510,10 @@ fn run(args: &Args) -> Result<ExitCode, String> {
             stride: args.stride,
         },
     };
-    let out = args.out.clone().unwrap_or_else(default_network_path);
+    let out = args.out.clone().unwrap_or_else(|| match training_set {
+        StrokeSet::WideTraining => default_network_path().with_file_name(WIDE_NETWORK_FILE),
+        _ => default_network_path(),
+    });
     let report_dir = args.report_dir.clone().unwrap_or_else(default_report_dir);
     // Load the network to evaluate first: a bad file fails before any work.
     let evaluated = match &args.evaluate {
@@ -358,17 +522,21 @@ fn run(args: &Args) -> Result<ExitCode, String> {
     };
 
     let t = Instant::now();
-    let bench = load_bench(args.bench.as_deref(), model)?;
+    let bench = load_bench(args.bench.as_deref(), model, training_set)?;
     let bench_seconds = t.elapsed().as_secs_f64();
     println!(
-        "bench data ({}, {}): {} training and {} held-out samples in {bench_seconds:.2} s",
+        "bench data ({}, {}) in {bench_seconds:.2} s: {}",
         model.as_str(),
         match &args.bench {
             Some(d) => format!("read from {}", d.display()),
             None => "generated".to_string(),
         },
-        bench.training.len(),
-        bench.held_out.len()
+        bench
+            .sets()
+            .iter()
+            .map(|(set, d)| format!("{} {} samples", set.name(), d.len()))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     println!(
         "nominal model: tanh with sign_width = {} m; inputs chi by the network's scaling",
@@ -428,7 +596,8 @@ fn run(args: &Args) -> Result<ExitCode, String> {
     println!("\nmodel error F_m - F_d - F_delta_hat per current (max / RMS, N):\n{md}");
     let last = *stage_names.last().expect("stages");
     let mut verdict = String::new();
-    for set in ["training", "held_out"] {
+    for set in table.set_names() {
+        let set = set.as_str();
         let fails = target_failures(
             table.get("tanh", set).expect("tanh row"),
             table.get(last, set).expect("last row"),
@@ -447,7 +616,8 @@ fn run(args: &Args) -> Result<ExitCode, String> {
 
     // Where the residual sits.
     let mut residuals = String::new();
-    for (set, samples) in [("training", &bench.training), ("held_out", &bench.held_out)] {
+    for (set, samples) in bench.sets() {
+        let set = set.name();
         let data = Dataset::new(&final_net, samples, &nominal);
         let split = residual_split(Some(&final_net), samples, &data, 0.02);
         let _ = writeln!(
@@ -488,8 +658,21 @@ fn run(args: &Args) -> Result<ExitCode, String> {
                 args.epochs, args.grid_step, args.momentum, args.stride
             ),
         };
+        let strokes = match training_set {
+            StrokeSet::Training => "training strokes of scenarios.md".to_string(),
+            s => {
+                let sc = o.refined.scaling();
+                format!(
+                    "{} strokes (-30 .. +80 mm), inputs x over {} .. {} m, grid {}",
+                    s.name(),
+                    sc.x_centre - sc.x_half_range,
+                    sc.x_centre + sc.x_half_range,
+                    args.grid
+                )
+            }
+        };
         let mut desc = format!(
-            "trained by `harness train`: {} damper bench (plant.md 4b), training strokes of scenarios.md ({} samples at 5 kHz); \
+            "trained by `harness train`: {} damper bench (plant.md 4b), {strokes} ({} samples at 5 kHz); \
              target F_m - F_d with the tanh model at sign_width = {} m; ridge least squares (ridge {}), then the gradient law: {law}. \
              Held-out max/RMS:",
             model.as_str(),

@@ -66,7 +66,12 @@ fn error_after(name: &str, damage: impl Fn(String) -> String) -> (String, String
 #[test]
 fn missing_bench_file_is_named() {
     let dir = tmp_dir("missing");
-    let e = load_bench(Some(&dir), DamperModel::SmoothHysteretic).unwrap_err();
+    let e = load_bench(
+        Some(&dir),
+        DamperModel::SmoothHysteretic,
+        StrokeSet::Training,
+    )
+    .unwrap_err();
     let expect = bench_path(&dir, DamperModel::SmoothHysteretic, StrokeSet::Training);
     assert!(
         e.contains(&expect.display().to_string()) && e.contains("cannot read"),
@@ -153,7 +158,12 @@ fn wrong_model_in_a_bench_file_is_named() {
         )
         .unwrap();
     }
-    let e = load_bench(Some(&dir), DamperModel::SmoothHysteretic).unwrap_err();
+    let e = load_bench(
+        Some(&dir),
+        DamperModel::SmoothHysteretic,
+        StrokeSet::Training,
+    )
+    .unwrap_err();
     assert!(
         e.contains("`damper_model`") && e.contains("bouc_wen"),
         "{e}"
@@ -176,6 +186,10 @@ fn args(dir: &Path, out: &Path) -> Args {
         seed: 5,
         stride: 8,
         sign_width: None,
+        tanh: Vec::new(),
+        strokes: "training".into(),
+        x_range: None,
+        grid: "6x9x4".into(),
         closed_loop: false,
         no_plots: true,
     }

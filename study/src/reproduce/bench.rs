@@ -49,7 +49,12 @@ pub fn run(net: &RbfNetwork, quick: bool, figure_dir: &Path) -> Result<Value, St
     } else {
         run_bench(model, StrokeSet::Training, &cfg).map_err(|e| e.to_string())?
     };
-    let bench = BenchData { training, held_out };
+    let bench = BenchData {
+        training,
+        held_out,
+        training_set: StrokeSet::Training,
+        more: Vec::new(),
+    };
     let nominal = NominalModel::controller_default();
     let table = error_table(&bench, &nominal, &[("tanh", None), ("network", Some(net))]);
     let mut sets = json!({});

@@ -1,13 +1,12 @@
 //! The damper test bench: a displacement actuator drives one of the plant's damper models
 //! along a stroke at a constant coil current, and the load cell reads the force.
 
-use super::{Stroke, StrokeSet, TrainingError};
+use super::{BenchStroke, RandomStroke, Stroke, StrokeSet, TrainingError};
 use crate::control::ControllerParams;
 use crate::plant::damper::Damper;
 use crate::plant::{DamperModel, PlantParams};
 
 /// How the bench runs a stroke.
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BenchConfig {
     /// Sampling rate of the recorded data, Hz.
@@ -138,20 +137,82 @@ pub fn run_stroke(
     let per_cycle = fs / stroke.frequency;
     let total = (cfg.cycles as f64 * per_cycle).round() as u64;
     let first_kept = (cfg.dropped_cycles as f64 * per_cycle).ceil() as u64;
+    let motion = |t: f64| (stroke.displacement(t), stroke.velocity(t));
+    drive(
+        damper,
+        motion,
+        stroke.current,
+        total,
+        first_kept,
+        index,
+        cfg,
+    )
+}
+
+/// Drives `damper` along a band-limited random stroke (see [`RandomStroke`]); the first
+/// `dropped` seconds are not recorded.
+pub fn run_random_stroke(
+    damper: &Damper,
+    stroke: &RandomStroke,
+    index: usize,
+    cfg: &BenchConfig,
+) -> Result<Vec<BenchSample>, TrainingError> {
+    cfg.validate()?;
+    if !stroke.is_physical() {
+        return Err(TrainingError::Config {
+            field: format!("stroke {index}"),
+            problem: format!("non-physical random stroke {stroke:?}"),
+        });
+    }
+    let fs = cfg.sample_rate;
+    let total = (stroke.duration * fs).round() as u64;
+    let first_kept = (stroke.dropped * fs).ceil() as u64;
+    let m = stroke.multisine();
+    let motion = |t: f64| (m.displacement(t), m.velocity(t));
+    drive(
+        damper,
+        motion,
+        stroke.current,
+        total,
+        first_kept,
+        index,
+        cfg,
+    )
+}
+
+/// Drives `damper` along one stroke of either kind.
+pub fn run_bench_stroke(
+    damper: &Damper,
+    stroke: &BenchStroke,
+    index: usize,
+    cfg: &BenchConfig,
+) -> Result<Vec<BenchSample>, TrainingError> {
+    match stroke {
+        BenchStroke::Sine(s) => run_stroke(damper, s, index, cfg),
+        BenchStroke::Random(r) => run_random_stroke(damper, r, index, cfg),
+    }
+}
+
+/// The sample loop of the bench: `motion(t) = (x, v)` imposed, samples `first_kept..=total`
+/// recorded.
+fn drive(
+    damper: &Damper,
+    motion: impl Fn(f64) -> (f64, f64),
+    i_cmd: f64,
+    total: u64,
+    first_kept: u64,
+    index: usize,
+    cfg: &BenchConfig,
+) -> Result<Vec<BenchSample>, TrainingError> {
+    let fs = cfg.sample_rate;
     let n = cfg.substeps as u64;
     let fine_rate = fs * n as f64;
     let h = 1.0 / fine_rate;
-    let i_cmd = stroke.current;
     let tanh = damper.tanh;
 
     let rate = |t: f64, s: [f64; 2]| {
-        let r = damper.rates(
-            stroke.displacement(t),
-            stroke.velocity(t),
-            s[0],
-            s[1],
-            i_cmd,
-        );
+        let (x, v) = motion(t);
+        let r = damper.rates(x, v, s[0], s[1], i_cmd);
         [r.dzeta, r.di_eff]
     };
     let mut state = [0.0, cfg.coil_start];
@@ -159,7 +220,7 @@ pub fn run_stroke(
     for k in 0..=total {
         let t = k as f64 / fs;
         if k >= first_kept {
-            let (x, v) = (stroke.displacement(t), stroke.velocity(t));
+            let (x, v) = motion(t);
             let force = damper.rates(x, v, state[0], state[1], i_cmd).force;
             if !force.is_finite() {
                 return Err(TrainingError::NonFinite(format!(
@@ -204,7 +265,7 @@ pub fn run_bench(
     cfg: &BenchConfig,
 ) -> Result<Vec<BenchSample>, TrainingError> {
     let damper = bench_damper(model);
-    let strokes = set.strokes();
+    let strokes = set.motions();
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .clamp(1, 2);
@@ -217,7 +278,7 @@ pub fn run_bench(
                 scope.spawn(move || {
                     (t..strokes.len())
                         .step_by(threads)
-                        .map(|i| (i, run_stroke(damper, &strokes[i], i, cfg)))
+                        .map(|i| (i, run_bench_stroke(damper, &strokes[i], i, cfg)))
                         .collect::<Vec<_>>()
                 })
             })
