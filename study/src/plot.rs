@@ -244,22 +244,17 @@ fn draw_panel(
     area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
 ) -> Result<(), String> {
     let e = |x: &dyn fmt::Display| x.to_string();
-    let x_range = panel.x_range.unwrap_or_else(|| {
+    // The data range of one coordinate of every point.
+    let data_range = |coordinate: fn(&(f64, f64)) -> f64| {
         auto_range(
             panel
                 .series
                 .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.0)),
+                .flat_map(|s| s.points.iter().map(coordinate)),
         )
-    });
-    let y_range = panel.y_range.unwrap_or_else(|| {
-        auto_range(
-            panel
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.1)),
-        )
-    });
+    };
+    let x_range = panel.x_range.unwrap_or_else(|| data_range(|p| p.0));
+    let y_range = panel.y_range.unwrap_or_else(|| data_range(|p| p.1));
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(16)

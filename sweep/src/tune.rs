@@ -8,7 +8,7 @@
 //! the candidates' exact bits).
 
 use crate::engine::{self, EngineError, Options, Record};
-use crate::spec::{Scale, SweepError};
+use crate::spec::{Scale, SweepError, TuneParam};
 use crate::study::Study;
 use crate::target::cell;
 use crate::Runner;
@@ -173,19 +173,16 @@ pub fn run_tune(
     let generations = t.generations.unwrap_or(DEFAULT_GENERATIONS);
     let total = population * (generations + 1);
     let log: Vec<bool> = t.parameters.iter().map(|p| p.scale == Scale::Log).collect();
-    let map = |x: f64, l: bool| if l { x.ln() } else { x };
-    let lower: Vec<f64> = t
-        .parameters
-        .iter()
-        .zip(&log)
-        .map(|(p, l)| map(p.low, *l))
-        .collect();
-    let upper: Vec<f64> = t
-        .parameters
-        .iter()
-        .zip(&log)
-        .map(|(p, l)| map(p.high, *l))
-        .collect();
+    // One bound of every parameter, in the space the swarm searches (log for Scale::Log).
+    let bounds = |bound: fn(&TuneParam) -> f64| -> Vec<f64> {
+        t.parameters
+            .iter()
+            .zip(&log)
+            .map(|(p, &l)| if l { bound(p).ln() } else { bound(p) })
+            .collect()
+    };
+    let lower = bounds(|p| p.low);
+    let upper = bounds(|p| p.high);
     let bar = engine::progress_bar(total as u64, opts.progress, "tune");
     let problem = Problem {
         study,
