@@ -630,64 +630,47 @@ mod tests {
             .contains("whole number"));
     }
 
+    /// The base scenario with the target `t` resolved and given the value `x`.
+    fn applied(t: Value, x: Value) -> Value {
+        let mut s = base();
+        let w = resolve(&target(t), &s, &cat()).unwrap();
+        w.apply(&mut s, &x).unwrap();
+        s
+    }
+
     #[test]
     fn signal_ops_set_rows_scale_and_offset() {
-        let b = base();
-        let rows = resolve(
-            &target(json!({"signal": "plant.m_s", "rows": [2]})),
-            &b,
-            &cat(),
-        )
-        .unwrap();
-        let mut s = b.clone();
-        rows.apply(&mut s, &json!(360.0)).unwrap();
+        let s = applied(json!({"signal": "plant.m_s", "rows": [2]}), json!(360.0));
         assert_eq!(
             s["signals"][0]["table"],
             json!([[0, 300], [4, 300], [4.5, 360.0]])
         );
 
-        let off = resolve(
-            &target(json!({"signal": "plant.m_s", "op": "offset", "expr": "x - 300"})),
-            &b,
-            &cat(),
-        )
-        .unwrap();
-        let mut s = b.clone();
-        off.apply(&mut s, &json!(280)).unwrap();
+        let s = applied(
+            json!({"signal": "plant.m_s", "op": "offset", "expr": "x - 300"}),
+            json!(280),
+        );
         assert_eq!(
             s["signals"][0]["table"],
             json!([[0, 280.0], [4, 280.0], [4.5, 310.0]])
         );
 
-        let sc = resolve(
-            &target(json!({"signal": "plant.d_n", "op": "scale"})),
-            &b,
-            &cat(),
-        )
-        .unwrap();
-        let mut s = b.clone();
-        sc.apply(&mut s, &json!(2)).unwrap();
+        let s = applied(json!({"signal": "plant.d_n", "op": "scale"}), json!(2));
         assert_eq!(
             s["signals"][1]["expr"],
             json!("(0.018*math::cos(0.01*t))*(2.0)")
         );
 
-        let set = resolve(&target(json!({"signal": "plant.m_s"})), &b, &cat()).unwrap();
-        let mut s = b;
-        set.apply(&mut s, &json!(310)).unwrap();
+        let s = applied(json!({"signal": "plant.m_s"}), json!(310));
         assert_eq!(s["signals"][0], json!({"to": "plant.m_s", "value": 310}));
     }
 
     #[test]
     fn delay_target_with_format_writes_an_expression() {
-        let w = resolve(
-            &target(json!({"delay": "plant.u", "format": "0.03 + {x}*0.005*math::cos(pi*t)"})),
-            &base(),
-            &cat(),
-        )
-        .unwrap();
-        let mut s = base();
-        w.apply(&mut s, &json!(1.5)).unwrap();
+        let s = applied(
+            json!({"delay": "plant.u", "format": "0.03 + {x}*0.005*math::cos(pi*t)"}),
+            json!(1.5),
+        );
         assert_eq!(
             s["connections"][0]["delay"],
             json!("0.03 + 1.5*0.005*math::cos(pi*t)")
