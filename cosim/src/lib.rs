@@ -49,7 +49,7 @@ pub mod system;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
 
-pub use algorithm::{Cell, Column, Delay, Simulation, Value};
+pub use algorithm::{Cell, Column, Delay, DelayMode, Simulation, Value};
 pub use error::{RunError, SimError};
 pub use execution::{Execution, ExecutionOutcome};
 pub use fmi2::Fmi2Slave;

@@ -51,10 +51,12 @@
 //! - `connections`: `from` an output, `to` an input of another FMU, same type (Real,
 //!   Integer, Boolean). Optional `delay` (Real only): seconds as a number, an expression of
 //!   `t` as a string (see [`expr`]: `t`, `pi`, `tau1`..`tau3`, `math::sin`...), `{"steps": n}`,
-//!   or `{"expr": "...", "max_delay": s}`. The delayed value is the sender's output at
-//!   `t - tau(t)`, linearly interpolated between communication points, the initial value
-//!   before the start; the ring buffer holds `max_delay` (or, for an expression without it,
-//!   the largest value the expression takes at the run's communication points).
+//!   or `{"expr": "...", "max_delay": s, "mode": "exact" | "causal"}` (both keys optional).
+//!   The delayed value is the sender's output at `t - tau(t)`, linearly interpolated
+//!   between communication points, the initial value before the start; `"causal"` never
+//!   delivers older data after newer (the delay lines of [`crate::algorithm`]); the ring buffer
+//!   holds `max_delay` (or, for an expression without it, the largest value the expression
+//!   takes at the run's communication points).
 //! - `signals`: a Real input fed by the master with exactly one of `value`, `expr` (of `t`),
 //!   or `table` (`[[t, v], ...]`, `interpolation` `"linear"` (default; a repeated time is a
 //!   jump) or `"step"`).
