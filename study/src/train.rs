@@ -114,7 +114,7 @@ pub const WIDE_NETWORK_FILE: &str = "network_wide.json";
 
 /// The `harness train` arguments that produce [`WIDE_NETWORK_FILE`] (bit for bit; a test
 /// runs them). Written to `fmu-controller/resources/` by default.
-pub const WIDE_NETWORK_ARGS: &str = "--strokes wide_training --x-range -0.03,0.08";
+pub const WIDE_NETWORK_ARGS: &str = "--strokes wide_training --x-range -0.03,0.08 --grid 7x9x4";
 
 /// Default report folder.
 pub fn default_report_dir() -> PathBuf {

@@ -244,3 +244,86 @@ fn bad_bench_settings_are_refused_by_name() {
         .to_string();
     assert!(e.contains("stroke 7"), "{e}");
 }
+
+/// Issue 13 item 4: training strokes over the closed loop's range and random held-out
+/// strokes.
+mod wide_and_random {
+    use super::*;
+    use std::f64::consts::PI;
+    use suspension::training::{run_random_stroke, BenchStroke, RandomStroke};
+
+    #[test]
+    fn wide_training_strokes_span_minus_30_to_plus_80_mm() {
+        let s = StrokeSet::WideTraining.strokes();
+        assert_eq!(s.len(), 4 * 3 * 3 * 4);
+        let lo = s.iter().map(|s| s.mid - s.amplitude).fold(f64::INFINITY, f64::min);
+        let hi = s.iter().map(|s| s.mid + s.amplitude).fold(f64::NEG_INFINITY, f64::max);
+        assert!((lo + 0.03).abs() < 1e-12 && (hi - 0.08).abs() < 1e-12, "{lo} .. {hi}");
+        // The paper's sets are unchanged (the shipped network and the report use them).
+        assert_eq!(StrokeSet::Training.strokes().len(), 96);
+        assert!(StrokeSet::RandomHeldOut.strokes().is_empty());
+        assert_eq!(StrokeSet::parse("random_held_out"), Some(StrokeSet::RandomHeldOut));
+        assert!(!StrokeSet::RandomHeldOut.is_training());
+    }
+
+    #[test]
+    fn random_strokes_are_band_limited_within_their_bounds_and_reach_one() {
+        let motions = StrokeSet::RandomHeldOut.motions();
+        assert_eq!(motions.len(), 12);
+        let mut per_current = [0usize; 3];
+        let cfg = BenchConfig {
+            sample_rate: 1000.0,
+            ..BenchConfig::default()
+        };
+        let d = bench_damper(DamperModel::SmoothHysteretic);
+        let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (i, m) in motions.iter().enumerate() {
+            let BenchStroke::Random(r) = m else {
+                panic!("stroke {i} is not random")
+            };
+            per_current[[0.0, 1.5, 3.0].iter().position(|&c| c == r.current).unwrap()] += 1;
+            for &(a, w, _) in &r.multisine().components {
+                let f = w / (2.0 * PI);
+                assert!((0.3..=6.0).contains(&f) && a > 0.0, "stroke {i}: {f} Hz");
+            }
+            let out = run_random_stroke(&d, r, i, &cfg).unwrap();
+            assert_eq!(out.len(), 7001, "8 s at 1 kHz, the first second dropped");
+            assert!(out[0].time >= 1.0 && out[0].time < 1.0 + 1e-9);
+            let v_max = out.iter().fold(0.0f64, |a, s| a.max(s.velocity.abs()));
+            let x_max = out
+                .iter()
+                .fold(0.0f64, |a, s| a.max((s.displacement - r.mid).abs()));
+            assert!(v_max <= 0.3 * (1.0 + 1e-3), "stroke {i}: |v| {v_max}");
+            assert!(x_max <= 0.055 * (1.0 + 1e-3), "stroke {i}: |x - mid| {x_max}");
+            assert!(
+                v_max > 0.29 || x_max > 0.054,
+                "stroke {i}: neither bound reached ({v_max} m/s, {x_max} m)"
+            );
+            for s in &out {
+                x_lo = x_lo.min(s.displacement);
+                x_hi = x_hi.max(s.displacement);
+            }
+        }
+        assert_eq!(per_current, [4, 4, 4]);
+        assert!(x_lo < -0.02 && x_hi > 0.07, "{x_lo} .. {x_hi}");
+    }
+
+    #[test]
+    fn random_strokes_are_deterministic_and_bad_ones_refused_by_name() {
+        let BenchStroke::Random(r) = StrokeSet::RandomHeldOut.motions()[5] else {
+            panic!()
+        };
+        assert_eq!(r.multisine(), r.multisine());
+        let other = RandomStroke { seed: r.seed + 1, ..r };
+        assert_ne!(r.multisine(), other.multisine());
+        let d = bench_damper(DamperModel::SmoothHysteretic);
+        let bad = RandomStroke {
+            dropped: r.duration,
+            ..r
+        };
+        let e = run_random_stroke(&d, &bad, 9, &BenchConfig::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("stroke 9") && e.contains("random"), "{e}");
+    }
+}

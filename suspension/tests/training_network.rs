@@ -58,3 +58,40 @@ fn shipped_network_is_trained_with_the_controllers_scaling_on_a_tensor_grid() {
     // The controller's fast path (per-axis factors) applies.
     assert!(net.is_factorised());
 }
+
+fn shipped_wide() -> RbfNetwork {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../fmu-controller/resources/network_wide.json");
+    RbfNetwork::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn shipped_wide_network_spans_the_closed_loop_range_on_a_7x9x4_tensor_grid() {
+    let net = shipped_wide();
+    let s = net.scaling();
+    assert_eq!((s.x_centre, s.x_half_range), (0.025, 0.055));
+    assert_eq!(
+        (s.v_s, s.v_max, s.i_max),
+        (
+            InputScaling::default().v_s,
+            InputScaling::default().v_max,
+            InputScaling::default().i_max
+        )
+    );
+    assert_eq!(net.len(), 7 * 9 * 4);
+    assert!(net.is_factorised());
+}
+
+#[test]
+fn shipped_wide_network_meets_the_targets_on_the_held_out_and_random_strokes() {
+    let net = shipped_wide();
+    for set in [StrokeSet::HeldOut, StrokeSet::RandomHeldOut] {
+        let samples =
+            run_bench(DamperModel::SmoothHysteretic, set, &BenchConfig::default()).unwrap();
+        let data = Dataset::new(&net, &samples, &NominalModel::controller_default());
+        let before = errors_by_current(None, &samples, &data);
+        let after = errors_by_current(Some(&net), &samples, &data);
+        let fails = target_failures(&before, &after);
+        assert!(fails.is_empty(), "{}: {fails:?}", set.name());
+    }
+}

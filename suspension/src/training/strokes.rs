@@ -33,7 +33,7 @@ impl Stroke {
 /// `components` frequencies drawn log-uniformly from `[f_low, f_high]`, uniform phases and
 /// `a_k` proportional to `1/f_k` (a flat velocity spectrum), all from `seed` (SplitMix64).
 /// The sum is scaled so that its peak `|v|` is `v_peak`, or less where that would take
-/// `|x - mid|` beyond `half_range` (peaks read on a 1 kHz grid over the duration).
+/// `|x - mid|` beyond `half_range` (peaks read on a 1 kHz grid over the recorded part).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RandomStroke {
     pub seed: u64,
@@ -99,9 +99,11 @@ impl RandomStroke {
             mid: 0.0,
             components: components.clone(),
         };
+        // Peaks over the recorded part (after the dropped lead).
+        let k0 = (self.dropped * Self::PEAK_GRID_HZ).ceil() as u64;
         let n = (self.duration * Self::PEAK_GRID_HZ).round() as u64;
         let (mut x_max, mut v_max) = (0.0f64, 0.0f64);
-        for k in 0..=n {
+        for k in k0..=n {
             let t = k as f64 / Self::PEAK_GRID_HZ;
             x_max = x_max.max(raw.displacement(t).abs());
             v_max = v_max.max(raw.velocity(t).abs());
