@@ -74,9 +74,9 @@ impl ControllerFmu {
         } else {
             match &self.resources {
                 Some(dir) => dir.join(given),
-                None => return SetOutcome::refused(format!(
-                    "a relative file but the FMU has no resources directory; give an absolute path"
-                )),
+                None => return SetOutcome::refused(
+                    "a relative file but the FMU has no resources directory; give an absolute path",
+                ),
             }
         };
         match RbfNetwork::load(&path) {

@@ -256,13 +256,25 @@ mod wide_and_random {
     fn wide_training_strokes_span_minus_30_to_plus_80_mm() {
         let s = StrokeSet::WideTraining.strokes();
         assert_eq!(s.len(), 4 * 3 * 3 * 4);
-        let lo = s.iter().map(|s| s.mid - s.amplitude).fold(f64::INFINITY, f64::min);
-        let hi = s.iter().map(|s| s.mid + s.amplitude).fold(f64::NEG_INFINITY, f64::max);
-        assert!((lo + 0.03).abs() < 1e-12 && (hi - 0.08).abs() < 1e-12, "{lo} .. {hi}");
+        let lo = s
+            .iter()
+            .map(|s| s.mid - s.amplitude)
+            .fold(f64::INFINITY, f64::min);
+        let hi = s
+            .iter()
+            .map(|s| s.mid + s.amplitude)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            (lo + 0.03).abs() < 1e-12 && (hi - 0.08).abs() < 1e-12,
+            "{lo} .. {hi}"
+        );
         // The paper's sets are unchanged (the shipped network and the report use them).
         assert_eq!(StrokeSet::Training.strokes().len(), 96);
         assert!(StrokeSet::RandomHeldOut.strokes().is_empty());
-        assert_eq!(StrokeSet::parse("random_held_out"), Some(StrokeSet::RandomHeldOut));
+        assert_eq!(
+            StrokeSet::parse("random_held_out"),
+            Some(StrokeSet::RandomHeldOut)
+        );
         assert!(!StrokeSet::RandomHeldOut.is_training());
     }
 
@@ -281,7 +293,10 @@ mod wide_and_random {
             let BenchStroke::Random(r) = m else {
                 panic!("stroke {i} is not random")
             };
-            per_current[[0.0, 1.5, 3.0].iter().position(|&c| c == r.current).unwrap()] += 1;
+            per_current[[0.0, 1.5, 3.0]
+                .iter()
+                .position(|&c| c == r.current)
+                .unwrap()] += 1;
             for &(a, w, _) in &r.multisine().components {
                 let f = w / (2.0 * PI);
                 assert!((0.3..=6.0).contains(&f) && a > 0.0, "stroke {i}: {f} Hz");
@@ -294,7 +309,10 @@ mod wide_and_random {
                 .iter()
                 .fold(0.0f64, |a, s| a.max((s.displacement - r.mid).abs()));
             assert!(v_max <= 0.3 * (1.0 + 1e-3), "stroke {i}: |v| {v_max}");
-            assert!(x_max <= 0.055 * (1.0 + 1e-3), "stroke {i}: |x - mid| {x_max}");
+            assert!(
+                x_max <= 0.055 * (1.0 + 1e-3),
+                "stroke {i}: |x - mid| {x_max}"
+            );
             assert!(
                 v_max > 0.29 || x_max > 0.054,
                 "stroke {i}: neither bound reached ({v_max} m/s, {x_max} m)"
@@ -314,7 +332,10 @@ mod wide_and_random {
             panic!()
         };
         assert_eq!(r.multisine(), r.multisine());
-        let other = RandomStroke { seed: r.seed + 1, ..r };
+        let other = RandomStroke {
+            seed: r.seed + 1,
+            ..r
+        };
         assert_ne!(r.multisine(), other.multisine());
         let d = bench_damper(DamperModel::SmoothHysteretic);
         let bad = RandomStroke {
