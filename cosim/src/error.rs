@@ -120,12 +120,14 @@ pub enum RunError {
     Load(String),
     Sim(SimError),
     Output(String),
+    /// `--out` names something a run may not replace (a user's folder, a file).
+    OutDir(String),
 }
 
 impl RunError {
     pub fn exit_code(&self) -> u8 {
         match self {
-            RunError::Scenario(_) | RunError::Load(_) => EXIT_BAD_INPUT,
+            RunError::Scenario(_) | RunError::Load(_) | RunError::OutDir(_) => EXIT_BAD_INPUT,
             RunError::Sim(e) => e.exit_code(),
             RunError::Output(_) => EXIT_OUTPUT,
         }
@@ -136,7 +138,7 @@ impl fmt::Display for RunError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             RunError::Scenario(e) => write!(f, "{e}"),
-            RunError::Load(m) | RunError::Output(m) => f.write_str(m),
+            RunError::Load(m) | RunError::Output(m) | RunError::OutDir(m) => f.write_str(m),
             RunError::Sim(e) => write!(f, "{e}"),
         }
     }

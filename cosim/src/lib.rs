@@ -41,6 +41,7 @@ pub mod execution;
 pub mod expr;
 pub mod fmi2;
 pub mod observer;
+pub mod out_dir;
 pub mod run;
 pub mod scenario;
 pub mod signal;

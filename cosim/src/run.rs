@@ -70,13 +70,16 @@
 //!
 //! # Output (`--out DIR`, default `out/<scenario file stem>`)
 //!
-//! `DIR/<fmu>.csv` for each FMU with recorded variables and `DIR/summary.json` (run
-//! status, coupling and delays, metrics). Exit codes: see [`error`].
+//! `DIR/<fmu>.csv` for each FMU with recorded variables, `DIR/summary.json` (run
+//! status, coupling and delays, metrics) and the marker `DIR/.mrd-aas-run` that lets the
+//! next run replace `DIR` (an existing folder without it is refused: [`out_dir`]).
+//! Exit codes: see [`error`].
 
 use crate::error::{self, RunError, SimError};
 use crate::execution::ExecutionOutcome;
 use crate::fmi2::{self, Fmi2Slave};
 use crate::observer::{CsvObserver, Observer, ProgressObserver};
+use crate::out_dir;
 use crate::scenario::{self, LoadedScenario};
 use crate::slave::Slave;
 use serde_json::json;
@@ -93,6 +96,9 @@ pub struct Options {
     pub stop_time: Option<f64>,
     /// Fail a completed run (exit 4) if any FMU returned fmi2Warning or logged a warning.
     pub strict: bool,
+    /// More files of the result set (name, contents), written beside the CSVs and kept
+    /// or dropped with them (the study's runnable `scenario.json`).
+    pub extra_files: Vec<(String, String)>,
 }
 
 impl Options {
@@ -103,6 +109,7 @@ impl Options {
             verbose: false,
             stop_time: None,
             strict: false,
+            extra_files: Vec::new(),
         }
     }
 }
@@ -182,6 +189,8 @@ pub fn run_scenario_with(
 ) -> Result<RunOutcome, RunError> {
     let sc = LoadedScenario::read(path)?;
     let sc = apply_stop_time(sc, opts.stop_time)?;
+    // Before the FMUs are loaded: a folder the run may not replace is refused at once.
+    out_dir::check_replaceable(&opts.out_dir)?;
     let extra = observers(&sc)?;
     let slaves = load_fmus(&sc)?;
     run_loaded_with(&sc, slaves, opts, extra)
@@ -238,27 +247,21 @@ pub fn run_loaded(
 /// The results are written into a temporary folder beside `out_dir` and moved into place
 /// as a whole once the run has at least one row: an earlier result set is never replaced
 /// by nothing (a value refused before the first row), and never mixed with the new one
-/// (a stale `controller.csv` next to plant-only results).
+/// (a stale `controller.csv` next to plant-only results). An existing `out_dir` that is
+/// not a result folder of the harness is refused before any FMU call (see [`out_dir`]).
 pub fn run_loaded_with(
     sc: &LoadedScenario,
     slaves: Vec<Box<dyn Slave>>,
     opts: &Options,
     extra: Vec<Box<dyn Observer>>,
 ) -> Result<RunOutcome, RunError> {
-    if opts.out_dir.exists() && !opts.out_dir.is_dir() {
-        return Err(RunError::Output(format!(
-            "--out {} is a file, not a folder",
-            opts.out_dir.display()
-        )));
-    }
-    let staging = staging_dir(&opts.out_dir, "partial");
+    out_dir::check_replaceable(&opts.out_dir)?;
+    let staging = out_dir::staging_dir(&opts.out_dir, "partial");
     let _ = std::fs::remove_dir_all(&staging);
     let r = run_into(sc, slaves, opts, extra, &staging);
     let kept = match &r {
-        Ok((done, _)) if done.last_time.is_some() => {
-            replace_dir(&staging, &opts.out_dir).map_err(RunError::Output)
-        }
-        _ => Ok(false),
+        Ok((done, _)) if done.last_time.is_some() => out_dir::replace_dir(&staging, &opts.out_dir),
+        _ => Ok(()),
     };
     let _ = std::fs::remove_dir_all(&staging);
     crate::fmi2::logging::finish_echo();
@@ -354,55 +357,15 @@ fn run_into(
     }
     let done = ex.simulate_until(sc.scenario.stop_time)?;
     let summary = summary(sc, &done, opts.strict);
-    let summary_path = dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
-    std::fs::write(&summary_path, text + "\n")
-        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", summary_path.display())))?;
+    let text = serde_json::to_string_pretty(&summary).expect("summary serializes") + "\n";
+    let extra = opts.extra_files.iter().map(|(n, t)| (n.as_str(), t));
+    for (name, text) in std::iter::once(("summary.json", &text)).chain(extra) {
+        let path = dir.join(name);
+        std::fs::write(&path, text)
+            .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))?;
+    }
+    out_dir::write_marker(dir).map_err(RunError::Output)?;
     Ok((done, summary))
-}
-
-/// `<parent>/.<name>.<what>-<pid>`: beside `out`, so the final rename stays on one file
-/// system.
-fn staging_dir(out: &Path, what: &str) -> PathBuf {
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    parent.join(format!(".{name}.{what}-{}", std::process::id()))
-}
-
-/// Put `staged` in place of `out` as a whole (the old folder, if any, is moved aside
-/// first and removed once the new one is in place; restored if that fails).
-fn replace_dir(staged: &Path, out: &Path) -> Result<bool, String> {
-    let old = staging_dir(out, "old");
-    let _ = std::fs::remove_dir_all(&old);
-    let had_old = out.exists();
-    if had_old {
-        std::fs::rename(out, &old).map_err(|e| {
-            format!(
-                "cannot move the earlier results {} aside: {e}",
-                out.display()
-            )
-        })?;
-    }
-    if let Err(e) = std::fs::rename(staged, out) {
-        if had_old {
-            let _ = std::fs::rename(&old, out);
-        }
-        return Err(format!(
-            "cannot move the results from {} to {}: {e}",
-            staged.display(),
-            out.display()
-        ));
-    }
-    if had_old {
-        let _ = std::fs::remove_dir_all(&old);
-    }
-    Ok(true)
 }
 
 /// fmi2Warning returns and warning messages of every slave (what `--strict` fails on).

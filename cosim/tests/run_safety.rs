@@ -135,7 +135,11 @@ fn failure_before_the_first_row_keeps_the_earlier_results() {
         .into_iter()
         .map(|f| (f.clone(), std::fs::read(out.join(&f)).unwrap()))
         .collect();
-    assert_eq!(before.len(), 3, "src.csv, acc.csv, summary.json");
+    assert_eq!(
+        before.len(),
+        4,
+        "the marker, src.csv, acc.csv, summary.json"
+    );
 
     let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
     let (slaves, _) = mocks(&sc);
@@ -161,19 +165,37 @@ fn failure_before_the_first_row_creates_nothing() {
     assert!(listing(out.parent().unwrap()).is_empty());
 }
 
-/// D9: new results replace the folder as a whole: a file of the earlier run (a
-/// controller.csv next to plant-only results) does not survive; an incomplete run with
-/// rows replaces it too.
+/// D9: new results replace the folder as a whole: a file of the earlier run (the CSV of
+/// an FMU the new run does not have) does not survive; an incomplete run with rows
+/// replaces it too.
 #[test]
 fn new_results_replace_the_folder_as_a_whole() {
     let out = fresh_parent("d9");
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("controller.csv"), "stale\n").unwrap();
+    let three = TWO
+        .replace(
+            r#"  ],
+  "stop_time""#,
+            r#"  ,{"name": "extra", "path": "gain"}],
+  "stop_time""#,
+        )
+        .replace(r#"["src", "acc"]"#, r#"["src", "acc", "extra"]"#);
+    let sc = load(&three);
+    let (slaves, _) = mocks(&sc);
+    assert!(
+        run_loaded(&sc, slaves, &Options::quiet(&out))
+            .unwrap()
+            .complete
+    );
+    assert!(out.join("extra.csv").is_file());
+
     let sc = load(&TWO.replace(r#""path": "integrator""#, r#""path": "gain-fail@0.05""#));
     let (slaves, _) = mocks(&sc);
     let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
     assert_eq!(o.exit_code(), 3);
-    assert_eq!(listing(&out), vec!["acc.csv", "src.csv", "summary.json"]);
+    assert_eq!(
+        listing(&out),
+        vec![".mrd-aas-run", "acc.csv", "src.csv", "summary.json"]
+    );
     assert_eq!(listing(out.parent().unwrap()), vec!["results"]);
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -214,4 +236,192 @@ fn warnings_are_counted_and_strict_fails_the_run() {
     opts.strict = true;
     let o = run_loaded(&sc, slaves, &opts).unwrap();
     assert_eq!((o.warnings, o.exit_code()), (0, 0));
+}
+
+/// Every file under `dir` (relative path, contents), sorted: a folder's exact state.
+fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let rel = p.strip_prefix(dir).unwrap().display().to_string();
+            if p.is_dir() {
+                v.push((rel + "/", Vec::new()));
+                stack.push(p);
+            } else {
+                v.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+fn refused(out: &Path) -> String {
+    let sc = load(TWO);
+    let (slaves, probes) = mocks(&sc);
+    let e = run_loaded(&sc, slaves, &Options::quiet(out)).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+    // Refused before the run started.
+    for p in &probes {
+        let p = p.lock().unwrap();
+        assert!(p.steps.is_empty() && p.sets == 0 && !p.terminated);
+    }
+    e.to_string()
+}
+
+/// A user's own folder given as --out (files and a subfolder, no marker) is refused with
+/// exit 2 naming the folder and its files, and survives byte for byte; nothing is left
+/// beside it.
+#[test]
+fn a_folder_of_the_users_own_files_is_refused_and_kept() {
+    let out = fresh_parent("foreign");
+    std::fs::create_dir_all(out.join("thesis")).unwrap();
+    std::fs::write(out.join("notes.txt"), "my notes\n").unwrap();
+    std::fs::write(out.join("thesis").join("ch1.tex"), [0u8, 1, 2, 255]).unwrap();
+    // Looks like results but is not: a CSV with no summary naming it.
+    std::fs::write(out.join("plant.csv"), "time,x\n0,1\n").unwrap();
+    let before = tree(&out);
+    let msg = refused(&out);
+    assert!(msg.contains(&out.display().to_string()), "{msg}");
+    assert!(
+        msg.contains("notes.txt") && msg.contains("thesis/"),
+        "{msg}"
+    );
+    assert!(msg.contains("nothing was run or changed"), "{msg}");
+    assert_eq!(tree(&out), before);
+    assert_eq!(listing(out.parent().unwrap()), vec!["results"]);
+}
+
+/// A file the user added to an earlier result folder is not the harness's to delete:
+/// the folder is refused as it is; without that file it is replaced.
+#[test]
+fn a_result_folder_with_an_added_file_is_refused() {
+    let out = fresh_parent("added");
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    assert!(
+        run_loaded(&sc, slaves, &Options::quiet(&out))
+            .unwrap()
+            .complete
+    );
+    std::fs::write(out.join("plot.png"), b"\x89PNG").unwrap();
+    let before = tree(&out);
+    let msg = refused(&out);
+    assert!(
+        msg.contains("earlier run") && msg.contains("plot.png"),
+        "{msg}"
+    );
+    assert_eq!(tree(&out), before);
+    std::fs::remove_file(out.join("plot.png")).unwrap();
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    assert!(
+        run_loaded(&sc, slaves, &Options::quiet(&out))
+            .unwrap()
+            .complete
+    );
+}
+
+/// The marker lists exactly the result set, extra files of the caller included (the
+/// study's scenario.json), and a marked folder is replaced by the next run.
+#[test]
+fn the_marker_lists_the_result_set_and_lets_the_next_run_replace_it() {
+    let out = fresh_parent("marker");
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    let mut opts = Options::quiet(&out);
+    opts.extra_files
+        .push(("scenario.json".into(), "{}\n".into()));
+    assert!(run_loaded(&sc, slaves, &opts).unwrap().complete);
+    let marker: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join(".mrd-aas-run")).unwrap()).unwrap();
+    assert_eq!(
+        marker["files"],
+        serde_json::json!(["acc.csv", "scenario.json", "src.csv", "summary.json"])
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("scenario.json")).unwrap(),
+        "{}\n"
+    );
+    // The next run (no extra file) replaces it: scenario.json goes with the old set.
+    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": 3.0"#));
+    let (slaves, _) = mocks(&sc);
+    assert!(
+        run_loaded(&sc, slaves, &Options::quiet(&out))
+            .unwrap()
+            .complete
+    );
+    assert_eq!(
+        listing(&out),
+        vec![".mrd-aas-run", "acc.csv", "src.csv", "summary.json"]
+    );
+    assert!(std::fs::read_to_string(out.join("summary.json"))
+        .unwrap()
+        .contains("3.0"));
+}
+
+/// A result folder written before the marker existed (summary.json naming its CSVs, and
+/// scenario.json) is replaced; the same with one more file is refused.
+#[test]
+fn a_result_folder_from_before_the_marker_is_replaced() {
+    let out = fresh_parent("legacy");
+    let write_legacy = |extra: bool| {
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&out).unwrap();
+        for f in ["plant.csv", "controller.csv"] {
+            std::fs::write(out.join(f), "time,x\n0,1\n").unwrap();
+        }
+        std::fs::write(out.join("scenario.json"), "{}").unwrap();
+        std::fs::write(
+            out.join("summary.json"),
+            r#"{"complete": true, "files": {"plant": "plant.csv", "controller": "controller.csv"}}"#,
+        )
+        .unwrap();
+        if extra {
+            std::fs::write(out.join("mine.csv"), "1,2\n").unwrap();
+        }
+    };
+    write_legacy(true);
+    let before = tree(&out);
+    let msg = refused(&out);
+    assert!(
+        msg.contains("mine.csv") && !msg.contains("plant.csv"),
+        "{msg}"
+    );
+    assert_eq!(tree(&out), before);
+
+    write_legacy(false);
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    assert!(
+        run_loaded(&sc, slaves, &Options::quiet(&out))
+            .unwrap()
+            .complete
+    );
+    assert_eq!(
+        listing(&out),
+        vec![".mrd-aas-run", "acc.csv", "src.csv", "summary.json"]
+    );
+}
+
+/// An empty folder is used; a file given as --out is refused (exit 2) and kept.
+#[test]
+fn an_empty_folder_is_used_and_a_file_is_refused() {
+    let out = fresh_parent("empty");
+    std::fs::create_dir_all(&out).unwrap();
+    let sc = load(TWO);
+    let (slaves, _) = mocks(&sc);
+    assert!(
+        run_loaded(&sc, slaves, &Options::quiet(&out))
+            .unwrap()
+            .complete
+    );
+
+    let file = fresh_parent("file");
+    std::fs::write(&file, "data").unwrap();
+    let msg = refused(&file);
+    assert!(msg.contains("is a file"), "{msg}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "data");
 }

@@ -44,6 +44,7 @@ pub fn main(args: Args) -> ExitCode {
         verbose: !args.quiet,
         stop_time: args.stop_time,
         strict: args.strict,
+        extra_files: Vec::new(),
     };
     match study::run::run_scenario(&args.scenario, &opts) {
         Ok(o) => ExitCode::from(o.exit_code()),

@@ -230,3 +230,43 @@ fn a_logged_warning_with_ok_status_counts_too() {
     );
     assert!(summary(&out).contains("\"logged_warnings\": 1"));
 }
+
+/// `--out` at a folder of the user's own files (say `--out ~/data`): exit 2 naming the
+/// folder and the files, every byte kept; a folder holding a previous run's results is
+/// replaced (exit 0).
+#[test]
+fn out_at_a_users_folder_is_refused_and_a_result_folder_replaced() {
+    let d = tmp("foreign");
+    let s = scenario(&d, |t| t);
+    let data = d.join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(data.join("measurements.csv"), "t,z\n0,0.1\n").unwrap();
+    std::fs::write(data.join("summary.json"), "{\"mine\": true}\n").unwrap();
+    let before = files(&data);
+    let args = |out: &Path| {
+        let v: Vec<String> = [s.to_str().unwrap(), "-q", "--stop-time", "0.05", "--out"]
+            .iter()
+            .map(|a| a.to_string())
+            .chain([out.display().to_string()])
+            .collect();
+        v
+    };
+    let a = args(&data);
+    let (code, msg) = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(code, 2, "{msg}");
+    assert!(
+        msg.contains(&data.display().to_string()) && msg.contains("measurements.csv"),
+        "{msg}"
+    );
+    assert_eq!(files(&data), before);
+
+    let out = d.join("o");
+    let a = args(&out);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    assert_eq!(run(&a).0, 0);
+    let first = files(&out);
+    assert!(first.iter().any(|(f, _)| f == ".mrd-aas-run"));
+    let (code, msg) = run(&a);
+    assert_eq!(code, 0, "{msg}");
+    assert_eq!(files(&out), first, "same scenario, same bits");
+}

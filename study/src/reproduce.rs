@@ -113,10 +113,17 @@ fn clean_report_dir(dir: &Path) -> Result<(), String> {
             std::fs::remove_file(&p).map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
         }
     }
+    // Only the files an invocation writes there: `--report-dir` may be a user's folder.
     let runs = dir.join("runs");
-    if runs.is_dir() {
-        std::fs::remove_dir_all(&runs)
-            .map_err(|e| format!("cannot remove {}: {e}", runs.display()))?;
+    if let Ok(entries) = std::fs::read_dir(&runs) {
+        for e in entries.flatten() {
+            let p = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            if p.is_file() && (name.ends_with(".summary.json") || name.ends_with(".derived.json")) {
+                std::fs::remove_file(&p)
+                    .map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
+            }
+        }
     }
     std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))
 }

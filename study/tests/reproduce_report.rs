@@ -309,6 +309,51 @@ fn report_has_its_sections_figures_and_files() {
     assert!(verdicts.iter().all(|v| v["verdict"] == "not_measured"));
 }
 
+/// Each run folder holds its runnable `scenario.json` beside the results, all listed in
+/// the folder's marker; `harness run` of that file into a copy of the folder replaces the
+/// copy (a result folder) and writes the same CSVs bit for bit.
+#[test]
+fn each_run_folder_holds_a_scenario_that_repeats_the_run() {
+    let runs = first().parent().unwrap().join("runs");
+    let dir = runs.join("table3_adaptive");
+    let marker = read_json(&dir.join(".mrd-aas-run"));
+    let listed: Vec<&str> = marker["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        listed,
+        [
+            "controller.csv",
+            "plant.csv",
+            "scenario.json",
+            "summary.json"
+        ]
+    );
+    let copy = std::env::temp_dir().join(format!("reproduce-rerun-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&copy);
+    std::fs::create_dir_all(&copy).unwrap();
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, copy.join(p.file_name().unwrap())).unwrap();
+    }
+    let o = study::run::run_scenario(
+        &copy.join("scenario.json"),
+        &cosim::run::Options::quiet(&copy),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(o.exit_code(), 0);
+    for f in ["plant.csv", "controller.csv"] {
+        assert!(
+            std::fs::read(dir.join(f)).unwrap() == std::fs::read(copy.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&copy);
+}
+
 #[test]
 fn every_number_in_the_tables_matches_its_source() {
     let dir = first();

@@ -62,24 +62,23 @@ fn run_one(
     let text = serde_json::to_string_pretty(&scenario).expect("scenario serializes");
     let sc = LoadedScenario::parse(&text, &file).map_err(|e| format!("{}: {e}", spec.name))?;
     let dir = runs_dir.join(&spec.name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    // A copy `harness run` can repeat from anywhere: FMU paths made absolute.
+    // A copy `harness run` can repeat from anywhere (FMU paths made absolute), written
+    // with the results: the master replaces `dir` as a whole.
     let mut runnable = scenario.clone();
     if let Some(fmus) = runnable["fmus"].as_array_mut() {
         for (i, f) in fmus.iter_mut().enumerate() {
             f["path"] = Value::String(sc.fmu_path(i).display().to_string());
         }
     }
-    std::fs::write(
-        dir.join("scenario.json"),
+    let mut opts = Options::quiet(&dir);
+    opts.extra_files.push((
+        "scenario.json".into(),
         serde_json::to_string_pretty(&runnable).expect("serializes") + "\n",
-    )
-    .map_err(|e| format!("cannot write {}: {e}", dir.display()))?;
+    ));
 
     let slaves = cosim_run::load_fmus(&sc).map_err(|e| format!("{}: {e}", spec.name))?;
-    let outcome = crate::run::run_loaded(&sc, slaves, &Options::quiet(&dir))
-        .map_err(|e| format!("{}: {e}", spec.name))?;
+    let outcome =
+        crate::run::run_loaded(&sc, slaves, &opts).map_err(|e| format!("{}: {e}", spec.name))?;
     let mut summary = outcome.summary;
     // The master names the file it was given (absolute here); the report names the base.
     summary["scenario"] = Value::String(spec.file_label());
