@@ -7,7 +7,9 @@
 Writes OUT/<fmu>.csv in the layout of `harness run` (same algorithm: the values agree
 with the harness to round-off) and OUT/summary.json (status, coupling, connections; the
 metrics are the harness's job). Exit codes as `harness run`: 0 complete, 1 the results
-could not be written, 2 bad input, 3 the simulation failed (rows so far written).
+could not be written, 2 bad input, 3 the simulation failed (rows so far written), 4
+complete under --strict but an FMU returned fmi2Warning or logged a warning. `--fmu-log`
+and `--strict` as in `harness run`.
 """
 
 import argparse
@@ -16,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from cosim.master import EXIT_INPUT, EXIT_OK, EXIT_OUTPUT, ScenarioError, run  # noqa: E402
+from cosim.master import EXIT_INPUT, EXIT_OUTPUT, LOG_LEVELS, ScenarioError, run  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -25,10 +27,21 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, help="output directory [default: out/py/<scenario file stem>]")
     ap.add_argument("--stop-time", type=float, help="stop at this time instead of the scenario's stop_time (s)")
     ap.add_argument("-q", "--quiet", action="store_true", help="no FMU log echo, no closing line")
-    a = ap.parse_args(argv)
+    ap.add_argument("--fmu-log", choices=LOG_LEVELS, default="warning", metavar="LEVEL",
+                    help="what the FMUs log (the categories enabled with fmi2SetDebugLogging) and what "
+                         "is echoed on stderr (the first 5 messages per FMU, then a count): "
+                         + ", ".join(LOG_LEVELS) + " [default: warning]")
+    ap.add_argument("--strict", action="store_true",
+                    help="fail the run with exit code 4 if any FMU returns fmi2Warning or logs a warning "
+                         "(the results are still written)")
+    try:
+        a = ap.parse_args(argv)
+    except SystemExit as e:
+        # argparse's usage error is bad input (2), as the harness's.
+        return int(e.code or 0)
     out = a.out or Path("out") / "py" / a.scenario.stem
     try:
-        o = run(a.scenario, out, stop_time=a.stop_time, quiet=a.quiet)
+        o = run(a.scenario, out, stop_time=a.stop_time, quiet=a.quiet, fmu_log=a.fmu_log, strict=a.strict)
     except ScenarioError as e:
         print(f"run_scenario: error: {e}", file=sys.stderr)
         return EXIT_INPUT
@@ -43,7 +56,11 @@ def main(argv=None) -> int:
         print(f"run_scenario: {a.scenario}: {o.n_steps} steps in {o.wall_seconds:.2f} s "
               f"({o.wall_seconds / max(o.n_steps, 1) * 1e6:.0f} us per step, initialization "
               f"{o.init_seconds:.2f} s more); results in {out}", file=sys.stderr)
-    return o.exit_code if not o.complete else EXIT_OK
+    if o.warnings > 0 and (not a.quiet or a.strict):
+        per = [f"'{n}' {w} fmi2Warning returns, {lw} warning messages" for n, w, lw in o.per_fmu if w + lw > 0]
+        print(f"run_scenario: {'--strict: ' if a.strict else ''}FMU warnings: {', '.join(per)} "
+              "(per FMU in summary.json)", file=sys.stderr)
+    return o.exit_code
 
 
 if __name__ == "__main__":

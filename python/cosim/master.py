@@ -54,7 +54,39 @@ from .csvout import CsvFile
 from .expr import ExprError, TimeExpr
 from .signals import DelayExceeded, DelayLine, Signal, seconds_to_steps
 
-EXIT_OK, EXIT_OUTPUT, EXIT_INPUT, EXIT_SIMULATION = 0, 1, 2, 3
+EXIT_OK, EXIT_OUTPUT, EXIT_INPUT, EXIT_SIMULATION, EXIT_STRICT = 0, 1, 2, 3, 4
+
+# `--fmu-log` levels (cosim/src/fmi2/logging.rs): what the FMUs log (the declared
+# categories enabled with fmi2SetDebugLogging) and what is echoed on stderr.
+LOG_LEVELS = ("off", "error", "warning", "info", "all")
+ECHO_FIRST = 5  # messages echoed per FMU, then a count
+_STATUS_NAME = {0: "INFO", 1: "WARN", 2: "DISCARD", 3: "ERROR", 4: "ERROR", 5: "INFO"}
+
+
+def log_categories(level: str, declared: list[str]) -> list[str]:
+    """The declared categories enabled at `level` (the FMI 2.0 recommended names decide)."""
+    def wanted(c):
+        if level == "off":
+            return False
+        if level == "error":
+            return c in ("logStatusError", "logStatusFatal")
+        if level == "warning":
+            return c in ("logStatusError", "logStatusFatal", "logStatusWarning", "logStatusDiscard")
+        if level == "info":
+            return c not in ("logCalls", "logAll")
+        return True
+    return [c for c in declared if wanted(c)]
+
+
+def _admits(level: str, status: int) -> bool:
+    """Whether a message of this fmi2Status is echoed at `level`."""
+    if level == "off":
+        return False
+    if level == "error":
+        return status >= 3
+    if level == "warning":
+        return status in (1, 2, 3, 4)
+    return True
 
 _TOP_KEYS = {"description", "fmus", "start_time", "stop_time", "step", "coupling",
              "connections", "signals", "record", "metrics"}
@@ -127,7 +159,7 @@ class _Arrays:
 class Unit:
     """One FMU instance through fmpy: unpacked, instantiated, with its variable table."""
 
-    def __init__(self, name: str, path: Path, echo_log: bool):
+    def __init__(self, name: str, path: Path, echo_log: bool, log_level: str = "warning"):
         self.name = name
         self.path = path
         self.md = read_model_description(str(path))
@@ -148,6 +180,11 @@ class Unit:
             self.order.append(var)
         self.log: list[str] = []
         self._echo = echo_log
+        self._level = log_level
+        # fmi2Warning returns and warning messages (as summary.json of `harness run`).
+        self.warnings = 0
+        self.logged_warnings = 0
+        self.seen = 0
         self.unzipdir = extract(str(path))
         # fmpy's addLoggerProxy formats printf messages but keeps ONE logger for the whole
         # process (a later FMU's log would call a freed callback), so this logger reads
@@ -162,7 +199,11 @@ class Unit:
             self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
                                    modelIdentifier=self.md.coSimulation.modelIdentifier,
                                    instanceName=name)
-            self.slave.instantiate(visible=False, callbacks=self.callbacks, loggingOn=False)
+            logging_on = log_level != "off"
+            self.slave.instantiate(visible=False, callbacks=self.callbacks, loggingOn=logging_on)
+            if logging_on:
+                cats = log_categories(log_level, [c.name for c in self.md.logCategories])
+                self.slave.setDebugLogging(True, cats)
         except Exception as e:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             logged = "; ".join(self.log[-3:])
@@ -177,8 +218,16 @@ class Unit:
         text = raw.decode("utf-8", "replace")
         self.log.append(text)
         del self.log[:-8]
-        if self._echo:
-            print(f"[{self.name}] {text}", file=sys.stderr)
+        if status == 1:
+            self.logged_warnings += 1
+        if self._echo and _admits(self._level, status):
+            self.seen += 1
+            if self.seen <= ECHO_FIRST:
+                print(f"[{self.name}] {_STATUS_NAME.get(status, status)}: {text}", file=sys.stderr)
+
+    def finish_echo(self) -> None:
+        if self._echo and self.seen > ECHO_FIRST:
+            print(f"[{self.name}] {self.seen - ECHO_FIRST} more FMU log messages", file=sys.stderr)
 
     def free(self) -> None:
         try:
@@ -258,7 +307,10 @@ def _json_value(v: Var, j):
 class Simulation:
     """A scenario resolved against its FMUs, ready to initialize and step."""
 
-    def __init__(self, scenario_path: Path, stop_time: float | None = None, echo_log: bool = False):
+    def __init__(self, scenario_path: Path, stop_time: float | None = None, echo_log: bool = False,
+                 log_level: str = "warning"):
+        if log_level not in LOG_LEVELS:
+            raise ScenarioError(f"unknown FMU log level \"{log_level}\" ({', '.join(LOG_LEVELS)})")
         self.file = Path(scenario_path)
         try:
             text = self.file.read_text(encoding="utf-8")
@@ -292,7 +344,7 @@ class Simulation:
         self.n_steps = step_count(self.t0, self.stop_time, self.h)
         self.units: list[Unit] = []
         try:
-            self._load_units(echo_log)
+            self._load_units(echo_log, log_level)
             self._build()
         except BaseException:
             self.free()
@@ -356,7 +408,7 @@ class Simulation:
         self.scheme = c["scheme"]
         self.order = [names.index(n) for n in order] if order is not None else list(range(len(names)))
 
-    def _load_units(self, echo_log):
+    def _load_units(self, echo_log, log_level):
         for i, f in enumerate(self.s["fmus"]):
             p = Path(f["path"])
             path = p if p.is_absolute() else self.file.parent / p
@@ -364,7 +416,7 @@ class Simulation:
                 raise self.field_error(f"fmus[{i}].path", f"\"{f['path']}\": FMU file {path} does not exist "
                                        "(the project's FMUs are built by `cargo run -p harness -- package`)")
             try:
-                self.units.append(Unit(f["name"], path, echo_log))
+                self.units.append(Unit(f["name"], path, echo_log, log_level))
             except ScenarioError:
                 raise
             except Exception as e:
@@ -682,9 +734,12 @@ class Simulation:
     def _call(self, i: int, name: str, t: float, *args):
         u = self.units[i]
         try:
-            return getattr(u.slave, name)(u.slave.component, *args)
+            status = getattr(u.slave, name)(u.slave.component, *args)
         except FMICallException as e:
             raise self._fail(i, name, t, e) from None
+        if status == 1:
+            u.warnings += 1
+        return status
 
     def _set_value(self, i, v: Var, value, t):
         a = (fmi2ValueReference * 1)(v.vr)
@@ -873,7 +928,8 @@ class Simulation:
             if u.broken:
                 continue
             try:
-                u.slave.fmi2Terminate(u.slave.component)
+                if u.slave.fmi2Terminate(u.slave.component) == 1:
+                    u.warnings += 1
             except FMICallException as e:
                 errs.append(f"FMU '{u.name}': fmi2Terminate failed: {e}")
         return errs
@@ -895,13 +951,18 @@ class Outcome:
     csv_files: list[Path]
     init_seconds: float
     wall_seconds: float
+    warnings: int = 0
+    # (name, fmi2Warning returns, warning messages) per FMU
+    per_fmu: list = None
 
 
-def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bool = True) -> Outcome:
+def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bool = True,
+        fmu_log: str = "warning", strict: bool = False) -> Outcome:
     """Run `scenario` with fmpy and write `out_dir/<fmu>.csv` and `summary.json`.
     Bad input raises ScenarioError; a failed FMU call ends the run with the rows so far
-    written and `complete` false."""
-    sim = Simulation(scenario, stop_time=stop_time, echo_log=not quiet)
+    written and `complete` false. `strict`: a completed run with any FMU warning
+    (fmi2Warning returned or a warning message logged) is exit 4."""
+    sim = Simulation(scenario, stop_time=stop_time, echo_log=not quiet, log_level=fmu_log)
     try:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -939,15 +1000,24 @@ def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bo
                 error = e
         wall = _time.perf_counter() - started
         terminate_errors = sim.terminate()
+        for u in sim.units:
+            u.finish_echo()
         for _, _, f in files:
             f.close()
+        warnings = sum(u.warnings + u.logged_warnings for u in sim.units)
+        if error is not None:
+            exit_code = error.exit_code
+        else:
+            exit_code = EXIT_STRICT if strict and warnings > 0 else EXIT_OK
         summary = {
             "scenario": str(scenario),
             "master": "python/cosim (fmpy)",
             "description": sim.s.get("description", ""),
             "complete": error is None,
             "error": None if error is None else str(error),
-            "exit_code": EXIT_OK if error is None else error.exit_code,
+            "exit_code": exit_code,
+            "warnings": warnings,
+            "strict": strict,
             "start_time": sim.t0,
             "stop_time": sim.stop_time,
             "step": sim.h,
@@ -956,12 +1026,15 @@ def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bo
             "last_time": last_time,
             "coupling": {"scheme": sim.scheme, "order": [sim.units[i].name for i in sim.order]},
             "connections": sim.connections_info,
+            "fmus": [{"name": u.name, "model_name": u.model_name, "warnings": u.warnings,
+                      "logged_warnings": u.logged_warnings} for u in sim.units],
             "files": {f.path.stem: f.path.name for _, _, f in files},
             "terminate_errors": terminate_errors,
         }
         (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         return Outcome(error is None, None if error is None else str(error),
-                       EXIT_OK if error is None else error.exit_code, sim.k, sim.n_steps, last_time,
-                       [f.path for _, _, f in files], init_seconds, wall)
+                       exit_code, sim.k, sim.n_steps, last_time,
+                       [f.path for _, _, f in files], init_seconds, wall,
+                       warnings, [(u.name, u.warnings, u.logged_warnings) for u in sim.units])
     finally:
         sim.free()

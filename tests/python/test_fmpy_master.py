@@ -302,3 +302,75 @@ def test_csv_numbers_use_the_harness_layout():
              -3.5e-6: "-3.5e-6", math.nan: "NaN", -math.inf: "-inf"}
     for x, s in cases.items():
         assert format_real(x) == s
+
+
+# --- --strict, --fmu-log and exit 4, as in `harness run` ---------------------------------
+
+def _no_deflate_connection(s):
+    s["connections"] = [c for c in s["connections"] if c["from"] != "controller.duty_deflate"]
+
+
+def _deflate_1e6(s):
+    # Clamped by the plant: fmi2Warning at every step.
+    _no_deflate_connection(s)
+    s["signals"].append({"to": "plant.duty_deflate", "value": 1e6})
+
+
+def _mass_400(s):
+    # The controller clamps the 400 kg start to 380 kg: a warning message with fmi2OK.
+    for g in s["signals"]:
+        if g["to"] == "plant.m_s":
+            g["value"] = 400.0
+
+
+def _both(p: Path, out: Path, *opts):
+    h = subprocess.run([str(harness_binary()), "run", str(p), "--out", str(out / "h"),
+                        "--stop-time", "0.05", *opts], capture_output=True, text=True)
+    f = subprocess.run([sys.executable, str(REPO / "python" / "run_scenario.py"), str(p),
+                        "--out", str(out / "p"), "--stop-time", "0.05", *opts],
+                       capture_output=True, text=True)
+    return h, f
+
+
+def _counts(out: Path):
+    s = json.loads((out / "summary.json").read_text())
+    return s["exit_code"], s["warnings"], s["strict"], [(x["name"], x["warnings"], x["logged_warnings"]) for x in s["fmus"]]
+
+
+@pytest.mark.parametrize("edit,opts,code", [
+    (None, ["--strict", "-q"], 0),
+    (_deflate_1e6, ["-q"], 0),
+    (_deflate_1e6, ["--strict", "-q"], 4),
+    (_deflate_1e6, ["--strict", "-q", "--fmu-log", "off"], 4),  # fmi2Warning returns still count
+    (_deflate_1e6, ["--strict", "-q", "--fmu-log", "error"], 4),
+    (_mass_400, ["--strict", "-q"], 4),
+    (_mass_400, ["--strict", "-q", "--fmu-log", "off"], 0),  # no message logged, status OK
+    (_mass_400, ["--strict", "--fmu-log", "loud"], 2),
+])
+def test_strict_and_fmu_log_give_the_same_exit_codes_and_counts_in_both_masters(edit, opts, code, tmp_path):
+    need_fmus()
+    p = _variant(tmp_path, "table3_adaptive_flat", edit or (lambda s: None))
+    h, f = _both(p, tmp_path, *opts)
+    assert (h.returncode, f.returncode) == (code, code), f"harness {h.returncode}: {h.stderr}\nfmpy {f.returncode}: {f.stderr}"
+    if code in (0, 4):
+        ch, cf = _counts(tmp_path / "h"), _counts(tmp_path / "p")
+        assert ch == cf, (ch, cf)
+        assert ch[0] == code
+        if code == 4:
+            assert "--strict: FMU warnings" in h.stderr and "--strict: FMU warnings" in f.stderr, f.stderr
+    else:
+        assert ("loud" in h.stderr) == ("loud" in f.stderr), f.stderr
+
+
+def test_the_fmu_log_echo_is_the_same_in_both_masters(tmp_path):
+    need_fmus()
+    p = _variant(tmp_path, "table3_adaptive_flat", _deflate_1e6)
+    h, f = _both(p, tmp_path)
+    for r in (h, f):
+        assert r.returncode == 0, r.stderr
+        assert r.stderr.count("[plant] WARN") == 5, r.stderr
+        assert "clamped to 1" in r.stderr, r.stderr
+    more = [l for l in h.stderr.splitlines() if "more FMU log messages" in l]
+    assert more and more == [l for l in f.stderr.splitlines() if "more FMU log messages" in l], f.stderr
+    h, f = _both(p, tmp_path, "--fmu-log", "off")
+    assert "WARN" not in h.stderr and "WARN" not in f.stderr, f.stderr
