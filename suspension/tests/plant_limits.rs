@@ -249,14 +249,19 @@ fn a_run_longer_than_the_table_goes_on_with_the_exact_road_and_says_so() {
         "{:?}",
         p.notices()
     );
-    assert_eq!(p.road().knot_count(), MAX_ROAD_KNOTS);
-    let x = p.road().covered() + 1.0;
-    assert_eq!(p.road().eval(x), p.road().exact(x));
+    // Planned in full, built as the steps reach it (here: by hand, to the end).
+    assert_eq!(p.road().planned_count(), MAX_ROAD_KNOTS);
+    assert_eq!(p.road().knot_count(), 0);
+    let mut road = p.road().clone();
+    road.ensure_covered(833.4);
+    assert_eq!(road.knot_count(), MAX_ROAD_KNOTS);
+    let x = road.covered() + 1.0;
+    assert_eq!(road.eval(x), road.exact(x));
     // Inside the table: the interpolated profile, within 1e-9 m of the exact one.
-    let x = 0.5 * p.road().covered() + 3e-5;
-    let (z, _) = p.road().eval(x);
-    assert_ne!(z, p.road().exact(x).0);
-    assert!((z - p.road().exact(x).0).abs() < 1e-9);
+    let x = 0.5 * road.covered() + 3e-5;
+    let (z, _) = road.eval(x);
+    assert_ne!(z, road.exact(x).0);
+    assert!((z - road.exact(x).0).abs() < 1e-9);
 }
 
 #[test]

@@ -210,3 +210,32 @@ fn hermite_table_matches_the_exact_sum_on_class_b() {
     assert!(ez < 1e-9, "{ez:e}");
     assert!(es * v < 5e-6, "{:e}", es * v);
 }
+
+/// The road table is planned at initialization and built as the steps reach it: nothing
+/// is built before the first step, a run to its stop time builds exactly the table a build
+/// up front would (ceil(distance / dx) + 2 knots), holding the same bits at every knot.
+#[test]
+fn the_table_is_built_as_the_steps_reach_it_to_the_plan() {
+    let params = PlantParams::default();
+    let inputs = PlantInputs::default();
+    let stop = 0.5;
+    let mut lazy = Plant::new(params.clone(), &inputs, 0.0, Some(stop)).unwrap();
+    let distance = params.speed_mps() * stop;
+    let planned = (distance / params.road_knot_spacing).ceil() as usize + 2;
+    assert_eq!(lazy.road().knot_count(), 0);
+    assert_eq!(lazy.road().planned_count(), planned);
+    let mut full = Road::new(&params);
+    full.build_knots(planned);
+    for k in 0..500u64 {
+        lazy.step(k as f64 * 1e-3, 1e-3, &inputs).unwrap();
+        assert!(lazy.road().knot_count() <= planned);
+    }
+    assert_eq!(lazy.road().knot_count(), planned, "built to the plan, no more");
+    let dx = params.road_knot_spacing;
+    for k in [0, 1, planned / 2, planned - 2] {
+        for s in [0.0, 0.25, 0.5] {
+            let x = (k as f64 + s) * dx;
+            assert_eq!(lazy.road().eval(x), full.eval(x), "x = {x}");
+        }
+    }
+}

@@ -233,7 +233,7 @@ struct PlantSnapshot {
 impl From<Plant> for PlantSnapshot {
     fn from(p: Plant) -> Self {
         PlantSnapshot {
-            road_knots: p.road.knot_count(),
+            road_knots: p.road.planned_count(),
             params: p.params,
             derived: p.derived,
             x: p.x,
@@ -274,7 +274,8 @@ impl TryFrom<PlantSnapshot> for Plant {
                 road.knot_capacity()
             ));
         }
-        road.build_knots(s.road_knots);
+        // Rebuilt as the steps reach it (the same bits: knots depend only on their index).
+        road.plan_knots(s.road_knots);
         let plant = Plant {
             params: s.params,
             derived: s.derived,
@@ -315,14 +316,15 @@ fn substep_count_f64(span: f64, h_int: f64) -> f64 {
 
 impl Plant {
     /// Builds the plant at `t_start` with the inputs it starts with. `stop_time` (if known)
-    /// sizes the road table; without it the table grows as the run goes on.
+    /// plans the road table (built as the steps reach it); without it the table grows as
+    /// the run goes on.
     pub fn new(
         params: PlantParams,
         inputs: &PlantInputs,
         t_start: f64,
         stop_time: Option<f64>,
     ) -> Result<Plant, PlantError> {
-        // Until the stop time is known, cover the first 10 s; the table grows on demand.
+        // Until the stop time is known, plan the first 10 s; the table grows on demand.
         let horizon = match stop_time {
             Some(stop) if stop.is_finite() && stop > t_start => stop - t_start,
             _ => 10.0,
@@ -362,12 +364,12 @@ impl Plant {
         let mut road = Road::new(&params);
         if let Some(horizon) = horizon {
             let distance = derived.speed * horizon;
-            road.ensure_covered(distance);
-            if distance > road.covered() && !road.is_flat() {
+            road.plan(distance);
+            if distance > road.planned_covered() && !road.is_flat() {
                 notices.push(format!(
                     "the road table covers {} m of the run's {distance} m (at most {} knots); \
                      beyond it the road is the exact sum of its {} harmonics (slower)",
-                    road.covered(),
+                    road.planned_covered(),
                     road.knot_capacity(),
                     params.n_road
                 ));

@@ -31,7 +31,9 @@ impl SplitMix64 {
 
 /// One road: the harmonics and the knot table over `[0, covered]` of travelled distance.
 /// Knot values depend only on the knot index, so a table rebuilt or extended later holds
-/// the same bits.
+/// the same bits: the table is built as the steps reach it (never at initialization, so
+/// instantiating, initializing and restoring a state stay cheap), and a run known to
+/// need `planned` knots builds exactly those, as a table built up front would.
 #[derive(Debug, Clone, Default)]
 pub struct Road {
     /// `sqrt(2 G_d(n_i) dn)`, m.
@@ -45,6 +47,9 @@ pub struct Road {
     inv_dx: f64,
     /// `[z_r, dz_r/dx]` at `x_k = k dx`.
     knots: Vec<[f64; 2]>,
+    /// Knots the run is known to need (from its stop time), at most the capacity: growth
+    /// stops there first instead of overshooting geometrically.
+    planned: usize,
 }
 
 impl Road {
@@ -136,6 +141,36 @@ impl Road {
         }
     }
 
+    /// Knots that cover `[0, x_max]` plus one of margin (saturating; capped by callers).
+    fn knots_for(&self, x_max: f64) -> usize {
+        // Saturating float-to-int cast (NaN gives 0).
+        ((x_max / self.dx).ceil() as usize).saturating_add(2)
+    }
+
+    /// Plans the table for a run over `[0, x_max]` without building it (see the type).
+    pub fn plan(&mut self, x_max: f64) {
+        if !self.is_flat() {
+            self.planned = self.knots_for(x_max).min(self.knot_capacity());
+        }
+    }
+
+    /// Plans `count` knots (a restored state's table), at most the capacity.
+    pub fn plan_knots(&mut self, count: usize) {
+        if !self.is_flat() {
+            self.planned = count.min(self.knot_capacity());
+        }
+    }
+
+    /// Knots planned or built, whichever is more (what a saved state records).
+    pub fn planned_count(&self) -> usize {
+        self.planned.max(self.knots.len())
+    }
+
+    /// Distance the planned table will cover, m (0 for a flat road).
+    pub fn planned_covered(&self) -> f64 {
+        self.planned_count().saturating_sub(1) as f64 * self.dx
+    }
+
     /// Extends the table so that it covers `[0, x_max]` (plus a knot of margin), as far
     /// as its capacity allows; beyond that `eval` sums the harmonics.
     pub fn ensure_covered(&mut self, x_max: f64) {
@@ -146,10 +181,15 @@ impl Road {
         {
             return;
         }
-        // Saturating float-to-int cast, then clamped to the capacity by `build_knots`.
-        let needed = ((x_max / self.dx).ceil() as usize).saturating_add(2);
-        // Grow at least geometrically so that lazy extension costs O(total).
-        self.build_knots(needed.max(self.knots.len() * 3 / 2).max(16));
+        let needed = self.knots_for(x_max);
+        // Grow at least geometrically so that lazy extension costs O(total), but not past
+        // the plan while the need is within it (then the whole run builds the plan).
+        let mut count = needed.max(self.knots.len() * 3 / 2).max(16);
+        if needed <= self.planned {
+            count = count.min(self.planned);
+        }
+        // Clamped to the capacity by `build_knots`.
+        self.build_knots(count);
     }
 
     /// Table height and slope at `x` (cubic Hermite between knots). Beyond the table
