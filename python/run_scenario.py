@@ -19,6 +19,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from cosim.master import EXIT_INPUT, EXIT_OUTPUT, LOG_LEVELS, ScenarioError, run  # noqa: E402
+from cosim.outdir import OutDirError  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -42,15 +43,17 @@ def main(argv=None) -> int:
     out = a.out or Path("out") / "py" / a.scenario.stem
     try:
         o = run(a.scenario, out, stop_time=a.stop_time, quiet=a.quiet, fmu_log=a.fmu_log, strict=a.strict)
-    except ScenarioError as e:
+    except (ScenarioError, OutDirError) as e:
         print(f"run_scenario: error: {e}", file=sys.stderr)
         return EXIT_INPUT
     except OSError as e:
         print(f"run_scenario: error: cannot write the results: {e}", file=sys.stderr)
         return EXIT_OUTPUT
-    if not o.complete:
-        upto = "- (no rows)" if o.last_time is None else f"{o.last_time} s"
-        print(f"run_scenario: INCOMPLETE: {o.error}. Results up to t = {upto} written to {out} "
+    if not o.complete and o.last_time is None:
+        print(f"run_scenario: FAILED before the first row: {o.error}. Nothing written; {out} left as it was.",
+              file=sys.stderr)
+    elif not o.complete:
+        print(f"run_scenario: INCOMPLETE: {o.error}. Results up to t = {o.last_time} s written to {out} "
               "(marked incomplete in summary.json).", file=sys.stderr)
     elif not a.quiet:
         print(f"run_scenario: {a.scenario}: {o.n_steps} steps in {o.wall_seconds:.2f} s "

@@ -50,6 +50,7 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from . import outdir
 from .csvout import CsvFile
 from .expr import ExprError, TimeExpr
 from .signals import DelayExceeded, DelayLine, Signal, seconds_to_steps
@@ -962,10 +963,15 @@ def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bo
     Bad input raises ScenarioError; a failed FMU call ends the run with the rows so far
     written and `complete` false. `strict`: a completed run with any FMU warning
     (fmi2Warning returned or a warning message logged) is exit 4."""
+    final_dir = Path(out_dir)
+    # A folder the run may not replace is refused before any FMU is loaded.
+    outdir.check_replaceable(final_dir)
     sim = Simulation(scenario, stop_time=stop_time, echo_log=not quiet, log_level=fmu_log)
+    # Written beside --out, moved in place as a whole once there is a row (as harness run).
+    out_dir = outdir.staging_dir(final_dir, "partial")
+    shutil.rmtree(out_dir, ignore_errors=True)
     try:
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
+        out_dir.mkdir(parents=True)
         files = []
         for i, u in enumerate(sim.units):
             cols = [(name, kind) for (j, name, kind, _) in sim.columns if j == i]
@@ -1032,9 +1038,13 @@ def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bo
             "terminate_errors": terminate_errors,
         }
         (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        outdir.write_marker(out_dir)
+        if last_time is not None:
+            outdir.replace_dir(out_dir, final_dir)
         return Outcome(error is None, None if error is None else str(error),
                        exit_code, sim.k, sim.n_steps, last_time,
-                       [f.path for _, _, f in files], init_seconds, wall,
+                       [final_dir / f.path.name for _, _, f in files], init_seconds, wall,
                        warnings, [(u.name, u.warnings, u.logged_warnings) for u in sim.units])
     finally:
         sim.free()
+        shutil.rmtree(out_dir, ignore_errors=True)

@@ -374,3 +374,27 @@ def test_the_fmu_log_echo_is_the_same_in_both_masters(tmp_path):
     assert more and more == [l for l in f.stderr.splitlines() if "more FMU log messages" in l], f.stderr
     h, f = _both(p, tmp_path, "--fmu-log", "off")
     assert "WARN" not in h.stderr and "WARN" not in f.stderr, f.stderr
+
+
+def test_a_folder_of_the_users_files_is_refused_by_both_masters_and_kept(tmp_path):
+    need_fmus()
+    p = _variant(tmp_path, "table3_adaptive_flat", lambda s: None)
+    for master in ("h", "p"):
+        d = tmp_path / master
+        d.mkdir()
+        (d / "notes.txt").write_text("mine\n")
+        (d / "summary.json").write_text('{"mine": true}\n')
+    h, f = _both(p, tmp_path, "-q")
+    assert (h.returncode, f.returncode) == (2, 2), f"{h.stderr}\n{f.stderr}"
+    for r, d in ((h, tmp_path / "h"), (f, tmp_path / "p")):
+        assert str(d) in r.stderr and "notes.txt" in r.stderr, r.stderr
+        assert sorted(x.name for x in d.iterdir()) == ["notes.txt", "summary.json"]
+        assert (d / "summary.json").read_text() == '{"mine": true}\n'
+    # Without the user's files the folders are used, and carry the marker.
+    for d in (tmp_path / "h", tmp_path / "p"):
+        for x in d.iterdir():
+            x.unlink()
+    h, f = _both(p, tmp_path, "-q")
+    assert (h.returncode, f.returncode) == (0, 0), f"{h.stderr}\n{f.stderr}"
+    for d in (tmp_path / "h", tmp_path / "p"):
+        assert (d / ".mrd-aas-run").is_file() and (d / "plant.csv").is_file()
