@@ -230,7 +230,11 @@ fn the_table_is_built_as_the_steps_reach_it_to_the_plan() {
         lazy.step(k as f64 * 1e-3, 1e-3, &inputs).unwrap();
         assert!(lazy.road().knot_count() <= planned);
     }
-    assert_eq!(lazy.road().knot_count(), planned, "built to the plan, no more");
+    assert_eq!(
+        lazy.road().knot_count(),
+        planned,
+        "built to the plan, no more"
+    );
     let dx = params.road_knot_spacing;
     for k in [0, 1, planned / 2, planned - 2] {
         for s in [0.0, 0.25, 0.5] {
