@@ -1,6 +1,6 @@
 """The fmpy master's two failures and its exit codes (those of `harness run`)."""
 
-EXIT_OK, EXIT_OUTPUT, EXIT_INPUT, EXIT_SIMULATION = 0, 1, 2, 3
+EXIT_OK, EXIT_OUTPUT, EXIT_INPUT, EXIT_SIMULATION, EXIT_STRICT = 0, 1, 2, 3, 4
 
 
 class ScenarioError(Exception):

@@ -39,21 +39,26 @@ from pathlib import Path
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2String, fmi2ValueReference
 
+from . import outdir
 from .csvout import CsvFile
-from .errors import EXIT_INPUT, EXIT_OK, EXIT_OUTPUT, EXIT_SIMULATION, ScenarioError, SimulationError
+from .errors import (EXIT_INPUT, EXIT_OK, EXIT_OUTPUT, EXIT_SIMULATION, EXIT_STRICT, ScenarioError,
+                     SimulationError)
 from .expr import ExprError
 from .scenario import ScenarioBuild, step_count
 from .signals import DelayExceeded, seconds_to_steps
-from .units import Unit, Var
+from .units import LOG_LEVELS, Unit, Var
 
-__all__ = ["EXIT_INPUT", "EXIT_OK", "EXIT_OUTPUT", "EXIT_SIMULATION", "Outcome", "ScenarioError",
+__all__ = ["EXIT_INPUT", "EXIT_OK", "EXIT_OUTPUT", "EXIT_SIMULATION", "EXIT_STRICT", "LOG_LEVELS", "Outcome", "ScenarioError",
            "Simulation", "SimulationError", "run"]
 
 
 class Simulation(ScenarioBuild):
     """A scenario resolved against its FMUs, ready to initialize and step."""
 
-    def __init__(self, scenario_path: Path, stop_time: float | None = None, echo_log: bool = False):
+    def __init__(self, scenario_path: Path, stop_time: float | None = None, echo_log: bool = False,
+                 log_level: str = "warning"):
+        if log_level not in LOG_LEVELS:
+            raise ScenarioError(f"unknown FMU log level \"{log_level}\" ({', '.join(LOG_LEVELS)})")
         self.file = Path(scenario_path)
         try:
             text = self.file.read_text(encoding="utf-8")
@@ -87,7 +92,7 @@ class Simulation(ScenarioBuild):
         self.n_steps = step_count(self.t0, self.stop_time, self.h)
         self.units: list[Unit] = []
         try:
-            self._load_units(echo_log)
+            self._load_units(echo_log, log_level)
             self._build()
         except BaseException:
             self.free()
@@ -110,9 +115,12 @@ class Simulation(ScenarioBuild):
     def _call(self, i: int, name: str, t: float, *args):
         u = self.units[i]
         try:
-            return getattr(u.slave, name)(u.slave.component, *args)
+            status = getattr(u.slave, name)(u.slave.component, *args)
         except FMICallException as e:
             raise self._fail(i, name, t, e) from None
+        if status == 1:
+            u.warnings += 1
+        return status
 
     def _set_value(self, i, v: Var, value, t):
         a = (fmi2ValueReference * 1)(v.vr)
@@ -301,7 +309,8 @@ class Simulation(ScenarioBuild):
             if u.broken:
                 continue
             try:
-                u.slave.fmi2Terminate(u.slave.component)
+                if u.slave.fmi2Terminate(u.slave.component) == 1:
+                    u.warnings += 1
             except FMICallException as e:
                 errs.append(f"FMU '{u.name}': fmi2Terminate failed: {e}")
         return errs
@@ -323,16 +332,26 @@ class Outcome:
     csv_files: list[Path]
     init_seconds: float
     wall_seconds: float
+    warnings: int = 0
+    # (name, fmi2Warning returns, warning messages) per FMU
+    per_fmu: list = None
 
 
-def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bool = True) -> Outcome:
+def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bool = True,
+        fmu_log: str = "warning", strict: bool = False) -> Outcome:
     """Run `scenario` with fmpy and write `out_dir/<fmu>.csv` and `summary.json`.
     Bad input raises ScenarioError; a failed FMU call ends the run with the rows so far
-    written and `complete` false."""
-    sim = Simulation(scenario, stop_time=stop_time, echo_log=not quiet)
+    written and `complete` false. `strict`: a completed run with any FMU warning
+    (fmi2Warning returned or a warning message logged) is exit 4."""
+    final_dir = Path(out_dir)
+    # A folder the run may not replace is refused before any FMU is loaded.
+    outdir.check_replaceable(final_dir)
+    sim = Simulation(scenario, stop_time=stop_time, echo_log=not quiet, log_level=fmu_log)
+    # Written beside --out, moved in place as a whole once there is a row (as harness run).
+    out_dir = outdir.staging_dir(final_dir, "partial")
+    shutil.rmtree(out_dir, ignore_errors=True)
     try:
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
+        out_dir.mkdir(parents=True)
         files = []
         for i, u in enumerate(sim.units):
             cols = [(name, kind) for (j, name, kind, _) in sim.columns if j == i]
@@ -367,15 +386,24 @@ def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bo
                 error = e
         wall = _time.perf_counter() - started
         terminate_errors = sim.terminate()
+        for u in sim.units:
+            u.finish_echo()
         for _, _, f in files:
             f.close()
+        warnings = sum(u.warnings + u.logged_warnings for u in sim.units)
+        if error is not None:
+            exit_code = error.exit_code
+        else:
+            exit_code = EXIT_STRICT if strict and warnings > 0 else EXIT_OK
         summary = {
             "scenario": str(scenario),
             "master": "python/cosim (fmpy)",
             "description": sim.s.get("description", ""),
             "complete": error is None,
             "error": None if error is None else str(error),
-            "exit_code": EXIT_OK if error is None else error.exit_code,
+            "exit_code": exit_code,
+            "warnings": warnings,
+            "strict": strict,
             "start_time": sim.t0,
             "stop_time": sim.stop_time,
             "step": sim.h,
@@ -384,12 +412,19 @@ def run(scenario: Path, out_dir: Path, stop_time: float | None = None, quiet: bo
             "last_time": last_time,
             "coupling": {"scheme": sim.scheme, "order": [sim.units[i].name for i in sim.order]},
             "connections": sim.connections_info,
+            "fmus": [{"name": u.name, "model_name": u.model_name, "warnings": u.warnings,
+                      "logged_warnings": u.logged_warnings} for u in sim.units],
             "files": {f.path.stem: f.path.name for _, _, f in files},
             "terminate_errors": terminate_errors,
         }
         (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        outdir.write_marker(out_dir)
+        if last_time is not None:
+            outdir.replace_dir(out_dir, final_dir)
         return Outcome(error is None, None if error is None else str(error),
-                       EXIT_OK if error is None else error.exit_code, sim.k, sim.n_steps, last_time,
-                       [f.path for _, _, f in files], init_seconds, wall)
+                       exit_code, sim.k, sim.n_steps, last_time,
+                       [final_dir / f.path.name for _, _, f in files], init_seconds, wall,
+                       warnings, [(u.name, u.warnings, u.logged_warnings) for u in sim.units])
     finally:
         sim.free()
+        shutil.rmtree(out_dir, ignore_errors=True)

@@ -162,7 +162,7 @@ class ScenarioBuild:
         self.scheme = c["scheme"]
         self.order = [names.index(n) for n in order] if order is not None else list(range(len(names)))
 
-    def _load_units(self, echo_log):
+    def _load_units(self, echo_log, log_level):
         for i, f in enumerate(self.s["fmus"]):
             p = Path(f["path"])
             path = p if p.is_absolute() else self.file.parent / p
@@ -170,7 +170,7 @@ class ScenarioBuild:
                 raise self.field_error(f"fmus[{i}].path", f"\"{f['path']}\": FMU file {path} does not exist "
                                        "(the project's FMUs are built by `cargo run -p harness -- package`)")
             try:
-                self.units.append(Unit(f["name"], path, echo_log))
+                self.units.append(Unit(f["name"], path, echo_log, log_level))
             except ScenarioError:
                 raise
             except Exception as e:

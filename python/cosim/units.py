@@ -20,6 +20,38 @@ from fmpy.fmi2 import (
 
 from .errors import ScenarioError
 
+# `--fmu-log` levels (cosim/src/fmi2/logging.rs): what the FMUs log (the declared
+# categories enabled with fmi2SetDebugLogging) and what is echoed on stderr.
+LOG_LEVELS = ("off", "error", "warning", "info", "all")
+ECHO_FIRST = 5  # messages echoed per FMU, then a count
+_STATUS_NAME = {0: "INFO", 1: "WARN", 2: "DISCARD", 3: "ERROR", 4: "ERROR", 5: "INFO"}
+
+
+def log_categories(level: str, declared: list[str]) -> list[str]:
+    """The declared categories enabled at `level` (the FMI 2.0 recommended names decide)."""
+    def wanted(c):
+        if level == "off":
+            return False
+        if level == "error":
+            return c in ("logStatusError", "logStatusFatal")
+        if level == "warning":
+            return c in ("logStatusError", "logStatusFatal", "logStatusWarning", "logStatusDiscard")
+        if level == "info":
+            return c not in ("logCalls", "logAll")
+        return True
+    return [c for c in declared if wanted(c)]
+
+
+def _admits(level: str, status: int) -> bool:
+    """Whether a message of this fmi2Status is echoed at `level`."""
+    if level == "off":
+        return False
+    if level == "error":
+        return status >= 3
+    if level == "warning":
+        return status in (1, 2, 3, 4)
+    return True
+
 
 @dataclass
 class Var:
@@ -59,7 +91,7 @@ class _Arrays:
 class Unit:
     """One FMU instance through fmpy: unpacked, instantiated, with its variable table."""
 
-    def __init__(self, name: str, path: Path, echo_log: bool):
+    def __init__(self, name: str, path: Path, echo_log: bool, log_level: str = "warning"):
         self.name = name
         self.path = path
         self.md = read_model_description(str(path))
@@ -80,6 +112,11 @@ class Unit:
             self.order.append(var)
         self.log: list[str] = []
         self._echo = echo_log
+        self._level = log_level
+        # fmi2Warning returns and warning messages (as summary.json of `harness run`).
+        self.warnings = 0
+        self.logged_warnings = 0
+        self.seen = 0
         self.unzipdir = extract(str(path))
         # fmpy's addLoggerProxy formats printf messages but keeps ONE logger for the whole
         # process (a later FMU's log would call a freed callback), so this logger reads
@@ -94,7 +131,11 @@ class Unit:
             self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
                                    modelIdentifier=self.md.coSimulation.modelIdentifier,
                                    instanceName=name)
-            self.slave.instantiate(visible=False, callbacks=self.callbacks, loggingOn=False)
+            logging_on = log_level != "off"
+            self.slave.instantiate(visible=False, callbacks=self.callbacks, loggingOn=logging_on)
+            if logging_on:
+                cats = log_categories(log_level, [c.name for c in self.md.logCategories])
+                self.slave.setDebugLogging(True, cats)
         except Exception as e:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             logged = "; ".join(self.log[-3:])
@@ -109,8 +150,16 @@ class Unit:
         text = raw.decode("utf-8", "replace")
         self.log.append(text)
         del self.log[:-8]
-        if self._echo:
-            print(f"[{self.name}] {text}", file=sys.stderr)
+        if status == 1:
+            self.logged_warnings += 1
+        if self._echo and _admits(self._level, status):
+            self.seen += 1
+            if self.seen <= ECHO_FIRST:
+                print(f"[{self.name}] {_STATUS_NAME.get(status, status)}: {text}", file=sys.stderr)
+
+    def finish_echo(self) -> None:
+        if self._echo and self.seen > ECHO_FIRST:
+            print(f"[{self.name}] {self.seen - ECHO_FIRST} more FMU log messages", file=sys.stderr)
 
     def free(self) -> None:
         try:
