@@ -142,6 +142,73 @@ fn libraries_export_exactly_the_fmi2_functions_and_need_only_the_c_runtime() {
     }
 }
 
+/// The newest glibc a packaged library may need (`harness package` links against it).
+const MAX_GLIBC: (u32, u32) = (2, 17);
+
+/// `(symbol, version)` of every versioned dynamic symbol that `objdump -T` lists for a
+/// glibc version, e.g. `("hypot", (2, 35))` for `hypot@GLIBC_2.35` (`u32::MAX` for an
+/// unnumbered one such as `GLIBC_PRIVATE`).
+fn glibc_symbols(so: &std::path::Path) -> Vec<(String, (u32, u32))> {
+    let out = Command::new("objdump")
+        .arg("-T")
+        .arg(so)
+        .output()
+        .expect("objdump (binutils)");
+    assert!(
+        out.status.success(),
+        "objdump -T {}: {:?}",
+        so.display(),
+        out
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| {
+            let at = l.find("GLIBC_")?;
+            let rest = &l[at + "GLIBC_".len()..];
+            let version: String = rest
+                .chars()
+                .take_while(|c| c.is_ascii_digit() || *c == '.')
+                .collect();
+            let mut parts = version.split('.').map(|p| p.parse::<u32>().ok());
+            // GLIBC_PRIVATE and the like: no stable version, so never portable.
+            let v = match (parts.next().flatten(), parts.next().flatten()) {
+                (Some(major), minor) => (major, minor.unwrap_or(0)),
+                (None, _) => (u32::MAX, u32::MAX),
+            };
+            let symbol = l.split_whitespace().last()?.to_string();
+            Some((symbol, v))
+        })
+        .collect()
+}
+
+#[test]
+fn libraries_need_no_glibc_newer_than_2_17() {
+    for id in FMUS {
+        let dir = unpack(&fmu_path(id));
+        let so = dir.join("binaries/linux64").join(format!("{id}.so"));
+        let symbols = glibc_symbols(&so);
+        // Every library calls into libc and libm: an empty list means objdump's output
+        // was not understood, not that the library is portable.
+        assert!(
+            symbols.iter().any(|(s, _)| s == "malloc") && symbols.iter().any(|(s, _)| s == "exp"),
+            "{id}: no versioned malloc/exp in objdump -T: {symbols:?}"
+        );
+        let too_new: Vec<String> = symbols
+            .iter()
+            .filter(|(_, v)| *v > MAX_GLIBC)
+            .map(|(s, (a, b))| format!("{s}@GLIBC_{a}.{b}"))
+            .collect();
+        assert!(
+            too_new.is_empty(),
+            "{id} needs glibc newer than {}.{}: {} (package with `harness package`, not --host-glibc)",
+            MAX_GLIBC.0,
+            MAX_GLIBC.1,
+            too_new.join(", ")
+        );
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
 /// `(index, name, causality, initial)` of every ScalarVariable, in document order.
 fn variables(xml: &str) -> Vec<(usize, String, String, Option<String>, String)> {
     xml.split("<ScalarVariable ")

@@ -22,7 +22,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Build the FMUs (release cdylibs) and write target/fmu/<modelIdentifier>.fmu.
+    /// Build the FMUs (release cdylibs, glibc 2.17) and write target/fmu/<modelIdentifier>.fmu.
     Package(package::Args),
     /// Run a co-simulation described by a scenario JSON file.
     Run(run::Args),

@@ -1,6 +1,16 @@
 //! `harness package`: builds the FMUs' release cdylibs and writes
 //! `target/fmu/<modelIdentifier>.fmu`.
 //!
+//! The libraries are linked against glibc [`GLIBC`] (the oldest Rust's std supports) with
+//! `cargo zigbuild`, so they load on older distributions than the build machine's: zig
+//! ships the symbol tables of every glibc and links the versioned symbols of that one.
+//! The code generation is rustc's either way (same target, same profile); only the linker
+//! and the symbol versions it records differ. `cargo-zigbuild` and `ziglang` are pinned
+//! in `python/toolchain.lock` and installed into `.venv` by `scripts/setup`; without them
+//! packaging stops with an error saying so. `--host-glibc` builds with plain cargo
+//! against this machine's glibc instead: a development fallback that is never taken
+//! silently, and whose libraries `tests/packaging.rs` rejects as not portable.
+//!
 //! The modelDescription.xml in each archive is printed by the FMU crate's own
 //! `<id>-model-description` binary from its variable table, so the XML can never describe
 //! another build than the library beside it. The checked-in copy under
@@ -45,10 +55,22 @@ pub struct Args {
     /// Rewrite the checked-in modelDescription/<id>.xml from the code.
     #[arg(long)]
     pub update_model_descriptions: bool,
-    /// Use the libraries already built in target/release instead of running cargo.
+    /// Use the libraries already built (by an earlier `harness package` with the same
+    /// `--host-glibc` choice) instead of running cargo.
     #[arg(long)]
     pub no_build: bool,
+    /// Link against this machine's glibc with plain `cargo build` instead of glibc
+    /// 2.17 through `cargo zigbuild`: for machines without the zig toolchain. The FMUs
+    /// then load only where the glibc is at least as new as here.
+    #[arg(long)]
+    pub host_glibc: bool,
 }
+
+/// The glibc version the packaged libraries are linked against.
+pub const GLIBC: &str = "2.17";
+
+/// The Rust target the FMU libraries are built for (FMI's `binaries/linux64`).
+pub const TARGET: &str = "x86_64-unknown-linux-gnu";
 
 /// The workspace root (where the top-level Cargo.toml lives).
 pub fn workspace_root() -> PathBuf {
@@ -105,19 +127,15 @@ pub fn package(args: &Args) -> Result<Vec<PathBuf>, String> {
     }
     let root = workspace_root();
     if !args.no_build {
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let mut cmd = Command::new(cargo);
-        cmd.current_dir(&root)
-            .args(["build", "--release", "--lib", "--bins"]);
-        for f in &selected {
-            cmd.args(["-p", f.package]);
-        }
-        let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
-        if !status.success() {
-            return Err(format!("cargo build failed ({status})"));
-        }
+        build_command(&root, &selected, args.host_glibc)?
+            .status()
+            .map_err(|e| format!("cannot run cargo: {e}"))
+            .and_then(|status| match status.success() {
+                true => Ok(()),
+                false => Err(format!("cargo build failed ({status})")),
+            })?;
     }
-    let release = target_dir().join("release");
+    let release = library_dir(args.host_glibc);
     let out_dir = fmu_dir();
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let mut written = Vec::new();
@@ -154,6 +172,58 @@ pub fn package(args: &Args) -> Result<Vec<PathBuf>, String> {
         written.push(archive);
     }
     Ok(written)
+}
+
+/// Where the build puts the libraries and the model-description tools.
+pub fn library_dir(host_glibc: bool) -> PathBuf {
+    match host_glibc {
+        true => target_dir().join("release"),
+        false => target_dir().join(TARGET).join("release"),
+    }
+}
+
+/// The pinned packaging toolchain in the project's virtual environment:
+/// `(cargo-zigbuild, the Python whose `ziglang` module is the zig to use)`.
+fn zig_toolchain(root: &Path) -> Result<(PathBuf, PathBuf), String> {
+    let bin = root.join(".venv").join("bin");
+    let (zigbuild, python) = (bin.join("cargo-zigbuild"), bin.join("python"));
+    if !zigbuild.is_file() || !python.is_file() {
+        return Err(format!(
+            "{} is missing: the FMU libraries are linked against glibc {GLIBC} with cargo-zigbuild \
+             and ziglang (pinned in python/toolchain.lock); run scripts/setup to install them, \
+             or pass --host-glibc to link against this machine's glibc (not portable)",
+            zigbuild.display()
+        ));
+    }
+    Ok((zigbuild, python))
+}
+
+/// The cargo invocation that builds the selected FMUs' libraries and model-description
+/// tools: `cargo zigbuild` for glibc [`GLIBC`], or plain cargo with `host_glibc`.
+fn build_command(root: &Path, selected: &[&FmuCrate], host_glibc: bool) -> Result<Command, String> {
+    let mut cmd = if host_glibc {
+        let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+        cmd.arg("build");
+        cmd
+    } else {
+        let (zigbuild, python) = zig_toolchain(root)?;
+        let mut cmd = Command::new(zigbuild);
+        // The pinned zig (python -m ziglang), never whichever `zig` is on PATH; its caches
+        // under target/ so that a fresh clone builds from scratch and `cargo clean` resets.
+        let cache = target_dir().join("zig-cache");
+        cmd.arg("build")
+            .args(["--target", &format!("{TARGET}.{GLIBC}")])
+            .env("CARGO_ZIGBUILD_PYTHON_PATH", python)
+            .env("CARGO_ZIGBUILD_CACHE_DIR", cache.join("cargo-zigbuild"))
+            .env("ZIG_GLOBAL_CACHE_DIR", cache.join("global"))
+            .env("ZIG_LOCAL_CACHE_DIR", cache.join("local"));
+        cmd
+    };
+    cmd.current_dir(root).args(["--release", "--lib", "--bins"]);
+    for f in selected {
+        cmd.args(["-p", f.package]);
+    }
+    Ok(cmd)
 }
 
 /// Writes one FMU archive: deterministic (fixed timestamps, sorted entries, deflate).
@@ -203,4 +273,38 @@ pub fn write_fmu(
     zip.finish().map_err(err)?;
     std::fs::rename(&tmp, archive).map_err(|e| format!("{}: {e}", archive.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_zig_toolchain_is_an_error_saying_how_to_get_it_or_opt_out() {
+        let root = std::env::temp_dir().join(format!("no-zig-{}", std::process::id()));
+        std::fs::create_dir_all(root.join(".venv/bin")).unwrap();
+        std::fs::write(root.join(".venv/bin/python"), "").unwrap();
+        let e = build_command(&root, &[&FMUS[0]], false).unwrap_err();
+        assert!(
+            e.contains(".venv/bin/cargo-zigbuild")
+                && e.contains("scripts/setup")
+                && e.contains("--host-glibc"),
+            "{e}"
+        );
+        // The opt-out needs no zig, and the portable build targets glibc 2.17.
+        let host = build_command(&root, &[&FMUS[0]], true).unwrap();
+        assert!(!host.get_args().any(|a| a == "--target"));
+        std::fs::write(root.join(".venv/bin/cargo-zigbuild"), "").unwrap();
+        let zig = build_command(&root, &[&FMUS[0]], false).unwrap();
+        let args: Vec<_> = zig
+            .get_args()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            args.windows(2)
+                .any(|w| w == ["--target", "x86_64-unknown-linux-gnu.2.17"]),
+            "{args:?}"
+        );
+        let _ = std::fs::remove_dir_all(root);
+    }
 }
