@@ -18,6 +18,7 @@
 //! few common system paths (DejaVu Sans, Liberation Sans, Arial).
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::fmt;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -195,29 +196,200 @@ impl Figure {
             return Err(err("the figure has no panels".into()));
         }
         ensure_font().map_err(err)?;
+        let size = self.pixel_size();
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        self.draw(&root).map_err(err)?;
+        root.present().map_err(|e| err(e.to_string()))?;
+        Ok(())
+    }
+
+    /// Draws the figure into memory: `(RGB bytes row by row, (width, height))`, the
+    /// pixels [`Figure::save_png`] writes.
+    pub fn render_rgb(&self) -> Result<(Vec<u8>, (u32, u32)), PlotError> {
+        let err = |problem: String| PlotError {
+            path: "<memory>".into(),
+            problem,
+        };
+        if self.panels.is_empty() {
+            return Err(err("the figure has no panels".into()));
+        }
+        ensure_font().map_err(err)?;
+        let size = self.pixel_size();
+        let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+            self.draw(&root).map_err(err)?;
+            root.present().map_err(|e| err(e.to_string()))?;
+        }
+        Ok((rgb, size))
+    }
+
+    /// The image size in pixels.
+    pub fn pixel_size(&self) -> (u32, u32) {
         let n = self.panels.len() as u32;
-        let size = self.size.unwrap_or(match self.layout {
+        self.size.unwrap_or(match self.layout {
             Layout::Columns => (900 * n, 640),
             Layout::Rows => (1000, 520 * n),
-        });
-        let root = BitMapBackend::new(path, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        let body = if self.title.is_empty() {
-            root.clone()
-        } else {
-            root.titled(&self.title, ("sans-serif", 28))
-                .map_err(|e| err(e.to_string()))?
-        };
+        })
+    }
+
+    /// How the figure's title is set in an image `width` pixels wide.
+    pub fn title_layout(&self, width: u32) -> Result<TitleLayout, String> {
+        ensure_font()?;
+        fit_title(&self.title, width, FIGURE_TITLE)
+    }
+
+    fn draw(&self, root: &Area<'_>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let body = draw_title(root, &self.title, FIGURE_TITLE)?;
         let areas = match self.layout {
             Layout::Columns => body.split_evenly((1, self.panels.len())),
             Layout::Rows => body.split_evenly((self.panels.len(), 1)),
         };
         for (panel, area) in self.panels.iter().zip(&areas) {
-            draw_panel(panel, area).map_err(err)?;
+            draw_panel(panel, area)?;
         }
-        root.present().map_err(|e| err(e.to_string()))?;
         Ok(())
     }
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// How a title is set: its font size and the largest, the smallest size it may shrink to,
+/// how many lines it may wrap onto before shrinking, and the free space left and right.
+#[derive(Debug, Clone, Copy)]
+struct TitleStyle {
+    size: u32,
+    min_size: u32,
+    max_lines: usize,
+    side_margin: u32,
+}
+
+const FIGURE_TITLE: TitleStyle = TitleStyle {
+    size: 28,
+    min_size: 14,
+    max_lines: 2,
+    side_margin: 12,
+};
+
+const PANEL_TITLE: TitleStyle = TitleStyle {
+    size: 22,
+    min_size: 12,
+    max_lines: 2,
+    side_margin: 16,
+};
+
+/// A title fitted to a width: its lines (at most the style's line count unless even the
+/// smallest size needs more) at one font size, each measured narrower than `width`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TitleLayout {
+    pub lines: Vec<String>,
+    pub font_size: u32,
+    /// The measured `(width, height)` of each line in pixels.
+    pub line_sizes: Vec<(u32, u32)>,
+    /// The width the lines had to fit: the image width less the side margins.
+    pub available: u32,
+}
+
+/// Measured size of `text` in the registered sans-serif font at `size`.
+fn text_size(text: &str, size: u32) -> Result<(u32, u32), String> {
+    ("sans-serif", size as f64)
+        .into_font()
+        .box_size(text)
+        .map_err(|e| format!("cannot measure the text '{text}': {e:?}"))
+}
+
+/// Word wrap of `text` into lines narrower than `width` at `size`: each line as long as
+/// fits, but ending after a comma, colon or semicolon where one falls in its second half
+/// (so a break never separates "5 s"); a word wider than a line on its own is broken
+/// between characters.
+fn wrap(text: &str, width: u32, size: u32) -> Result<Vec<String>, String> {
+    let fits = |words: &[String]| -> Result<bool, String> {
+        Ok(text_size(&words.join(" "), size)?.0 <= width)
+    };
+    let mut words: Vec<String> = Vec::new();
+    for word in text.split_whitespace() {
+        let mut piece = String::new();
+        for c in word.chars() {
+            let mut longer = piece.clone();
+            longer.push(c);
+            if !piece.is_empty() && text_size(&longer, size)?.0 > width {
+                words.push(std::mem::replace(&mut piece, c.to_string()));
+            } else {
+                piece = longer;
+            }
+        }
+        words.push(piece);
+    }
+    let mut lines = Vec::new();
+    let mut start = 0;
+    while start < words.len() {
+        let mut end = start + 1;
+        while end < words.len() && fits(&words[start..=end])? {
+            end += 1;
+        }
+        if end < words.len() {
+            for k in (start + 1..end).rev() {
+                if !words[k - 1].ends_with([',', ':', ';']) {
+                    continue;
+                }
+                if 2 * text_size(&words[start..k].join(" "), size)?.0 >= width {
+                    end = k;
+                }
+                break;
+            }
+        }
+        lines.push(words[start..end].join(" "));
+        start = end;
+    }
+    Ok(lines)
+}
+
+/// The largest font size (from the style's size down to its minimum) at which `text`
+/// wraps onto at most `max_lines` lines within `width` less the margins; at the minimum
+/// size, as many lines as it takes.
+fn fit_title(text: &str, width: u32, style: TitleStyle) -> Result<TitleLayout, String> {
+    let available = width.saturating_sub(2 * style.side_margin).max(1);
+    let mut size = style.size;
+    loop {
+        let lines = wrap(text, available, size)?;
+        if lines.len() <= style.max_lines || size <= style.min_size {
+            let line_sizes = lines
+                .iter()
+                .map(|l| text_size(l, size))
+                .collect::<Result<Vec<_>, _>>()?;
+            return Ok(TitleLayout {
+                lines,
+                font_size: size,
+                line_sizes,
+                available,
+            });
+        }
+        size -= 1;
+    }
+}
+
+/// Draws `text` centred at the top of `area`, fitted to its width, and returns the area
+/// below it (the whole area for an empty title).
+fn draw_title<'a>(area: &Area<'a>, text: &str, style: TitleStyle) -> Result<Area<'a>, String> {
+    if text.trim().is_empty() {
+        return Ok(area.clone());
+    }
+    let (width, _) = area.dim_in_pixel();
+    let layout = fit_title(text, width, style)?;
+    let font = ("sans-serif", layout.font_size as f64)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    let pad = (layout.font_size / 4).max(3) as i32;
+    let line_height = (layout.font_size as f64 * 1.2).round() as i32;
+    let mut y = pad;
+    for line in &layout.lines {
+        area.draw_text(line, &font, (width as i32 / 2, y))
+            .map_err(|e| e.to_string())?;
+        y += line_height;
+    }
+    Ok(area.split_vertically(y + pad).1)
 }
 
 /// A figure that could not be drawn: the file and the reason.
@@ -286,10 +458,7 @@ fn auto_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn draw_panel(
-    panel: &Panel,
-    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
-) -> Result<(), String> {
+fn draw_panel(panel: &Panel, area: &Area<'_>) -> Result<(), String> {
     let e = |x: &dyn fmt::Display| x.to_string();
     let x_range = panel.x_range.unwrap_or_else(|| {
         auto_range(
@@ -307,15 +476,11 @@ fn draw_panel(
                 .flat_map(|s| s.points.iter().map(|p| p.1)),
         )
     });
-    let mut builder = ChartBuilder::on(area);
-    builder
+    let area = draw_title(area, &panel.title, PANEL_TITLE)?;
+    let mut chart = ChartBuilder::on(&area)
         .margin(16)
         .x_label_area_size(50)
-        .y_label_area_size(70);
-    if !panel.title.is_empty() {
-        builder.caption(&panel.title, ("sans-serif", 22));
-    }
-    let mut chart = builder
+        .y_label_area_size(70)
         .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
         .map_err(|x| e(&x))?;
     chart
