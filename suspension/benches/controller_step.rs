@@ -10,7 +10,22 @@ use suspension::control::{
 use suspension::rbf::RbfNetwork;
 
 const BATCH: usize = 1000;
-const BATCHES: usize = 200;
+
+/// Batches per timing: 200, or `CONTROLLER_BENCH_BATCHES` (fewer under callgrind).
+fn batches() -> usize {
+    std::env::var("CONTROLLER_BENCH_BATCHES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(200)
+}
+
+/// `cargo bench --bench controller_step -- WORD` times only the cases whose label has WORD.
+fn selected(label: &str) -> bool {
+    match std::env::args().skip(1).find(|a| !a.starts_with('-')) {
+        Some(word) => label.contains(&word),
+        None => true,
+    }
+}
 
 /// Synthetic measured signals: a body moving around a 50 mm setpoint.
 fn inputs(k: usize) -> ControllerInputs {
@@ -31,13 +46,16 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn time_steps(label: &str, mut c: Controller) -> f64 {
+    if !selected(label) {
+        return 0.0;
+    }
     // Warm-up.
     for k in 0..BATCH {
         c.step(&inputs(k), 1e-3).unwrap();
     }
     let ins: Vec<ControllerInputs> = (0..BATCH).map(inputs).collect();
-    let mut per_step = Vec::with_capacity(BATCHES);
-    for _ in 0..BATCHES {
+    let mut per_step = Vec::with_capacity(batches());
+    for _ in 0..batches() {
         let t0 = Instant::now();
         for i in &ins {
             c.step(black_box(i), 1e-3).unwrap();
@@ -54,9 +72,12 @@ fn time_steps(label: &str, mut c: Controller) -> f64 {
 
 /// Median over batches of the mean time of one call of `f`.
 fn time_fn(label: &str, mut f: impl FnMut(usize) -> f64) {
+    if !selected(label) {
+        return;
+    }
     let mut sink = 0.0;
-    let mut per_call = Vec::with_capacity(BATCHES);
-    for _ in 0..BATCHES {
+    let mut per_call = Vec::with_capacity(batches());
+    for _ in 0..batches() {
         let t0 = Instant::now();
         for k in 0..BATCH {
             sink += f(k);

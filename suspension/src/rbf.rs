@@ -16,7 +16,8 @@
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
-use std::path::Path;
+
+mod file;
 
 /// Identifies the JSON file format.
 pub const FORMAT_TAG: &str = "mrd-aas-rbf-network";
@@ -392,56 +393,6 @@ impl RbfNetwork {
         (factors < centres.len()).then_some(f)
     }
 
-    /// Reads and validates a network JSON file. Errors name the file and the field.
-    pub fn load(path: &Path) -> Result<Self, RbfError> {
-        let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| RbfError {
-            source: source.clone(),
-            field: None,
-            problem: format!("cannot read the network file: {e}"),
-        })?;
-        Self::from_json_str(&text, &source)
-    }
-
-    /// Parses and validates network JSON; `source` names it in errors (a file path).
-    pub fn from_json_str(text: &str, source: &str) -> Result<Self, RbfError> {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            let problem = if e.is_eof() {
-                match last_field_before_end(text) {
-                    Some(field) => format!("truncated: the file ends inside field `{field}` ({e})"),
-                    None => format!("truncated ({e})"),
-                }
-            } else {
-                format!("not valid JSON ({e})")
-            };
-            RbfError {
-                source: source.to_string(),
-                field: None,
-                problem,
-            }
-        })?;
-        let data = extract_data(&value).map_err(|(field, problem)| RbfError {
-            source: source.to_string(),
-            field: Some(field),
-            problem,
-        })?;
-        Self::from_data(data, source)
-    }
-
-    /// Pretty JSON of the network (the resources file format).
-    pub fn to_json_string(&self) -> String {
-        serde_json::to_string_pretty(&self.to_data()).expect("network data serialises")
-    }
-
-    /// Writes the network as JSON.
-    pub fn save(&self, path: &Path) -> Result<(), RbfError> {
-        std::fs::write(path, self.to_json_string() + "\n").map_err(|e| RbfError {
-            source: path.display().to_string(),
-            field: None,
-            problem: format!("cannot write the network file: {e}"),
-        })
-    }
-
     pub fn to_data(&self) -> NetworkData {
         NetworkData {
             format: FORMAT_TAG.into(),
@@ -601,7 +552,32 @@ impl RbfNetwork {
                 sq[i] += e * e;
             }
         }
-        let (n0, n1, n2) = (f.axis[0].len(), f.axis[1].len(), f.axis[2].len());
+        let n = [f.axis[0].len(), f.axis[1].len(), f.axis[2].len()];
+        // The default grid's axis 0 has 6 factors: a fixed length unrolls the inner sums
+        // (same operations in the same order, so the same bits).
+        let (out, g) = match n[0] {
+            6 => self.tensor_sweep::<6>(n, &t, &d, h),
+            _ => self.tensor_sweep::<0>(n, &t, &d, h),
+        };
+        Evaluation {
+            output: out,
+            basis_sq_sum: sq[0] * sq[1] * sq[2],
+            gradient: g,
+        }
+    }
+
+    /// The neuron loop of [`Self::evaluate_tensor`]: fills `h`, returns the output and its
+    /// gradient. `N` is the axis-0 length when known at compile time (0: `n[0]`).
+    #[inline(always)]
+    fn tensor_sweep<const N: usize>(
+        &self,
+        n: [usize; 3],
+        t: &[[f64; MAX_AXIS_FACTORS]; 3],
+        d: &[[f64; MAX_AXIS_FACTORS]; 3],
+        h: &mut [f64],
+    ) -> (f64, [f64; 3]) {
+        let n0 = if N > 0 { N } else { n[0] };
+        let (n1, n2) = (n[1], n[2]);
         let (t0, d0) = (&t[0][..n0], &d[0][..n0]);
         let mut out = 0.0;
         let mut g = [0.0f64; 3];
@@ -609,26 +585,21 @@ impl RbfNetwork {
             for b in 0..n1 {
                 let row = n0 * (b + n1 * c);
                 let w = &self.weights[row..row + n0];
+                let hr = &mut h[row..row + n0];
+                let t12 = t[1][b] * t[2][c];
                 let (mut s, mut sd) = (0.0, 0.0);
                 for a in 0..n0 {
                     s += w[a] * t0[a];
                     sd += w[a] * d0[a];
+                    hr[a] = t0[a] * t12;
                 }
-                let t12 = t[1][b] * t[2][c];
                 out += t12 * s;
                 g[0] += t12 * sd;
                 g[1] += d[1][b] * t[2][c] * s;
                 g[2] += t[1][b] * d[2][c] * s;
-                for (hj, &ta) in h[row..row + n0].iter_mut().zip(t0) {
-                    *hj = ta * t12;
-                }
             }
         }
-        Evaluation {
-            output: out,
-            basis_sq_sum: sq[0] * sq[1] * sq[2],
-            gradient: g,
-        }
+        (out, g)
     }
 
     /// `W += scale * h` (a step of the online adaptation law).
@@ -718,141 +689,6 @@ fn sq_dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     let d1 = a[1] - b[1];
     let d2 = a[2] - b[2];
     d0 * d0 + d1 * d1 + d2 * d2
-}
-
-/// The last top-level field name that starts before the end of a truncated file.
-fn last_field_before_end(text: &str) -> Option<&'static str> {
-    [
-        "format",
-        "version",
-        "description",
-        "input_scaling",
-        "centres",
-        "widths",
-        "weights",
-    ]
-    .into_iter()
-    .filter_map(|f| text.rfind(&format!("\"{f}\"")).map(|pos| (pos, f)))
-    .max_by_key(|&(pos, _)| pos)
-    .map(|(_, f)| f)
-}
-
-type FieldError = (String, String);
-
-fn describe(v: &serde_json::Value) -> String {
-    let s = v.to_string();
-    if s.len() > 40 {
-        format!("{}...", &s[..40])
-    } else {
-        s
-    }
-}
-
-fn get<'a>(
-    obj: &'a serde_json::Map<String, serde_json::Value>,
-    field: &str,
-    prefix: &str,
-) -> Result<&'a serde_json::Value, FieldError> {
-    obj.get(field)
-        .ok_or_else(|| (format!("{prefix}{field}"), "missing".to_string()))
-}
-
-fn number(v: &serde_json::Value, field: &str) -> Result<f64, FieldError> {
-    match v.as_f64() {
-        Some(x) if x.is_finite() => Ok(x),
-        _ => Err((
-            field.to_string(),
-            format!("expected a finite number, found {}", describe(v)),
-        )),
-    }
-}
-
-fn number_list(v: &serde_json::Value, field: &str) -> Result<Vec<f64>, FieldError> {
-    let arr = v.as_array().ok_or_else(|| {
-        (
-            field.to_string(),
-            format!("expected a list of numbers, found {}", describe(v)),
-        )
-    })?;
-    arr.iter()
-        .enumerate()
-        .map(|(j, x)| number(x, &format!("{field}[{j}]")))
-        .collect()
-}
-
-fn extract_data(value: &serde_json::Value) -> Result<NetworkData, FieldError> {
-    let obj = value.as_object().ok_or_else(|| {
-        (
-            "(top level)".to_string(),
-            format!("expected a JSON object, found {}", describe(value)),
-        )
-    })?;
-    let format = get(obj, "format", "")?
-        .as_str()
-        .ok_or_else(|| ("format".to_string(), "expected a string".to_string()))?
-        .to_string();
-    let version = get(obj, "version", "")?.as_u64().ok_or_else(|| {
-        (
-            "version".to_string(),
-            "expected a non-negative integer".to_string(),
-        )
-    })?;
-    let description = match obj.get("description") {
-        None => String::new(),
-        Some(v) => v
-            .as_str()
-            .ok_or_else(|| ("description".to_string(), "expected a string".to_string()))?
-            .to_string(),
-    };
-    let sc = get(obj, "input_scaling", "")?.as_object().ok_or_else(|| {
-        (
-            "input_scaling".to_string(),
-            "expected an object with x_centre, x_half_range, v_s, v_max, i_max".to_string(),
-        )
-    })?;
-    let sf = |name: &str| -> Result<f64, FieldError> {
-        number(
-            get(sc, name, "input_scaling.")?,
-            &format!("input_scaling.{name}"),
-        )
-    };
-    let input_scaling = InputScaling {
-        x_centre: sf("x_centre")?,
-        x_half_range: sf("x_half_range")?,
-        v_s: sf("v_s")?,
-        v_max: sf("v_max")?,
-        i_max: sf("i_max")?,
-    };
-    let centres_v = get(obj, "centres", "")?;
-    let centres_a = centres_v.as_array().ok_or_else(|| {
-        (
-            "centres".to_string(),
-            format!(
-                "expected a list of [chi1, chi2, chi3] triples, found {}",
-                describe(centres_v)
-            ),
-        )
-    })?;
-    let mut centres = Vec::with_capacity(centres_a.len());
-    for (j, c) in centres_a.iter().enumerate() {
-        let field = format!("centres[{j}]");
-        let xs = number_list(c, &field)?;
-        if xs.len() != 3 {
-            return Err((field, format!("expected 3 numbers, found {}", xs.len())));
-        }
-        centres.push([xs[0], xs[1], xs[2]]);
-    }
-    let widths = number_list(get(obj, "widths", "")?, "widths")?;
-    let weights = number_list(get(obj, "weights", "")?, "weights")?;
-    Ok(NetworkData {
-        format,
-        version,
-        description,
-        input_scaling,
-        centres,
-        widths,
-        weights,
-    })
 }
 
 #[cfg(test)]

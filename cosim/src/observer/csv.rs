@@ -2,12 +2,18 @@
 //! of quoted names exactly as in modelDescription.xml, first column `"time"`, one row per
 //! communication point, no units or comments), numbers in the shortest form that reads
 //! back to the same bits.
+//!
+//! Recording is columnar: the step loop only copies each recorded value's bits into a
+//! preallocated chunk of rows (no allocation, no formatting); full chunks go to a writer
+//! thread that formats them and hands the chunk back for reuse. Memory stays bounded (a
+//! few chunks in flight) however long the run.
 
 use super::{Observer, RunInfo};
 use crate::algorithm::{Cell, Column};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 
 /// Shortest decimal text that parses back to exactly `x` (ryu; exponent form for very
 /// small or large magnitudes). Non-finite values as `NaN`, `inf`, `-inf`.
@@ -28,99 +34,178 @@ fn quote(name: &str) -> String {
     format!("\"{}\"", name.replace('"', "\"\""))
 }
 
-/// The CSV of one FMU.
-pub struct CsvFile {
-    pub path: PathBuf,
+/// What a chunk slot holds (the bits are the value's; text slots index `Chunk::text`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tag {
+    Real,
+    Integer,
+    Boolean,
+    /// A string, already quoted for the CSV.
+    Text,
+}
+
+/// Rows of every CSV column, row-major: `width` slots per row, slot 0 the time.
+struct Chunk {
+    rows: usize,
+    bits: Vec<u64>,
+    tags: Vec<Tag>,
+    /// Quoted strings of the text slots, reused between chunks (capacity kept).
+    text: Vec<String>,
+    text_used: usize,
+}
+
+impl Chunk {
+    fn new(width: usize, rows: usize) -> Chunk {
+        Chunk {
+            rows: 0,
+            bits: Vec::with_capacity(width * rows),
+            tags: Vec::with_capacity(width * rows),
+            text: Vec::new(),
+            text_used: 0,
+        }
+    }
+
+    fn clear(&mut self) {
+        self.rows = 0;
+        self.bits.clear();
+        self.tags.clear();
+        self.text_used = 0;
+    }
+
+    #[inline]
+    fn push(&mut self, tag: Tag, bits: u64) {
+        self.bits.push(bits);
+        self.tags.push(tag);
+    }
+
+    /// A string cell, quoted as the CSV writes it; the chunk's strings are reused.
+    #[cold]
+    fn push_text(&mut self, s: &str) {
+        if self.text_used == self.text.len() {
+            self.text.push(String::new());
+        }
+        let slot = &mut self.text[self.text_used];
+        slot.clear();
+        slot.push('"');
+        for c in s.chars() {
+            if c == '"' {
+                slot.push('"');
+            }
+            slot.push(c);
+        }
+        slot.push('"');
+        self.push(Tag::Text, self.text_used as u64);
+        self.text_used += 1;
+    }
+}
+
+/// The CSV of one FMU: its columns' chunk slots, and the last text of each real column
+/// (a value with the same bits as in the row before is not formatted again).
+struct CsvFile {
+    path: PathBuf,
     writer: BufWriter<File>,
-    cols: Vec<usize>,
+    /// Chunk slot of each CSV column (after the time).
+    slots: Vec<usize>,
+    last: Vec<Option<(u64, String)>>,
     line: String,
 }
 
 impl CsvFile {
-    /// Create `dir/<fmu>.csv` for the CSV columns of FMU `slave`.
-    pub fn create(
-        dir: &Path,
-        fmu: &str,
-        slave: usize,
-        columns: &[Column],
-    ) -> std::io::Result<Self> {
+    /// Create `dir/<fmu>.csv` with the header; `cols` are `(chunk slot, column)`.
+    fn create(dir: &Path, fmu: &str, cols: &[(usize, &Column)]) -> std::io::Result<Self> {
         let path = dir.join(format!("{fmu}.csv"));
         let mut writer = BufWriter::with_capacity(1 << 16, File::create(&path)?);
-        let cols: Vec<usize> = columns
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.slave == slave && c.csv)
-            .map(|(i, _)| i)
-            .collect();
         let mut header = vec![quote("time")];
-        header.extend(cols.iter().map(|&i| quote(&columns[i].name)));
+        header.extend(cols.iter().map(|(_, c)| quote(&c.name)));
         writeln!(writer, "{}", header.join(","))?;
         Ok(CsvFile {
             path,
             writer,
-            cols,
+            slots: cols.iter().map(|(s, _)| *s).collect(),
+            last: vec![None; cols.len()],
             line: String::with_capacity(1024),
         })
     }
 
-    pub fn write_row(&mut self, t: f64, row: &[Cell]) -> std::io::Result<()> {
-        self.line.clear();
-        format_real(t, &mut self.line);
-        for &i in &self.cols {
-            self.line.push(',');
-            match &row[i] {
-                Cell::Real(x) => format_real(*x, &mut self.line),
-                Cell::Integer(x) => {
-                    use std::fmt::Write as _;
-                    let _ = write!(self.line, "{x}");
+    fn write_chunk(&mut self, chunk: &Chunk, width: usize) -> std::io::Result<()> {
+        for r in 0..chunk.rows {
+            let row = r * width;
+            let line = &mut self.line;
+            line.clear();
+            format_real(f64::from_bits(chunk.bits[row]), line);
+            for (c, &s) in self.slots.iter().enumerate() {
+                line.push(',');
+                let bits = chunk.bits[row + s];
+                match chunk.tags[row + s] {
+                    Tag::Real => match &mut self.last[c] {
+                        Some((b, text)) if *b == bits => line.push_str(text),
+                        last => {
+                            let at = line.len();
+                            format_real(f64::from_bits(bits), line);
+                            let text = &line[at..];
+                            match last {
+                                Some((b, t)) => {
+                                    *b = bits;
+                                    t.clear();
+                                    t.push_str(text);
+                                }
+                                None => *last = Some((bits, text.to_string())),
+                            }
+                        }
+                    },
+                    Tag::Integer => {
+                        use std::fmt::Write as _;
+                        let _ = write!(line, "{}", bits as u32 as i32);
+                    }
+                    Tag::Boolean => line.push(if bits != 0 { '1' } else { '0' }),
+                    Tag::Text => line.push_str(&chunk.text[bits as usize]),
                 }
-                Cell::Boolean(b) => self.line.push(if *b { '1' } else { '0' }),
-                Cell::String(s) => self.line.push_str(&quote(s)),
             }
+            line.push('\n');
+            self.writer.write_all(line.as_bytes())?;
         }
-        self.line.push('\n');
-        self.writer.write_all(self.line.as_bytes())
+        Ok(())
     }
 
-    pub fn finish(mut self) -> std::io::Result<PathBuf> {
+    fn finish(mut self) -> std::io::Result<PathBuf> {
         self.writer.flush()?;
         Ok(self.path)
     }
 }
 
-/// Rows per batch handed to the writer thread.
-const BATCH: usize = 256;
+/// Chunks queued to the writer at most (memory bound: a few chunks in flight).
+const QUEUED: usize = 4;
+/// Slots per chunk (rows = this / width, at least 64).
+const CHUNK_SLOTS: usize = 1 << 16;
 
-/// A batch of rows: `(time, row)`.
-type Batch = Vec<(f64, Vec<Cell>)>;
-
-/// Writes the CSV files on a background thread, so formatting numbers (the costly part
-/// of recording) overlaps with stepping. Rows go in order through a bounded channel: the
-/// files are the same as written inline, and memory stays bounded.
-pub struct CsvSink {
-    tx: Option<std::sync::mpsc::SyncSender<Batch>>,
-    batch: Batch,
+/// The columnar recorder: fills chunks in the step loop, a writer thread formats them.
+struct Recorder {
+    /// Row index of every chunk slot after the time.
+    cells: Vec<usize>,
+    width: usize,
+    rows_per_chunk: usize,
+    chunk: Chunk,
+    tx: Option<SyncSender<Chunk>>,
+    /// Chunks the writer is done with, for reuse.
+    free: Receiver<Chunk>,
     handle: Option<std::thread::JoinHandle<Result<Vec<PathBuf>, String>>>,
 }
 
-impl CsvSink {
-    pub fn start(mut files: Vec<CsvFile>) -> Self {
-        if files.is_empty() {
-            return CsvSink {
-                tx: None,
-                batch: Vec::new(),
-                handle: None,
-            };
-        }
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Batch>(8);
+impl Recorder {
+    fn start(cells: Vec<usize>, mut files: Vec<CsvFile>) -> Recorder {
+        let width = cells.len() + 1;
+        let rows_per_chunk = (CHUNK_SLOTS / width).max(64);
+        let (tx, rx) = sync_channel::<Chunk>(QUEUED);
+        let (back, free) = sync_channel::<Chunk>(QUEUED + 2);
         let handle = std::thread::spawn(move || {
-            for batch in rx {
-                for (t, row) in &batch {
-                    for f in files.iter_mut() {
-                        f.write_row(*t, row)
-                            .map_err(|e| format!("cannot write {}: {e}", f.path.display()))?;
-                    }
+            for mut chunk in rx {
+                for f in files.iter_mut() {
+                    f.write_chunk(&chunk, width)
+                        .map_err(|e| format!("cannot write {}: {e}", f.path.display()))?;
                 }
+                chunk.clear();
+                // Not taken back (the recorder finished, or enough spare): dropped.
+                let _ = back.try_send(chunk);
             }
             files
                 .into_iter()
@@ -131,37 +216,56 @@ impl CsvSink {
                 })
                 .collect()
         });
-        CsvSink {
+        Recorder {
+            cells,
+            width,
+            rows_per_chunk,
+            chunk: Chunk::new(width, rows_per_chunk),
             tx: Some(tx),
-            batch: Vec::with_capacity(BATCH),
+            free,
             handle: Some(handle),
         }
     }
 
-    pub fn push(&mut self, t: f64, row: &[Cell]) {
+    #[inline]
+    fn push(&mut self, t: f64, row: &[Cell]) {
         if self.tx.is_none() {
             return;
         }
-        self.batch.push((t, row.to_vec()));
-        if self.batch.len() == BATCH {
-            self.flush();
+        let c = &mut self.chunk;
+        c.push(Tag::Real, t.to_bits());
+        for &i in &self.cells {
+            match &row[i] {
+                Cell::Real(x) => c.push(Tag::Real, x.to_bits()),
+                Cell::Integer(x) => c.push(Tag::Integer, *x as u32 as u64),
+                Cell::Boolean(b) => c.push(Tag::Boolean, *b as u64),
+                Cell::String(s) => c.push_text(s),
+            }
+        }
+        c.rows += 1;
+        if c.rows == self.rows_per_chunk {
+            self.send();
         }
     }
 
-    fn flush(&mut self) {
-        let b = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+    fn send(&mut self) {
+        let next = self
+            .free
+            .try_recv()
+            .unwrap_or_else(|_| Chunk::new(self.width, self.rows_per_chunk));
+        let full = std::mem::replace(&mut self.chunk, next);
         // A send fails only when the writer stopped on an error; finish() reports it.
         if let Some(tx) = &self.tx {
-            if tx.send(b).is_err() {
+            if tx.send(full).is_err() {
                 self.tx = None;
             }
         }
     }
 
     /// Write what is left, close the files, return their paths.
-    pub fn finish(mut self) -> Result<Vec<PathBuf>, String> {
-        if !self.batch.is_empty() {
-            self.flush();
+    fn finish(mut self) -> Result<Vec<PathBuf>, String> {
+        if self.chunk.rows > 0 {
+            self.send();
         }
         self.tx = None;
         match self.handle.take() {
@@ -173,11 +277,11 @@ impl CsvSink {
     }
 }
 
-/// Writes `dir/<slave>.csv` for every slave with recorded (CSV) columns, on a background
-/// thread; contributes `"files"` (file stem -> file name) to the summary.
+/// Writes `dir/<slave>.csv` for every slave with recorded (CSV) columns, formatted on a
+/// background thread; contributes `"files"` (file stem -> file name) to the summary.
 pub struct CsvObserver {
     dir: PathBuf,
-    sink: Option<CsvSink>,
+    recorder: Option<Recorder>,
     files: Vec<PathBuf>,
 }
 
@@ -186,7 +290,7 @@ impl CsvObserver {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         CsvObserver {
             dir: dir.into(),
-            sink: None,
+            recorder: None,
             files: Vec::new(),
         }
     }
@@ -201,19 +305,31 @@ impl Observer for CsvObserver {
     fn simulation_started(&mut self, run: &RunInfo) -> Result<(), String> {
         let err = |e: std::io::Error| format!("cannot write {}: {e}", self.dir.display());
         std::fs::create_dir_all(&self.dir).map_err(err)?;
+        // Chunk slots: the time, then every CSV column in row order.
+        let cells: Vec<usize> = (0..run.columns.len())
+            .filter(|&i| run.columns[i].csv)
+            .collect();
         let mut csvs = Vec::new();
         for (i, n) in run.slaves.iter().enumerate() {
-            if run.columns.iter().any(|c| c.slave == i && c.csv) {
-                csvs.push(CsvFile::create(&self.dir, n, i, run.columns).map_err(err)?);
+            let cols: Vec<(usize, &Column)> = cells
+                .iter()
+                .enumerate()
+                .filter(|(_, &c)| run.columns[c].slave == i)
+                .map(|(s, &c)| (s + 1, &run.columns[c]))
+                .collect();
+            if !cols.is_empty() {
+                csvs.push(CsvFile::create(&self.dir, n, &cols).map_err(err)?);
             }
         }
-        self.sink = Some(CsvSink::start(csvs));
+        if !csvs.is_empty() {
+            self.recorder = Some(Recorder::start(cells, csvs));
+        }
         Ok(())
     }
 
     fn step_complete(&mut self, t: f64, row: &[Cell]) {
-        if let Some(s) = &mut self.sink {
-            s.push(t, row);
+        if let Some(r) = &mut self.recorder {
+            r.push(t, row);
         }
     }
 
@@ -221,8 +337,8 @@ impl Observer for CsvObserver {
         &mut self,
         _run: &RunInfo,
     ) -> Result<Vec<(String, serde_json::Value)>, String> {
-        self.files = match self.sink.take() {
-            Some(s) => s.finish()?,
+        self.files = match self.recorder.take() {
+            Some(r) => r.finish()?,
             None => Vec::new(),
         };
         let files: serde_json::Map<String, serde_json::Value> = self
@@ -239,7 +355,6 @@ impl Observer for CsvObserver {
         Ok(vec![("files".into(), files.into())])
     }
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -267,6 +382,69 @@ mod tests {
         let mut s = String::new();
         format_real(1e-300, &mut s);
         assert_eq!(s, "1e-300");
+    }
+
+    /// Rows across several chunks (64 rows each at this width) come out in order, each
+    /// value as the row had it: a repeated real reuses its text, a changed one does not.
+    #[test]
+    fn columnar_chunks_write_every_row_in_order() {
+        use crate::slave::VarType;
+        let dir = std::env::temp_dir().join(format!("cosim-csv-chunks-{}", std::process::id()));
+        let col = |slave: usize, name: &str, var_type, csv| Column {
+            slave,
+            fmu: ["a", "b"][slave].into(),
+            name: name.into(),
+            var_type,
+            csv,
+        };
+        let columns = vec![
+            col(0, "x", VarType::Real, true),
+            col(1, "hidden", VarType::Real, false),
+            col(1, "n", VarType::Integer, true),
+            col(0, "on", VarType::Boolean, true),
+            col(1, "s\"q", VarType::String, true),
+        ];
+        let slaves = vec!["a".to_string(), "b".to_string()];
+        let run = RunInfo {
+            columns: &columns,
+            slaves: &slaves,
+            start_time: 0.0,
+            stop_time: 1.0,
+            step: 0.5,
+            steps_planned: 200,
+            steps_done: 200,
+        };
+        let mut obs = CsvObserver::new(&dir);
+        obs.simulation_started(&run).unwrap();
+        let (mut a, mut b) = (String::from("\"time\",\"x\",\"on\"\n"), String::new());
+        b.push_str("\"time\",\"n\",\"s\"\"q\"\n");
+        for k in 0..200 {
+            // x changes every third row; the hidden column never reaches a file.
+            let x = 0.5 + (k / 3) as f64;
+            let t = 0.5 * k as f64;
+            let row = vec![
+                Cell::Real(x),
+                Cell::Real(-1.25),
+                Cell::Integer(-k),
+                Cell::Boolean(k % 2 == 0),
+                Cell::String(format!("r\"{k}")),
+            ];
+            obs.step_complete(t, &row);
+            let t_text = if k % 2 == 0 {
+                format!("{}.0", k / 2)
+            } else {
+                format!("{t}")
+            };
+            a.push_str(&format!(
+                "{t_text},{x},{}\n",
+                if k % 2 == 0 { 1 } else { 0 }
+            ));
+            b.push_str(&format!("{t_text},{},\"r\"\"{k}\"\n", -k));
+        }
+        obs.simulation_finished(&run).unwrap();
+        assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), a);
+        assert_eq!(std::fs::read_to_string(dir.join("b.csv")).unwrap(), b);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

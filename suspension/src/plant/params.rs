@@ -380,6 +380,39 @@ impl PlantParams {
     }
 }
 
+/// The inputs in [`PlantInputs`] order.
+const INPUT_NAMES: [&str; 6] = [
+    "m_s",
+    "duty_inflate",
+    "duty_deflate",
+    "damper_current",
+    "d_n",
+    "z_r_ext",
+];
+
+/// The inputs' ranges, looked up once: inputs are checked on every `fmi2SetReal` and every
+/// step, and the search by name through every plant range was a tenth of the step time.
+fn input_ranges() -> &'static Option<[&'static Range; 6]> {
+    static RANGES: std::sync::OnceLock<Option<[&'static Range; 6]>> = std::sync::OnceLock::new();
+    RANGES.get_or_init(|| {
+        let mut out = [plant_range(INPUT_NAMES[0])?; 6];
+        for (o, n) in out.iter_mut().zip(INPUT_NAMES) {
+            *o = plant_range(n)?;
+        }
+        Some(out)
+    })
+}
+
+/// The range of an input (the six inputs first, then every plant range by name).
+fn input_range(name: &str) -> Option<&'static Range> {
+    if let Some(rs) = input_ranges() {
+        if let Some(r) = rs.iter().find(|r| r.name == name) {
+            return Some(r);
+        }
+    }
+    range_of(name)
+}
+
 /// The range of a plant variable that has one (every Real and Integer parameter and
 /// every input of `crate::ranges::PLANT_RANGES`).
 fn range_of(name: &str) -> Option<&'static Range> {
@@ -459,7 +492,7 @@ pub fn check_input(name: &'static str, value: f64) -> Result<(f64, Option<String
         value,
         reason,
     };
-    let Some(range) = range_of(name) else {
+    let Some(range) = input_range(name) else {
         return Err(refused("is not an input of the plant".into()));
     };
     if !value.is_finite() {
@@ -494,6 +527,22 @@ impl PlantInputs {
     /// The inputs with duties and current clamped to their ranges, and a warning per
     /// clamped value; an error for a non-finite value or a mass <= 0.
     pub fn validated(&self) -> Result<(PlantInputs, Vec<String>), PlantError> {
+        // Every step validates its inputs: the common case (all in range) compares
+        // against ranges looked up once, not by name each time.
+        let ranges = input_ranges();
+        if let Some(r) = ranges {
+            let v = [
+                self.m_s,
+                self.duty_inflate,
+                self.duty_deflate,
+                self.damper_current,
+                self.d_n,
+                self.z_r_ext,
+            ];
+            if r.iter().zip(v).all(|(r, v)| v.is_finite() && r.contains(v)) {
+                return Ok((*self, Vec::new()));
+            }
+        }
         let mut out = *self;
         let mut warnings = Vec::new();
         let fields: [(&'static str, &mut f64); 6] = [

@@ -13,6 +13,11 @@ use crate::ranges::MAX_SUBSTEPS_PER_STEP;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+mod report;
+mod snapshot;
+pub use report::{AirFlowsReport, PlantOutputs, RateReport, State};
+use snapshot::PlantSnapshot;
+
 const Z_S: usize = 0;
 const V_S: usize = 1;
 const Z_U: usize = 2;
@@ -32,125 +37,6 @@ type X = [f64; N];
 
 /// Relative tolerance for rounding `h / h_int` and for comparing times.
 const TIME_RTOL: f64 = 1e-9;
-
-/// The plant's states (or their time derivatives, in [`RateReport::rates`]).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct State {
-    /// Body displacement from the design static position, m.
-    pub z_s: f64,
-    /// Body velocity, m/s.
-    pub v_s: f64,
-    /// Wheel displacement, m.
-    pub z_u: f64,
-    /// Wheel velocity, m/s.
-    pub v_u: f64,
-    /// Air mass in the spring, kg.
-    pub m_a: f64,
-    /// Air temperature in the spring, K.
-    pub temperature: f64,
-    /// Damper hysteresis state: seal friction `zeta_f` (-) or Bouc-Wen `zeta` (m); 0 for tanh.
-    pub zeta: f64,
-    /// Effective coil current, A.
-    pub i_eff: f64,
-    /// Air mass that entered through the inflation valve since the start, kg.
-    pub air_inflated: f64,
-    /// Air mass that left through the deflation valve since the start, kg.
-    pub air_deflated: f64,
-    /// Air mass added by the pressure disturbance since the start, kg.
-    pub air_disturbance: f64,
-}
-
-impl State {
-    fn from_array(x: &X) -> State {
-        State {
-            z_s: x[Z_S],
-            v_s: x[V_S],
-            z_u: x[Z_U],
-            v_u: x[V_U],
-            m_a: x[M_A],
-            temperature: x[TEMP],
-            zeta: x[ZETA],
-            i_eff: x[I_EFF],
-            air_inflated: x[AIR_IN],
-            air_deflated: x[AIR_OUT],
-            air_disturbance: x[AIR_DIST],
-        }
-    }
-}
-
-/// Everything a user expects to see (plant.md section 10), at the plant's time.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct PlantOutputs {
-    pub time: f64,
-    pub z_s: f64,
-    pub v_s: f64,
-    /// Body acceleration, m/s^2 (with the inputs of the last step).
-    pub a_s: f64,
-    pub z_u: f64,
-    pub v_u: f64,
-    /// Wheel acceleration, m/s^2.
-    pub a_u: f64,
-    /// Suspension deflection `z_s - z_u`, m.
-    pub delta: f64,
-    pub delta_dot: f64,
-    /// Spring pressure (absolute), bar.
-    pub p_bar: f64,
-    pub temperature: f64,
-    pub m_a: f64,
-    /// Spring volume, m^3.
-    pub volume: f64,
-    /// Spring height `h0 + delta`, m.
-    pub spring_height: f64,
-    pub f_as: f64,
-    pub f_d: f64,
-    pub f_tire: f64,
-    /// Road height under the wheel (profile + `z_r_ext`), m.
-    pub z_r: f64,
-    pub zr_dot: f64,
-    pub mdot_in: f64,
-    pub mdot_out: f64,
-    /// Equivalent mass flow of the pressure disturbance, kg/s.
-    pub mdot_dist: f64,
-    /// Heat flow into the air, W.
-    pub qdot: f64,
-    /// The paper's tanh model at the current state and commanded current, N.
-    pub f_d_tanh: f64,
-    /// Total time with the wheel off the road, s.
-    pub lift_off_time: f64,
-    pub zeta: f64,
-    pub i_eff: f64,
-    pub air_inflated: f64,
-    pub air_deflated: f64,
-    /// Travelled distance since the start, m.
-    pub distance: f64,
-}
-
-/// Time derivatives of the states and the intermediate quantities at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RateReport {
-    pub rates: State,
-    /// Spring pressure, Pa.
-    pub p: f64,
-    pub volume: f64,
-    /// dV/dt, m^3/s.
-    pub dvolume: f64,
-    pub qdot: f64,
-    pub flows: AirFlowsReport,
-    pub f_as: f64,
-    pub f_d: f64,
-    pub f_tire: f64,
-    pub lifted: bool,
-    pub z_r: f64,
-    pub zr_dot: f64,
-}
-
-/// The valve and disturbance flows, kg/s.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct AirFlowsReport {
-    pub mdot_in: f64,
-    pub mdot_out: f64,
-    pub mdot_dist: f64,
-}
 
 /// Inputs as seen by the derivative within one segment of a step.
 #[derive(Debug, Clone, Copy)]
@@ -214,84 +100,6 @@ pub struct Plant {
     inputs: PlantInputs,
     outputs: PlantOutputs,
     notices: Vec<String>,
-}
-
-#[derive(Serialize, Deserialize)]
-struct PlantSnapshot {
-    params: PlantParams,
-    derived: Derived,
-    road_knots: usize,
-    x: X,
-    time: f64,
-    t_start: f64,
-    lift_off_time: f64,
-    inputs: PlantInputs,
-    outputs: PlantOutputs,
-    notices: Vec<String>,
-}
-
-impl From<Plant> for PlantSnapshot {
-    fn from(p: Plant) -> Self {
-        PlantSnapshot {
-            road_knots: p.road.knot_count(),
-            params: p.params,
-            derived: p.derived,
-            x: p.x,
-            time: p.time,
-            t_start: p.t_start,
-            lift_off_time: p.lift_off_time,
-            inputs: p.inputs,
-            outputs: p.outputs,
-            notices: p.notices,
-        }
-    }
-}
-
-impl TryFrom<PlantSnapshot> for Plant {
-    type Error = PlantError;
-    fn try_from(s: PlantSnapshot) -> Result<Self, PlantError> {
-        s.params.validate()?;
-        let bad = |what: String| Err(PlantError::BadState { what });
-        // Everything else follows from the parameters: a state that disagrees was not
-        // saved by this plant (and would bypass the checks made when it was built).
-        if s.derived != Derived::new(&s.params) {
-            return bad("its derived constants do not match its parameters".into());
-        }
-        if !(s.t_start.is_finite() && s.time.is_finite() && s.time >= s.t_start) {
-            return bad(format!("time {} s with start time {} s", s.time, s.t_start));
-        }
-        if !(s.lift_off_time.is_finite() && s.lift_off_time >= 0.0) {
-            return bad(format!("lift_off_time = {}", s.lift_off_time));
-        }
-        if s.inputs.validated().is_err() {
-            return bad("its inputs are out of range".into());
-        }
-        let mut road = Road::new(&s.params);
-        if s.road_knots > road.knot_capacity() {
-            return bad(format!(
-                "a road table of {} knots (at most {})",
-                s.road_knots,
-                road.knot_capacity()
-            ));
-        }
-        road.build_knots(s.road_knots);
-        let plant = Plant {
-            params: s.params,
-            derived: s.derived,
-            road: Arc::new(road),
-            x: s.x,
-            time: s.time,
-            t_start: s.t_start,
-            lift_off_time: s.lift_off_time,
-            inputs: s.inputs,
-            outputs: s.outputs,
-            notices: s.notices,
-        };
-        if let Err(what) = plant.check_domain(&plant.x) {
-            return bad(what);
-        }
-        Ok(plant)
-    }
 }
 
 /// Number of equal substeps for a span: `ceil(span / h_int)` after rounding the ratio
@@ -625,6 +433,7 @@ impl Plant {
         }
         let n = substep_count(b - a, self.derived.h_int);
         let hs = (b - a) / n as f64;
+        let mut road_next = None;
         for j in 0..n {
             let t0 = a + j as f64 * hs;
             let t1 = if j + 1 == n {
@@ -633,10 +442,20 @@ impl Plant {
                 a + (j + 1) as f64 * hs
             };
             let tm = t0 + 0.5 * hs;
-            let (k1, _) = self.rhs(t0, x, &drive);
-            let (k2, _) = self.rhs(tm, &axpy(x, 0.5 * hs, &k1), &drive);
-            let (k3, _) = self.rhs(tm, &axpy(x, 0.5 * hs, &k2), &drive);
-            let (k4, _) = self.rhs(t1, &axpy(x, hs, &k3), &drive);
+            // The road depends on time only: stages 2 and 3 share the midpoint's, and
+            // stage 4's end is the next substep's start (the same bits of t, so the
+            // same value); two lookups per substep instead of four.
+            let road0 = match road_next {
+                Some(r) => r,
+                None => self.road_at(t0),
+            };
+            let road_m = self.road_at(tm);
+            let road1 = self.road_at(t1);
+            road_next = (j + 1 < n).then_some(road1);
+            let (k1, _) = self.rhs_on(x, &drive, road0);
+            let (k2, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k1), &drive, road_m);
+            let (k3, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k2), &drive, road_m);
+            let (k4, _) = self.rhs_on(&axpy(x, hs, &k3), &drive, road1);
             let mut next = *x;
             for i in 0..N {
                 next[i] += hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
@@ -687,9 +506,21 @@ impl Plant {
         Ok(())
     }
 
+    /// The road under the wheel at time `t`: height (m) and slope `dz/dx` (-).
+    #[inline(always)]
+    fn road_at(&self, t: f64) -> (f64, f64) {
+        self.road.eval(self.derived.speed * (t - self.t_start))
+    }
+
     /// The right-hand side of the model at time `t`.
     #[inline(always)]
     fn rhs(&self, t: f64, x: &X, u: &Drive) -> (X, RateReport) {
+        self.rhs_on(x, u, self.road_at(t))
+    }
+
+    /// The right-hand side with the road under the wheel given (`road_at` of the time).
+    #[inline(always)]
+    fn rhs_on(&self, x: &X, u: &Drive, (z_road, slope): (f64, f64)) -> (X, RateReport) {
         let p = &self.params;
         let d = &self.derived;
         let gas = &p.gas;
@@ -703,7 +534,6 @@ impl Plant {
         let pressure = m_a * gas.r * temp / volume;
         let f_as = p.a_as * (pressure - d.p_atm);
 
-        let (z_road, slope) = self.road.eval(d.speed * (t - self.t_start));
         let z_r = z_road + u.z_r_ext;
         let zr_dot = d.speed * slope;
         let (f_tire, lifted) = tire::force(d.f_t0, p.k_t, p.c_t, x[Z_U], x[V_U], z_r, zr_dot);
