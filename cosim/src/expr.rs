@@ -94,6 +94,121 @@ pub struct TimeExpr {
     text: String,
     node: Node,
     uses_tau: bool,
+    /// The same expression as plain `f64` arithmetic, when every operation in it is a
+    /// float operation (evalexpr's interpreter allocates per node and evaluation, and
+    /// signals and delay profiles are evaluated every step).
+    fast: Option<Fast>,
+}
+
+/// An expression tree of float operations only: evaluated exactly as evalexpr evaluates
+/// it (the same `f64` operations in the same order), without its interpreter.
+#[derive(Debug, Clone)]
+enum Fast {
+    Const(f64),
+    T,
+    Tau(fn(f64) -> f64),
+    Neg(Box<Fast>),
+    Add(Box<[Fast; 2]>),
+    Sub(Box<[Fast; 2]>),
+    Mul(Box<[Fast; 2]>),
+    Div(Box<[Fast; 2]>),
+    Call(fn(f64) -> f64, Box<Fast>),
+}
+
+/// A subtree's static type: evalexpr keeps integer arithmetic between integers.
+enum Typed {
+    Float(Fast),
+    Int(i64),
+}
+
+impl Typed {
+    /// As evalexpr's `as_number`: an integer operand of a float operation is converted.
+    fn number(self) -> Fast {
+        match self {
+            Typed::Float(f) => f,
+            Typed::Int(i) => Fast::Const(i as f64),
+        }
+    }
+}
+
+/// The builtin float functions of one argument (evalexpr: `Float(as_number(x).f())`).
+fn float_function(name: &str) -> Option<fn(f64) -> f64> {
+    Some(match name {
+        "math::sin" => f64::sin,
+        "math::cos" => f64::cos,
+        "math::tan" => f64::tan,
+        "math::asin" => f64::asin,
+        "math::acos" => f64::acos,
+        "math::atan" => f64::atan,
+        "math::sinh" => f64::sinh,
+        "math::cosh" => f64::cosh,
+        "math::tanh" => f64::tanh,
+        "math::exp" => f64::exp,
+        "math::ln" => f64::ln,
+        "math::sqrt" => f64::sqrt,
+        _ => return None,
+    })
+}
+
+/// `node` as float arithmetic; `None` for anything else (integer arithmetic, comparisons,
+/// other functions, ...), which stays with evalexpr.
+fn compile(node: &Node) -> Option<Typed> {
+    use evalexpr::Operator as Op;
+    let args = node.children();
+    let pair = |args: &[Node]| -> Option<Box<[Fast; 2]>> {
+        match (compile(args.first()?)?, compile(args.get(1)?)?) {
+            (Typed::Int(_), Typed::Int(_)) => None,
+            (a, b) if args.len() == 2 => Some(Box::new([a.number(), b.number()])),
+            _ => None,
+        }
+    };
+    Some(match node.operator() {
+        Op::RootNode if args.len() == 1 => compile(&args[0])?,
+        Op::Const {
+            value: Value::Float(x),
+        } => Typed::Float(Fast::Const(*x)),
+        Op::Const {
+            value: Value::Int(i),
+        } => Typed::Int(*i),
+        Op::VariableIdentifierRead { identifier } => Typed::Float(match identifier.as_str() {
+            "t" => Fast::T,
+            "pi" | "math::pi" => Fast::Const(PI),
+            "e" | "math::e" => Fast::Const(E),
+            "tau1" => Fast::Tau(tau1),
+            "tau2" => Fast::Tau(tau2),
+            "tau3" => Fast::Tau(tau3),
+            _ => return None,
+        }),
+        Op::Neg if args.len() == 1 => match compile(&args[0])? {
+            Typed::Float(f) => Typed::Float(Fast::Neg(Box::new(f))),
+            Typed::Int(_) => return None,
+        },
+        Op::Add => Typed::Float(Fast::Add(pair(args)?)),
+        Op::Sub => Typed::Float(Fast::Sub(pair(args)?)),
+        Op::Mul => Typed::Float(Fast::Mul(pair(args)?)),
+        Op::Div => Typed::Float(Fast::Div(pair(args)?)),
+        Op::FunctionIdentifier { identifier } if args.len() == 1 => {
+            let f = float_function(identifier)?;
+            Typed::Float(Fast::Call(f, Box::new(compile(&args[0])?.number())))
+        }
+        _ => return None,
+    })
+}
+
+impl Fast {
+    fn eval(&self, t: f64) -> f64 {
+        match self {
+            Fast::Const(x) => *x,
+            Fast::T => t,
+            Fast::Tau(f) => f(t),
+            Fast::Neg(a) => -a.eval(t),
+            Fast::Add(ab) => ab[0].eval(t) + ab[1].eval(t),
+            Fast::Sub(ab) => ab[0].eval(t) - ab[1].eval(t),
+            Fast::Mul(ab) => ab[0].eval(t) * ab[1].eval(t),
+            Fast::Div(ab) => ab[0].eval(t) / ab[1].eval(t),
+            Fast::Call(f, a) => f(a.eval(t)),
+        }
+    }
 }
 
 impl TimeExpr {
@@ -133,10 +248,15 @@ impl TimeExpr {
                 "expression \"{text}\" assigns to a variable; only a value of t is allowed"
             ));
         }
+        let fast = match compile(&node) {
+            Some(Typed::Float(f)) => Some(f),
+            _ => None,
+        };
         let e = TimeExpr {
             text: text.to_string(),
             node,
             uses_tau,
+            fast,
         };
         // Evaluate once so a type error (a string, a boolean) shows before the run.
         e.eval(0.0)?;
@@ -148,7 +268,16 @@ impl TimeExpr {
     }
 
     /// Value at time `t`.
+    #[inline]
     pub fn eval(&self, t: f64) -> Result<f64, String> {
+        match &self.fast {
+            Some(f) => Ok(f.eval(t)),
+            None => self.eval_interpreted(t),
+        }
+    }
+
+    /// Value at time `t` through evalexpr's interpreter.
+    fn eval_interpreted(&self, t: f64) -> Result<f64, String> {
         let ctx = if self.uses_tau {
             TimeContext::at(t)
         } else {
@@ -196,6 +325,35 @@ mod tests {
         let e = TimeExpr::parse("0.010 + 0.005*math::sin(math::pi*t)").unwrap();
         assert_eq!(e.eval(0.37).unwrap(), 0.010 + 0.005 * (PI * 0.37).sin());
         assert_eq!(TimeExpr::parse("2").unwrap().eval(1.0).unwrap(), 2.0);
+    }
+
+    /// The float arithmetic gives evalexpr's bits wherever it applies, and mixed or
+    /// integer expressions stay with evalexpr (integer division stays integer).
+    #[test]
+    fn compiled_float_arithmetic_matches_the_interpreter() {
+        let compiled = [
+            "0.018*math::cos(0.01*t)",
+            "tau3",
+            "0.5*tau1 + tau2 - 0.001/3",
+            "-(t - 2.5) * math::exp(-t/4) + math::sqrt(t + 1) / math::pi",
+            "2*t + 1",
+            "math::sin(2) * e + math::tanh(t) - math::ln(t + 1.5)",
+        ];
+        for text in compiled {
+            let e = TimeExpr::parse(text).unwrap();
+            assert!(e.fast.is_some(), "{text} should compile");
+            for k in 0..200 {
+                let t = k as f64 * 0.0731 - 1.0;
+                let fast = e.eval(t).unwrap();
+                let slow = e.eval_interpreted(t).unwrap();
+                assert_eq!(fast.to_bits(), slow.to_bits(), "{text} at t = {t}");
+            }
+        }
+        for (text, at_1) in [("1/2", 0.0), ("if(t < 2, 1.0, 2.0)", 1.0), ("3 - 1", 2.0)] {
+            let e = TimeExpr::parse(text).unwrap();
+            assert!(e.fast.is_none(), "{text} should stay with evalexpr");
+            assert_eq!(e.eval(1.0).unwrap(), at_1, "{text}");
+        }
     }
 
     #[test]

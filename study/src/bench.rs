@@ -9,7 +9,9 @@
 //!    gives the master's cost without any FFI.
 //! 2. Plant and controller step cost through the `fmi` crate (inputs held constant).
 //! 3. Closed loop: a scenario (default `scenarios/fig6a_tau3.json`, 20 s at 1 ms) as a
-//!    multiple of real time, with its recording and without (target >= 100x).
+//!    multiple of real time, with its recording and without (target >= 500x recorded), and
+//!    the recording's cost as a multiple of the stepping (target <= 0.3x; also on the
+//!    chain of 1. with every output recorded).
 //!
 //! Each timing is the best of `--repeat` runs (the machine is shared). Figures are printed,
 //! never asserted.
@@ -131,6 +133,13 @@ impl Slave for NullSlave {
 }
 
 pub fn chain_scenario(n: usize, steps: u64, path: &str) -> String {
+    chain_scenario_recorded(n, steps, path, false)
+}
+
+/// The chain scenario; `record_all` records every output of every FMU (as a scenario
+/// without `record` does), otherwise nothing.
+pub fn chain_scenario_recorded(n: usize, steps: u64, path: &str, record_all: bool) -> String {
+    let record = if record_all { "" } else { r#", "record": []"# };
     let fmus: Vec<String> = (0..n)
         .map(|i| format!(r#"{{"name": "m{i}", "path": "{path}"}}"#))
         .collect();
@@ -147,7 +156,7 @@ pub fn chain_scenario(n: usize, steps: u64, path: &str) -> String {
     let order: Vec<String> = (0..n).map(|i| format!("\"m{i}\"")).collect();
     format!(
         r#"{{"fmus": [{}], "stop_time": {}, "step": {H}, "coupling": {{"scheme": "gauss-seidel", "order": [{}]}},
-            "connections": [{}], "signals": [{{"to": "m0.{}", "value": 0.0}}], "record": []}}"#,
+            "connections": [{}], "signals": [{{"to": "m0.{}", "value": 0.0}}]{record}}}"#,
         fmus.join(","),
         steps as f64 * H,
         order.join(","),
@@ -170,6 +179,32 @@ fn inp(path: &str) -> &'static str {
     } else {
         "F"
     }
+}
+
+/// Seconds of a run as `harness run` does it (CSV of the recorded outputs, metrics,
+/// summary), without the FMUs' initialization; and that initialization's seconds.
+fn time_recorded(sc: &LoadedScenario) -> Result<(f64, f64), String> {
+    let out = std::env::temp_dir().join(format!("harness-bench-{}", std::process::id()));
+    let slaves = cosim::run::load_fmus(sc).map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    let o = crate::run::run_loaded(sc, slaves, &cosim::run::Options::quiet(&out))
+        .map_err(|e| e.to_string());
+    let dt = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    let o = o?;
+    match o.failure {
+        Some(f) => Err(f.to_string()),
+        None => Ok((dt - o.init_seconds, o.init_seconds)),
+    }
+}
+
+/// "recording = x times the stepping (target <= 0.3x: met)".
+fn recording_ratio(stepping: f64, recorded: f64) -> String {
+    let r = (recorded - stepping) / stepping;
+    format!(
+        "recording = {r:.2}x the stepping (target <= 0.3x: {})",
+        if r <= 0.3 { "met" } else { "NOT met" }
+    )
 }
 
 /// Seconds for `steps` macro steps of the master (initialization not timed).
@@ -277,6 +312,34 @@ pub fn main(args: Args) -> std::process::ExitCode {
             master = master.and_then(|b: f64| m.map(|x| b.min(x)));
             raw = raw.and_then(|b: f64| r.map(|x| b.min(x)));
         }
+        // The same chain with every output recorded to CSV (interleaved with stepping
+        // only, so both see the same load).
+        let rec_text = chain_scenario_recorded(n, steps, "oscillator.fmu", true);
+        let rec_sc = LoadedScenario::parse(&rec_text, &fmu_dir.join("bench-chain.json"))
+            .expect("bench scenario");
+        let (mut plain, mut recorded) = (Ok(f64::INFINITY), Ok(f64::INFINITY));
+        for _ in 0..args.repeat.max(1) {
+            let p = cosim::run::load_fmus(&rec_sc)
+                .map_err(|e| e.to_string())
+                .and_then(|sl| time_master(&rec_sc, sl));
+            let r = time_recorded(&rec_sc).map(|(s, _)| s);
+            plain = plain.and_then(|b: f64| p.map(|x| b.min(x)));
+            recorded = recorded.and_then(|b: f64| r.map(|x| b.min(x)));
+        }
+        match (plain, recorded) {
+            (Ok(p), Ok(r)) => println!(
+                "chain with every output recorded (CSV) per FMU-step: {} against {} stepping only: {}",
+                ns(r / fmu_steps),
+                ns(p / fmu_steps),
+                recording_ratio(p, r)
+            ),
+            (p, r) => {
+                for e in [p.err(), r.err()].into_iter().flatten() {
+                    println!("recorded chain failed: {e}");
+                }
+                failed = true;
+            }
+        }
         let single = best(args.repeat, || time_single(&osc, steps));
         match (master, raw, single) {
             (Ok(m), Ok(r), Ok(s1)) => {
@@ -348,23 +411,14 @@ pub fn main(args: Args) -> std::process::ExitCode {
             let no_rec = best(args.repeat, || {
                 time_master(&sc, cosim::run::load_fmus(&sc).map_err(|e| e.to_string())?)
             });
-            let out = std::env::temp_dir().join(format!("harness-bench-{}", std::process::id()));
             // run_loaded as `harness run` does it (CSV, metrics, summary); the FMUs'
             // initialization is reported apart.
             let mut init_s = f64::INFINITY;
             let with_rec = best(args.repeat.min(3), || {
-                let slaves = cosim::run::load_fmus(&sc).map_err(|e| e.to_string())?;
-                let t = Instant::now();
-                let o = crate::run::run_loaded(&sc, slaves, &cosim::run::Options::quiet(&out))
-                    .map_err(|e| e.to_string())?;
-                let dt = t.elapsed().as_secs_f64();
-                init_s = init_s.min(o.init_seconds);
-                match o.failure {
-                    Some(f) => Err(f.to_string()),
-                    None => Ok(dt - o.init_seconds),
-                }
+                let (s, init) = time_recorded(&sc)?;
+                init_s = init_s.min(init);
+                Ok(s)
             });
-            let _ = std::fs::remove_dir_all(&out);
             match (no_rec, with_rec) {
                 (Ok(a), Ok(b)) => {
                     println!(
@@ -375,10 +429,11 @@ pub fn main(args: Args) -> std::process::ExitCode {
                         span / a
                     );
                     println!(
-                        "  stepping + CSV of all outputs + metrics:  {b:.3} s = {:.0}x real time (target >= 100x: {})",
+                        "  stepping + CSV of all outputs + metrics:  {b:.3} s = {:.0}x real time (target >= 500x: {})",
                         span / b,
-                        if span / b >= 100.0 { "met" } else { "NOT met" }
+                        if span / b >= 500.0 { "met" } else { "NOT met" }
                     );
+                    println!("  {}", recording_ratio(a, b));
                 }
                 (a, b) => {
                     for e in [a.err(), b.err()].into_iter().flatten() {
