@@ -137,6 +137,26 @@ pub(crate) struct Probe {
     pub(crate) source: ProbeSource,
 }
 
+impl Probe {
+    fn is_input(&self) -> bool {
+        matches!(
+            self.source,
+            ProbeSource::RealIn(_) | ProbeSource::IntIn(_) | ProbeSource::BoolIn(_)
+        )
+    }
+}
+
+/// The probes each snapshot of a step fills: pass 0 every output, pass `1 + i` the inputs
+/// of slave `i` (a step takes `1 + n` snapshots; each visits only its own probes).
+pub(crate) fn probe_passes(probes: &[Probe], n_slaves: usize) -> Vec<Vec<usize>> {
+    let mut passes = vec![Vec::new(); 1 + n_slaves];
+    for (c, p) in probes.iter().enumerate() {
+        let pass = if p.is_input() { 1 + p.slave } else { 0 };
+        passes[pass].push(c);
+    }
+    passes
+}
+
 /// A value to apply at initialization, with where it came from.
 pub(crate) struct StartValue {
     pub(crate) slave: usize,
@@ -177,6 +197,8 @@ pub struct Simulation {
     /// Connected inputs to fill in initialization mode: `(receiver, type, input slot)`.
     pub(crate) columns: Vec<Column>,
     pub(crate) probes: Vec<Probe>,
+    /// [`probe_passes`] of `probes`: which probes each snapshot fills.
+    pub(crate) probe_passes: Vec<Vec<usize>>,
     pub(crate) row: Vec<Cell>,
     pub(crate) recording: bool,
     pub(crate) connections: Vec<ConnectionInfo>,
@@ -564,16 +586,9 @@ impl Simulation {
 
     fn snapshot(&mut self, inputs_of: Option<usize>) {
         let x = &self.x;
-        for (c, p) in self.probes.iter().enumerate() {
-            let is_input = matches!(
-                p.source,
-                ProbeSource::RealIn(_) | ProbeSource::IntIn(_) | ProbeSource::BoolIn(_)
-            );
-            match inputs_of {
-                Some(i) if !(is_input && p.slave == i) => continue,
-                None if is_input => continue,
-                _ => {}
-            }
+        let pass = inputs_of.map_or(0, |i| 1 + i);
+        for &c in &self.probe_passes[pass] {
+            let p = &self.probes[c];
             let cell = &mut self.row[c];
             match p.source {
                 ProbeSource::RealIn(g) => *cell = Value::Real(x.rin[g]),

@@ -44,7 +44,8 @@ enum Tag {
     Text,
 }
 
-/// Rows of every CSV column, row-major: `width` slots per row, slot 0 the time.
+/// Rows of every CSV column, row-major: `width` slots per row, slot 0 the time. Sized
+/// once; a row is written in place (no growth checks in the step loop).
 struct Chunk {
     rows: usize,
     bits: Vec<u64>,
@@ -58,8 +59,8 @@ impl Chunk {
     fn new(width: usize, rows: usize) -> Chunk {
         Chunk {
             rows: 0,
-            bits: Vec::with_capacity(width * rows),
-            tags: Vec::with_capacity(width * rows),
+            bits: vec![0; width * rows],
+            tags: vec![Tag::Real; width * rows],
             text: Vec::new(),
             text_used: 0,
         }
@@ -67,35 +68,49 @@ impl Chunk {
 
     fn clear(&mut self) {
         self.rows = 0;
-        self.bits.clear();
-        self.tags.clear();
         self.text_used = 0;
     }
+}
 
-    #[inline]
-    fn push(&mut self, tag: Tag, bits: u64) {
-        self.bits.push(bits);
-        self.tags.push(tag);
+/// Stores a string cell, quoted as the CSV writes it, in the chunk's reused strings;
+/// returns its index.
+#[cold]
+fn push_text(text: &mut Vec<String>, used: &mut usize, s: &str) -> u64 {
+    if *used == text.len() {
+        text.push(String::new());
     }
+    let slot = &mut text[*used];
+    slot.clear();
+    slot.push('"');
+    for c in s.chars() {
+        if c == '"' {
+            slot.push('"');
+        }
+        slot.push(c);
+    }
+    slot.push('"');
+    *used += 1;
+    (*used - 1) as u64
+}
 
-    /// A string cell, quoted as the CSV writes it; the chunk's strings are reused.
-    #[cold]
-    fn push_text(&mut self, s: &str) {
-        if self.text_used == self.text.len() {
-            self.text.push(String::new());
+/// `v` in decimal, as `Display` writes it (without the formatting machinery).
+fn push_int(out: &mut String, v: i32) {
+    let mut digits = [0u8; 10];
+    let mut n = v.unsigned_abs();
+    let mut i = digits.len();
+    loop {
+        i -= 1;
+        digits[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
         }
-        let slot = &mut self.text[self.text_used];
-        slot.clear();
-        slot.push('"');
-        for c in s.chars() {
-            if c == '"' {
-                slot.push('"');
-            }
-            slot.push(c);
-        }
-        slot.push('"');
-        self.push(Tag::Text, self.text_used as u64);
-        self.text_used += 1;
+    }
+    if v < 0 {
+        out.push('-');
+    }
+    for &d in &digits[i..] {
+        out.push(d as char);
     }
 }
 
@@ -127,50 +142,63 @@ impl CsvFile {
         })
     }
 
-    fn write_chunk(&mut self, chunk: &Chunk, width: usize) -> std::io::Result<()> {
-        for r in 0..chunk.rows {
-            let row = r * width;
-            let line = &mut self.line;
-            line.clear();
-            format_real(f64::from_bits(chunk.bits[row]), line);
-            for (c, &s) in self.slots.iter().enumerate() {
-                line.push(',');
-                let bits = chunk.bits[row + s];
-                match chunk.tags[row + s] {
-                    Tag::Real => match &mut self.last[c] {
-                        Some((b, text)) if *b == bits => line.push_str(text),
-                        last => {
-                            let at = line.len();
-                            format_real(f64::from_bits(bits), line);
-                            let text = &line[at..];
-                            match last {
-                                Some((b, t)) => {
-                                    *b = bits;
-                                    t.clear();
-                                    t.push_str(text);
-                                }
-                                None => *last = Some((bits, text.to_string())),
+    /// The row of the chunk starting at slot `row`, after the time's text.
+    fn write_row(&mut self, chunk: &Chunk, row: usize, time: &str) -> std::io::Result<()> {
+        let line = &mut self.line;
+        line.clear();
+        line.push_str(time);
+        for (c, &s) in self.slots.iter().enumerate() {
+            line.push(',');
+            let bits = chunk.bits[row + s];
+            match chunk.tags[row + s] {
+                Tag::Real => match &mut self.last[c] {
+                    Some((b, text)) if *b == bits => line.push_str(text),
+                    last => {
+                        let at = line.len();
+                        format_real(f64::from_bits(bits), line);
+                        let text = &line[at..];
+                        match last {
+                            Some((b, t)) => {
+                                *b = bits;
+                                t.clear();
+                                t.push_str(text);
                             }
+                            None => *last = Some((bits, text.to_string())),
                         }
-                    },
-                    Tag::Integer => {
-                        use std::fmt::Write as _;
-                        let _ = write!(line, "{}", bits as u32 as i32);
                     }
-                    Tag::Boolean => line.push(if bits != 0 { '1' } else { '0' }),
-                    Tag::Text => line.push_str(&chunk.text[bits as usize]),
-                }
+                },
+                Tag::Integer => push_int(line, bits as u32 as i32),
+                Tag::Boolean => line.push(if bits != 0 { '1' } else { '0' }),
+                Tag::Text => line.push_str(&chunk.text[bits as usize]),
             }
-            line.push('\n');
-            self.writer.write_all(line.as_bytes())?;
         }
-        Ok(())
+        line.push('\n');
+        self.writer.write_all(line.as_bytes())
     }
 
     fn finish(mut self) -> std::io::Result<PathBuf> {
         self.writer.flush()?;
         Ok(self.path)
     }
+}
+
+/// Every file's rows of a chunk; the time is formatted once per row for all files.
+fn write_chunk(
+    files: &mut [CsvFile],
+    chunk: &Chunk,
+    width: usize,
+    time: &mut String,
+) -> Result<(), String> {
+    for r in 0..chunk.rows {
+        let row = r * width;
+        time.clear();
+        format_real(f64::from_bits(chunk.bits[row]), time);
+        for f in files.iter_mut() {
+            f.write_row(chunk, row, time)
+                .map_err(|e| format!("cannot write {}: {e}", f.path.display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// Chunks queued to the writer at most (memory bound: a few chunks in flight).
@@ -198,11 +226,9 @@ impl Recorder {
         let (tx, rx) = sync_channel::<Chunk>(QUEUED);
         let (back, free) = sync_channel::<Chunk>(QUEUED + 2);
         let handle = std::thread::spawn(move || {
+            let mut time = String::with_capacity(32);
             for mut chunk in rx {
-                for f in files.iter_mut() {
-                    f.write_chunk(&chunk, width)
-                        .map_err(|e| format!("cannot write {}: {e}", f.path.display()))?;
-                }
+                write_chunk(&mut files, &chunk, width, &mut time)?;
                 chunk.clear();
                 // Not taken back (the recorder finished, or enough spare): dropped.
                 let _ = back.try_send(chunk);
@@ -233,14 +259,18 @@ impl Recorder {
             return;
         }
         let c = &mut self.chunk;
-        c.push(Tag::Real, t.to_bits());
-        for &i in &self.cells {
-            match &row[i] {
-                Cell::Real(x) => c.push(Tag::Real, x.to_bits()),
-                Cell::Integer(x) => c.push(Tag::Integer, *x as u32 as u64),
-                Cell::Boolean(b) => c.push(Tag::Boolean, *b as u64),
-                Cell::String(s) => c.push_text(s),
-            }
+        let at = c.rows * self.width;
+        let bits = &mut c.bits[at..at + self.width];
+        let tags = &mut c.tags[at..at + self.width];
+        bits[0] = t.to_bits();
+        tags[0] = Tag::Real;
+        for ((b, tag), &i) in bits[1..].iter_mut().zip(&mut tags[1..]).zip(&self.cells) {
+            (*tag, *b) = match &row[i] {
+                Cell::Real(x) => (Tag::Real, x.to_bits()),
+                Cell::Integer(x) => (Tag::Integer, *x as u32 as u64),
+                Cell::Boolean(v) => (Tag::Boolean, *v as u64),
+                Cell::String(s) => (Tag::Text, push_text(&mut c.text, &mut c.text_used, s)),
+            };
         }
         c.rows += 1;
         if c.rows == self.rows_per_chunk {
@@ -445,6 +475,15 @@ mod tests {
         assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), a);
         assert_eq!(std::fs::read_to_string(dir.join("b.csv")).unwrap(), b);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn integers_as_display_writes_them() {
+        for v in [0, 7, -7, 10, -100, 123456789, i32::MAX, i32::MIN] {
+            let mut s = String::new();
+            push_int(&mut s, v);
+            assert_eq!(s, v.to_string());
+        }
     }
 
     #[test]

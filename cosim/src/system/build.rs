@@ -572,6 +572,7 @@ impl Simulation {
                 ProbeSource::StrOut(k) => ProbeSource::StrOut(k),
             };
         }
+        let probe_passes = crate::algorithm::probe_passes(&probes, s.slaves.len());
         Ok(Simulation {
             slaves,
             x,
@@ -589,6 +590,7 @@ impl Simulation {
             init_inputs,
             columns,
             probes,
+            probe_passes,
             row,
             recording: true,
             connections,
