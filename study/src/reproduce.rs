@@ -21,6 +21,7 @@ pub mod numbers;
 pub mod plan;
 pub mod provenance;
 pub mod report;
+pub mod robustness;
 pub mod traces;
 
 use crate::package::{fmu_dir, workspace_root};
@@ -50,6 +51,11 @@ pub struct Args {
     /// Worker threads [default: the available cores].
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// First adopt a finished `harness sweep studies/robustness.json --out DIR` as the
+    /// checked-in robustness results (studies/results/), with the commit and FMU hashes
+    /// (`scripts/robustness` does both).
+    #[arg(long, value_name = "DIR")]
+    pub adopt_robustness: Option<PathBuf>,
 }
 
 /// What an invocation produced.
@@ -108,7 +114,8 @@ fn clean_report_dir(dir: &Path) -> Result<(), String> {
             && (name.ends_with(".png")
                 || name == "REPORT.md"
                 || name == "summary.json"
-                || name == "bench.json")
+                || name == "bench.json"
+                || name == "robustness.json")
         {
             std::fs::remove_file(&p).map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
         }
@@ -174,6 +181,10 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         },
     });
 
+    if let Some(dir) = &args.adopt_robustness {
+        eprintln!("{}", robustness::adopt(&root, dir, &fmu_info)?);
+    }
+
     clean_report_dir(&report_dir)?;
     std::fs::create_dir_all(&runs_dir)
         .map_err(|e| format!("cannot create {}: {e}", runs_dir.display()))?;
@@ -212,6 +223,25 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         started.elapsed().as_secs_f64()
     );
 
+    let mut robust_doc = robustness::document(&root, &fmu_info);
+    if robust_doc["status"] != "fresh" {
+        eprintln!(
+            "harness reproduce: warning: the robustness results ({}) are {}{}; remake them with `{}`",
+            robustness::RESULTS,
+            robust_doc["status"].as_str().unwrap_or("?"),
+            robust_doc["stale_reasons"]
+                .as_array()
+                .map(|r| format!(": {}", r.iter().filter_map(Value::as_str).collect::<Vec<_>>().join("; ")))
+                .unwrap_or_default(),
+            robustness::REFRESH
+        );
+    }
+    robust_doc["figure"] = match robustness::figure(&root, &report_dir.join(robustness::FIGURE)) {
+        Ok(true) => json!(robustness::FIGURE),
+        Ok(false) => Value::Null,
+        Err(e) => return Err(format!("robustness figure: {e}")),
+    };
+
     let used = figures::runs_used();
     for (name, r) in runs.iter_mut() {
         if used.contains(name) {
@@ -238,6 +268,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         )?;
     }
     write(&report_dir.join("bench.json"), &pretty(&bench_json))?;
+    write(&report_dir.join("robustness.json"), &pretty(&robust_doc))?;
 
     let sources = numbers::Sources {
         runs: runs
@@ -245,6 +276,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
             .map(|(k, r)| (k.clone(), (&r.summary, &r.derived)))
             .collect::<BTreeMap<_, _>>(),
         bench: &bench_json,
+        robustness: &robust_doc,
     };
     let mut nums = numbers::Numbers::new(sources);
     let ctx = report::Ctx {
@@ -255,6 +287,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         quick_stop,
         figures: &all_figures,
         threads,
+        robustness: Some(&robust_doc),
     };
     let rep = report::write(&ctx, &mut nums);
     let incomplete: Vec<String> = runs
@@ -272,6 +305,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         })).collect::<Vec<_>>(),
         "figures": all_figures,
         "bench_figures": bench_json["figures"],
+        "robustness": { "status": robust_doc["status"], "stale_reasons": robust_doc["stale_reasons"], "figure": robust_doc["figure"] },
         "verdicts": rep.verdicts,
         "numbers": rep.entries,
     });

@@ -2,14 +2,23 @@
 //! observer (`crate::run`): the only place that knows both.
 
 use cosim::fmi2::logging as fmu_log;
-use cosim::run::{self, Options};
+use cosim::fmi2::{Fmi2Slave, ImportCache};
+use cosim::run::Options;
 use cosim::slave::VarType;
-use cosim::LoadedScenario;
+use cosim::{LoadedScenario, Slave};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::Instant;
 
-pub struct StudyRunner;
+/// The runner of `harness sweep`/`tune`/`sweep-bench`. It unpacks each FMU once for all
+/// the points it runs ([`ImportCache`]; the unpacked folders go when it is dropped).
+#[derive(Default)]
+pub struct StudyRunner {
+    fmus: ImportCache,
+    /// Nanoseconds spent parsing scenarios and loading FMUs inside `run`.
+    setup_ns: AtomicU64,
+}
 
 fn parse(scenario: &Value, file: &Path) -> Result<LoadedScenario, String> {
     LoadedScenario::parse(&scenario.to_string(), file).map_err(|e| e.to_string())
@@ -25,8 +34,32 @@ fn scratch() -> PathBuf {
     ))
 }
 
-fn run_in(sc: &LoadedScenario, dir: &Path) -> Result<Value, String> {
-    let slaves = run::load_fmus(sc).map_err(|e| e.to_string())?;
+/// The scenario's FMUs, unpacked through `cache` (errors as `run::load_fmus` words them).
+fn load_fmus(sc: &LoadedScenario, cache: &ImportCache) -> Result<Vec<Box<dyn Slave>>, String> {
+    fmu_log::ensure_installed();
+    sc.scenario
+        .fmus
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            Fmi2Slave::load_with(&sc.fmu_path(i), &f.name, Some(cache))
+                .map(|s| Box::new(s) as Box<dyn Slave>)
+                .map_err(|m| {
+                    format!(
+                        "{}: field `fmus[{i}].path` = \"{}\": {m}",
+                        sc.file.display(),
+                        f.path
+                    )
+                })
+        })
+        .collect()
+}
+
+fn run_in(
+    sc: &LoadedScenario,
+    slaves: Vec<Box<dyn Slave>>,
+    dir: &Path,
+) -> Result<Value, String> {
     let o = crate::run::run_loaded(sc, slaves, &Options::quiet(dir)).map_err(|e| e.to_string())?;
     match o.failure {
         None => Ok(o.summary),
@@ -41,7 +74,7 @@ impl sweep::Runner for StudyRunner {
     fn describe(&self, base: &Value, file: &Path) -> Result<sweep::Catalog, String> {
         fmu_log::install(false);
         let mut sc = parse(base, file)?;
-        let slaves = run::load_fmus(&sc).map_err(|e| e.to_string())?;
+        let slaves = load_fmus(&sc, &self.fmus)?;
         let fmus = slaves
             .iter()
             .map(|s| sweep::FmuVars {
@@ -69,7 +102,7 @@ impl sweep::Runner for StudyRunner {
         s.stop_time = s.start_time + s.step;
         s.record = Some(Vec::new());
         let dir = scratch();
-        let shape = run_in(&sc, &dir);
+        let shape = load_fmus(&sc, &self.fmus).and_then(|slaves| run_in(&sc, slaves, &dir));
         let _ = std::fs::remove_dir_all(&dir);
         Ok(sweep::Catalog {
             fmus,
@@ -83,17 +116,26 @@ impl sweep::Runner for StudyRunner {
     }
 
     fn run(&self, scenario: &Value, file: &Path, keep: Option<&Path>) -> Result<Value, String> {
+        let t = Instant::now();
         let mut sc = parse(scenario, file)?;
+        let slaves = load_fmus(&sc, &self.fmus);
+        self.setup_ns
+            .fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        let slaves = slaves?;
         match keep {
-            Some(dir) => run_in(&sc, dir),
+            Some(dir) => run_in(&sc, slaves, dir),
             None => {
                 // Nothing kept: record no CSV columns (the metrics still get their series).
                 sc.scenario.record = Some(Vec::new());
                 let dir = scratch();
-                let r = run_in(&sc, &dir);
+                let r = run_in(&sc, slaves, &dir);
                 let _ = std::fs::remove_dir_all(&dir);
                 r
             }
         }
+    }
+
+    fn setup_seconds(&self) -> f64 {
+        self.setup_ns.load(Ordering::Relaxed) as f64 * 1e-9
     }
 }

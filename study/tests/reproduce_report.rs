@@ -70,6 +70,7 @@ fn reproduce_into(tag: &str) -> PathBuf {
         quick: true,
         quick_stop: QUICK_STOP,
         jobs: Some(2),
+        adopt_robustness: None,
     };
     let out = study::reproduce::reproduce(&args).unwrap_or_else(|e| panic!("{e}"));
     assert!(
@@ -139,6 +140,9 @@ fn resolve(src: &Value, report: &Path) -> Option<f64> {
             doc.pointer(src["pointer"].as_str().unwrap())?.as_f64()
         }
         "bench" => read_json(&report.join("bench.json"))
+            .pointer(src["pointer"].as_str().unwrap())?
+            .as_f64(),
+        "robustness" => read_json(&report.join("robustness.json"))
             .pointer(src["pointer"].as_str().unwrap())?
             .as_f64(),
         "paper" => {
@@ -240,6 +244,7 @@ fn report_has_its_sections_figures_and_files() {
         "## The additions",
         "## Fig. 6 and Fig. 7 runs",
         "## Fig. 3",
+        "## Robustness",
         "## Figures",
         "## Runs",
     ] {
@@ -440,6 +445,8 @@ fn a_second_invocation_writes_the_same_report() {
 struct Written {
     summary: Value,
     bench: Value,
+    /// `robustness.json`, if the folder has one.
+    robustness: Option<Value>,
     specs: Vec<study::reproduce::plan::RunSpec>,
     runs: std::collections::BTreeMap<String, study::reproduce::exec::RunData>,
 }
@@ -466,6 +473,10 @@ fn read_written(dir: &Path) -> Written {
     Written {
         summary: read_json(&dir.join("summary.json")),
         bench: read_json(&dir.join("bench.json")),
+        robustness: dir
+            .join("robustness.json")
+            .is_file()
+            .then(|| read_json(&dir.join("robustness.json"))),
         specs,
         runs,
     }
@@ -492,6 +503,7 @@ fn render_written(
             .map(|(k, r)| (k.clone(), (&r.summary, &r.derived)))
             .collect(),
         bench: &w.bench,
+        robustness: w.robustness.as_ref().unwrap_or(&Value::Null),
     };
     let mut nums = numbers::Numbers::new(sources);
     let ctx = report::Ctx {
@@ -502,6 +514,7 @@ fn render_written(
         quick_stop,
         figures: &figures,
         threads: 2,
+        robustness: w.robustness.as_ref(),
     };
     report::render(&ctx, &mut nums, template, claims)
 }
@@ -689,4 +702,89 @@ fn render_into_a_folder() {
             std::fs::write(base.with_extension(format!("{tag}.console")), c).unwrap();
         }
     }
+}
+
+/// numpy's default percentile (linear between order statistics), re-done here.
+fn np_percentile(sorted: &[f64], p: f64) -> f64 {
+    let h = p / 100.0 * (sorted.len() - 1) as f64;
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+#[test]
+fn the_robustness_statistics_are_those_of_the_checked_in_results() {
+    use study::reproduce::robustness::{RESULTS, SWEEP};
+    let dir = first();
+    let doc = read_json(&dir.join("robustness.json"));
+    let root = study::package::workspace_root();
+    let mut rd = csv::Reader::from_path(root.join(RESULTS)).unwrap();
+    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let rows: Vec<Vec<String>> = rd
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    // The issue's study: at least 200 conditions, the same ones for each of the 3 laws.
+    let laws = ["adaptive", "hmpc", "pi"];
+    let of = |law: &str| -> Vec<&Vec<String>> {
+        rows.iter().filter(|r| r[col("law")] == law).collect()
+    };
+    let n = of("adaptive").len();
+    assert!(n >= 200, "{n} conditions");
+    assert_eq!(rows.len(), 3 * n);
+    for law in laws {
+        let rs = of(law);
+        assert_eq!(rs.len(), n, "{law}");
+        for (a, b) in of("adaptive").iter().zip(&rs) {
+            for c in ["road_seed", "v_kmh", "load_kg", "delay_x_tau3"] {
+                assert_eq!(a[col(c)], b[col(c)], "{law}: {c}");
+            }
+        }
+    }
+    // The axes' ranges as the issue states them.
+    let spec = read_json(&root.join(SWEEP));
+    assert_eq!(spec["axes"].as_array().unwrap().len(), 5);
+    let num = |r: &Vec<String>, c: &str| r[col(c)].parse::<f64>().ok();
+    for r in of("adaptive") {
+        let (v, m, d) = (
+            num(r, "v_kmh").unwrap(),
+            num(r, "load_kg").unwrap(),
+            num(r, "delay_x_tau3").unwrap(),
+        );
+        assert!((30.0..=120.0).contains(&v) && (280.0..=380.0).contains(&m) && (0.0..=2.0).contains(&d));
+    }
+    assert_eq!(doc["conditions"].as_u64(), Some(n as u64));
+    for law in laws {
+        for (m, factor) in [("rmse_mm", 1.0), ("rmse_lp_mm", 1.0), ("mass_err_max_kg", 1.0), ("air_kg", 1e3)] {
+            let mut v: Vec<f64> = of(law)
+                .iter()
+                .filter(|r| r[col("status")] == "ok")
+                .filter_map(|r| num(r, m))
+                .map(|x| x * factor)
+                .collect();
+            v.sort_by(f64::total_cmp);
+            let s = &doc["per_law"][law]["metrics"][m];
+            assert_eq!(s["n"].as_u64(), Some(v.len() as u64), "{law} {m}");
+            assert_eq!(s["p50"].as_f64(), Some(np_percentile(&v, 50.0)), "{law} {m} p50");
+            assert_eq!(s["p95"].as_f64(), Some(np_percentile(&v, 95.0)), "{law} {m} p95");
+            assert_eq!(s["worst"].as_f64(), v.last().copied(), "{law} {m} worst");
+        }
+    }
+}
+
+#[test]
+fn robustness_results_of_other_fmus_are_marked_stale() {
+    use study::reproduce::{provenance, robustness};
+    require_fmus();
+    let root = study::package::workspace_root();
+    let fmus: Vec<Value> = ["mrd_aas_plant.fmu", "mrd_aas_controller.fmu"]
+        .iter()
+        .map(|f| provenance::fmu(&study::package::fmu_dir().join(f)).unwrap())
+        .collect();
+    let mut other = fmus.clone();
+    other[1]["fnv1a64"] = Value::from("0123456789abcdef");
+    let doc = robustness::document(&root, &other);
+    assert_eq!(doc["status"], "stale", "{doc}");
+    let why = doc["stale_reasons"].to_string();
+    assert!(why.contains("mrd_aas_controller.fmu") && why.contains("0123456789abcdef"), "{why}");
 }

@@ -71,4 +71,11 @@ pub trait Runner: Sync {
     /// the run's own files (CSV, summary); `None`: keep nothing. An `Err` (the run failed,
     /// or stopped early) is the reason recorded in the point's row.
     fn run(&self, scenario: &Value, file: &Path, keep: Option<&Path>) -> Result<Value, String>;
+
+    /// Seconds spent so far inside [`Runner::run`] setting up runs (parsing the scenario,
+    /// loading and instantiating the FMUs) rather than simulating: the master's share of
+    /// the per-point overhead, for `harness sweep-bench`. Default: not measured (0).
+    fn setup_seconds(&self) -> f64 {
+        0.0
+    }
 }

@@ -16,12 +16,16 @@ use fmi::fmi2::{import::Fmi2Import, Fmi2Error, Fmi2Res};
 use fmi::traits::{FmiImport, FmiInstance};
 use fmi::CS;
 use logging as fmu_log;
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::SystemTime;
 
 pub struct Fmi2Slave {
     // Field order matters: the instance (and its library) goes before the unpacked files.
     instance: Instance<CS>,
-    import: Fmi2Import,
+    /// Shared with other slaves of the same file through an [`ImportCache`].
+    import: Arc<Fmi2Import>,
     name: String,
     /// The name the FMU was instantiated with and logs under: `name`, or `name#k` while
     /// another live instance of this process has `name` (`logging::claim_name`).
@@ -31,6 +35,45 @@ pub struct Fmi2Slave {
     bool_scratch: Vec<i32>,
     /// Calls that returned fmi2Warning.
     warnings: std::cell::Cell<u64>,
+}
+
+fn unpack(path: &Path) -> Result<Fmi2Import, String> {
+    fmi::import::from_path(path).map_err(|e| format!("cannot load FMU {}: {e}", path.display()))
+}
+
+/// FMU archives unpacked once and shared by the slaves loaded through the cache (a sweep
+/// loads the same FMUs for every point: this saves the unzip of each archive per run; the
+/// shared library is then loaded once and instantiated many times, which FMI 2.0 allows
+/// unless `canBeInstantiatedOnlyOncePerProcess="true"`: such an FMU is unpacked per
+/// slave). Keyed by path, size and modification time, so a rebuilt FMU is unpacked again.
+/// The unpacked folders are removed when the cache and its slaves are dropped.
+#[derive(Default)]
+pub struct ImportCache {
+    map: Mutex<HashMap<PathBuf, (u64, Option<SystemTime>, Arc<Fmi2Import>)>>,
+}
+
+impl ImportCache {
+    fn import(&self, path: &Path) -> Result<Arc<Fmi2Import>, String> {
+        let meta = std::fs::metadata(path)
+            .map_err(|e| format!("cannot read FMU {}: {e}", path.display()))?;
+        let key = (meta.len(), meta.modified().ok());
+        let mut map = self.map.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((len, time, import)) = map.get(path) {
+            if (*len, *time) == key {
+                return Ok(import.clone());
+            }
+        }
+        let import = Arc::new(unpack(path)?);
+        let once = import
+            .model_description()
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process == Some(true));
+        if !once {
+            map.insert(path.to_path_buf(), (key.0, key.1, import.clone()));
+        }
+        Ok(import)
+    }
 }
 
 fn status(call: &'static str, e: Fmi2Error) -> SlaveError {
@@ -48,6 +91,15 @@ impl Fmi2Slave {
     /// Unpack, parse and instantiate `path` as CS instance `instance_name`.
     /// Errors are plain sentences naming the file.
     pub fn load(path: &Path, instance_name: &str) -> Result<Self, String> {
+        Self::load_with(path, instance_name, None)
+    }
+
+    /// [`Fmi2Slave::load`], taking the unpacked archive from `cache` when it has it.
+    pub fn load_with(
+        path: &Path,
+        instance_name: &str,
+        cache: Option<&ImportCache>,
+    ) -> Result<Self, String> {
         if path.is_dir() {
             return Err(format!(
                 "{} is a directory; an FMU is a .fmu file (a zip archive)",
@@ -60,8 +112,10 @@ impl Fmi2Slave {
         if !path.is_file() {
             return Err(format!("{} is not a regular file", path.display()));
         }
-        let import: Fmi2Import = fmi::import::from_path(path)
-            .map_err(|e| format!("cannot load FMU {}: {e}", path.display()))?;
+        let import = match cache {
+            Some(c) => c.import(path)?,
+            None => Arc::new(unpack(path)?),
+        };
         let md = import.model_description();
         if md.fmi_version.trim() != "2.0" && !md.fmi_version.starts_with("2.") {
             return Err(format!(
@@ -125,6 +179,7 @@ impl Fmi2Slave {
     }
 
     /// Where the archive was unpacked (for tests and diagnostics).
+    /// (Slaves of one [`ImportCache`] share it.)
     pub fn unpacked_dir(&self) -> &Path {
         self.import.archive_path()
     }

@@ -20,6 +20,8 @@ pub enum Src {
     },
     /// `report/bench.json` at a JSON pointer.
     Bench { pointer: String },
+    /// `report/robustness.json` (the robustness study's statistics) at a JSON pointer.
+    Robustness { pointer: String },
     /// A number printed in the paper (scenarios.md section 4).
     Paper { what: String, value: f64 },
     /// A calculation on other sources.
@@ -65,6 +67,8 @@ pub struct Sources<'a> {
     /// Per run: ("summary" | "derived") documents.
     pub runs: BTreeMap<String, (&'a Value, &'a Value)>,
     pub bench: &'a Value,
+    /// The robustness document (`Value::Null` where there is none).
+    pub robustness: &'a Value,
 }
 
 impl Sources<'_> {
@@ -76,6 +80,7 @@ impl Sources<'_> {
                 doc.pointer(pointer)?.as_f64()
             }
             Src::Bench { pointer } => self.bench.pointer(pointer)?.as_f64(),
+            Src::Robustness { pointer } => self.robustness.pointer(pointer)?.as_f64(),
             Src::Paper { value, .. } => Some(*value),
             Src::Calc { op, inputs } => {
                 let v: Vec<Option<f64>> = inputs.iter().map(|s| self.value(s)).collect();

@@ -36,6 +36,9 @@ pub struct Ctx<'a> {
     pub quick_stop: Option<f64>,
     pub figures: &'a [String],
     pub threads: usize,
+    /// The robustness study's document (`robustness::document`); `None`: no section (a
+    /// report folder written before the study was part of the report).
+    pub robustness: Option<&'a Value>,
 }
 
 /// A verdict of one claim on one connection.
@@ -168,6 +171,7 @@ struct Reg {
     planned: BTreeSet<String>,
     runs: BTreeMap<String, (Value, Value, bool)>,
     bench: Value,
+    robustness: Value,
     entries: Mutex<Vec<Entry>>,
 }
 
@@ -211,6 +215,7 @@ impl Reg {
                 .map(|(k, (s, d, _))| (k.clone(), (s, d)))
                 .collect(),
             bench: &self.bench,
+            robustness: &self.robustness,
         };
         Ok(sources.value(src))
     }
@@ -228,6 +233,10 @@ impl Reg {
             }
             Src::Bench { pointer } => {
                 walk(&self.bench, pointer, true).map_err(|k| missing("bench.json", pointer, k))?;
+            }
+            Src::Robustness { pointer } => {
+                walk(&self.robustness, pointer, true)
+                    .map_err(|k| missing("robustness.json", pointer, k))?;
             }
             Src::Paper { .. } => {}
             Src::Calc { inputs, .. } => inputs.iter().try_for_each(|s| self.check(s))?,
@@ -301,6 +310,9 @@ fn environment(reg: &Arc<Reg>) -> Environment<'static> {
     }
     env.add_function("bench", |pointer: String| {
         J::from_object(Key(Src::Bench { pointer }))
+    });
+    env.add_function("robust", |pointer: String| {
+        J::from_object(Key(Src::Robustness { pointer }))
     });
     env.add_function("paper", |what: String, value: f64| {
         J::from_object(Key(Src::Paper { what, value }))
@@ -672,6 +684,7 @@ fn render_inner(
             })
             .collect(),
         bench: ctx.bench.clone(),
+        robustness: ctx.robustness.cloned().unwrap_or(Value::Null),
         entries: Mutex::new(Vec::new()),
     });
     let env = environment(&reg);
@@ -704,6 +717,7 @@ fn render_inner(
         .collect();
     let markdown = env.render_str(template, minijinja::context! {
         prov => J::from_serialize(ctx.provenance), bench_doc => J::from_serialize(ctx.bench),
+        robust_doc => J::from_serialize(ctx.robustness),
         quick_stop => ctx.quick_stop.map(|t| t.to_string()), figures => ctx.figures,
         setup, specs, tables, timing_mark => TIMING_MARK, meas_filter_hz => MEAS_FILTER_HZ.to_string(),
     })?;
