@@ -28,6 +28,7 @@ def main() -> int:
     ap.add_argument("file", nargs="?", default=str(sweep_dask.REPO / "studies" / "bench.json"))
     ap.add_argument("--workers", default="1,2")
     ap.add_argument("--harness")
+    ap.add_argument("--chunk", type=int, help="points per task (default: as sweep_dask.py)")
     a = ap.parse_args()
     harness = sweep_dask.find_harness(a.harness)
     sweep_file = str(Path(a.file).resolve())
@@ -43,9 +44,10 @@ def main() -> int:
                 Client(cl) as client:
             before = load()
             t = time.perf_counter()
-            futs = [client.submit(sweep_dask.run_point, i, str(harness), sweep_file, pure=False) for i in range(n)]
+            futs = [client.submit(sweep_dask.run_points, c, str(harness), sweep_file, pure=False)
+                    for c in sweep_dask.chunks(list(range(n)), w, a.chunk)]
             wait(futs)
-            records = [json.loads(f.result()) for f in futs]
+            records = [json.loads(t) for f in futs for t in f.result()[0]]
             wall = time.perf_counter() - t
         inside = sum(r["seconds"] for r in records)
         line = (f"workers {w}: {wall:.2f} s wall, {wall / n * 1e3:.1f} ms per point "
@@ -54,7 +56,7 @@ def main() -> int:
             ref = wall
         else:
             line += f", speed-up {ref / wall:.2f}"
-        failed = sum(1 for r in records if not r["ok"])
+        failed = sum(1 for r in records if not r["ok"]) + n - len(records)
         print(f"{line}; {failed} failed; load average {before} -> {load()}")
     print("target (issue 12): speed-up >= 1.6 with 2 workers. Figures under load are not the machine's best.")
     return 0

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Run a sweep file on a Dask cluster: each point is a task that runs the harness on a
-worker (`harness sweep FILE --points I`), the records come back to the client, and the
+"""Run a sweep file on a Dask cluster: each chunk of points is a task that runs the harness
+on a worker (`harness sweep FILE --points I,J,..`: one process plans the sweep and unpacks
+the FMUs once per chunk), the records come back to the client, and the
 harness assembles the same results.csv as `harness sweep FILE` (byte for byte: the plan,
 the random draws and every cell's text come from the harness, never from Python).
 
@@ -77,20 +78,43 @@ def unpack_bundle(bundle: dict) -> Path:
     return dest
 
 
-def run_point(index: int, harness: str, sweep_file: str, bundle=None, sweep_rel: str | None = None) -> str:
-    """On a worker: run one point with the harness, return its record (JSON text)."""
+def run_points(indices: list[int], harness: str, sweep_file: str, bundle=None,
+               sweep_rel: str | None = None) -> tuple[list[str], str | None]:
+    """On a worker: run a chunk of points with one harness process (it plans the sweep and
+    unpacks the FMUs once for the chunk, not once per point). Returns the records (JSON
+    texts) the harness wrote and, if it stopped before writing them all, why."""
     if bundle is not None:
         root = unpack_bundle(bundle)
         harness = str(root / "bin" / "harness")
         sweep_file = str(root / sweep_rel)
-    with tempfile.TemporaryDirectory(prefix="sweep-point-") as out:
-        p = subprocess.run([harness, "sweep", sweep_file, "--out", out, "--points", str(index),
+    with tempfile.TemporaryDirectory(prefix="sweep-points-") as out:
+        p = subprocess.run([harness, "sweep", sweep_file, "--out", out,
+                            "--points", ",".join(str(i) for i in indices),
                             "--jobs", "1", "--quiet"], capture_output=True, text=True)
-        rec = Path(out) / "points" / f"{index}.json"
-        # Exit 3: the point failed; its record says why and is a result like any other.
-        if p.returncode not in (0, 3) or not rec.exists():
-            raise RuntimeError(f"point {index}: harness exited {p.returncode}: {p.stderr.strip()}")
-        return rec.read_text()
+        recs = [Path(out) / "points" / f"{i}.json" for i in indices]
+        texts = [r.read_text() for r in recs if r.exists()]
+        # Exit 3: points failed; their records say why and are results like any other.
+        why = None
+        if p.returncode not in (0, 3) or len(texts) != len(indices):
+            missing = [i for i, r in zip(indices, recs) if not r.exists()]
+            why = f"points {missing}: harness exited {p.returncode}: {p.stderr.strip()}"
+        return texts, why
+
+
+def run_point(index: int, harness: str, sweep_file: str, bundle=None, sweep_rel: str | None = None) -> str:
+    """On a worker: run one point with the harness, return its record (JSON text)."""
+    texts, why = run_points([index], harness, sweep_file, bundle, sweep_rel)
+    if why is not None:
+        raise RuntimeError(why)
+    return texts[0]
+
+
+def chunks(todo: list[int], workers: int, size: int | None = None) -> list[list[int]]:
+    """Consecutive chunks of `todo`: `size` points each, or by default about four chunks per
+    worker (so a slow chunk does not leave the others idle) of at most 16 points."""
+    if size is None:
+        size = max(1, min(16, len(todo) // (4 * max(1, workers))))
+    return [todo[k:k + size] for k in range(0, len(todo), size)]
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -108,6 +132,7 @@ def main(argv=None) -> int:
     g.add_argument("--workers", type=int, help="start a LocalCluster of N single-threaded workers")
     ap.add_argument("--ship", action="store_true", help="send the harness and the files to the workers")
     ap.add_argument("--harness", help="the harness binary (default: $HARNESS or target/release/harness)")
+    ap.add_argument("--chunk", type=int, help="points per task (default: about 4 tasks per worker, at most 16)")
     ap.add_argument("--quiet", "-q", action="store_true")
     a = ap.parse_args(argv)
 
@@ -153,17 +178,23 @@ def main(argv=None) -> int:
             root = Path(os.path.commonpath([str(Path(f).parent) for f in plan["files"]]))
             extra = {"bundle": client.scatter(bundle, broadcast=True),
                      "sweep_rel": str(sweep_file.relative_to(root))}
-        futures = [client.submit(run_point, i, str(harness), str(sweep_file), pure=False, **extra)
-                   for i in todo]
+        workers = sum(client.nthreads().values())
+        futures = [client.submit(run_points, c, str(harness), str(sweep_file), pure=False, **extra)
+                   for c in chunks(todo, workers, a.chunk)]
         errors = []
-        for n, fut in enumerate(as_completed(futures), 1):
+        n = 0
+        for fut in as_completed(futures):
             try:
-                text = fut.result()
-            except Exception as e:  # a worker lost or the harness refused: report, go on
+                texts, why = fut.result()
+            except Exception as e:  # a worker lost: report, go on
                 errors.append(str(e))
                 continue
-            rec = json.loads(text)
-            write_atomic(points_dir / f"{rec['index']}.json", text)
+            if why is not None:
+                errors.append(why)
+            for text in texts:
+                rec = json.loads(text)
+                write_atomic(points_dir / f"{rec['index']}.json", text)
+            n += len(texts)
             if not a.quiet and sys.stderr.isatty():
                 print(f"\rsweep_dask: {n}/{len(todo)} points", end="", file=sys.stderr)
         if not a.quiet and sys.stderr.isatty():
@@ -175,7 +206,8 @@ def main(argv=None) -> int:
     if errors:
         for e in errors[:10]:
             print(f"sweep_dask: error: {e}", file=sys.stderr)
-        print(f"sweep_dask: {len(errors)} points have no record; run again to resume", file=sys.stderr)
+        print(f"sweep_dask: {len(errors)} tasks left points without a record; run again to resume",
+              file=sys.stderr)
         return 1
     p = subprocess.run([str(harness), "sweep", str(sweep_file), "--out", str(a.out), "--assemble", "--quiet"],
                        capture_output=True, text=True)
