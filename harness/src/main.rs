@@ -54,8 +54,12 @@ fn main() -> ExitCode {
         Command::Reproduce(a) => reproduce::main(a),
         Command::Crosscheck(a) => crosscheck::main(a),
         Command::Bench(a) => bench::main(a),
-        Command::Sweep(a) => sweep::cli::sweep_main(a, &study::sweep_runner::StudyRunner::default()),
+        Command::Sweep(a) => {
+            sweep::cli::sweep_main(a, &study::sweep_runner::StudyRunner::default())
+        }
         Command::Tune(a) => sweep::cli::tune_main(a, &study::sweep_runner::StudyRunner::default()),
-        Command::SweepBench(a) => sweep::bench::main(a, &study::sweep_runner::StudyRunner::default()),
+        Command::SweepBench(a) => {
+            sweep::bench::main(a, &study::sweep_runner::StudyRunner::default())
+        }
     }
 }

@@ -247,6 +247,24 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
             r#""axes": [{"name": "h", "target": {"pointer": "/step"}, "values": [0.001, 0.0007]}]"#,
             vec!["point 1", "h=0.0007", "whole number of steps"],
         ),
+        (
+            r#""axes": [{"name": "d", "target": {"delay": "plant.duty_inflat"}, "values": [0.01]}]"#,
+            vec!["axes[0].target", "plant.duty_inflat", "plant.duty_inflate"],
+        ),
+        (
+            r#""axes": [{"name": "x", "target": {"start": "controller.m_s_hatt"}, "values": [300]}]"#,
+            vec!["axes[0].target", "m_s_hatt", "m_s_hat"],
+        ),
+        (
+            r#""axes": [{"name": "v", "target": {"parameter": "plant.v"}, "range": {"from": 30, "to": 120, "count": 0}}]"#,
+            vec!["axes[0].range.count", "at least 1"],
+        ),
+        (
+            r#""axes": [{"name": "a", "target": {"parameter": "plant.v"}, "values": [30, 40]},
+                {"name": "b", "target": {"parameter": "plant.road_seed"}, "values": [1, 2, 3]}],
+               "combine": {"zip": ["a", "b"]}"#,
+            vec!["combine.zip", "2 and 3"],
+        ),
     ];
     for (body, words) in cases {
         let f = sweep_file(&d, body);
@@ -266,6 +284,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
     let r = sweep(&[f.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
     assert_eq!(r.status.code(), Some(2));
     assert!(stderr(&r).contains("same variable"), "{}", stderr(&r));
+    assert!(!out.exists(), "an output folder was made for bad input");
     // A metric pointer that matches nothing in a run's summary.
     let base = repo().join("scenarios/table3_adaptive.json");
     let text = format!(
@@ -286,6 +305,7 @@ fn bad_input_exits_2_before_any_run_naming_field_and_value() {
         "{}",
         stderr(&r)
     );
+    assert!(!out.exists(), "an output folder was made for bad input");
     // An output folder that cannot be made.
     std::fs::write(d.join("file"), "x").unwrap();
     let f = sweep_file(

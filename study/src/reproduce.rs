@@ -223,6 +223,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         started.elapsed().as_secs_f64()
     );
 
+    let t = Instant::now();
     let mut robust_doc = robustness::document(&root, &fmu_info);
     if robust_doc["status"] != "fresh" {
         eprintln!(
@@ -241,6 +242,11 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         Ok(false) => Value::Null,
         Err(e) => return Err(format!("robustness figure: {e}")),
     };
+    eprintln!(
+        "reproduce: robustness results ({}) read and drawn in {:.2} s",
+        robust_doc["status"].as_str().unwrap_or("?"),
+        t.elapsed().as_secs_f64()
+    );
 
     let used = figures::runs_used();
     for (name, r) in runs.iter_mut() {

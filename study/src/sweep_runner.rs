@@ -55,11 +55,7 @@ fn load_fmus(sc: &LoadedScenario, cache: &ImportCache) -> Result<Vec<Box<dyn Sla
         .collect()
 }
 
-fn run_in(
-    sc: &LoadedScenario,
-    slaves: Vec<Box<dyn Slave>>,
-    dir: &Path,
-) -> Result<Value, String> {
+fn run_in(sc: &LoadedScenario, slaves: Vec<Box<dyn Slave>>, dir: &Path) -> Result<Value, String> {
     let o = crate::run::run_loaded(sc, slaves, &Options::quiet(dir)).map_err(|e| e.to_string())?;
     match o.failure {
         None => Ok(o.summary),

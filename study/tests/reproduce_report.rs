@@ -726,9 +726,8 @@ fn the_robustness_statistics_are_those_of_the_checked_in_results() {
         .collect();
     // The study: at least 200 conditions, the same ones for each of the 3 laws.
     let laws = ["adaptive", "hmpc", "pi"];
-    let of = |law: &str| -> Vec<&Vec<String>> {
-        rows.iter().filter(|r| r[col("law")] == law).collect()
-    };
+    let of =
+        |law: &str| -> Vec<&Vec<String>> { rows.iter().filter(|r| r[col("law")] == law).collect() };
     let n = of("adaptive").len();
     assert!(n >= 200, "{n} conditions");
     assert_eq!(rows.len(), 3 * n);
@@ -751,11 +750,18 @@ fn the_robustness_statistics_are_those_of_the_checked_in_results() {
             num(r, "load_kg").unwrap(),
             num(r, "delay_x_tau3").unwrap(),
         );
-        assert!((30.0..=120.0).contains(&v) && (280.0..=380.0).contains(&m) && (0.0..=2.0).contains(&d));
+        assert!(
+            (30.0..=120.0).contains(&v) && (280.0..=380.0).contains(&m) && (0.0..=2.0).contains(&d)
+        );
     }
     assert_eq!(doc["conditions"].as_u64(), Some(n as u64));
     for law in laws {
-        for (m, factor) in [("rmse_mm", 1.0), ("rmse_lp_mm", 1.0), ("mass_err_max_kg", 1.0), ("air_kg", 1e3)] {
+        for (m, factor) in [
+            ("rmse_mm", 1.0),
+            ("rmse_lp_mm", 1.0),
+            ("mass_err_max_kg", 1.0),
+            ("air_kg", 1e3),
+        ] {
             let mut v: Vec<f64> = of(law)
                 .iter()
                 .filter(|r| r[col("status")] == "ok")
@@ -765,8 +771,17 @@ fn the_robustness_statistics_are_those_of_the_checked_in_results() {
             v.sort_by(f64::total_cmp);
             let s = &doc["per_law"][law]["metrics"][m];
             assert_eq!(s["n"].as_u64(), Some(v.len() as u64), "{law} {m}");
-            assert_eq!(s["p50"].as_f64(), Some(np_percentile(&v, 50.0)), "{law} {m} p50");
-            assert_eq!(s["p95"].as_f64(), Some(np_percentile(&v, 95.0)), "{law} {m} p95");
+            assert!(v.len() > 100, "{law} {m}: {} values", v.len());
+            assert_eq!(
+                s["p50"].as_f64(),
+                Some(np_percentile(&v, 50.0)),
+                "{law} {m} p50"
+            );
+            assert_eq!(
+                s["p95"].as_f64(),
+                Some(np_percentile(&v, 95.0)),
+                "{law} {m} p95"
+            );
             assert_eq!(s["worst"].as_f64(), v.last().copied(), "{law} {m} worst");
         }
     }
@@ -786,5 +801,8 @@ fn robustness_results_of_other_fmus_are_marked_stale() {
     let doc = robustness::document(&root, &other);
     assert_eq!(doc["status"], "stale", "{doc}");
     let why = doc["stale_reasons"].to_string();
-    assert!(why.contains("mrd_aas_controller.fmu") && why.contains("0123456789abcdef"), "{why}");
+    assert!(
+        why.contains("mrd_aas_controller.fmu") && why.contains("0123456789abcdef"),
+        "{why}"
+    );
 }

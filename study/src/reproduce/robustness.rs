@@ -97,10 +97,12 @@ impl Table {
     }
 
     pub fn col(&self, name: &str) -> Result<usize, String> {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| format!("{RESULTS} has no column `{name}` (has: {})", self.header.join(", ")))
+        self.header.iter().position(|h| h == name).ok_or_else(|| {
+            format!(
+                "{RESULTS} has no column `{name}` (has: {})",
+                self.header.join(", ")
+            )
+        })
     }
 }
 
@@ -150,9 +152,9 @@ fn read_json(path: &Path) -> Result<Value, String> {
 }
 
 /// The statistics document of the report (`report/robustness.json`) from the results
-/// table: per law the counts and each metric's statistics, the mass error also over the
-/// conditions whose heaviest stage is within `design_max_kg`, and the paired comparison
-/// of [`PROPOSED`] with each other law.
+/// table: per law the counts and each metric's statistics, over all conditions and over
+/// those whose heaviest stage (load + `stage_rise`) is within the estimator's range
+/// (`design_max_kg`), and the paired comparison of [`PROPOSED`] with each other law.
 pub fn statistics(t: &Table, stage_rise: f64, design_max_kg: f64) -> Result<Value, String> {
     let laws = by_law(t)?;
     let status = t.col("status")?;
@@ -169,32 +171,35 @@ pub fn statistics(t: &Table, stage_rise: f64, design_max_kg: f64) -> Result<Valu
         .map(|(c, ..)| t.col(c))
         .collect::<Result<_, _>>()?;
     let ok = |row: &Vec<String>| row[status] == "ok";
-    let mut per_law = serde_json::Map::new();
-    for (law, rows) in &laws {
-        let mut metrics = serde_json::Map::new();
+    let in_range =
+        |row: &Vec<String>| number(&row[load]).is_some_and(|l| l + stage_rise <= design_max_kg);
+    let metrics = |rows: &[&Vec<String>]| {
+        let mut m = serde_json::Map::new();
         for ((name, _, _, factor), &c) in METRICS.iter().zip(&cols) {
             let v: Vec<f64> = rows
                 .iter()
                 .filter(|r| ok(r))
                 .filter_map(|r| number(&r[c]))
                 .collect();
-            metrics.insert(name.to_string(), stats(&v, *factor));
+            m.insert(name.to_string(), stats(&v, *factor));
         }
-        let mass = cols[2];
-        let in_range: Vec<f64> = rows
-            .iter()
-            .filter(|r| ok(r))
-            .filter(|r| number(&r[load]).is_some_and(|l| l + stage_rise <= design_max_kg))
-            .filter_map(|r| number(&r[mass]))
-            .collect();
+        Value::Object(m)
+    };
+    let mut per_law = serde_json::Map::new();
+    for (law, rows) in &laws {
+        let within: Vec<&Vec<String>> = rows.iter().copied().filter(|r| in_range(r)).collect();
         per_law.insert(
             law.clone(),
             json!({
                 "conditions": rows.len(),
                 "ok": rows.iter().filter(|r| ok(r)).count(),
                 "failed": rows.iter().filter(|r| !ok(r)).count(),
-                "metrics": metrics,
-                "mass_err_in_range_kg": stats(&in_range, 1.0),
+                "metrics": metrics(rows),
+                "in_range": {
+                    "conditions": within.len(),
+                    "ok": within.iter().filter(|r| ok(r)).count(),
+                    "metrics": metrics(&within),
+                },
             }),
         );
     }
@@ -239,7 +244,12 @@ pub fn stale_reasons(recorded: &Value, fmus_now: &[Value], fingerprint_now: &str
         .as_array()
         .map(|a| {
             a.iter()
-                .filter_map(|f| Some((f["file"].as_str()?.to_string(), f["fnv1a64"].as_str()?.to_string())))
+                .filter_map(|f| {
+                    Some((
+                        f["file"].as_str()?.to_string(),
+                        f["fnv1a64"].as_str()?.to_string(),
+                    ))
+                })
                 .collect()
         })
         .unwrap_or_default();
@@ -249,7 +259,9 @@ pub fn stale_reasons(recorded: &Value, fmus_now: &[Value], fingerprint_now: &str
         };
         match then.get(file) {
             Some(h) if h == hash => {}
-            Some(h) => why.push(format!("{file} is {hash} now, the results were made with {h}")),
+            Some(h) => why.push(format!(
+                "{file} is {hash} now, the results were made with {h}"
+            )),
             None => why.push(format!("{file}: the provenance has no hash of it")),
         }
     }
@@ -267,8 +279,11 @@ pub fn stale_reasons(recorded: &Value, fmus_now: &[Value], fingerprint_now: &str
 /// is described by a one-step run).
 pub fn fingerprint(root: &Path) -> Result<String, String> {
     cosim::fmi2::logging::install(false);
-    let study = sweep::Study::load(&root.join(SWEEP), &crate::sweep_runner::StudyRunner::default())
-        .map_err(|e| e.to_string())?;
+    let study = sweep::Study::load(
+        &root.join(SWEEP),
+        &crate::sweep_runner::StudyRunner::default(),
+    )
+    .map_err(|e| e.to_string())?;
     Ok(study.fingerprint())
 }
 
@@ -278,8 +293,8 @@ pub fn fingerprint(root: &Path) -> Result<String, String> {
 pub fn adopt(root: &Path, dir: &Path, fmus: &[Value]) -> Result<String, String> {
     let fp = fingerprint(root)?;
     let points = dir.join("points");
-    let entries = std::fs::read_dir(&points)
-        .map_err(|e| format!("cannot read {}: {e}", points.display()))?;
+    let entries =
+        std::fs::read_dir(&points).map_err(|e| format!("cannot read {}: {e}", points.display()))?;
     let (mut n, mut seconds) = (0usize, 0.0f64);
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
@@ -327,8 +342,11 @@ pub fn adopt(root: &Path, dir: &Path, fmus: &[Value]) -> Result<String, String> 
         "results_fnv1a64": format!("{:016x}", provenance::fnv1a64(&std::fs::read(&dest).unwrap_or_default())),
     });
     let path = root.join(PROVENANCE);
-    std::fs::write(&path, serde_json::to_string_pretty(&prov).expect("serializes") + "\n")
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&prov).expect("serializes") + "\n",
+    )
+    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     Ok(format!(
         "robustness: adopted {n} points ({failed} failed) of {} into {RESULTS}",
         dir.display()
@@ -351,7 +369,9 @@ pub fn document(root: &Path, fmus_now: &[Value]) -> Value {
     });
     let mut doc = match computed {
         Ok(s) => s,
-        Err(e) => return json!({ "status": "unreadable", "error": e, "results": RESULTS, "refresh": REFRESH }),
+        Err(e) => {
+            return json!({ "status": "unreadable", "error": e, "results": RESULTS, "refresh": REFRESH })
+        }
     };
     let reasons = match fingerprint(root) {
         Ok(fp) => stale_reasons(&recorded, fmus_now, &fp),
@@ -382,7 +402,7 @@ pub fn figure(root: &Path, path: &Path) -> Result<bool, String> {
     let t = Table::read(&results)?;
     let status = t.col("status")?;
     let mut fig = Figure::new(format!(
-        "Robustness: {} conditions per law (road seed, 30-120 km/h, 280-380 kg, delay 0-2 x tau3)",
+        "Robustness: {} conditions per law, empirical CDFs",
         by_law(&t)?.first().map_or(0, |(_, r)| r.len())
     ))
     .layout(Layout::Rows)
@@ -486,11 +506,25 @@ mod tests {
         assert_eq!(a["metrics"]["rmse_mm"]["worst"], 3.0);
         // Air in g.
         assert_eq!(a["metrics"]["air_kg"]["worst"], 3.0);
-        // Only the 300 kg condition has its heaviest stage (360 kg) within 380 kg.
-        assert_eq!(a["mass_err_in_range_kg"]["n"], 1);
-        assert_eq!(a["mass_err_in_range_kg"]["worst"], 2.0);
+        // The 300 and 290 kg conditions have their heaviest stage (360, 350 kg) within
+        // 380 kg; the adaptive law's 290 kg run failed.
+        let r = &a["in_range"];
+        assert_eq!(
+            (r["conditions"].as_u64(), r["ok"].as_u64()),
+            (Some(2), Some(1))
+        );
+        assert_eq!(r["metrics"]["mass_err_max_kg"]["n"], 1);
+        assert_eq!(r["metrics"]["mass_err_max_kg"]["worst"], 2.0);
+        // pi within the range: RMSE 2 and 9 mm.
+        assert_eq!(
+            s["per_law"]["pi"]["in_range"]["metrics"]["rmse_mm"]["p50"],
+            5.5
+        );
         let p = &s["paired"]["pi"]["rmse_mm"];
-        assert_eq!((p["pairs"].as_u64(), p["proposed_lower"].as_u64()), (Some(2), Some(1)));
+        assert_eq!(
+            (p["pairs"].as_u64(), p["proposed_lower"].as_u64()),
+            (Some(2), Some(1))
+        );
         // Unequal row counts are not a paired study.
         let t = table(&[
             ["adaptive", "300", "1", "0.5", "2", "0.001", "ok"],
