@@ -38,7 +38,7 @@ def tracking(connection):
 
 
 def scenario(description, *, law, tau, speed, road, connection, mass, setpoint,
-             windows, events, stage_ends):
+             windows, events, stage_ends, stop_time=20.0):
     conns = [{"from": a, "to": b} for a, b in CONNECTIONS[connection]]
     for name in ACTUATION:
         c = {"from": f"controller.{name}", "to": f"plant.{name}"}
@@ -49,13 +49,13 @@ def scenario(description, *, law, tau, speed, road, connection, mass, setpoint,
         "description": description,
         "fmus": [
             {"name": "plant", "path": PLANT,
-             "parameters": {"road_class": "B" if road else "flat", "road_seed": ROAD_SEED,
+             "parameters": {"road_class": road or "flat", "road_seed": ROAD_SEED,
                             "v": speed, "init_mode": "static_equilibrium"}},
             {"name": "controller", "path": CONTROLLER,
              "parameters": {"law": law, "tau_k": TAU_K[tau] if tau else 0.0}},
         ],
         "start_time": 0.0,
-        "stop_time": 20.0,
+        "stop_time": stop_time,
         "step": 0.001,
         "coupling": {"scheme": "gauss-seidel", "order": ["controller", "plant"]},
         "connections": conns,
@@ -70,7 +70,8 @@ def scenario(description, *, law, tau, speed, road, connection, mass, setpoint,
             "windows": windows,
             "events": events,
             "mass": {"actual": "plant.m_s", "estimate": "controller.m_s_hat",
-                     "stage_ends": stage_ends, "bound_after": 2.0},
+                     "stage_ends": stage_ends, "bound_after": 2.0,
+                     "bounds": ["controller.m_min", "controller.m_max"]},
             "body_acceleration": "plant.a_s",
             "air_in": "plant.mdot_in",
             "air_out": "plant.mdot_out",
@@ -81,7 +82,7 @@ def scenario(description, *, law, tau, speed, road, connection, mass, setpoint,
 
 def variants():
     for conn in ["ride_height", "literal"]:
-        for road in [True, False]:
+        for road in ["B", None]:
             suffix = ("_literal" if conn == "literal" else "") + ("" if road else "_flat")
             conn_text = ("ride-height connection (delta -> x1, delta_dot -> x2, p -> x3)"
                          if conn == "ride_height" else
@@ -135,6 +136,32 @@ def main():
                 setpoint={"table": [[0, 0.0], [5, 0.05], [13, 0.0]], "interpolation": "step"},
                 windows=[[0, 5], [5, 10], [10, 13], [13, 15], [15, 20]], events=[0, 5, 13],
                 stage_ends=[20])
+    # Issue 13's added cases (ride-height connection, tau3, adaptive law): estimator drift
+    # at constant mass over 200 s on road B, road class C at 100 km/h, and a true mass
+    # above m_max.
+    files["drift200_tau3.json"] = scenario(
+        "drift200: m_s_hat drift at constant mass: 300 kg, height +50 mm from t = 0 for 200 s, "
+        "delay tau3 (controller tau_k = 0.03 s), adaptive law, road class B at 40 km/h, "
+        "ride-height connection. Windows of 50 s.",
+        law="adaptive", tau="tau3", speed=40.0, road="B", connection="ride_height",
+        mass={"value": 300.0}, setpoint={"value": 0.05},
+        windows=[[0, 50], [50, 100], [100, 150], [150, 200]], events=[0],
+        stage_ends=[200], stop_time=200.0)
+    files["fig6b_tau3_roadC.json"] = scenario(
+        "fig6b on road class C: height tracking +50 mm from t = 0, mass stages "
+        "300/330/360/330/300 kg (changes at 4, 8, 12, 16 s, 0.5 s ramps), delay tau3 "
+        "(controller tau_k = 0.03 s), adaptive law, road class C at 100 km/h, ride-height "
+        "connection.",
+        law="adaptive", tau="tau3", speed=100.0, road="C", connection="ride_height",
+        mass={"table": MASS_STAGES}, setpoint={"value": 0.05},
+        windows=stage_windows, events=[0, 4, 8, 12, 16], stage_ends=[4, 8, 12, 16, 20])
+    files["mass400_tau3_flat.json"] = scenario(
+        "mass400: a true sprung mass of 400 kg, above the estimator's m_max = 380 kg: height "
+        "+50 mm from t = 0, delay tau3 (controller tau_k = 0.03 s), adaptive law, flat road "
+        "(40 km/h), ride-height connection. The controller warns once naming the bound.",
+        law="adaptive", tau="tau3", speed=40.0, road=None, connection="ride_height",
+        mass={"value": 400.0}, setpoint={"value": 0.05},
+        windows=[[0, 5], [5, 10], [10, 20]], events=[0], stage_ends=[20])
     for name, s in sorted(files.items()):
         with open(os.path.join(HERE, name), "w") as f:
             f.write(dumps(s) + "\n")

@@ -14,6 +14,13 @@
 //!   magnitude from `bound_after` seconds after the stage start to the stage end.
 //! - RMS body acceleration, total and per window.
 //! - Air mass inflated and deflated: trapezoidal integrals of the mass flows (kg).
+//! - Per event (issue 13), on each view: the sink after a load increase (an event whose
+//!   interval ends with more mass than it starts with: the largest drop of the height below
+//!   its value at the event, to the next event) and the wrong-way valve time (air leaving
+//!   while `e1 < -band`, or entering while `e1 > band`; default band 2 mm).
+//! - Mass estimate per window: max |estimate - actual| (drift); and, with `bounds`, the
+//!   distance of the estimate to the projection bounds (min over the run) and the time it
+//!   spends within `pinned_band` (default 1 kg) of one (total and longest stretch).
 
 use cosim::observer::{Observer, RunInfo};
 use cosim::scenario::{LoadedScenario, ScenarioError};
@@ -48,6 +55,10 @@ pub struct MetricsSpec {
     /// Cut-off of the second view of the tracking metrics (Hz); default 0.5, 0 = off.
     #[serde(default)]
     pub lowpass_hz: Option<f64>,
+    /// Height error beyond which a valve moving air the other way counts as wrong-way (m);
+    /// default 2 mm.
+    #[serde(default)]
+    pub wrong_way_band: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -70,6 +81,13 @@ pub struct MassSpec {
     /// The error bound is taken from this long after each stage start (s); default 2.
     #[serde(default)]
     pub bound_after: Option<f64>,
+    /// `[lower, upper]`: the variables holding the estimate's projection bounds (e.g.
+    /// `controller.m_min`, `controller.m_max`), for the bound distance.
+    #[serde(default)]
+    pub bounds: Option<[String; 2]>,
+    /// Within this distance of a bound (kg) the estimate counts as pinned; default 1.
+    #[serde(default)]
+    pub pinned_band: Option<f64>,
 }
 
 impl MetricsSpec {
@@ -174,6 +192,10 @@ pub fn referenced(m: &MetricsSpec) -> Vec<(String, String)> {
     if let Some(ms) = &m.mass {
         out.push(("metrics.mass.actual".into(), ms.actual.clone()));
         out.push(("metrics.mass.estimate".into(), ms.estimate.clone()));
+        if let Some([lo, hi]) = &ms.bounds {
+            out.push(("metrics.mass.bounds[0]".into(), lo.clone()));
+            out.push(("metrics.mass.bounds[1]".into(), hi.clone()));
+        }
     }
     for (f, v) in [
         ("metrics.body_acceleration", &m.body_acceleration),
@@ -207,6 +229,12 @@ pub struct EventConvergence {
     pub time: f64,
     /// Seconds from the event until |e1| stays within the band (to the next event).
     pub convergence_time_s: Option<f64>,
+    /// Load increase only (the actual mass ends the event's interval higher than it
+    /// starts it): the largest drop of the height below its value at the event (mm).
+    pub sink_mm: Option<f64>,
+    /// Time a valve moves air against the error beyond the wrong-way band (s): air out
+    /// while `e1 < -band`, air in while `e1 > band` (needs `air_in` and `air_out`).
+    pub wrong_way_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -246,6 +274,32 @@ pub struct MassStage {
     pub max_abs_error_after_kg: Option<f64>,
 }
 
+/// The estimate's largest error over one of the scenario's windows (its drift there),
+/// leaving out the first `bound_after` seconds of every stage.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct MassWindow {
+    pub from: f64,
+    pub to: f64,
+    pub max_abs_error_kg: Option<f64>,
+}
+
+/// Where the estimate ran relative to its projection bounds.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct MassBounds {
+    pub lower: String,
+    pub upper: String,
+    /// The bounds' values (first sample; they are parameters).
+    pub lower_kg: Option<f64>,
+    pub upper_kg: Option<f64>,
+    /// min over the run of min(estimate - lower, upper - estimate) (kg; negative: outside).
+    pub min_distance_kg: Option<f64>,
+    pub pinned_band_kg: f64,
+    /// Total time within `pinned_band_kg` of a bound (s).
+    pub pinned_s: Option<f64>,
+    /// Longest unbroken stretch within `pinned_band_kg` of a bound (s).
+    pub longest_pinned_s: Option<f64>,
+}
+
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct WindowValue {
     pub from: f64,
@@ -267,6 +321,9 @@ pub struct MassMetrics {
     pub estimate: String,
     pub bound_after_s: f64,
     pub stages: Vec<MassStage>,
+    /// max |estimate - actual| per window of the scenario.
+    pub windows: Vec<MassWindow>,
+    pub bounds: Option<MassBounds>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -366,7 +423,37 @@ pub fn lowpass_zero_phase(x: &[f64], cutoff_hz: f64, h: f64) -> Vec<f64> {
     back
 }
 
-fn tracking_view(t: &[f64], e: &[f64], spec: &MetricsSpec, band: f64, stop: f64) -> TrackingView {
+/// What the per-event sink and wrong-way times read besides the view's error.
+struct EventInputs<'a> {
+    /// Per event in time order: the actual mass rises over the event's interval.
+    rises: Vec<bool>,
+    /// Air into / out of the spring (kg/s), both needed for the wrong-way time.
+    flows: Option<(&'a [f64], &'a [f64])>,
+    wrong_band: f64,
+    /// Communication step (s): each row's valve flow holds over one step.
+    step: f64,
+}
+
+/// Events in time order with the end of each one's interval (the next event or the stop).
+fn event_intervals(spec: &MetricsSpec, stop: f64) -> Vec<(f64, f64)> {
+    let mut ev: Vec<f64> = spec.events.clone();
+    ev.sort_by(f64::total_cmp);
+    ev.iter()
+        .enumerate()
+        .map(|(i, &te)| (te, ev.get(i + 1).copied().unwrap_or(stop)))
+        .collect()
+}
+
+/// `e` is the view's height error, `y` its height (both raw, or both low-passed).
+fn tracking_view(
+    t: &[f64],
+    e: &[f64],
+    y: &[f64],
+    spec: &MetricsSpec,
+    band: f64,
+    stop: f64,
+    inputs: &EventInputs,
+) -> TrackingView {
     let t_last = t.last().copied().unwrap_or(f64::NEG_INFINITY);
     let windows = spec
         .windows
@@ -394,22 +481,35 @@ fn tracking_view(t: &[f64], e: &[f64], spec: &MetricsSpec, band: f64, stop: f64)
             }
         })
         .collect();
-    let mut ev: Vec<f64> = spec.events.clone();
-    ev.sort_by(f64::total_cmp);
-    let events = ev
-        .iter()
+    let events = event_intervals(spec, stop)
+        .into_iter()
         .enumerate()
-        .map(|(i, &te)| {
-            let end = ev.get(i + 1).copied().unwrap_or(stop);
+        .map(|(i, (te, end))| {
             let (a, b) = window_range(t, te, end, stop);
             let complete = t_last >= end.min(stop) - 1e-9;
+            let whole = complete && b > a;
+            let sink_mm = (whole && inputs.rises.get(i).copied().unwrap_or(false)).then(|| {
+                let y0 = y[a];
+                1e3 * y[a..b].iter().fold(0.0f64, |m, &v| m.max(y0 - v))
+            });
+            let wrong_way_s = inputs.flows.filter(|_| whole).map(|(fin, fout)| {
+                let n = (a..b)
+                    .filter(|&k| {
+                        (fout[k] > 0.0 && e[k] < -inputs.wrong_band)
+                            || (fin[k] > 0.0 && e[k] > inputs.wrong_band)
+                    })
+                    .count();
+                n as f64 * inputs.step
+            });
             EventConvergence {
                 time: te,
-                convergence_time_s: if complete && b > a {
+                convergence_time_s: if whole {
                     settle_time(&t[a..b], &e[a..b], band).map(|x| x - te)
                 } else {
                     None
                 },
+                sink_mm,
+                wrong_way_s,
             }
         })
         .collect();
@@ -441,6 +541,45 @@ fn window_values(
         .collect()
 }
 
+/// Distance of the estimate to its projection bounds over the run.
+fn mass_bounds(
+    est: &[f64],
+    lower: &str,
+    upper: &str,
+    series: &dyn Fn(&str) -> Vec<f64>,
+    pinned_band: Option<f64>,
+    h: f64,
+) -> MassBounds {
+    let band = pinned_band.unwrap_or(1.0);
+    let (lo, hi) = (series(lower), series(upper));
+    let dist: Vec<f64> = est
+        .iter()
+        .zip(lo.iter().zip(&hi))
+        .map(|(m, (l, u))| (m - l).min(u - m))
+        .collect();
+    let (mut pinned, mut longest, mut run) = (0usize, 0usize, 0usize);
+    for &d in &dist {
+        if d <= band {
+            pinned += 1;
+            run += 1;
+            longest = longest.max(run);
+        } else {
+            run = 0;
+        }
+    }
+    let any = !dist.is_empty();
+    MassBounds {
+        lower: lower.to_string(),
+        upper: upper.to_string(),
+        lower_kg: lo.first().copied(),
+        upper_kg: hi.first().copied(),
+        min_distance_kg: dist.iter().copied().reduce(f64::min),
+        pinned_band_kg: band,
+        pinned_s: any.then(|| pinned as f64 * h),
+        longest_pinned_s: any.then(|| longest as f64 * h),
+    }
+}
+
 /// Compute every metric. `series(name)` gives the recorded values of `"fmu.var"` at the
 /// times `t` (the rows written so far); `h` is the communication step.
 pub fn compute(
@@ -452,6 +591,32 @@ pub fn compute(
 ) -> Metrics {
     let band = spec.settle_band.unwrap_or(1e-3);
     let cutoff = spec.lowpass_hz.unwrap_or(0.5);
+    // Load increases: the actual mass is higher at the end of the event's interval.
+    let rises = spec
+        .mass
+        .as_ref()
+        .map(|ms| {
+            let act = series(&ms.actual);
+            event_intervals(spec, stop)
+                .into_iter()
+                .map(|(te, end)| {
+                    let (a, b) = window_range(t, te, end, stop);
+                    b > a && b <= act.len() && act[b - 1] > act[a]
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let (fin, fout) = match (&spec.air_in, &spec.air_out) {
+        (Some(i), Some(o)) => (series(i), series(o)),
+        _ => (Vec::new(), Vec::new()),
+    };
+    let inputs = EventInputs {
+        rises,
+        flows: (spec.air_in.is_some() && spec.air_out.is_some())
+            .then_some((fin.as_slice(), fout.as_slice())),
+        wrong_band: spec.wrong_way_band.unwrap_or(2e-3),
+        step: h,
+    };
     let tracking = spec
         .tracking
         .iter()
@@ -461,14 +626,22 @@ pub fn compute(
             let e: Vec<f64> = y.iter().zip(&r).map(|(a, b)| a - b).collect();
             let lowpass = (cutoff > 0.0).then(|| LowpassView {
                 cutoff_hz: cutoff,
-                view: tracking_view(t, &lowpass_zero_phase(&e, cutoff, h), spec, band, stop),
+                view: tracking_view(
+                    t,
+                    &lowpass_zero_phase(&e, cutoff, h),
+                    &lowpass_zero_phase(&y, cutoff, h),
+                    spec,
+                    band,
+                    stop,
+                    &inputs,
+                ),
             });
             TrackingMetrics {
                 name: tr.name.clone(),
                 height: tr.height.clone(),
                 reference: tr.reference.clone(),
                 settle_band_mm: band * 1e3,
-                raw: tracking_view(t, &e, spec, band, stop),
+                raw: tracking_view(t, &e, &y, spec, band, stop, &inputs),
                 lowpass,
             }
         })
@@ -508,11 +681,44 @@ pub fn compute(
                 }
             })
             .collect();
+        // Drift per window: as for the stages, the first `bound_after` seconds of every
+        // stage (the estimate's transient after a load change) do not count.
+        let n_stages = ms.stage_ends.len();
+        let stage_starts: Vec<f64> = std::iter::once(start)
+            .chain(ms.stage_ends.iter().take(n_stages.saturating_sub(1)).copied())
+            .collect();
+        let settled: Vec<bool> = t
+            .iter()
+            .map(|&x| {
+                !stage_starts
+                    .iter()
+                    .any(|&s0| x >= s0 - 1e-9 && x < s0 + after - 1e-9)
+            })
+            .collect();
+        let windows = window_values(t, spec, stop, |_, i, j| {
+            (i..j)
+                .filter(|&k| settled[k])
+                .map(|k| err[k].abs())
+                .reduce(f64::max)
+        })
+        .into_iter()
+        .map(|w| MassWindow {
+            from: w.from,
+            to: w.to,
+            max_abs_error_kg: w.value,
+        })
+        .collect();
+        let bounds = ms
+            .bounds
+            .as_ref()
+            .map(|[lo, hi]| mass_bounds(&est, lo, hi, series, ms.pinned_band, h));
         MassMetrics {
             actual: ms.actual.clone(),
             estimate: ms.estimate.clone(),
             bound_after_s: after,
             stages,
+            windows,
+            bounds,
         }
     });
     let body_acceleration = spec.body_acceleration.as_ref().map(|v| {
@@ -607,5 +813,63 @@ mod tests {
         let t: Vec<f64> = (0..=20).map(|k| k as f64 * 0.5).collect();
         assert_eq!(window_range(&t, 0.0, 5.0, 10.0), (0, 10));
         assert_eq!(window_range(&t, 5.0, 10.0, 10.0), (10, 21));
+    }
+    #[test]
+    fn sink_wrong_way_drift_and_bound_distance_of_known_series() {
+        // 1 s steps: events at 0 and 5 s, the mass rises from 300 to 330 kg after 5 s.
+        let t: Vec<f64> = (0..=10).map(|k| k as f64).collect();
+        let y = [0.0, 0.0, 0.0, -0.005, 0.0, 0.010, 0.004, 0.002, 0.008, 0.010, 0.010];
+        let act = [300.0, 300.0, 300.0, 300.0, 300.0, 300.0, 310.0, 330.0, 330.0, 330.0, 330.0];
+        let est = [300.0, 300.0, 279.5, 300.0, 300.0, 300.0, 300.0, 379.2, 330.0, 330.0, 330.0];
+        // Air out at 3 s (below by 5 mm: wrong way) and 6 s (above: right way); air in
+        // at 1 s (e = 0: inside the band), 7 s (e = 2 mm: on the band, not beyond), 8 and
+        // 9 s (above by 8 and 10 mm: wrong way).
+        let fout = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+        let fin = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0];
+        let spec: MetricsSpec = serde_json::from_value(serde_json::json!({
+            "tracking": [{"name": "h", "height": "y", "reference": "r"}],
+            "windows": [[0, 5], [5, 10]],
+            "events": [0, 5],
+            "mass": {"actual": "act", "estimate": "est", "stage_ends": [5, 10],
+                     "bound_after": 2.0, "bounds": ["lo", "hi"]},
+            "air_in": "fin", "air_out": "fout", "lowpass_hz": 0
+        }))
+        .unwrap();
+        let series = |name: &str| -> Vec<f64> {
+            match name {
+                "y" => y.to_vec(),
+                "r" => vec![0.0; 11],
+                "act" => act.to_vec(),
+                "est" => est.to_vec(),
+                "fin" => fin.to_vec(),
+                "fout" => fout.to_vec(),
+                "lo" => vec![280.0; 11],
+                "hi" => vec![380.0; 11],
+                _ => panic!("{name}"),
+            }
+        };
+        let m = compute(&spec, &t, &series, 1.0, 10.0);
+        let ev = &m.tracking[0].raw.events;
+        // No load increase in the first interval; in the second the height drops from
+        // 10 mm at the event to 2 mm.
+        assert_eq!(ev[0].sink_mm, None);
+        assert!((ev[1].sink_mm.unwrap() - 8.0).abs() < 1e-12);
+        assert_eq!(ev[0].wrong_way_s, Some(1.0));
+        assert_eq!(ev[1].wrong_way_s, Some(2.0));
+        let mass = m.mass.unwrap();
+        // Drift from 2 s into each stage: |-20.5| at 2 s, 49.2 at 7 s (the -10 at 6 s is
+        // inside the second stage's first 2 s).
+        let w: Vec<f64> = mass
+            .windows
+            .iter()
+            .map(|w| w.max_abs_error_kg.unwrap())
+            .collect();
+        assert!((w[0] - 20.5).abs() < 1e-9 && (w[1] - 49.2).abs() < 1e-9, "{w:?}");
+        let b = mass.bounds.unwrap();
+        assert_eq!((b.lower_kg, b.upper_kg), (Some(280.0), Some(380.0)));
+        assert!((b.min_distance_kg.unwrap() + 0.5).abs() < 1e-9);
+        // Within 1 kg of a bound at 2 s (0.5 kg beyond m_min) and 7 s (0.8 kg below m_max).
+        assert_eq!(b.pinned_s, Some(2.0));
+        assert_eq!(b.longest_pinned_s, Some(1.0));
     }
 }

@@ -272,7 +272,7 @@ fn report_has_its_sections_figures_and_files() {
     // Every run has its summary and derived metrics, and every run completed.
     let summary = read_json(&dir.join("summary.json"));
     let runs = summary["runs"].as_array().unwrap();
-    assert!(runs.len() >= 36 + 3, "{} runs", runs.len());
+    assert!(runs.len() >= 39 + 3, "{} runs", runs.len());
     for r in runs {
         let name = r["name"].as_str().unwrap();
         for f in ["summary", "derived"] {
@@ -285,7 +285,7 @@ fn report_has_its_sections_figures_and_files() {
         let s = read_json(&dir.join("runs").join(format!("{name}.summary.json")));
         assert_eq!(s["stop_time"].as_f64(), Some(QUICK_STOP), "{name}");
     }
-    // The 36 files of scenarios/ are all run unchanged.
+    // The 39 files of scenarios/ are all run unchanged.
     let files: Vec<String> = std::fs::read_dir(study::package::workspace_root().join("scenarios"))
         .unwrap()
         .filter_map(|e| {
@@ -294,7 +294,7 @@ fn report_has_its_sections_figures_and_files() {
                 .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
         })
         .collect();
-    assert_eq!(files.len(), 36);
+    assert_eq!(files.len(), 39);
     for f in files {
         assert!(
             runs.iter().any(|r| r["name"] == f.as_str()

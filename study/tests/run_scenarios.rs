@@ -27,6 +27,9 @@ fn all() -> Vec<LoadedScenario> {
         .collect()
 }
 
+/// Issue 13's added cases (not in scenarios.md section 2).
+const ADDED: [&str; 3] = ["drift200_tau3", "fig6b_tau3_roadC", "mass400_tau3_flat"];
+
 fn stem(s: &LoadedScenario) -> String {
     s.file.file_stem().unwrap().to_string_lossy().into_owned()
 }
@@ -50,6 +53,7 @@ fn every_run_of_section_2_has_its_four_variants() {
             expected.push(format!("{run}{v}"));
         }
     }
+    expected.extend(ADDED.iter().map(|s| s.to_string()));
     for e in &expected {
         assert!(names.contains(e), "scenarios/{e}.json is missing");
     }
@@ -60,6 +64,9 @@ fn every_run_of_section_2_has_its_four_variants() {
 fn scenario_contents_match_scenarios_md() {
     for s in all() {
         let name = stem(&s);
+        if ADDED.contains(&name.as_str()) {
+            continue;
+        }
         let sc = &s.scenario;
         assert_eq!(
             (sc.start_time, sc.stop_time, sc.step),
@@ -168,6 +175,32 @@ fn scenario_contents_match_scenarios_md() {
         let d = sc.signals.iter().find(|g| g.to == "plant.d_n").unwrap();
         assert_eq!(d.expr.as_deref(), Some("0.018*math::cos(0.01*t)"));
     }
+}
+
+#[test]
+fn added_cases_are_what_issue_13_asks() {
+    let all = all();
+    let get = |n: &str| {
+        let s = all.iter().find(|s| stem(s) == n).unwrap();
+        let plant = &s.scenario.fmus[0].parameters;
+        let mass = s
+            .scenario
+            .signals
+            .iter()
+            .find(|g| g.to == "plant.m_s")
+            .unwrap();
+        (
+            s.scenario.stop_time,
+            plant["road_class"].as_str().unwrap().to_string(),
+            plant["v"].as_f64().unwrap(),
+            mass.value,
+        )
+    };
+    assert_eq!(get("drift200_tau3"), (200.0, "B".into(), 40.0, Some(300.0)));
+    let (stop, road, v, _) = get("fig6b_tau3_roadC");
+    assert_eq!((stop, road.as_str(), v), (20.0, "C", 100.0));
+    // Above m_max = 380 kg, the controller's default bound.
+    assert_eq!(get("mass400_tau3_flat"), (20.0, "flat".into(), 40.0, Some(400.0)));
 }
 
 #[test]

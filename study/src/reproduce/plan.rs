@@ -1,4 +1,4 @@
-//! The runs of the reproduction: the 36 scenario files of `scenarios/` as they are, the
+//! The runs of the reproduction: the 39 scenario files of `scenarios/` as they are, the
 //! additions of controller.md switched off one at a time (or on, for the measurement
 //! filter), the delay removed, and three plant-only runs that measure what the reasons in
 //! the report rest on (passive deflection on class B, the valves' authority).
@@ -149,9 +149,9 @@ pub const RECORD_PLANT_ONLY: &[&str] = &[
 /// 1.45 Hz, plant.md section 9), so it removes most road-induced body motion from x1, x2.
 pub const MEAS_FILTER_HZ: f64 = 1.0;
 
-/// The 36 scenario files, in the order the report lists them.
+/// The 39 scenario files, in the order the report lists them.
 pub fn base_stems() -> Vec<&'static str> {
-    const ALL: [&str; 36] = [
+    const ALL: [&str; 39] = [
         "fig6a_tau1",
         "fig6a_tau1_flat",
         "fig6a_tau1_literal",
@@ -188,6 +188,9 @@ pub fn base_stems() -> Vec<&'static str> {
         "table3_pi_flat",
         "table3_pi_literal",
         "table3_pi_literal_flat",
+        "drift200_tau3",
+        "fig6b_tau3_roadC",
+        "mass400_tau3_flat",
     ];
     ALL.to_vec()
 }
@@ -203,6 +206,10 @@ fn cost_of(stem: &str) -> f64 {
     };
     if stem.contains("hmpc") {
         c += 0.3;
+    }
+    if stem.starts_with("drift200") {
+        // 200 s instead of 20.
+        c *= 10.0;
     }
     c
 }
@@ -445,7 +452,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn run_names_are_unique_and_cover_the_36_files() {
+    fn run_names_are_unique_and_cover_the_39_files() {
         let r = runs();
         let mut names: Vec<&str> = r.iter().map(|x| x.name.as_str()).collect();
         names.sort();
