@@ -462,6 +462,38 @@
     <ScalarVariable name="mass_windup_limit" valueReference="9" description="Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
+    <!-- 101 -->
+    <ScalarVariable name="gains" valueReference="5" description="Gain preset: paper (Table 2 as printed, every robust-estimation switch off) or tuned (found by harness tune, docs/control.md section 8). It sets the defaults of the gains and switches; a parameter set to another value than the preset&apos;s keeps it" causality="parameter" variability="fixed">
+      <String start="paper"/>
+    </ScalarVariable>
+    <!-- 102 -->
+    <ScalarVariable name="sched_r_lo" valueReference="82" description="Roughness scheduling: roughness (RMS of x2 above the measurement filter&apos;s corner) where the blend to the rough-road setting starts" causality="parameter" variability="fixed">
+      <Real unit="m/s" min="0.0" max="10.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 103 -->
+    <ScalarVariable name="sched_r_hi" valueReference="83" description="Roughness scheduling: roughness where the blend reaches the rough-road setting (filtered feedback, k*_rough); 0: off" causality="parameter" variability="fixed">
+      <Real unit="m/s" min="0.0" max="10.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 104 -->
+    <ScalarVariable name="sched_hz" valueReference="84" description="Roughness scheduling: corner of the low-pass on the squared rate" causality="parameter" variability="fixed">
+      <Real unit="Hz" min="0.001" max="50.0" start="0.2"/>
+    </ScalarVariable>
+    <!-- 105 -->
+    <ScalarVariable name="k1_rough" valueReference="85" description="Roughness scheduling: k1 on a rough road" causality="parameter" variability="fixed">
+      <Real min="0.0" max="1000000.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 106 -->
+    <ScalarVariable name="k2_rough" valueReference="86" description="Roughness scheduling: k2 on a rough road" causality="parameter" variability="fixed">
+      <Real min="0.0" max="1000000.0" start="5.0"/>
+    </ScalarVariable>
+    <!-- 107 -->
+    <ScalarVariable name="k3_rough" valueReference="87" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
+      <Real min="0.0" max="1000000.0" start="10.0"/>
+    </ScalarVariable>
+    <!-- 108 -->
+    <ScalarVariable name="hmpc_damping" valueReference="6" description="hmpc body-mode prediction&apos;s damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)" causality="parameter" variability="fixed">
+      <String start="linear"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -27,6 +27,9 @@ CONNECTIONS = {
     "literal": [("plant.z_s", "controller.x1"), ("plant.v_s", "controller.x2"),
                 ("plant.p", "controller.x3")],
 }
+# A body accelerometer (issue 13): read only by the prediction-error term of the mass
+# estimator (pe_rate > 0, pe_accel = a_s_input); the paper's law ignores it.
+ACCELEROMETER = ("plant.a_s", "controller.a_s")
 ACTUATION = ["duty_inflate", "duty_deflate", "damper_current"]
 
 
@@ -38,8 +41,8 @@ def tracking(connection):
 
 
 def scenario(description, *, law, tau, speed, road, connection, mass, setpoint,
-             windows, events, stage_ends, stop_time=20.0):
-    conns = [{"from": a, "to": b} for a, b in CONNECTIONS[connection]]
+             windows, events, stage_ends, stop_time=20.0, gains="paper"):
+    conns = [{"from": a, "to": b} for a, b in CONNECTIONS[connection] + [ACCELEROMETER]]
     for name in ACTUATION:
         c = {"from": f"controller.{name}", "to": f"plant.{name}"}
         if tau:
@@ -52,7 +55,8 @@ def scenario(description, *, law, tau, speed, road, connection, mass, setpoint,
              "parameters": {"road_class": road or "flat", "road_seed": ROAD_SEED,
                             "v": speed, "init_mode": "static_equilibrium"}},
             {"name": "controller", "path": CONTROLLER,
-             "parameters": {"law": law, "tau_k": TAU_K[tau] if tau else 0.0}},
+             "parameters": {"law": law, "tau_k": TAU_K[tau] if tau else 0.0,
+                            **({"gains": gains} if gains else {})}},
         ],
         "start_time": 0.0,
         "stop_time": stop_time,
@@ -136,7 +140,9 @@ def main():
                 setpoint={"table": [[0, 0.0], [5, 0.05], [13, 0.0]], "interpolation": "step"},
                 windows=[[0, 5], [5, 10], [10, 13], [13, 15], [15, 20]], events=[0, 5, 13],
                 stage_ends=[20])
-    # Issue 13's added cases (ride-height connection, tau3, adaptive law): estimator drift
+    # The files above pin the paper's gains (`gains = "paper"`: their numbers are the
+    # paper's law whatever the FMU's default preset). Issue 13's added cases
+    # (ride-height connection, tau3, adaptive law; the FMU's default preset): estimator drift
     # at constant mass over 200 s on road B, road class C at 100 km/h, and a true mass
     # above m_max.
     files["drift200_tau3.json"] = scenario(
@@ -146,7 +152,7 @@ def main():
         law="adaptive", tau="tau3", speed=40.0, road="B", connection="ride_height",
         mass={"value": 300.0}, setpoint={"value": 0.05},
         windows=[[0, 50], [50, 100], [100, 150], [150, 200]], events=[0],
-        stage_ends=[200], stop_time=200.0)
+        stage_ends=[200], stop_time=200.0, gains=None)
     files["fig6b_tau3_roadC.json"] = scenario(
         "fig6b on road class C: height tracking +50 mm from t = 0, mass stages "
         "300/330/360/330/300 kg (changes at 4, 8, 12, 16 s, 0.5 s ramps), delay tau3 "
@@ -154,14 +160,15 @@ def main():
         "connection.",
         law="adaptive", tau="tau3", speed=100.0, road="C", connection="ride_height",
         mass={"table": MASS_STAGES}, setpoint={"value": 0.05},
-        windows=stage_windows, events=[0, 4, 8, 12, 16], stage_ends=[4, 8, 12, 16, 20])
+        windows=stage_windows, events=[0, 4, 8, 12, 16], stage_ends=[4, 8, 12, 16, 20],
+        gains=None)
     files["mass400_tau3_flat.json"] = scenario(
         "mass400: a true sprung mass of 400 kg, above the estimator's m_max = 380 kg: height "
         "+50 mm from t = 0, delay tau3 (controller tau_k = 0.03 s), adaptive law, flat road "
         "(40 km/h), ride-height connection. The controller warns once naming the bound.",
         law="adaptive", tau="tau3", speed=40.0, road=None, connection="ride_height",
         mass={"value": 400.0}, setpoint={"value": 0.05},
-        windows=[[0, 5], [5, 10], [10, 20]], events=[0], stage_ends=[20])
+        windows=[[0, 5], [5, 10], [10, 20]], events=[0], stage_ends=[20], gains=None)
     for name, s in sorted(files.items()):
         with open(os.path.join(HERE, name), "w") as f:
             f.write(dumps(s) + "\n")

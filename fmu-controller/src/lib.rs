@@ -16,12 +16,16 @@ use fmi2_export::{
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use suspension::control::hmpc::HmpcModel;
+use suspension::control::hmpc::{HmpcDamping, HmpcModel};
 use suspension::control::{
     check_input, check_integer_parameter, check_real_parameter, AccelSource, Controller,
-    ControllerInputs, ControllerOutputs, ControllerParams, FilterScope, Law, ReferenceMode,
+    ControllerInputs, ControllerOutputs, ControllerParams, FilterScope, GainPreset, Law,
+    ReferenceMode, PRESET_FIELDS,
 };
 use suspension::rbf::RbfNetwork;
+
+/// The preset an instance starts with (docs/control.md section 8).
+pub const DEFAULT_GAINS: GainPreset = GainPreset::Paper;
 
 /// File the network is read from, inside the FMU's resources directory.
 pub const NETWORK_FILE: &str = "rbf_network.json";
@@ -31,6 +35,11 @@ pub const NETWORK_FILE: &str = "rbf_network.json";
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerFmu {
     params: ControllerParams,
+    /// The gain preset: the defaults of the parameters in `PRESET_FIELDS`.
+    gains: GainPreset,
+    /// Preset fields set explicitly to another value than their start value: they keep
+    /// their value whatever `gains` is.
+    pinned: Vec<String>,
     /// Use the network term (F_delta_hat); off gives the law without it.
     network_enabled: bool,
     inputs: ControllerInputs,
@@ -51,6 +60,33 @@ impl ControllerFmu {
             Some(c) => c.outputs(),
             None => &self.initial_outputs,
         }
+    }
+
+    /// After a preset field was set: pinned iff it now differs from its start value (the
+    /// default preset's). A fixed reference keeps the outcome independent of the order in
+    /// which a master sets `gains` and the gains; a tool that writes every start value
+    /// back pins nothing.
+    fn touched(&mut self, name: &str) {
+        let start = ControllerParams::preset(DEFAULT_GAINS).field(name);
+        let differs = start != self.params.field(name);
+        self.pinned.retain(|n| n != name);
+        if differs {
+            self.pinned.push(name.to_string());
+        }
+        self.refresh_initial_outputs();
+    }
+
+    /// After `gains` was set: every preset field that is not pinned takes the preset's value.
+    fn apply_preset(&mut self) {
+        let preset = ControllerParams::preset(self.gains);
+        for name in PRESET_FIELDS {
+            if !self.pinned.iter().any(|n| n == name) {
+                if let Some(v) = preset.field(name) {
+                    self.params.set_field(name, v);
+                }
+            }
+        }
+        self.refresh_initial_outputs();
     }
 
     fn refresh_initial_outputs(&mut self) {
@@ -154,26 +190,26 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [parameter Real "S_x" in "m2", "Valve orifice area", params.orifice.area, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Real "r_lam", "Pressure ratio above which the orifice law blends linearly to zero flow", params.orifice.r_lam, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             // Reference and measurement filter.
-            [parameter Real "omega_ref" in "rad/s", "Corner frequency of the fourth-order setpoint filter", params.omega_ref, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "omega_ref" in "rad/s", "Corner frequency of the fourth-order setpoint filter", params.omega_ref, check = parameter, then = |m: &mut ControllerFmu| m.touched("omega_ref")],
             [parameter Real "ref_rate_limit" in "m/s", "Rate limit on the setpoint before the filter (0: off)", params.ref_rate_limit, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "ref_start_at_measured", "Start the setpoint filter at the first measured height (bumpless start); false: at the setpoint", params.ref_start_at_measured],
-            [parameter Real "meas_filter_hz" in "Hz", "Cut-off of the first-order low-pass on x1 and x2 (0: off)", params.meas_filter_hz, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "meas_filter_hz" in "Hz", "Cut-off of the first-order low-pass on x1 and x2 (0: off)", params.meas_filter_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("meas_filter_hz")],
             // Adaptive law.
-            [parameter Real "k1", "Backstepping gain k1 (Table 2)", params.k1, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "k2", "Backstepping gain k2 (Table 2)", params.k2, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "k3", "Backstepping gain k3 (Table 2)", params.k3, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "alpha_c", "Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)", params.alpha_c, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "eps_r", "Robust term's epsilon_r (residual bound 0.2785*eps_r)", params.eps_r, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "d_max" in "bar/s", "Bound of the pressure disturbance used by the robust term", params.d_max, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "k1", "Backstepping gain k1 (Table 2)", params.k1, check = parameter, then = |m: &mut ControllerFmu| m.touched("k1")],
+            [parameter Real "k2", "Backstepping gain k2 (Table 2)", params.k2, check = parameter, then = |m: &mut ControllerFmu| m.touched("k2")],
+            [parameter Real "k3", "Backstepping gain k3 (Table 2)", params.k3, check = parameter, then = |m: &mut ControllerFmu| m.touched("k3")],
+            [parameter Real "alpha_c", "Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)", params.alpha_c, check = parameter, then = |m: &mut ControllerFmu| m.touched("alpha_c")],
+            [parameter Real "eps_r", "Robust term's epsilon_r (residual bound 0.2785*eps_r)", params.eps_r, check = parameter, then = |m: &mut ControllerFmu| m.touched("eps_r")],
+            [parameter Real "d_max" in "bar/s", "Bound of the pressure disturbance used by the robust term", params.d_max, check = parameter, then = |m: &mut ControllerFmu| m.touched("d_max")],
             [parameter Real "tau_k" in "s", "Delay compensator horizon: z_a = integral of u over the last tau_k (0: off)", params.tau_k, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "lambda", "Mass estimator gain (SI), w_hat' = lambda*e2*S", params.lambda, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "lambda", "Mass estimator gain (SI), w_hat' = lambda*e2*S", params.lambda, check = parameter, then = |m: &mut ControllerFmu| m.touched("lambda")],
             [parameter Real "rho" in "1/kg", "Smoothing of the projection of w_hat = 1/m_s_hat", params.rho, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Real "m_min" in "kg", "Lower bound of the sprung-mass estimate", params.m_min, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Real "m_max" in "kg", "Upper bound of the sprung-mass estimate", params.m_max, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "static_balance_start", "Start m_s_hat from the static balance A_as*s_p*(x3 - p_atm)/g at the first step (car at rest); false: from m_s_hat0", params.static_balance_start],
             [parameter Real "m_s_hat0" in "kg", "Start value of m_s_hat when static_balance_start is false; also the nominal mass of hmpc then", params.m_s_hat0, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             [parameter Boolean "adaptation", "Online adaptation of the network weights, W_hat' = -gamma_w*e2*h/m_min", params.adaptation],
-            [parameter Real "gamma_w", "Network weight adaptation gain gamma_w", params.gamma_w, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "gamma_w", "Network weight adaptation gain gamma_w", params.gamma_w, check = parameter, then = |m: &mut ControllerFmu| m.touched("gamma_w")],
             [parameter Boolean "anti_windup", "Hold the integral e_n (adaptive) or the PI integral while a duty is clipped at 1", params.anti_windup],
             [parameter Boolean "use_air_temperature", "Use the air_temperature input for the heat-flow estimate and the deflation conversion; false: Qdot_hat = 0 and T = T_nom", params.use_air_temperature],
             [parameter Real "h_heat" in "W/(m2.K)", "Heat transfer coefficient for Qdot_hat (use_air_temperature)", params.h_heat, check = parameter, then = ControllerFmu::refresh_initial_outputs],
@@ -181,19 +217,19 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [parameter Real "T_amb" in "K", "Ambient temperature for Qdot_hat (use_air_temperature)", params.t_ambient, check = parameter, then = ControllerFmu::refresh_initial_outputs],
             // hmpc.
             [parameter Integer "hmpc_N", "hmpc horizon N in samples (3^N mode sequences are searched)",
-                params.hmpc_horizon, check = integer_parameter],
-            [parameter Real "T_mpc" in "s", "hmpc sample time", params.t_mpc, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "hmpc_q" in "1/m2", "hmpc weight of the squared height error", params.hmpc_q, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "hmpc_r", "hmpc weight of an open valve per sample", params.hmpc_r, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "hmpc_s", "hmpc weight of a mode change", params.hmpc_s, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+                params.hmpc_horizon, check = integer_parameter, then = |m: &mut ControllerFmu| m.touched("hmpc_N")],
+            [parameter Real "T_mpc" in "s", "hmpc sample time", params.t_mpc, check = parameter, then = |m: &mut ControllerFmu| m.touched("T_mpc")],
+            [parameter Real "hmpc_q" in "1/m2", "hmpc weight of the squared height error", params.hmpc_q, check = parameter, then = |m: &mut ControllerFmu| m.touched("hmpc_q")],
+            [parameter Real "hmpc_r", "hmpc weight of an open valve per sample", params.hmpc_r, check = parameter, then = |m: &mut ControllerFmu| m.touched("hmpc_r")],
+            [parameter Real "hmpc_s", "hmpc weight of a mode change", params.hmpc_s, check = parameter, then = |m: &mut ControllerFmu| m.touched("hmpc_s")],
             [parameter String "hmpc_model", "hmpc prediction model: body_mode (nominal mass, adiabatic spring, linear damper) or quasi_static (height from the air mass at the load pressure; no body dynamics)",
                 params.hmpc_model, show = HmpcModel::name, parse = option(HmpcModel::parse, "body_mode, quasi_static")],
             [parameter Integer "hmpc_substeps", "hmpc integration substeps per sample of the body-mode prediction",
                 params.hmpc_substeps, check = integer_parameter],
             // pi.
-            [parameter Real "pi_kp" in "1/m", "pi: duty per metre of height error", params.pi_kp, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "pi_ki" in "1/(m.s)", "pi: duty per metre-second of integrated error", params.pi_ki, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "pi_dead_band" in "m", "pi: dead band on |e1| (valves shut, integral held)", params.pi_dead_band, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+            [parameter Real "pi_kp" in "1/m", "pi: duty per metre of height error", params.pi_kp, check = parameter, then = |m: &mut ControllerFmu| m.touched("pi_kp")],
+            [parameter Real "pi_ki" in "1/(m.s)", "pi: duty per metre-second of integrated error", params.pi_ki, check = parameter, then = |m: &mut ControllerFmu| m.touched("pi_ki")],
+            [parameter Real "pi_dead_band" in "m", "pi: dead band on |e1| (valves shut, integral held)", params.pi_dead_band, check = parameter, then = |m: &mut ControllerFmu| m.touched("pi_dead_band")],
             // Outputs.
             [output Real "duty_inflate", "Duty cycle of the inflating valve (reservoir to spring), 0..1", |m| m.outputs().duty_inflate],
             [output Real "duty_deflate", "Duty cycle of the deflating valve (spring to atmosphere), 0..1; never both non-zero", |m| m.outputs().duty_deflate],
@@ -218,23 +254,37 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             // law bit for bit); appended last so earlier value references do not move.
             [input Real "a_s" in "m/s2", "Body acceleration (accelerometer; kinematic, up positive, 0 at rest), used only with pe_rate > 0 and pe_accel = a_s_input", inputs.a_s, check = input],
             [parameter String "meas_filter_scope", "What the measurement low-pass (meas_filter_hz) feeds: all (x1, x2 filtered everywhere) or feedback (x1, x2 and S filtered for the feedback law; the estimators on the raw signals)",
-                params.meas_filter_scope, show = FilterScope::name, parse = option(FilterScope::parse, FilterScope::NAMES)],
-            [parameter Real "pe_rate" in "1/s", "Rate of the prediction-error (composite) term of the mass estimator, w_hat' += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)", params.pe_rate, check = parameter, then = ControllerFmu::refresh_initial_outputs],
+                params.meas_filter_scope, show = FilterScope::name, parse = option(FilterScope::parse, FilterScope::NAMES), then = |m: &mut ControllerFmu| m.touched("meas_filter_scope")],
+            [parameter Real "pe_rate" in "1/s", "Rate of the prediction-error (composite) term of the mass estimator, w_hat' += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)", params.pe_rate, check = parameter, then = |m: &mut ControllerFmu| m.touched("pe_rate")],
             [parameter String "pe_accel", "Acceleration of the prediction error: a_s_input (the a_s input) or rate_derivative (filtered derivative of x2)",
-                params.pe_accel, show = AccelSource::name, parse = option(AccelSource::parse, AccelSource::NAMES)],
-            [parameter Real "pe_filter_hz" in "Hz", "Corner of the second-order low-pass on both sides of the prediction error", params.pe_filter_hz, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "sigma_mass" in "1/s", "Leakage (sigma-modification) of w_hat toward its start value (0: off)", params.sigma_mass, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "sigma_nn" in "1/s", "Leakage of the network weights toward their trained values (0: off)", params.sigma_nn, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Boolean "leak_e_mod", "e-modification: scale sigma_mass and sigma_nn by |e2|", params.leak_e_mod],
-            [parameter Real "e2_dead_zone", "Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)", params.e2_dead_zone, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Real "nn_weight_bound" in "N", "Largest change of a network weight from its trained value (0: no bound)", params.nn_weight_bound, check = parameter, then = ControllerFmu::refresh_initial_outputs],
-            [parameter Boolean "mass_windup_limit", "Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)", params.mass_windup_limit],
+                params.pe_accel, show = AccelSource::name, parse = option(AccelSource::parse, AccelSource::NAMES), then = |m: &mut ControllerFmu| m.touched("pe_accel")],
+            [parameter Real "pe_filter_hz" in "Hz", "Corner of the second-order low-pass on both sides of the prediction error", params.pe_filter_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("pe_filter_hz")],
+            [parameter Real "sigma_mass" in "1/s", "Leakage (sigma-modification) of w_hat toward its start value (0: off)", params.sigma_mass, check = parameter, then = |m: &mut ControllerFmu| m.touched("sigma_mass")],
+            [parameter Real "sigma_nn" in "1/s", "Leakage of the network weights toward their trained values (0: off)", params.sigma_nn, check = parameter, then = |m: &mut ControllerFmu| m.touched("sigma_nn")],
+            [parameter Boolean "leak_e_mod", "e-modification: scale sigma_mass and sigma_nn by |e2|", params.leak_e_mod, then = |m: &mut ControllerFmu| m.touched("leak_e_mod")],
+            [parameter Real "e2_dead_zone", "Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)", params.e2_dead_zone, check = parameter, then = |m: &mut ControllerFmu| m.touched("e2_dead_zone")],
+            [parameter Real "nn_weight_bound" in "N", "Largest change of a network weight from its trained value (0: no bound)", params.nn_weight_bound, check = parameter, then = |m: &mut ControllerFmu| m.touched("nn_weight_bound")],
+            [parameter Boolean "mass_windup_limit", "Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)", params.mass_windup_limit, then = |m: &mut ControllerFmu| m.touched("mass_windup_limit")],
+            // Issue 13 (appended: earlier value references do not move).
+            [parameter String "gains", "Gain preset: paper (Table 2 as printed, every robust-estimation switch off) or tuned (found by harness tune, docs/control.md section 8). It sets the defaults of the gains and switches; a parameter set to another value than its start value keeps it, in any order of the set calls",
+                gains, show = GainPreset::name, parse = option(GainPreset::parse, GainPreset::NAMES), then = ControllerFmu::apply_preset],
+            [parameter Real "sched_r_lo" in "m/s", "Roughness scheduling: roughness (RMS of x2 above the measurement filter's corner) where the blend to the rough-road setting starts", params.sched_r_lo, check = parameter, then = |m: &mut ControllerFmu| m.touched("sched_r_lo")],
+            [parameter Real "sched_r_hi" in "m/s", "Roughness scheduling: roughness where the blend reaches the rough-road setting (filtered feedback, k*_rough); 0: off", params.sched_r_hi, check = parameter, then = |m: &mut ControllerFmu| m.touched("sched_r_hi")],
+            [parameter Real "sched_hz" in "Hz", "Roughness scheduling: corner of the low-pass on the squared rate", params.sched_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("sched_hz")],
+            [parameter Real "k1_rough", "Roughness scheduling: k1 on a rough road", params.k1_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k1_rough")],
+            [parameter Real "k2_rough", "Roughness scheduling: k2 on a rough road", params.k2_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k2_rough")],
+            [parameter Real "k3_rough", "Roughness scheduling: k3 on a rough road", params.k3_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k3_rough")],
+            [parameter String "hmpc_damping", "hmpc body-mode prediction's damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)",
+                params.hmpc_damping, show = HmpcDamping::name, parse = option(HmpcDamping::parse, HmpcDamping::NAMES), then = |m: &mut ControllerFmu| m.touched("hmpc_damping")],
         ]
     }
 
     fn new_default() -> Self {
+        let gains = DEFAULT_GAINS;
         let mut m = ControllerFmu {
-            params: ControllerParams::default(),
+            params: ControllerParams::preset(gains),
+            gains,
+            pinned: Vec::new(),
             network_enabled: true,
             inputs: ControllerInputs {
                 x3: 5.4, // Table 2's initial spring pressure: a valid absolute pressure
@@ -293,8 +343,14 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
         // (and samples) the inputs the master has set by then.
         let _ = c.prime(&self.inputs);
         log.info(&format!(
-            "controller ready: law {}, reference {}, network {}",
+            "controller ready: law {}, gains {}{}, reference {}, network {}",
             self.params.law.name(),
+            self.gains.name(),
+            if self.pinned.is_empty() {
+                String::new()
+            } else {
+                format!(" (set explicitly: {})", self.pinned.join(", "))
+            },
             self.params.reference_mode.name(),
             if self.network_enabled { "on" } else { "off" }
         ));

@@ -215,3 +215,58 @@ fn state_save_and_restore_continue_bit_identically() {
     }
     assert!(fmi2_export::state::decode_model::<ControllerFmu>(&[1, 2, 3]).is_err());
 }
+
+fn get_string(m: &ControllerFmu, name: &str) -> String {
+    match var(name).access {
+        Access::String { get, .. } => get(m),
+        _ => panic!("{name} is not a String"),
+    }
+}
+
+#[test]
+fn gains_preset_sets_defaults_and_an_explicit_value_wins_in_either_order() {
+    use suspension::control::{ControllerParams, GainPreset};
+    let paper = ControllerParams::preset(GainPreset::Paper);
+    let tuned = ControllerParams::preset(GainPreset::Tuned);
+    // The presets differ where the test looks (else it could not fail).
+    assert_ne!(paper.meas_filter_hz, tuned.meas_filter_hz);
+    assert_ne!(paper.pe_rate, tuned.pe_rate);
+    for order in ["gains first", "gains last"] {
+        let mut m = ControllerFmu::new_default();
+        let set_gains = |m: &mut ControllerFmu| set_string(m, "gains", "tuned").unwrap();
+        if order == "gains first" {
+            set_gains(&mut m);
+        }
+        set_real(&mut m, "k2", 33.0).unwrap();
+        if order == "gains last" {
+            set_gains(&mut m);
+        }
+        assert_eq!(get_string(&m, "gains"), "tuned");
+        // Explicit k2 kept; every other preset field from the preset.
+        assert_eq!(get_real(&m, "k2"), 33.0, "{order}");
+        assert_eq!(get_real(&m, "pe_rate"), tuned.pe_rate, "{order}");
+        assert_eq!(
+            get_real(&m, "meas_filter_hz"),
+            tuned.meas_filter_hz,
+            "{order}"
+        );
+        assert_eq!(get_real(&m, "k1"), tuned.k1, "{order}");
+        // Back to paper: k2 stays pinned, the rest returns to Table 2 / switches off.
+        set_string(&mut m, "gains", "paper").unwrap();
+        assert_eq!(get_real(&m, "k2"), 33.0, "{order}");
+        assert_eq!(get_real(&m, "pe_rate"), 0.0, "{order}");
+        assert_eq!(
+            get_real(&m, "meas_filter_hz"),
+            paper.meas_filter_hz,
+            "{order}"
+        );
+    }
+    // A tool that writes every start value back (equal to the preset's) pins nothing.
+    let mut m = ControllerFmu::new_default();
+    let start = get_real(&m, "pe_rate");
+    set_real(&mut m, "pe_rate", start).unwrap();
+    set_string(&mut m, "gains", "tuned").unwrap();
+    assert_eq!(get_real(&m, "pe_rate"), tuned.pe_rate);
+    let e = set_string(&mut m, "gains", "fast").unwrap_err();
+    assert!(e.contains("gains") && e.contains("paper, tuned"), "{e}");
+}

@@ -59,6 +59,11 @@ pub struct MetricsSpec {
     /// default 2 mm.
     #[serde(default)]
     pub wrong_way_band: Option<f64>,
+    /// Convergence target after an event (s): the summary gives max |e1| from this long
+    /// after each event to the next one (within the band: settled in time and stayed);
+    /// default 2.
+    #[serde(default)]
+    pub settle_within: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -229,6 +234,10 @@ pub struct EventConvergence {
     pub time: f64,
     /// Seconds from the event until |e1| stays within the band (to the next event).
     pub convergence_time_s: Option<f64>,
+    /// max |e1| from `settle_within` after the event to the next event (mm): at most the
+    /// band iff the error settled within `settle_within` and stayed (defined when
+    /// `convergence_time_s` is not, so a search can rank unsettled runs).
+    pub max_abs_after_settle_mm: Option<f64>,
     /// Load increase only (the actual mass ends the event's interval higher than it
     /// starts it): the largest drop of the height below its value at the event (mm).
     pub sink_mm: Option<f64>,
@@ -432,6 +441,7 @@ struct EventInputs<'a> {
     wrong_band: f64,
     /// Communication step (s): each row's valve flow holds over one step.
     step: f64,
+    settle_within: f64,
 }
 
 /// Events in time order with the end of each one's interval (the next event or the stop).
@@ -501,6 +511,7 @@ fn tracking_view(
                     .count();
                 n as f64 * inputs.step
             });
+            let (a2, _) = window_range(t, te + inputs.settle_within, end, stop);
             EventConvergence {
                 time: te,
                 convergence_time_s: if whole {
@@ -508,6 +519,8 @@ fn tracking_view(
                 } else {
                     None
                 },
+                max_abs_after_settle_mm: (whole && b > a2)
+                    .then(|| 1e3 * e[a2..b].iter().fold(0.0f64, |m, x| m.max(x.abs()))),
                 sink_mm,
                 wrong_way_s,
             }
@@ -616,6 +629,7 @@ pub fn compute(
             .then_some((fin.as_slice(), fout.as_slice())),
         wrong_band: spec.wrong_way_band.unwrap_or(2e-3),
         step: h,
+        settle_within: spec.settle_within.unwrap_or(2.0),
     };
     let tracking = spec
         .tracking
@@ -685,7 +699,12 @@ pub fn compute(
         // stage (the estimate's transient after a load change) do not count.
         let n_stages = ms.stage_ends.len();
         let stage_starts: Vec<f64> = std::iter::once(start)
-            .chain(ms.stage_ends.iter().take(n_stages.saturating_sub(1)).copied())
+            .chain(
+                ms.stage_ends
+                    .iter()
+                    .take(n_stages.saturating_sub(1))
+                    .copied(),
+            )
             .collect();
         let settled: Vec<bool> = t
             .iter()
@@ -818,9 +837,15 @@ mod tests {
     fn sink_wrong_way_drift_and_bound_distance_of_known_series() {
         // 1 s steps: events at 0 and 5 s, the mass rises from 300 to 330 kg after 5 s.
         let t: Vec<f64> = (0..=10).map(|k| k as f64).collect();
-        let y = [0.0, 0.0, 0.0, -0.005, 0.0, 0.010, 0.004, 0.002, 0.008, 0.010, 0.010];
-        let act = [300.0, 300.0, 300.0, 300.0, 300.0, 300.0, 310.0, 330.0, 330.0, 330.0, 330.0];
-        let est = [300.0, 300.0, 279.5, 300.0, 300.0, 300.0, 300.0, 379.2, 330.0, 330.0, 330.0];
+        let y = [
+            0.0, 0.0, 0.0, -0.005, 0.0, 0.010, 0.004, 0.002, 0.008, 0.010, 0.010,
+        ];
+        let act = [
+            300.0, 300.0, 300.0, 300.0, 300.0, 300.0, 310.0, 330.0, 330.0, 330.0, 330.0,
+        ];
+        let est = [
+            300.0, 300.0, 279.5, 300.0, 300.0, 300.0, 300.0, 379.2, 330.0, 330.0, 330.0,
+        ];
         // Air out at 3 s (below by 5 mm: wrong way) and 6 s (above: right way); air in
         // at 1 s (e = 0: inside the band), 7 s (e = 2 mm: on the band, not beyond), 8 and
         // 9 s (above by 8 and 10 mm: wrong way).
@@ -856,6 +881,9 @@ mod tests {
         assert!((ev[1].sink_mm.unwrap() - 8.0).abs() < 1e-12);
         assert_eq!(ev[0].wrong_way_s, Some(1.0));
         assert_eq!(ev[1].wrong_way_s, Some(2.0));
+        // max |e1| from 2 s after each event: 5 mm at 3 s; 10 mm at 9 and 10 s.
+        assert!((ev[0].max_abs_after_settle_mm.unwrap() - 5.0).abs() < 1e-12);
+        assert!((ev[1].max_abs_after_settle_mm.unwrap() - 10.0).abs() < 1e-12);
         let mass = m.mass.unwrap();
         // Drift from 2 s into each stage: |-20.5| at 2 s, 49.2 at 7 s (the -10 at 6 s is
         // inside the second stage's first 2 s).
@@ -864,7 +892,10 @@ mod tests {
             .iter()
             .map(|w| w.max_abs_error_kg.unwrap())
             .collect();
-        assert!((w[0] - 20.5).abs() < 1e-9 && (w[1] - 49.2).abs() < 1e-9, "{w:?}");
+        assert!(
+            (w[0] - 20.5).abs() < 1e-9 && (w[1] - 49.2).abs() < 1e-9,
+            "{w:?}"
+        );
         let b = mass.bounds.unwrap();
         assert_eq!((b.lower_kg, b.upper_kg), (Some(280.0), Some(380.0)));
         assert!((b.min_distance_kg.unwrap() + 0.5).abs() < 1e-9);

@@ -200,7 +200,10 @@ fn added_cases_are_what_issue_13_asks() {
     let (stop, road, v, _) = get("fig6b_tau3_roadC");
     assert_eq!((stop, road.as_str(), v), (20.0, "C", 100.0));
     // Above m_max = 380 kg, the controller's default bound.
-    assert_eq!(get("mass400_tau3_flat"), (20.0, "flat".into(), 40.0, Some(400.0)));
+    assert_eq!(
+        get("mass400_tau3_flat"),
+        (20.0, "flat".into(), 40.0, Some(400.0))
+    );
 }
 
 #[test]

@@ -15,7 +15,8 @@ pub mod projection;
 pub mod reference;
 
 pub use params::{
-    check_input, check_integer_parameter, check_real_parameter, ControllerParams, DEFAULT_GAMMA_W,
+    check_input, check_integer_parameter, check_real_parameter, ControllerParams, FieldValue,
+    GainPreset, DEFAULT_GAMMA_W, PRESET_FIELDS,
 };
 
 use crate::ranges::MAX_CONTROLLER_STEP;
@@ -228,6 +229,9 @@ struct HmpcState {
 struct MeasurementFilter {
     x1: f64,
     x2: f64,
+    /// Roughness scheduling: low-passed `(x2 - x2_filtered)^2`, (m/s)^2.
+    #[serde(default)]
+    rough: f64,
 }
 
 /// The controller: parameters, network and every internal state. `Clone` and serde give
@@ -414,16 +418,42 @@ impl Controller {
         let meas = if self.params.meas_filter_hz > 0.0 {
             let a = 1.0 - (-2.0 * std::f64::consts::PI * self.params.meas_filter_hz * h).exp();
             filter_coef = Some(a);
-            let mut f = self
-                .meas
-                .unwrap_or(MeasurementFilter { x1: i.x1, x2: i.x2 });
+            let mut f = self.meas.unwrap_or(MeasurementFilter {
+                x1: i.x1,
+                x2: i.x2,
+                rough: 0.0,
+            });
             f.x1 += a * (i.x1 - f.x1);
             f.x2 += a * (i.x2 - f.x2);
+            if self.params.sched_r_hi > 0.0 {
+                // Road roughness: power of the rate above the filter's corner.
+                let b = 1.0 - (-2.0 * std::f64::consts::PI * self.params.sched_hz * h).exp();
+                let d = i.x2 - f.x2;
+                f.rough += b * (d * d - f.rough);
+            }
             Some(f)
         } else {
             None
         };
-        let (x1, x2) = meas.map_or((i.x1, i.x2), |f| (f.x1, f.x2));
+        // Roughness schedule: 0 on a smooth road (raw feedback, smooth-road gains) .. 1 on
+        // a rough one (filtered feedback, rough-road gains).
+        let p = &self.params;
+        let schedule = meas.filter(|_| p.sched_r_hi > 0.0).map(|f| {
+            ((f.rough.sqrt() - p.sched_r_lo) / (p.sched_r_hi - p.sched_r_lo)).clamp(0.0, 1.0)
+        });
+        let k = match schedule {
+            Some(sg) => [
+                p.k1 + sg * (p.k1_rough - p.k1),
+                p.k2 + sg * (p.k2_rough - p.k2),
+                p.k3 + sg * (p.k3_rough - p.k3),
+            ],
+            None => [p.k1, p.k2, p.k3],
+        };
+        let (x1, x2) = match (meas, schedule) {
+            (Some(f), Some(sg)) => (i.x1 + sg * (f.x1 - i.x1), i.x2 + sg * (f.x2 - i.x2)),
+            (Some(f), None) => (f.x1, f.x2),
+            (None, _) => (i.x1, i.x2),
+        };
         if self.steps == 0 {
             self.first_sample(i, x1);
         }
@@ -462,6 +492,8 @@ impl Controller {
             x2_est,
             feedback_filter: if feedback_only { filter_coef } else { None },
             a_s: i.a_s,
+            schedule,
+            k,
         };
         let valves = p.valve_model();
         let mut out = ControllerOutputs {
@@ -594,6 +626,11 @@ impl Controller {
             g: p.g,
             gamma: p.gas.gamma,
             c_damper: p.damper.coefficients(p.damper_current).c,
+            damping: p.hmpc_damping,
+            tanh_f: p.damper.coefficients(p.damper_current).f,
+            tanh_alpha: p.damper.coefficients(p.damper_current).alpha,
+            tanh_beta: p.damper.coefficients(p.damper_current).beta,
+            sign_width: p.sign_width,
             rate_in: g_r * p.t_supply * mdot_in / (p.s_p * p.a_as),
             rate_out: g_r * t_air * mdot_out / (p.s_p * p.a_as),
             mdot_in,

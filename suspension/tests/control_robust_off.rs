@@ -133,3 +133,51 @@ const RECORDED_NETWORK: (u64, f64, f64) =
 const RECORDED_PLAIN: (u64, f64, f64) = (0x2de9f0573db500d1, 336.115180099891, 0.05330411961053535);
 const RECORDED_FILTERED: (u64, f64, f64) =
     (0xcb4c6f71447f0469, 331.3278603145896, 0.046596166843728484);
+
+#[test]
+fn roughness_schedule_pinned_smooth_is_the_paper_law_bit_for_bit() {
+    // Roughness far below sched_r_lo: the blend is 0, so the feedback reads the raw
+    // signals with k1..k3 although the filter runs (scope feedback): the paper's law.
+    let p = ControllerParams {
+        meas_filter_hz: 1.0,
+        meas_filter_scope: FilterScope::Feedback,
+        sched_r_lo: 9.0,
+        sched_r_hi: 10.0,
+        k1_rough: 3.0,
+        k2_rough: 20.0,
+        k3_rough: 30.0,
+        ..base()
+    };
+    assert_eq!(fingerprint(p, true), RECORDED_NETWORK);
+}
+
+#[test]
+fn roughness_schedule_pinned_rough_is_the_filtered_law_with_the_rough_gains() {
+    let filtered = ControllerParams {
+        meas_filter_hz: 1.0,
+        meas_filter_scope: FilterScope::Feedback,
+        k1: 1.5,
+        k2: 8.0,
+        k3: 12.0,
+        ..base()
+    };
+    // Any roughness above 1e-12 m/s: blend 1 from the second step on (the estimate starts
+    // at 0), with the smooth-road gains far from the rough ones.
+    let scheduled = ControllerParams {
+        sched_r_lo: 0.0,
+        sched_r_hi: 1e-12,
+        k1: 0.5,
+        k2: 40.0,
+        k3: 3.0,
+        k1_rough: 1.5,
+        k2_rough: 8.0,
+        k3_rough: 12.0,
+        ..filtered.clone()
+    };
+    let (_, m_a, x_a) = fingerprint(filtered, true);
+    let (_, m_b, x_b) = fingerprint(scheduled, true);
+    // Not bit for bit (x + 1*(x_f - x) rounds, and the first step runs the smooth
+    // setting), but the same law: 4 s later within 1 um and 1 g.
+    assert!((x_a - x_b).abs() < 1e-6, "{x_a} vs {x_b}");
+    assert!((m_a - m_b).abs() < 1e-3, "{m_a} vs {m_b}");
+}

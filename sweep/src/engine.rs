@@ -187,12 +187,27 @@ pub fn evaluate(
         .keep_runs
         .then(|| opts.out.join("runs").join(index.to_string()));
     let result: Result<(Vec<String>, Vec<Option<f64>>), String> = (|| {
-        let scn = study.scenario(values).map_err(|(_, m)| m)?;
-        let summary = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            runner.run(&scn, &study.base_file, keep.as_deref())
-        }))
-        .map_err(|p| format!("the master panicked: {}", panic_text(p)))??;
-        study.collect(&summary)
+        if study.cases.is_empty() {
+            let scn = study.scenario(values).map_err(|(_, m)| m)?;
+            let summary = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                runner.run(&scn, &study.base_file, keep.as_deref())
+            }))
+            .map_err(|p| format!("the master panicked: {}", panic_text(p)))??;
+            return study.collect(&summary);
+        }
+        // Every case with the same values, in file order; the first failure is the reason.
+        let mut summaries = Vec::with_capacity(study.cases.len());
+        for (c, case) in study.cases.iter().enumerate() {
+            let scn = study.case_scenario(c, values).map_err(|(_, m)| m)?;
+            let dir = keep.as_ref().map(|k| k.join(&case.name));
+            let summary = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                runner.run(&scn, &case.base_file, dir.as_deref())
+            }))
+            .map_err(|p| format!("case {}: the master panicked: {}", case.name, panic_text(p)))?
+            .map_err(|m| format!("case {}: {m}", case.name))?;
+            summaries.push(summary);
+        }
+        study.collect_cases(&summaries)
     })();
     let n_out = study.metrics.len() + study.objectives.len();
     let mut row = vec![index.to_string()];

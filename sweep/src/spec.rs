@@ -71,6 +71,20 @@ pub struct SweepSpec {
     /// For `harness tune`.
     #[serde(default)]
     pub tune: Option<TuneSpec>,
+    /// Several scenarios per point: each point (or tune candidate) runs every case with
+    /// the same values, and each `collect` entry names the case it reads. The targets
+    /// resolve in `base` and must resolve in every case (same FMU names).
+    #[serde(default)]
+    pub cases: Vec<CaseSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    /// A name (letters, digits, '_'); `collect[].case` refers to it.
+    pub name: String,
+    /// A scenario file relative to the sweep file, or a scenario inline.
+    pub base: Value,
 }
 
 /// Where a value goes in the scenario: exactly one of the kinds, plus how to write it.
@@ -259,6 +273,9 @@ pub struct CollectSpec {
     pub name: String,
     /// JSON pointer into the run's summary.json, e.g. `/metrics/tracking/0/windows/1/rmse_mm`.
     pub pointer: String,
+    /// With `cases`: the case whose summary this reads (required then).
+    #[serde(default)]
+    pub case: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

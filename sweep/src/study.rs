@@ -24,6 +24,20 @@ pub struct Column {
 pub struct Metric {
     pub name: String,
     pub pointer: String,
+    /// Index into `Study::cases` (with cases).
+    pub case: Option<usize>,
+}
+
+/// One scenario of a multi-case study: every point runs it with the same values.
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub name: String,
+    pub base: Value,
+    pub base_file: PathBuf,
+    pub catalog: Catalog,
+    /// The `set` entries and the columns' targets, resolved in this case's scenario.
+    pub fixed: Vec<Write>,
+    pub writes: Vec<Write>,
 }
 
 #[derive(Debug, Clone)]
@@ -49,6 +63,26 @@ pub struct Study {
     pub points: Vec<Vec<Value>>,
     pub metrics: Vec<Metric>,
     pub objectives: Vec<Objective>,
+    /// Empty: every point runs the base.
+    pub cases: Vec<Case>,
+}
+
+/// A scenario file relative to `dir`, or a scenario inline (then relative to `file`).
+fn load_base(v: &Value, dir: &Path, file: &Path) -> Result<(Value, PathBuf), String> {
+    match v {
+        Value::String(p) => {
+            let path = dir.join(p);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| format!("\"{p}\": cannot read {}: {e}", path.display()))?;
+            let v: Value = serde_json::from_str(&text)
+                .map_err(|e| format!("\"{p}\": {} is not JSON: {e}", path.display()))?;
+            Ok((v, path))
+        }
+        v @ Value::Object(_) => Ok((v.clone(), file.to_path_buf())),
+        other => Err(format!(
+            "must be a scenario file name or an inline scenario object, got {other}"
+        )),
+    }
 }
 
 fn is_ident(s: &str) -> bool {
@@ -73,33 +107,7 @@ impl Study {
     ) -> Result<Study, SweepError> {
         let err = |field: &str, m: String| SweepError::new(file, field, m);
         let dir = file.parent().unwrap_or(Path::new("."));
-        let (base, base_file) = match &spec.base {
-            Value::String(p) => {
-                let path = dir.join(p);
-                let text = std::fs::read_to_string(&path).map_err(|e| {
-                    err(
-                        "base",
-                        format!("\"{p}\": cannot read {}: {e}", path.display()),
-                    )
-                })?;
-                let v: Value = serde_json::from_str(&text).map_err(|e| {
-                    err(
-                        "base",
-                        format!("\"{p}\": {} is not JSON: {e}", path.display()),
-                    )
-                })?;
-                (v, path)
-            }
-            v @ Value::Object(_) => (v.clone(), file.to_path_buf()),
-            other => {
-                return Err(err(
-                    "base",
-                    format!(
-                        "must be a scenario file name or an inline scenario object, got {other}"
-                    ),
-                ))
-            }
-        };
+        let (base, base_file) = load_base(&spec.base, dir, file).map_err(|m| err("base", m))?;
         let catalog = runner
             .describe(&base, &base_file)
             .map_err(|m| err("base", m))?;
@@ -108,6 +116,8 @@ impl Study {
         };
 
         let mut fixed = Vec::new();
+        // Each column's target and field, to resolve again in every case.
+        let mut targets: Vec<(TargetSpec, String)> = Vec::new();
         for (i, s) in spec.set.iter().enumerate() {
             let w = resolve(&s.target, &format!("set[{i}].target"))?;
             w.value_for(&s.value)
@@ -143,6 +153,7 @@ impl Study {
                     ),
                 };
                 let write = resolve(t, &tf)?;
+                targets.push((t.clone(), tf.clone()));
                 columns.push(Column {
                     name,
                     kind,
@@ -182,6 +193,7 @@ impl Study {
                     return Err(err(&f, format!("needs finite bounds with high > low (and low > 0 on a log scale), got [{}, {}]", p.low, p.high)));
                 }
                 let write = resolve(&p.target, &format!("{f}.target"))?;
+                targets.push((p.target.clone(), format!("{f}.target")));
                 if write.var_type != crate::runner::VarType::Real {
                     return Err(err(
                         &format!("{f}.target"),
@@ -289,6 +301,45 @@ impl Study {
             pts
         };
 
+        // Cases: each described by the master, the targets resolved in it.
+        let mut cases: Vec<Case> = Vec::new();
+        for (i, c) in spec.cases.iter().enumerate() {
+            let f = format!("cases[{i}]");
+            if !is_ident(&c.name) || cases.iter().any(|k| k.name == c.name) {
+                return Err(err(
+                    &format!("{f}.name"),
+                    format!("\"{}\" is not a new name (letters, digits, '_')", c.name),
+                ));
+            }
+            let (cb, cf) =
+                load_base(&c.base, dir, file).map_err(|m| err(&format!("{f}.base"), m))?;
+            let cat = runner
+                .describe(&cb, &cf)
+                .map_err(|m| err(&format!("{f}.base"), m))?;
+            let mut cfixed = Vec::new();
+            for (j, s) in spec.set.iter().enumerate() {
+                cfixed.push(
+                    target::resolve(&s.target, &cb, &cat)
+                        .map_err(|m| err(&format!("set[{j}].target (case {})", c.name), m))?,
+                );
+            }
+            let mut writes = Vec::new();
+            for (t, tf) in &targets {
+                writes.push(
+                    target::resolve(t, &cb, &cat)
+                        .map_err(|m| err(&format!("{tf} (case {})", c.name), m))?,
+                );
+            }
+            cases.push(Case {
+                name: c.name.clone(),
+                base: cb,
+                base_file: cf,
+                catalog: cat,
+                fixed: cfixed,
+                writes,
+            });
+        }
+
         // Metrics and objectives.
         let mut metrics: Vec<Metric> = Vec::new();
         for (i, m) in spec.collect.iter().enumerate() {
@@ -306,14 +357,45 @@ impl Study {
                 ));
             }
             names.push(m.name.clone());
-            match catalog.summary_shape.pointer(&m.pointer) {
+            let case = match (&m.case, cases.is_empty()) {
+                (None, true) => None,
+                (Some(n), false) => {
+                    Some(cases.iter().position(|c| &c.name == n).ok_or_else(|| {
+                        let known: Vec<String> = cases.iter().map(|c| c.name.clone()).collect();
+                        err(
+                            &format!("{f}.case"),
+                            format!(
+                                "\"{n}\" is not a case (nearest: {})",
+                                target::nearest_names(n, &known)
+                            ),
+                        )
+                    })?)
+                }
+                (None, false) => {
+                    return Err(err(
+                        &format!("{f}.case"),
+                        "missing: with `cases`, every collected metric names its case".into(),
+                    ))
+                }
+                (Some(_), true) => {
+                    return Err(err(
+                        &format!("{f}.case"),
+                        "names a case, but the file has no `cases`".into(),
+                    ))
+                }
+            };
+            let shape = match case {
+                Some(c) => &cases[c].catalog.summary_shape,
+                None => &catalog.summary_shape,
+            };
+            match shape.pointer(&m.pointer) {
                 None => {
                     return Err(err(
                         &format!("{f}.pointer"),
                         format!(
                             "\"{}\" matches nothing in a run's summary.json ({})",
                             m.pointer,
-                            pointer_hint(&catalog.summary_shape, &m.pointer)
+                            pointer_hint(shape, &m.pointer)
                         ),
                     ))
                 }
@@ -323,7 +405,7 @@ impl Study {
                         format!(
                             "\"{}\" is an object or a list in summary.json, not a value ({})",
                             m.pointer,
-                            pointer_hint(&catalog.summary_shape, &m.pointer)
+                            pointer_hint(shape, &m.pointer)
                         ),
                     ))
                 }
@@ -332,6 +414,7 @@ impl Study {
             metrics.push(Metric {
                 name: m.name.clone(),
                 pointer: m.pointer.clone(),
+                case,
             });
         }
         let mut objectives: Vec<Objective> = Vec::new();
@@ -397,6 +480,7 @@ impl Study {
             points,
             metrics,
             objectives,
+            cases,
         };
         // Every point is built and checked before any run.
         for (i, p) in study.points.iter().enumerate() {
@@ -410,8 +494,36 @@ impl Study {
             runner
                 .check(&s, &study.base_file)
                 .map_err(|m| err("", format!("point {i} ({}): {m}", study.describe_point(p))))?;
+            for c in 0..study.cases.len() {
+                let s = study
+                    .case_scenario(c, p)
+                    .map_err(|(_, m)| err("cases", m))?;
+                runner.check(&s, &study.cases[c].base_file).map_err(|m| {
+                    err(
+                        "",
+                        format!(
+                            "point {i} ({}), case {}: {m}",
+                            study.describe_point(p),
+                            study.cases[c].name
+                        ),
+                    )
+                })?;
+            }
         }
         Ok(study)
+    }
+
+    /// The scenario of a point in case `c`: that case's base, the `set` entries, the values.
+    pub fn case_scenario(&self, c: usize, values: &[Value]) -> Result<Value, (usize, String)> {
+        let case = &self.cases[c];
+        let mut s = case.base.clone();
+        for (w, (_, v)) in case.fixed.iter().zip(&self.fixed) {
+            w.apply(&mut s, v).map_err(|m| (usize::MAX, m))?;
+        }
+        for (k, (w, v)) in case.writes.iter().zip(values).enumerate() {
+            w.apply(&mut s, v).map_err(|m| (k, m))?;
+        }
+        Ok(s)
     }
 
     /// The scenario of a point: the base, the `set` entries, then the point's values.
@@ -475,6 +587,13 @@ impl Study {
         eat(&self.header().join(","));
         for m in &self.metrics {
             eat(&m.pointer);
+            if let Some(c) = m.case {
+                eat(&self.cases[c].name);
+            }
+        }
+        for c in &self.cases {
+            eat(&c.name);
+            eat(&c.base.to_string());
         }
         for o in &self.objectives {
             eat(&o.expr);
@@ -498,11 +617,20 @@ impl Study {
 
     /// Metric and objective cells of a run's summary; `Err` if a pointer matches nothing.
     pub fn collect(&self, summary: &Value) -> Result<(Vec<String>, Vec<Option<f64>>), String> {
+        self.collect_cases(std::slice::from_ref(summary))
+    }
+
+    /// As [`Study::collect`], with one summary per case (or the base's alone).
+    pub fn collect_cases(
+        &self,
+        summaries: &[Value],
+    ) -> Result<(Vec<String>, Vec<Option<f64>>), String> {
         let mut cells = Vec::new();
         let mut numbers: Vec<Option<f64>> = Vec::new();
         let mut ctx = evalexpr::HashMapContext::<DefaultNumericTypes>::new();
         let mut missing: Vec<&str> = Vec::new();
         for m in &self.metrics {
+            let summary = &summaries[m.case.unwrap_or(0)];
             let v = summary.pointer(&m.pointer).ok_or_else(|| {
                 format!(
                     "metric `{}`: pointer \"{}\" matches nothing in this run's summary.json",

@@ -160,6 +160,11 @@ pub struct Measured {
     pub feedback_filter: Option<f64>,
     /// Body acceleration input, m/s^2.
     pub a_s: f64,
+    /// Roughness scheduling (docs/control.md): `Some(sigma)`, 0 smooth .. 1 rough, the
+    /// share of the filtered `S` in the feedback's `S`; `None`: off.
+    pub schedule: Option<f64>,
+    /// Backstepping gains of this step (`k1, k2, k3`, blended by the schedule).
+    pub k: [f64; 3],
 }
 
 impl AdaptiveState {
@@ -233,7 +238,11 @@ impl AdaptiveState {
         }
         // The feedback's `S`: low-passed with the filter scope `feedback`.
         let s_fb_next = m.feedback_filter.map(|a| rb.s_fb + a * (s_est - rb.s_fb));
-        let s = s_fb_next.unwrap_or(s_est);
+        let s = match (s_fb_next, m.schedule) {
+            (Some(f), Some(sigma)) => s_est + sigma * (f - s_est),
+            (f, _) => f.unwrap_or(s_est),
+        };
+        let [k1, k2, k3] = m.k;
 
         // Backstepping errors (eq. 16-31).
         let ac = p.alpha_c;
@@ -243,21 +252,21 @@ impl AdaptiveState {
         let xi_dot = e1 + ac * e1_dot;
         let eta = ac * xi + e1;
         let eta_dot = ac * xi_dot + e1_dot;
-        let e2 = e1_dot + p.k1 * eta + xi;
+        let e2 = e1_dot + k1 * eta + xi;
         let pw = proj.p(self.w_hat);
         let a_hat = pw * s - p.g;
         let e1_ddot = a_hat - r.x_d_ddot;
         let xi_ddot = e1_dot + ac * e1_ddot;
         let eta_ddot = ac * xi_ddot + e1_ddot;
-        let e2_dot = e1_ddot + p.k1 * eta_dot + xi_dot;
+        let e2_dot = e1_ddot + k1 * eta_dot + xi_dot;
         let z_a = self.delay.integral(p.tau_k);
-        let e3 = p.k2 * e2 + eta + e2_dot + z_a;
+        let e3 = k2 * e2 + eta + e2_dot + z_a;
 
         // The estimators' e2: from the raw signals when the filter feeds the feedback only.
         let e2_est = if m.feedback_filter.is_some() {
             let e1r = x1e - r.x_d;
             let xir = self.e_n + ac * e1r;
-            (x2e - r.x_d_dot) + p.k1 * (ac * xir + e1r) + xir
+            (x2e - r.x_d_dot) + k1 * (ac * xir + e1r) + xir
         } else {
             e2
         };
@@ -360,10 +369,10 @@ impl AdaptiveState {
 
         // Control (eq. 37), bar/s.
         let v_as = valves.volume(x1);
-        let bracket = -p.k3 * e3 - e2 - p_dot * s + r.x_d_dddot
-            - p.k1 * eta_ddot
+        let bracket = -k3 * e3 - e2 - p_dot * s + r.x_d_dddot
+            - k1 * eta_ddot
             - xi_ddot
-            - p.k2 * e2_dot
+            - k2 * e2_dot
             - eta_dot;
         let robust = p.d_max * (e3 * abar * p.d_max * pw / p.eps_r).tanh();
         let u = (bracket / pw + f_d_dot + f_delta_hat_dot) / abar - robust

@@ -35,6 +35,33 @@ impl HmpcModel {
     }
 }
 
+/// Damper force in the body-mode prediction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum HmpcDamping {
+    /// `c x2`, the linear part of the damper model (controller.md section 7).
+    Linear,
+    /// The whole tanh model `f tanh(alpha x2 + beta s(x1)) + c x2` (issue 13: the
+    /// baseline with the damper model the adaptive law has).
+    Tanh,
+}
+
+impl HmpcDamping {
+    pub const NAMES: &'static str = "linear, tanh";
+    pub fn name(&self) -> &'static str {
+        match self {
+            HmpcDamping::Linear => "linear",
+            HmpcDamping::Tanh => "tanh",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "linear" => Some(HmpcDamping::Linear),
+            "tanh" => Some(HmpcDamping::Tanh),
+            _ => None,
+        }
+    }
+}
+
 /// Largest horizon accepted (3^10 = 59049 sequences).
 pub const MAX_HORIZON: usize = 10;
 
@@ -62,6 +89,13 @@ pub struct HmpcProblem {
     pub gamma: f64,
     /// Linear damper coefficient `c`, N s/m.
     pub c_damper: f64,
+    pub damping: HmpcDamping,
+    /// Tanh model `f` (N), `alpha` (s/m), `beta` and the sign width `x_w` (m), for
+    /// `damping = tanh`.
+    pub tanh_f: f64,
+    pub tanh_alpha: f64,
+    pub tanh_beta: f64,
+    pub sign_width: f64,
     /// Valve term of the pressure equation, bar/s times spring height (m), for the open
     /// inflating and deflating valve: `x3' += rate / (h0 + x1)`.
     pub rate_in: f64,
@@ -219,8 +253,15 @@ impl HmpcProblem {
                     for i in 0..n {
                         // Semi-implicit Euler: velocity first, then height and pressure
                         // with the new velocity (stable for the lightly damped body mode).
-                        let a = (self.abar * (x3[i] - self.p_atm) - self.c_damper * x2[i]) * inv_m
-                            - self.g;
+                        let f_d = match self.damping {
+                            HmpcDamping::Linear => self.c_damper * x2[i],
+                            HmpcDamping::Tanh => {
+                                let s1 = crate::damper_tanh::smoothed_sign(x1[i], self.sign_width);
+                                self.tanh_f * (self.tanh_alpha * x2[i] + self.tanh_beta * s1).tanh()
+                                    + self.c_damper * x2[i]
+                            }
+                        };
+                        let a = (self.abar * (x3[i] - self.p_atm) - f_d) * inv_m - self.g;
                         x2[i] += dt * a;
                         x1[i] += dt * x2[i];
                         let height = (self.h0 + x1[i]).max(super::duty::MIN_SPRING_HEIGHT);

@@ -3,7 +3,7 @@
 //! and inputs.
 
 use super::duty::ValveModel;
-use super::hmpc::HmpcModel;
+use super::hmpc::{HmpcDamping, HmpcModel};
 use super::{AccelSource, FilterScope, Law, ReferenceMode};
 use crate::damper_tanh::TanhDamper;
 use crate::gas::{Gas, G, PA_PER_BAR, P_ATM_PA};
@@ -114,6 +114,17 @@ pub struct ControllerParams {
     /// Hold `w_hat` within `MASS_WINDUP_RHOS * rho` of the projection band, so it cannot
     /// wind up beyond a bound (recovery after the bound is then immediate).
     pub mass_windup_limit: bool,
+    /// Roughness scheduling (docs/control.md): the blend runs from 0 at a roughness
+    /// (RMS of `x2` above the measurement filter's corner) of `sched_r_lo` to 1 at
+    /// `sched_r_hi`, m/s (`sched_r_hi = 0`: off).
+    pub sched_r_lo: f64,
+    pub sched_r_hi: f64,
+    /// Corner of the low-pass on the squared rate (the roughness estimate's memory), Hz.
+    pub sched_hz: f64,
+    /// Backstepping gains on a rough road (blend 1); `k1..k3` are the smooth-road ones.
+    pub k1_rough: f64,
+    pub k2_rough: f64,
+    pub k3_rough: f64,
     /// Hold `e_n` while a duty is clipped at 1.
     pub anti_windup: bool,
     /// Use the `air_temperature` input for the heat-flow estimate and the outflow
@@ -137,6 +148,8 @@ pub struct ControllerParams {
     /// Mode switch weight `s`.
     pub hmpc_s: f64,
     pub hmpc_model: HmpcModel,
+    /// Damper force of the body-mode prediction.
+    pub hmpc_damping: HmpcDamping,
     /// Integration substeps per sample of the body-mode prediction.
     pub hmpc_substeps: usize,
 
@@ -198,6 +211,12 @@ impl Default for ControllerParams {
             e2_dead_zone: 0.0,
             nn_weight_bound: 0.0,
             mass_windup_limit: false,
+            sched_r_lo: 0.0,
+            sched_r_hi: 0.0,
+            sched_hz: 0.2,
+            k1_rough: 1.0,
+            k2_rough: 5.0,
+            k3_rough: 10.0,
             anti_windup: true,
             use_air_temperature: false,
             h_heat: 500.0,
@@ -209,6 +228,7 @@ impl Default for ControllerParams {
             hmpc_r: 0.05,
             hmpc_s: 0.05,
             hmpc_model: HmpcModel::BodyMode,
+            hmpc_damping: HmpcDamping::Linear,
             hmpc_substeps: 5,
             pi_kp: 40.0,
             pi_ki: 20.0,
@@ -225,7 +245,7 @@ pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
     /// Every Real parameter by its FMU name.
-    pub fn real_fields(&self) -> [(&'static str, f64); 55] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 61] {
         [
             ("A_as", self.a_as),
             ("h0", self.h0),
@@ -272,6 +292,12 @@ impl ControllerParams {
             ("sigma_nn", self.sigma_nn),
             ("e2_dead_zone", self.e2_dead_zone),
             ("nn_weight_bound", self.nn_weight_bound),
+            ("sched_r_lo", self.sched_r_lo),
+            ("sched_r_hi", self.sched_r_hi),
+            ("sched_hz", self.sched_hz),
+            ("k1_rough", self.k1_rough),
+            ("k2_rough", self.k2_rough),
+            ("k3_rough", self.k3_rough),
             ("h_heat", self.h_heat),
             ("A_heat", self.heat_area),
             ("T_amb", self.t_ambient),
@@ -309,6 +335,20 @@ impl ControllerParams {
                 "parameter m_max = {} must exceed m_min = {}",
                 self.m_max, self.m_min
             ));
+        }
+        if self.sched_r_hi > 0.0 {
+            if self.meas_filter_hz <= 0.0 {
+                return Err(format!(
+                    "parameter sched_r_hi = {} switches roughness scheduling on, which needs the measurement filter (meas_filter_hz > 0, got {})",
+                    self.sched_r_hi, self.meas_filter_hz
+                ));
+            }
+            if self.sched_r_hi <= self.sched_r_lo {
+                return Err(format!(
+                    "parameter sched_r_hi = {} must exceed sched_r_lo = {}",
+                    self.sched_r_hi, self.sched_r_lo
+                ));
+            }
         }
         if self.rho >= 1.0 / self.m_max {
             return Err(format!(
@@ -385,4 +425,206 @@ pub fn check_input(name: &str, value: f64) -> Result<(), String> {
         return Err(range_violation("input", name, value.to_string(), range));
     }
     Ok(())
+}
+
+/// Named default sets of the gains and the robust-estimation switches (the `gains`
+/// parameter, docs/control.md section 8). A preset gives the defaults; a parameter set
+/// explicitly to another value than the preset's keeps its value when the preset changes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GainPreset {
+    /// Table 2 as printed, every robust-estimation switch off: the paper's law.
+    Paper,
+    /// Found by `harness tune` (studies/tune_adaptive.json and the baselines' files).
+    Tuned,
+}
+
+impl GainPreset {
+    pub const NAMES: &'static str = "paper, tuned";
+    pub fn name(&self) -> &'static str {
+        match self {
+            GainPreset::Paper => "paper",
+            GainPreset::Tuned => "tuned",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "paper" => Some(GainPreset::Paper),
+            "tuned" => Some(GainPreset::Tuned),
+            _ => None,
+        }
+    }
+}
+
+/// FMU names of the parameters a preset sets.
+pub const PRESET_FIELDS: &[&str] = &[
+    "k1",
+    "k2",
+    "k3",
+    "alpha_c",
+    "eps_r",
+    "d_max",
+    "lambda",
+    "gamma_w",
+    "omega_ref",
+    "pe_rate",
+    "pe_accel",
+    "pe_filter_hz",
+    "sigma_mass",
+    "sigma_nn",
+    "leak_e_mod",
+    "e2_dead_zone",
+    "nn_weight_bound",
+    "mass_windup_limit",
+    "meas_filter_hz",
+    "meas_filter_scope",
+    "sched_r_lo",
+    "sched_r_hi",
+    "sched_hz",
+    "k1_rough",
+    "k2_rough",
+    "k3_rough",
+    "T_mpc",
+    "hmpc_N",
+    "hmpc_q",
+    "hmpc_r",
+    "hmpc_s",
+    "hmpc_damping",
+    "pi_kp",
+    "pi_ki",
+    "pi_dead_band",
+];
+
+/// The value of a preset field (Real, Integer, Boolean or a String option's name).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FieldValue {
+    Real(f64),
+    Integer(usize),
+    Boolean(bool),
+    Text(&'static str),
+}
+
+impl ControllerParams {
+    /// The parameters of a preset (every other parameter at its default).
+    pub fn preset(g: GainPreset) -> Self {
+        let mut p = ControllerParams::default();
+        if g == GainPreset::Tuned {
+            // issue 13: studies/tune_adaptive.json, tune_hmpc.json, tune_pi.json (best
+            // evaluations; the README there gives the budget and the objective).
+            p.pe_rate = 20.0;
+            p.pe_accel = AccelSource::Input;
+            p.pe_filter_hz = 5.0;
+            p.e2_dead_zone = 0.2;
+            p.nn_weight_bound = 50.0;
+            p.mass_windup_limit = true;
+            p.meas_filter_hz = 0.7;
+            p.meas_filter_scope = FilterScope::Feedback;
+        }
+        p
+    }
+
+    /// A preset field's value by FMU name (`None`: not a preset field).
+    pub fn field(&self, name: &str) -> Option<FieldValue> {
+        use FieldValue::*;
+        Some(match name {
+            "pe_accel" => Text(self.pe_accel.name()),
+            "meas_filter_scope" => Text(self.meas_filter_scope.name()),
+            "hmpc_damping" => Text(self.hmpc_damping.name()),
+            "leak_e_mod" => Boolean(self.leak_e_mod),
+            "mass_windup_limit" => Boolean(self.mass_windup_limit),
+            "hmpc_N" => Integer(self.hmpc_horizon),
+            n if PRESET_FIELDS.contains(&n) => Real(
+                self.real_fields()
+                    .iter()
+                    .find(|(k, _)| *k == n)
+                    .map(|(_, v)| *v)?,
+            ),
+            _ => return None,
+        })
+    }
+
+    /// Sets a preset field by FMU name; false if the name or the value's type is not one.
+    pub fn set_field(&mut self, name: &str, v: FieldValue) -> bool {
+        use FieldValue::*;
+        match (name, v) {
+            ("pe_accel", Text(s)) => AccelSource::parse(s).map(|x| self.pe_accel = x).is_some(),
+            ("meas_filter_scope", Text(s)) => FilterScope::parse(s)
+                .map(|x| self.meas_filter_scope = x)
+                .is_some(),
+            ("hmpc_damping", Text(s)) => HmpcDamping::parse(s)
+                .map(|x| self.hmpc_damping = x)
+                .is_some(),
+            ("leak_e_mod", Boolean(b)) => {
+                self.leak_e_mod = b;
+                true
+            }
+            ("mass_windup_limit", Boolean(b)) => {
+                self.mass_windup_limit = b;
+                true
+            }
+            ("hmpc_N", Integer(n)) => {
+                self.hmpc_horizon = n;
+                true
+            }
+            (n, Real(x)) => {
+                let slot = match n {
+                    "k1" => &mut self.k1,
+                    "k2" => &mut self.k2,
+                    "k3" => &mut self.k3,
+                    "alpha_c" => &mut self.alpha_c,
+                    "eps_r" => &mut self.eps_r,
+                    "d_max" => &mut self.d_max,
+                    "lambda" => &mut self.lambda,
+                    "gamma_w" => &mut self.gamma_w,
+                    "omega_ref" => &mut self.omega_ref,
+                    "pe_rate" => &mut self.pe_rate,
+                    "pe_filter_hz" => &mut self.pe_filter_hz,
+                    "sigma_mass" => &mut self.sigma_mass,
+                    "sigma_nn" => &mut self.sigma_nn,
+                    "e2_dead_zone" => &mut self.e2_dead_zone,
+                    "nn_weight_bound" => &mut self.nn_weight_bound,
+                    "meas_filter_hz" => &mut self.meas_filter_hz,
+                    "sched_r_lo" => &mut self.sched_r_lo,
+                    "sched_r_hi" => &mut self.sched_r_hi,
+                    "sched_hz" => &mut self.sched_hz,
+                    "k1_rough" => &mut self.k1_rough,
+                    "k2_rough" => &mut self.k2_rough,
+                    "k3_rough" => &mut self.k3_rough,
+                    "T_mpc" => &mut self.t_mpc,
+                    "hmpc_q" => &mut self.hmpc_q,
+                    "hmpc_r" => &mut self.hmpc_r,
+                    "hmpc_s" => &mut self.hmpc_s,
+                    "pi_kp" => &mut self.pi_kp,
+                    "pi_ki" => &mut self.pi_ki,
+                    "pi_dead_band" => &mut self.pi_dead_band,
+                    _ => return false,
+                };
+                *slot = x;
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod preset_tests {
+    use super::*;
+
+    #[test]
+    fn paper_preset_is_the_default_and_every_field_reads_and_writes() {
+        assert_eq!(
+            ControllerParams::preset(GainPreset::Paper),
+            ControllerParams::default()
+        );
+        let tuned = ControllerParams::preset(GainPreset::Tuned);
+        let mut p = ControllerParams::default();
+        for name in PRESET_FIELDS {
+            let v = tuned.field(name).unwrap_or_else(|| panic!("{name}"));
+            assert!(p.set_field(name, v), "{name}");
+        }
+        // Writing every preset field of `tuned` gives `tuned`: the list covers every
+        // parameter the preset changes.
+        assert_eq!(p, tuned);
+        tuned.validate().unwrap();
+    }
 }
