@@ -463,7 +463,7 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- 101 -->
-    <ScalarVariable name="gains" valueReference="5" description="Gain preset: paper (Table 2 as printed, every robust-estimation switch off) or tuned (found by harness tune, docs/control.md section 8). It sets the defaults of the gains and switches; a parameter set to another value than the preset&apos;s keeps it" causality="parameter" variability="fixed">
+    <ScalarVariable name="gains" valueReference="5" description="Gain preset: paper (Table 2 as printed, every robust-estimation switch off) or tuned (found by harness tune, docs/control.md section 8). It sets the defaults of the gains and switches; a parameter set to another value than its start value keeps it, in any order of the set calls" causality="parameter" variability="fixed">
       <String start="paper"/>
     </ScalarVariable>
     <!-- 102 -->

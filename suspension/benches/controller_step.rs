@@ -95,8 +95,19 @@ fn main() {
         mass_windup_limit: true,
         meas_filter_hz: 0.7,
         meas_filter_scope: FilterScope::Feedback,
+        // Roughness scheduling on (issue 13's tuned preset's blend range).
+        sched_r_lo: 0.03,
+        sched_r_hi: 0.08,
         ..ControllerParams::default()
     };
+    time_steps(
+        "adaptive, gains = tuned (issue 13's preset; default grid, adaptation on)",
+        Controller::new(
+            ControllerParams::preset(suspension::control::GainPreset::Tuned),
+            Some(grid.clone()),
+        )
+        .unwrap(),
+    );
     time_steps(
         "adaptive, every robust-estimation addition on (default grid, adaptation on)",
         Controller::new(all.clone(), Some(grid.clone())).unwrap(),

@@ -415,3 +415,59 @@ fn tune_finds_the_minimum_deterministically_and_resumes() {
         std::fs::read(d.join("t3/results.csv")).unwrap()
     );
 }
+
+#[test]
+fn cases_run_every_point_in_each_scenario_and_collect_by_case() {
+    let d = tmp("cases");
+    std::fs::create_dir_all(&d).unwrap();
+    // Case "shifted": b starts at 10 in its own base; the axis writes a only, so f differs
+    // by the base's b: f(a, 0) = (a-3)^2 + 1, f(a, 10) = (a-3)^2 + 121.
+    std::fs::write(
+        d.join("shifted.json"),
+        BASE.replace("\"b\": 0.0", "\"b\": 10.0"),
+    )
+    .unwrap();
+    let f = write_sweep(
+        &d,
+        json!({
+            "cases": [{"name": "plain", "base": "base.json"}, {"name": "shifted", "base": "shifted.json"}],
+            "axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1, 3]}],
+            "collect": [{"name": "f_plain", "case": "plain", "pointer": "/metrics/f"},
+                        {"name": "f_shifted", "case": "shifted", "pointer": "/metrics/f"}],
+            "objectives": [{"name": "both", "expr": "f_plain + f_shifted"}]
+        }),
+    );
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let o = engine::run_sweep(&study, &m, &opts(&d.join("out"), 1), None).unwrap();
+    assert_eq!((o.total, o.failed), (2, 0));
+    let text = std::fs::read_to_string(d.join("out/results.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "index,a,f_plain,f_shifted,both,status,reason");
+    assert_eq!(lines[1], "0,1,5,125,130,ok,");
+    assert_eq!(lines[2], "1,3,1,121,122,ok,");
+    // Each case ran once per point (the base itself is not run).
+    let calls = m.calls.lock().unwrap();
+    assert_eq!(calls.get("1,0,null"), Some(&1));
+    assert_eq!(calls.get("1,10,null"), Some(&1));
+    // A collect entry without its case, or naming no case, is refused by field.
+    for (collect, want) in [
+        (
+            json!([{"name": "x", "pointer": "/metrics/f"}]),
+            "collect[0].case",
+        ),
+        (
+            json!([{"name": "x", "case": "nope", "pointer": "/metrics/f"}]),
+            "collect[0].case",
+        ),
+    ] {
+        let f = write_sweep(
+            &d,
+            json!({"cases": [{"name": "plain", "base": "base.json"}],
+                   "axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+                   "collect": collect, "objectives": []}),
+        );
+        let e = Study::load(&f, &m).unwrap_err().to_string();
+        assert!(e.contains(want), "{e}");
+    }
+}

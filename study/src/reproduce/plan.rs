@@ -277,6 +277,7 @@ pub fn runs() -> Vec<RunSpec> {
         "fig6a_tau3_flat",
         vec![c("tau_k", json!(0.0))],
     ));
+    out.extend(tuned_runs());
     for speed in [40.0, 100.0] {
         out.push(RunSpec {
             name: format!("passive_road_{speed}"),
@@ -294,6 +295,50 @@ pub fn runs() -> Vec<RunSpec> {
         source: Source::PlantOnly(PlantOnly::MassStages),
         cost: 0.1,
     });
+    out
+}
+
+/// Road seeds held out of the tune (it ran seed 1 only: studies/tune_adaptive.json).
+pub const HELD_OUT_SEEDS: [u32; 4] = [2, 3, 4, 5];
+
+/// Issue 13: the tuned preset (`gains = "tuned"`) on the tuning cases, on the held-out
+/// cases (other road seeds, fig6b, road C, 400 kg, the 200 s run), the paper preset on the
+/// held-out seeds beside it, and the tuned baselines.
+fn tuned_runs() -> Vec<RunSpec> {
+    let gains = |g: &str| Change::param("controller", "gains", json!(g));
+    let seed = |k: u32| Change::param("plant", "road_seed", json!(k));
+    let mut out = Vec::new();
+    for stem in [
+        "fig6a_tau3_flat",
+        "fig6a_tau3",
+        "table3_adaptive_flat",
+        "table3_adaptive",
+        "fig6b_tau3_flat",
+        "fig6b_tau3",
+        "drift200_tau3",
+        "fig6b_tau3_roadC",
+        "mass400_tau3_flat",
+        "table3_hmpc_flat",
+        "table3_hmpc",
+        "table3_pi_flat",
+        "table3_pi",
+    ] {
+        out.push(variant(
+            &format!("{stem}__tuned"),
+            stem,
+            vec![gains("tuned")],
+        ));
+    }
+    for stem in ["fig6a_tau3", "table3_adaptive", "table3_hmpc"] {
+        for k in HELD_OUT_SEEDS {
+            out.push(variant(&format!("{stem}__seed{k}"), stem, vec![seed(k)]));
+            out.push(variant(
+                &format!("{stem}__seed{k}__tuned"),
+                stem,
+                vec![seed(k), gains("tuned")],
+            ));
+        }
+    }
     out
 }
 

@@ -11,7 +11,7 @@
 
 use super::exec::RunData;
 use super::numbers::{format, Entry, Numbers, Op, Sources, Src};
-use super::plan::{RunSpec, MEAS_FILTER_HZ};
+use super::plan::{RunSpec, HELD_OUT_SEEDS, MEAS_FILTER_HZ};
 use minijinja::value::{Kwargs, Object, Value as J};
 use minijinja::{Environment, Error, ErrorKind, UndefinedBehavior};
 use serde::{Deserialize, Serialize};
@@ -706,6 +706,7 @@ fn render_inner(
         prov => J::from_serialize(ctx.provenance), bench_doc => J::from_serialize(ctx.bench),
         quick_stop => ctx.quick_stop.map(|t| t.to_string()), figures => ctx.figures,
         setup, specs, tables, timing_mark => TIMING_MARK, meas_filter_hz => MEAS_FILTER_HZ.to_string(),
+        held_out_seeds => HELD_OUT_SEEDS.to_vec(), tune => tune_settings(),
     })?;
     numbers
         .entries
@@ -733,6 +734,38 @@ fn render_inner(
         verdicts,
         console,
     })
+}
+
+/// The tuned preset as the prose states it (settings, not results): every preset field
+/// where `gains = "tuned"` differs from the paper's, and the adaptive tune's budget.
+fn tune_settings() -> J {
+    use suspension::control::{ControllerParams, FieldValue, GainPreset, PRESET_FIELDS};
+    let paper = ControllerParams::preset(GainPreset::Paper);
+    let tuned = ControllerParams::preset(GainPreset::Tuned);
+    let values: Vec<String> = PRESET_FIELDS
+        .iter()
+        .filter(|n| tuned.field(n) != paper.field(n))
+        .map(|n| {
+            let v = match tuned.field(n) {
+                Some(FieldValue::Real(x)) => format!("{x}"),
+                Some(FieldValue::Integer(k)) => k.to_string(),
+                Some(FieldValue::Boolean(b)) => b.to_string(),
+                Some(FieldValue::Text(t)) => format!("\"{t}\""),
+                None => "-".into(),
+            };
+            format!("`{n}` = {v}")
+        })
+        .collect();
+    let file = crate::package::workspace_root().join("studies/tune_adaptive.json");
+    let budget = std::fs::read_to_string(&file)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .and_then(|v| {
+            let t = &v["tune"];
+            Some(t["population"].as_u64()? * (t["generations"].as_u64()? + 1))
+        })
+        .map_or_else(|| "an unknown number of".to_string(), |n| n.to_string());
+    J::from_serialize(serde_json::json!({"values": values.join(", "), "budget": budget}))
 }
 
 /// [`try_write`]; an error here is a fault of the template or the claims table (both are

@@ -508,16 +508,38 @@ impl ControllerParams {
     pub fn preset(g: GainPreset) -> Self {
         let mut p = ControllerParams::default();
         if g == GainPreset::Tuned {
-            // issue 13: studies/tune_adaptive.json, tune_hmpc.json, tune_pi.json (best
-            // evaluations; the README there gives the budget and the objective).
-            p.pe_rate = 20.0;
+            // Issue 13, found by `harness tune` (studies/README.md: the objective, the
+            // cases, the budget; every evaluation in studies/tune_results/). The adaptive law: studies/tune_adaptive.json, best of 40 evaluations
+            // (index 39); fixed there by `set`: the switches below it.
+            p.k1 = 2.0;
+            p.k2 = 29.67224466107989;
+            p.k3 = 6.559598799561771;
+            p.k2_rough = 15.0;
+            p.k3_rough = 4.999999999999999;
+            p.lambda = 2.464260633566711e-06;
+            p.eps_r = 0.0010000000000000002;
+            p.pe_rate = 40.0;
+            p.e2_dead_zone = 0.10278291143755135;
+            p.meas_filter_hz = 0.5;
             p.pe_accel = AccelSource::Input;
             p.pe_filter_hz = 5.0;
-            p.e2_dead_zone = 0.2;
+            p.meas_filter_scope = FilterScope::Feedback;
             p.nn_weight_bound = 50.0;
             p.mass_windup_limit = true;
-            p.meas_filter_hz = 0.7;
-            p.meas_filter_scope = FilterScope::Feedback;
+            p.sched_r_lo = 0.03;
+            p.sched_r_hi = 0.08;
+            p.k1_rough = 1.0;
+            // hmpc: studies/tune_hmpc_tanh.json (cost 248.3) beat
+            // tune_hmpc_linear.json; best of its 20 evaluations (index 12).
+            p.hmpc_damping = HmpcDamping::Tanh;
+            p.t_mpc = 0.09011107246557687;
+            p.hmpc_q = 100000000.00000018;
+            p.hmpc_r = 0.0010000000000000002;
+            p.hmpc_s = 0.0037094838449811683;
+            // pi: studies/tune_pi.json, best of its 40 evaluations (index 18).
+            p.pi_kp = 74.70358434721909;
+            p.pi_ki = 129.07341638528814;
+            p.pi_dead_band = 0.0015407328331803573;
         }
         p
     }
