@@ -3,7 +3,7 @@
   fmiVersion="2.0"
   modelName="MRD-AAS ride-height controller"
   guid="{a6b5c93c-0c58-419b-8d66-18ead862b617}"
-  description="Ride-height controller for a quarter car with an active air spring and an MR damper: the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json (6x9x4 Gaussian grid; another file with the network_file parameter) is trained by `harness train` on the damper test-bench data of the plant&apos;s default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false)."
+  description="Ride-height controller for a quarter car with an active air spring and an MR damper: the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json (6x9x4 Gaussian grid) is trained by `harness train` on the damper test-bench data of the plant&apos;s default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false)."
   author="mrd-aas project"
   version="0.1.0"
   generationTool="fmi2-export (mrd-aas)"
@@ -107,7 +107,7 @@
       <String start="filter"/>
     </ScalarVariable>
     <!-- 12 -->
-    <ScalarVariable name="network_enabled" valueReference="0" description="Use the RBF network term F_delta_hat (the network of network_file, default resources/rbf_network.json); false: the law without it" causality="parameter" variability="fixed">
+    <ScalarVariable name="network_enabled" valueReference="0" description="Use the RBF network term F_delta_hat (network from resources/rbf_network.json); false: the law without it" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- 13 -->
@@ -463,8 +463,36 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- 101 -->
-    <ScalarVariable name="network_file" valueReference="5" description="RBF network file, relative to the FMU&apos;s resources/ or absolute; read when set (a missing or malformed file is refused). Shipped: rbf_network.json (the paper&apos;s bench strokes, default) and network_wide.json (strokes over -30 .. +80 mm)" causality="parameter" variability="fixed">
-      <String start="rbf_network.json"/>
+    <ScalarVariable name="gains" valueReference="5" description="Gain preset: paper (Table 2 as printed, every robust-estimation switch off) or tuned (found by harness tune, docs/control.md section 8). It sets the defaults of the gains and switches; a parameter set to another value than its start value keeps it, in any order of the set calls" causality="parameter" variability="fixed">
+      <String start="paper"/>
+    </ScalarVariable>
+    <!-- 102 -->
+    <ScalarVariable name="sched_r_lo" valueReference="82" description="Roughness scheduling: roughness (RMS of x2 above the measurement filter&apos;s corner) where the blend to the rough-road setting starts" causality="parameter" variability="fixed">
+      <Real unit="m/s" min="0.0" max="10.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 103 -->
+    <ScalarVariable name="sched_r_hi" valueReference="83" description="Roughness scheduling: roughness where the blend reaches the rough-road setting (filtered feedback, k*_rough); 0: off" causality="parameter" variability="fixed">
+      <Real unit="m/s" min="0.0" max="10.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 104 -->
+    <ScalarVariable name="sched_hz" valueReference="84" description="Roughness scheduling: corner of the low-pass on the squared rate" causality="parameter" variability="fixed">
+      <Real unit="Hz" min="0.001" max="50.0" start="0.2"/>
+    </ScalarVariable>
+    <!-- 105 -->
+    <ScalarVariable name="k1_rough" valueReference="85" description="Roughness scheduling: k1 on a rough road" causality="parameter" variability="fixed">
+      <Real min="0.0" max="1000000.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 106 -->
+    <ScalarVariable name="k2_rough" valueReference="86" description="Roughness scheduling: k2 on a rough road" causality="parameter" variability="fixed">
+      <Real min="0.0" max="1000000.0" start="5.0"/>
+    </ScalarVariable>
+    <!-- 107 -->
+    <ScalarVariable name="k3_rough" valueReference="87" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
+      <Real min="0.0" max="1000000.0" start="10.0"/>
+    </ScalarVariable>
+    <!-- 108 -->
+    <ScalarVariable name="hmpc_damping" valueReference="6" description="hmpc body-mode prediction&apos;s damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)" causality="parameter" variability="fixed">
+      <String start="linear"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

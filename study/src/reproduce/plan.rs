@@ -1,4 +1,4 @@
-//! The runs of the reproduction: the 36 scenario files of `scenarios/` as they are, the
+//! The runs of the reproduction: the 39 scenario files of `scenarios/` as they are, the
 //! additions of controller.md switched off one at a time (or on, for the measurement
 //! filter), the delay removed, and three plant-only runs that measure what the reasons in
 //! the report rest on (passive deflection on class B, the valves' authority).
@@ -149,9 +149,9 @@ pub const RECORD_PLANT_ONLY: &[&str] = &[
 /// 1.45 Hz, plant.md section 9), so it removes most road-induced body motion from x1, x2.
 pub const MEAS_FILTER_HZ: f64 = 1.0;
 
-/// The 36 scenario files, in the order the report lists them.
+/// The 39 scenario files, in the order the report lists them.
 pub fn base_stems() -> Vec<&'static str> {
-    const ALL: [&str; 36] = [
+    const ALL: [&str; 39] = [
         "fig6a_tau1",
         "fig6a_tau1_flat",
         "fig6a_tau1_literal",
@@ -188,6 +188,9 @@ pub fn base_stems() -> Vec<&'static str> {
         "table3_pi_flat",
         "table3_pi_literal",
         "table3_pi_literal_flat",
+        "drift200_tau3",
+        "fig6b_tau3_roadC",
+        "mass400_tau3_flat",
     ];
     ALL.to_vec()
 }
@@ -203,6 +206,10 @@ fn cost_of(stem: &str) -> f64 {
     };
     if stem.contains("hmpc") {
         c += 0.3;
+    }
+    if stem.starts_with("drift200") {
+        // 200 s instead of 20.
+        c *= 10.0;
     }
     c
 }
@@ -270,6 +277,7 @@ pub fn runs() -> Vec<RunSpec> {
         "fig6a_tau3_flat",
         vec![c("tau_k", json!(0.0))],
     ));
+    out.extend(tuned_runs());
     for speed in [40.0, 100.0] {
         out.push(RunSpec {
             name: format!("passive_road_{speed}"),
@@ -287,6 +295,50 @@ pub fn runs() -> Vec<RunSpec> {
         source: Source::PlantOnly(PlantOnly::MassStages),
         cost: 0.1,
     });
+    out
+}
+
+/// Road seeds held out of the tune (it ran seed 1 only: studies/tune_adaptive.json).
+pub const HELD_OUT_SEEDS: [u32; 4] = [2, 3, 4, 5];
+
+/// Issue 13: the tuned preset (`gains = "tuned"`) on the tuning cases, on the held-out
+/// cases (other road seeds, fig6b, road C, 400 kg, the 200 s run), the paper preset on the
+/// held-out seeds beside it, and the tuned baselines.
+fn tuned_runs() -> Vec<RunSpec> {
+    let gains = |g: &str| Change::param("controller", "gains", json!(g));
+    let seed = |k: u32| Change::param("plant", "road_seed", json!(k));
+    let mut out = Vec::new();
+    for stem in [
+        "fig6a_tau3_flat",
+        "fig6a_tau3",
+        "table3_adaptive_flat",
+        "table3_adaptive",
+        "fig6b_tau3_flat",
+        "fig6b_tau3",
+        "drift200_tau3",
+        "fig6b_tau3_roadC",
+        "mass400_tau3_flat",
+        "table3_hmpc_flat",
+        "table3_hmpc",
+        "table3_pi_flat",
+        "table3_pi",
+    ] {
+        out.push(variant(
+            &format!("{stem}__tuned"),
+            stem,
+            vec![gains("tuned")],
+        ));
+    }
+    for stem in ["fig6a_tau3", "table3_adaptive", "table3_hmpc"] {
+        for k in HELD_OUT_SEEDS {
+            out.push(variant(&format!("{stem}__seed{k}"), stem, vec![seed(k)]));
+            out.push(variant(
+                &format!("{stem}__seed{k}__tuned"),
+                stem,
+                vec![seed(k), gains("tuned")],
+            ));
+        }
+    }
     out
 }
 
@@ -445,7 +497,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn run_names_are_unique_and_cover_the_36_files() {
+    fn run_names_are_unique_and_cover_the_39_files() {
         let r = runs();
         let mut names: Vec<&str> = r.iter().map(|x| x.name.as_str()).collect();
         names.sort();
