@@ -42,12 +42,26 @@ thread_local! {
 
 static INSTALL: Once = Once::new();
 
+type Hook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
+
+/// The hook replaced at install. Kept in a static, not captured by the new hook: the new
+/// hook is then a zero-sized closure whose `Box` allocates nothing, so unloading the
+/// library leaks nothing (a captured hook is a 16-byte box per load that std's hook slot,
+/// never dropped in an unloaded library, keeps: LeakSanitizer saw it per load cycle).
+static PREVIOUS: std::sync::OnceLock<Hook> = std::sync::OnceLock::new();
+
+fn previous(info: &std::panic::PanicHookInfo<'_>) {
+    if let Some(h) = PREVIOUS.get() {
+        h(info);
+    }
+}
+
 /// Installs the hook (once; later calls do nothing). Thread-safe.
 pub fn install() {
     INSTALL.call_once(|| {
         SILENCE.store(!linked_into_the_executable(), Ordering::Relaxed);
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
+        let _ = PREVIOUS.set(std::panic::take_hook());
+        std::panic::set_hook(Box::new(|info| {
             if ALIVE.load(Ordering::Relaxed) > 0 {
                 let at = info.location().map(|l| {
                     let tail = l.file().as_bytes();
