@@ -545,15 +545,15 @@ impl PlantInputs {
         }
         let mut out = *self;
         let mut warnings = Vec::new();
-        let fields: [(&'static str, &mut f64); 6] = [
-            ("m_s", &mut out.m_s),
-            ("duty_inflate", &mut out.duty_inflate),
-            ("duty_deflate", &mut out.duty_deflate),
-            ("damper_current", &mut out.damper_current),
-            ("d_n", &mut out.d_n),
-            ("z_r_ext", &mut out.z_r_ext),
+        let fields: [&mut f64; 6] = [
+            &mut out.m_s,
+            &mut out.duty_inflate,
+            &mut out.duty_deflate,
+            &mut out.damper_current,
+            &mut out.d_n,
+            &mut out.z_r_ext,
         ];
-        for (name, v) in fields {
+        for (name, v) in INPUT_NAMES.into_iter().zip(fields) {
             let (clamped, warning) = check_input(name, *v)?;
             *v = clamped;
             warnings.extend(warning);
