@@ -3,7 +3,7 @@
   fmiVersion="2.0"
   modelName="MRD-AAS ride-height controller"
   guid="{a6b5c93c-0c58-419b-8d66-18ead862b617}"
-  description="Ride-height controller for a quarter car with an active air spring and an MR damper: the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json (6x9x4 Gaussian grid) is trained by `harness train` on the damper test-bench data of the plant&apos;s default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false)."
+  description="Ride-height controller for a quarter car with an active air spring and an MR damper: the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json (6x9x4 Gaussian grid; another file with the network_file parameter) is trained by `harness train` on the damper test-bench data of the plant&apos;s default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false)."
   author="mrd-aas project"
   version="0.1.0"
   generationTool="fmi2-export (mrd-aas)"
@@ -107,7 +107,7 @@
       <String start="filter"/>
     </ScalarVariable>
     <!-- 12 -->
-    <ScalarVariable name="network_enabled" valueReference="0" description="Use the RBF network term F_delta_hat (network from resources/rbf_network.json); false: the law without it" causality="parameter" variability="fixed">
+    <ScalarVariable name="network_enabled" valueReference="0" description="Use the RBF network term F_delta_hat (the network of network_file, default resources/rbf_network.json); false: the law without it" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- 13 -->
@@ -493,6 +493,10 @@
     <!-- 108 -->
     <ScalarVariable name="hmpc_damping" valueReference="6" description="hmpc body-mode prediction&apos;s damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)" causality="parameter" variability="fixed">
       <String start="linear"/>
+    </ScalarVariable>
+    <!-- 109 -->
+    <ScalarVariable name="network_file" valueReference="7" description="RBF network file, relative to the FMU&apos;s resources/ or absolute; read when set (a missing or malformed file is refused). Shipped: rbf_network.json (the paper&apos;s bench strokes, default) and network_wide.json (strokes over -30 .. +80 mm)" causality="parameter" variability="fixed">
+      <String start="rbf_network.json"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
