@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import harness_path  # noqa: E402
 import sweep_dask  # noqa: E402
 
 
@@ -25,7 +26,7 @@ def load() -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("file", nargs="?", default=str(sweep_dask.REPO / "studies" / "bench.json"))
+    ap.add_argument("file", nargs="?", default=str(harness_path.REPO / "studies" / "bench.json"))
     ap.add_argument("--workers", default="1,2")
     ap.add_argument("--harness")
     ap.add_argument("--chunk", type=int, help="points per task (default: as sweep_dask.py)")
