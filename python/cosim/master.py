@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path

@@ -220,11 +220,16 @@ def test_the_delay_fmu_in_fmpy_equals_the_harness_delay_lines(tmp_path):
         assert (tmp_path / "line" / name).read_bytes() == (tmp_path / "fmu" / name).read_bytes(), name
 
 
+def _inflate_link(s):
+    """Index of the controller.duty_inflate -> plant link (scenarios also carry a_s now)."""
+    return next(i for i, c in enumerate(s["connections"]) if c["from"] == "controller.duty_inflate")
+
+
 def test_a_delay_beyond_its_bound_stops_both_masters_at_the_same_row(tmp_path):
     need_fmus()
 
     def edit(s):
-        s["connections"][3]["delay"] = {"expr": "0.01 + t", "max_delay": 0.05}
+        s["connections"][_inflate_link(s)]["delay"] = {"expr": "0.01 + t", "max_delay": 0.05}
     p = _variant(tmp_path, "fig6a_tau3_flat", edit)
     h_out, p_out = tmp_path / "h", tmp_path / "p"
     r = subprocess.run([str(harness_binary()), "run", str(p), "--out", str(h_out), "-q"],
@@ -233,7 +238,7 @@ def test_a_delay_beyond_its_bound_stops_both_masters_at_the_same_row(tmp_path):
     r2 = subprocess.run([sys.executable, str(REPO / "python" / "run_scenario.py"), str(p), "--out", str(p_out), "-q"],
                         capture_output=True, text=True)
     assert r2.returncode == 2, r2.stderr
-    assert "connections[3]" in r2.stderr and "max_delay" in r2.stderr, r2.stderr
+    assert "connections[4]" in r2.stderr and "max_delay" in r2.stderr, r2.stderr
     res = compare_dirs(h_out, p_out)
     assert all(d == 0.0 and same for d, _, same in res.values()), res
     _, rows = read_csv(p_out / "plant.csv")
@@ -273,19 +278,20 @@ def test_the_readme_command_line_runs(tmp_path):
     assert float(rows[-1][0]) == pytest.approx(0.2, abs=1e-12)
     s = json.loads((out / "summary.json").read_text())
     assert s["complete"] and s["steps_done"] == 200
-    assert [c["delay"] for c in s["connections"]][3:] == ["tau3"] * 3
+    # four measurement links (x1, x2, x3, a_s) undelayed, the three actuator links on tau3
+    assert [c["delay"] for c in s["connections"]] == [None] * 4 + ["tau3"] * 3
 
 
 def test_bad_input_is_refused_with_exit_2_naming_the_field(tmp_path):
     need_fmus()
 
     def edit(s):
-        s["connections"][3]["delay"] = "tau3 + __import__('os').getpid()"
+        s["connections"][_inflate_link(s)]["delay"] = "tau3 + __import__('os').getpid()"
     r = subprocess.run([sys.executable, str(REPO / "python" / "run_scenario.py"),
                         str(_variant(tmp_path, "fig6a_tau3_flat", edit)), "--out", str(tmp_path / "o")],
                        capture_output=True, text=True)
     assert r.returncode == 2, r.stderr
-    assert "connections[3].delay" in r.stderr and "__import__" in r.stderr, r.stderr
+    assert "connections[4].delay" in r.stderr and "__import__" in r.stderr, r.stderr
 
     def edit2(s):
         s["connections"][0]["to"] = "controller.x9"
