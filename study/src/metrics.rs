@@ -588,8 +588,8 @@ fn mass_bounds(
         upper_kg: hi.first().copied(),
         min_distance_kg: dist.iter().copied().reduce(f64::min),
         pinned_band_kg: band,
-        pinned_s: any.then(|| pinned as f64 * h),
-        longest_pinned_s: any.then(|| longest as f64 * h),
+        pinned_s: any.then_some(pinned as f64 * h),
+        longest_pinned_s: any.then_some(longest as f64 * h),
     }
 }
 

@@ -50,6 +50,7 @@ fn at_rest(p: ControllerParams, mass: f64, seconds: f64) -> Run {
     run(p, None, plant, move |_| mass, |_| 0.0, seconds)
 }
 
+#[allow(clippy::too_many_arguments)] // a test driver: every knob of one closed-loop run
 fn run_with(
     p: ControllerParams,
     network: Option<RbfNetwork>,

@@ -49,8 +49,11 @@ fn unpack(path: &Path) -> Result<Fmi2Import, String> {
 /// The unpacked folders are removed when the cache and its slaves are dropped.
 #[derive(Default)]
 pub struct ImportCache {
-    map: Mutex<HashMap<PathBuf, (u64, Option<SystemTime>, Arc<Fmi2Import>)>>,
+    map: Mutex<HashMap<PathBuf, CachedImport>>,
 }
+
+/// An unpacked FMU with the size and modification time of the archive it came from.
+type CachedImport = (u64, Option<SystemTime>, Arc<Fmi2Import>);
 
 impl ImportCache {
     fn import(&self, path: &Path) -> Result<Arc<Fmi2Import>, String> {

@@ -106,11 +106,14 @@ impl Table {
     }
 }
 
+/// Each law's name with its rows, one per condition.
+type LawRows<'a> = Vec<(String, Vec<&'a Vec<String>>)>;
+
 /// Per law (in order of first appearance): per condition (the row's position within its
 /// law, the same condition for every law), the row.
-fn by_law(t: &Table) -> Result<Vec<(String, Vec<&Vec<String>>)>, String> {
+fn by_law(t: &Table) -> Result<LawRows<'_>, String> {
     let law = t.col("law")?;
-    let mut out: Vec<(String, Vec<&Vec<String>>)> = Vec::new();
+    let mut out: LawRows<'_> = Vec::new();
     for row in &t.rows {
         let name = &row[law];
         match out.iter_mut().find(|(l, _)| l == name) {
