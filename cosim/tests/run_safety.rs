@@ -2,8 +2,9 @@
 //! mock slaves: the exit code of a refused value, the FMI state machine after a failure,
 //! and the result folder it leaves.
 
-use cosim::run::{run_loaded, Options};
-use cosim::{LoadedScenario, Slave};
+use cosim::run::{run_loaded, Options, RunOutcome};
+use cosim::testing::MockProbe;
+use cosim::{LoadedScenario, RunError};
 use std::path::{Path, PathBuf};
 
 fn out_dir(name: &str) -> PathBuf {
@@ -16,8 +17,16 @@ fn load(text: &str) -> LoadedScenario {
     LoadedScenario::parse(text, Path::new("/scenarios/test.json")).unwrap()
 }
 
-fn mocks(sc: &LoadedScenario) -> (Vec<Box<dyn Slave>>, Vec<cosim::testing::MockProbe>) {
-    cosim::testing::scenario_mocks(sc)
+/// `text` run on mock slaves with `opts`: the outcome and the slaves' probes.
+fn run_mock(text: &str, opts: &Options) -> (Result<RunOutcome, RunError>, Vec<MockProbe>) {
+    let sc = load(text);
+    let (slaves, probes) = cosim::testing::scenario_mocks(&sc);
+    (run_loaded(&sc, slaves, opts), probes)
+}
+
+/// `text` run on mock slaves into `out` completed.
+fn completes(text: &str, out: &Path) -> bool {
+    run_mock(text, &Options::quiet(out)).0.unwrap().complete
 }
 
 const TWO: &str = r#"{
@@ -31,7 +40,7 @@ const TWO: &str = r#"{
   "signals": [{"to": "src.u", "table": [[0, 0], [0.05, 0.25]], "interpolation": "step"}]
 }"#;
 
-fn no_violations(probes: &[cosim::testing::MockProbe]) {
+fn no_violations(probes: &[MockProbe]) {
     for p in probes {
         let p = p.lock().unwrap();
         assert!(p.violations.is_empty(), "{:?}", p.violations);
@@ -42,9 +51,11 @@ fn no_violations(probes: &[cosim::testing::MockProbe]) {
 /// only fmi2FreeInstance is legal then, never fmi2Terminate.
 #[test]
 fn refused_parameter_terminates_no_instance_in_the_instantiated_state() {
-    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
-    let (slaves, probes) = mocks(&sc);
-    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d8-param"))).unwrap();
+    let (o, probes) = run_mock(
+        &TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#),
+        &Options::quiet(out_dir("d8-param")),
+    );
+    let o = o.unwrap();
     assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
     no_violations(&probes);
     for p in &probes {
@@ -55,9 +66,11 @@ fn refused_parameter_terminates_no_instance_in_the_instantiated_state() {
 /// D8: a start input refused in initialization mode: nobody left initialization mode.
 #[test]
 fn refused_start_input_terminates_no_instance_in_initialization_mode() {
-    let sc = load(&TWO.replace(r#""x": 1.0"#, r#""x": 1.0, "u2": -5000.0"#));
-    let (slaves, probes) = mocks(&sc);
-    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d8-init"))).unwrap();
+    let (o, probes) = run_mock(
+        &TWO.replace(r#""x": 1.0"#, r#""x": 1.0, "u2": -5000.0"#),
+        &Options::quiet(out_dir("d8-init")),
+    );
+    let o = o.unwrap();
     assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
     no_violations(&probes);
     for p in &probes {
@@ -74,9 +87,8 @@ fn refused_signal_value_is_bad_input_at_t0_and_later() {
         ("[[0, 0], [0.05, -3000]]", 0.05),
     ] {
         let text = TWO.replace("[[0, 0], [0.05, 0.25]]", table);
-        let sc = load(&text);
-        let (slaves, probes) = mocks(&sc);
-        let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d7"))).unwrap();
+        let (o, probes) = run_mock(&text, &Options::quiet(out_dir("d7")));
+        let o = o.unwrap();
         let e = o.failure.as_ref().expect("the run fails");
         assert_eq!(o.exit_code(), 2, "{e}");
         let msg = e.to_string();
@@ -96,9 +108,8 @@ fn refused_signal_value_is_bad_input_at_t0_and_later() {
 fn refused_connected_value_is_a_failed_simulation() {
     // src.y = k*u = 2 * -600 = -1200, refused by acc.u.
     let text = TWO.replace("[[0, 0], [0.05, 0.25]]", "[[0, 0], [0.05, -600]]");
-    let sc = load(&text);
-    let (slaves, probes) = mocks(&sc);
-    let o = run_loaded(&sc, slaves, &Options::quiet(out_dir("d7-conn"))).unwrap();
+    let (o, probes) = run_mock(&text, &Options::quiet(out_dir("d7-conn")));
+    let o = o.unwrap();
     let e = o.failure.as_ref().expect("the run fails");
     assert_eq!(o.exit_code(), 3, "{e}");
     assert!(e.to_string().contains("'acc'"), "{e}");
@@ -127,9 +138,8 @@ fn fresh_parent(name: &str) -> PathBuf {
 #[test]
 fn failure_before_the_first_row_keeps_the_earlier_results() {
     let out = fresh_parent("d6");
-    let sc = load(TWO);
-    let (slaves, _) = mocks(&sc);
-    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    let (o, _) = run_mock(TWO, &Options::quiet(&out));
+    let o = o.unwrap();
     assert!(o.complete);
     let before: Vec<(String, Vec<u8>)> = listing(&out)
         .into_iter()
@@ -141,9 +151,11 @@ fn failure_before_the_first_row_keeps_the_earlier_results() {
         "the marker, src.csv, acc.csv, summary.json"
     );
 
-    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
-    let (slaves, _) = mocks(&sc);
-    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    let (o, _) = run_mock(
+        &TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#),
+        &Options::quiet(&out),
+    );
+    let o = o.unwrap();
     assert_eq!(o.exit_code(), 2);
     assert!(o.csv_files.is_empty());
     let after: Vec<(String, Vec<u8>)> = listing(&out)
@@ -158,9 +170,11 @@ fn failure_before_the_first_row_keeps_the_earlier_results() {
 #[test]
 fn failure_before_the_first_row_creates_nothing() {
     let out = fresh_parent("d6-new");
-    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#));
-    let (slaves, _) = mocks(&sc);
-    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    let (o, _) = run_mock(
+        &TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#),
+        &Options::quiet(&out),
+    );
+    let o = o.unwrap();
     assert_eq!(o.exit_code(), 2);
     assert!(listing(out.parent().unwrap()).is_empty());
 }
@@ -179,18 +193,14 @@ fn new_results_replace_the_folder_as_a_whole() {
   "stop_time""#,
         )
         .replace(r#"["src", "acc"]"#, r#"["src", "acc", "extra"]"#);
-    let sc = load(&three);
-    let (slaves, _) = mocks(&sc);
-    assert!(
-        run_loaded(&sc, slaves, &Options::quiet(&out))
-            .unwrap()
-            .complete
-    );
+    assert!(completes(&three, &out));
     assert!(out.join("extra.csv").is_file());
 
-    let sc = load(&TWO.replace(r#""path": "integrator""#, r#""path": "gain-fail@0.05""#));
-    let (slaves, _) = mocks(&sc);
-    let o = run_loaded(&sc, slaves, &Options::quiet(&out)).unwrap();
+    let (o, _) = run_mock(
+        &TWO.replace(r#""path": "integrator""#, r#""path": "gain-fail@0.05""#),
+        &Options::quiet(&out),
+    );
+    let o = o.unwrap();
     assert_eq!(o.exit_code(), 3);
     assert_eq!(
         listing(&out),
@@ -210,12 +220,11 @@ fn warnings_are_counted_and_strict_fails_the_run() {
     // so is acc.u = src.y = 2000.
     let text = TWO.replace("[[0, 0], [0.05, 0.25]]", "[[0, 0], [0.05, 5000]]");
     for strict in [false, true] {
-        let sc = load(&text);
-        let (slaves, probes) = mocks(&sc);
         let dir = out_dir(&format!("d5-{strict}"));
         let mut opts = Options::quiet(&dir);
         opts.strict = strict;
-        let o = run_loaded(&sc, slaves, &opts).unwrap();
+        let (o, probes) = run_mock(&text, &opts);
+        let o = o.unwrap();
         assert!(o.complete);
         assert_eq!(o.warnings, 100);
         assert_eq!(o.exit_code(), if strict { 4 } else { 0 });
@@ -230,11 +239,9 @@ fn warnings_are_counted_and_strict_fails_the_run() {
         assert!(dir.join("src.csv").is_file());
         no_violations(&probes);
     }
-    let sc = load(TWO);
-    let (slaves, _) = mocks(&sc);
     let mut opts = Options::quiet(out_dir("d5-clean"));
     opts.strict = true;
-    let o = run_loaded(&sc, slaves, &opts).unwrap();
+    let o = run_mock(TWO, &opts).0.unwrap();
     assert_eq!((o.warnings, o.exit_code()), (0, 0));
 }
 
@@ -259,9 +266,8 @@ fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
 }
 
 fn refused(out: &Path) -> String {
-    let sc = load(TWO);
-    let (slaves, probes) = mocks(&sc);
-    let e = run_loaded(&sc, slaves, &Options::quiet(out)).unwrap_err();
+    let (e, probes) = run_mock(TWO, &Options::quiet(out));
+    let e = e.unwrap_err();
     assert_eq!(e.exit_code(), 2, "{e}");
     // Refused before the run started.
     for p in &probes {
@@ -299,13 +305,7 @@ fn a_folder_of_the_users_own_files_is_refused_and_kept() {
 #[test]
 fn a_result_folder_with_an_added_file_is_refused() {
     let out = fresh_parent("added");
-    let sc = load(TWO);
-    let (slaves, _) = mocks(&sc);
-    assert!(
-        run_loaded(&sc, slaves, &Options::quiet(&out))
-            .unwrap()
-            .complete
-    );
+    assert!(completes(TWO, &out));
     std::fs::write(out.join("plot.png"), b"\x89PNG").unwrap();
     let before = tree(&out);
     let msg = refused(&out);
@@ -315,13 +315,7 @@ fn a_result_folder_with_an_added_file_is_refused() {
     );
     assert_eq!(tree(&out), before);
     std::fs::remove_file(out.join("plot.png")).unwrap();
-    let sc = load(TWO);
-    let (slaves, _) = mocks(&sc);
-    assert!(
-        run_loaded(&sc, slaves, &Options::quiet(&out))
-            .unwrap()
-            .complete
-    );
+    assert!(completes(TWO, &out));
 }
 
 /// The marker lists exactly the result set, extra files of the caller included (the
@@ -329,12 +323,10 @@ fn a_result_folder_with_an_added_file_is_refused() {
 #[test]
 fn the_marker_lists_the_result_set_and_lets_the_next_run_replace_it() {
     let out = fresh_parent("marker");
-    let sc = load(TWO);
-    let (slaves, _) = mocks(&sc);
     let mut opts = Options::quiet(&out);
     opts.extra_files
         .push(("scenario.json".into(), "{}\n".into()));
-    assert!(run_loaded(&sc, slaves, &opts).unwrap().complete);
+    assert!(run_mock(TWO, &opts).0.unwrap().complete);
     let marker: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join(".mrd-aas-run")).unwrap()).unwrap();
     assert_eq!(
@@ -346,13 +338,7 @@ fn the_marker_lists_the_result_set_and_lets_the_next_run_replace_it() {
         "{}\n"
     );
     // The next run (no extra file) replaces it: scenario.json goes with the old set.
-    let sc = load(&TWO.replace(r#""k": 2.0"#, r#""k": 3.0"#));
-    let (slaves, _) = mocks(&sc);
-    assert!(
-        run_loaded(&sc, slaves, &Options::quiet(&out))
-            .unwrap()
-            .complete
-    );
+    assert!(completes(&TWO.replace(r#""k": 2.0"#, r#""k": 3.0"#), &out));
     assert_eq!(
         listing(&out),
         vec![".mrd-aas-run", "acc.csv", "src.csv", "summary.json"]
@@ -393,13 +379,7 @@ fn a_result_folder_from_before_the_marker_is_replaced() {
     assert_eq!(tree(&out), before);
 
     write_legacy(false);
-    let sc = load(TWO);
-    let (slaves, _) = mocks(&sc);
-    assert!(
-        run_loaded(&sc, slaves, &Options::quiet(&out))
-            .unwrap()
-            .complete
-    );
+    assert!(completes(TWO, &out));
     assert_eq!(
         listing(&out),
         vec![".mrd-aas-run", "acc.csv", "src.csv", "summary.json"]
@@ -411,13 +391,7 @@ fn a_result_folder_from_before_the_marker_is_replaced() {
 fn an_empty_folder_is_used_and_a_file_is_refused() {
     let out = fresh_parent("empty");
     std::fs::create_dir_all(&out).unwrap();
-    let sc = load(TWO);
-    let (slaves, _) = mocks(&sc);
-    assert!(
-        run_loaded(&sc, slaves, &Options::quiet(&out))
-            .unwrap()
-            .complete
-    );
+    assert!(completes(TWO, &out));
 
     let file = fresh_parent("file");
     std::fs::write(&file, "data").unwrap();
