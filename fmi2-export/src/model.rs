@@ -298,6 +298,60 @@ pub struct ModelInfo {
     pub extra_log_categories: &'static [(&'static str, &'static str)],
 }
 
+impl ModelInfo {
+    /// A model whose name is its identifier, with no author or version and the default
+    /// experiment 0..1 s at 1 ms; the builders below fill in the rest at compile time.
+    pub const fn new(
+        model_identifier: &'static str,
+        guid: &'static str,
+        description: &'static str,
+    ) -> Self {
+        ModelInfo {
+            model_name: model_identifier,
+            model_identifier,
+            guid,
+            description,
+            author: "",
+            version: "",
+            default_start: 0.0,
+            default_stop: 1.0,
+            default_step: 1e-3,
+            extra_log_categories: &[],
+        }
+    }
+
+    /// A model name other than the identifier.
+    pub const fn named(self, model_name: &'static str) -> Self {
+        ModelInfo { model_name, ..self }
+    }
+
+    pub const fn author(self, author: &'static str) -> Self {
+        ModelInfo { author, ..self }
+    }
+
+    /// Usually `env!("CARGO_PKG_VERSION")` of the model's crate.
+    pub const fn version(self, version: &'static str) -> Self {
+        ModelInfo { version, ..self }
+    }
+
+    /// `<DefaultExperiment>` start, stop and step size (s).
+    pub const fn experiment(self, start: f64, stop: f64, step: f64) -> Self {
+        ModelInfo {
+            default_start: start,
+            default_stop: stop,
+            default_step: step,
+            ..self
+        }
+    }
+
+    pub const fn log_categories(self, extra: &'static [(&'static str, &'static str)]) -> Self {
+        ModelInfo {
+            extra_log_categories: extra,
+            ..self
+        }
+    }
+}
+
 /// Outcome of one `fmi2DoStep`.
 #[derive(Debug, Clone, PartialEq)]
 #[must_use]

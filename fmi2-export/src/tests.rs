@@ -40,18 +40,14 @@ fn parse_mode(s: &str) -> Result<String, String> {
 }
 
 impl Model for Toy {
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "toy",
-        model_identifier: "toy",
-        guid: "{00000000-0000-0000-0000-000000000001}",
-        description: "A counter for the layer's own tests",
-        author: "tests",
-        version: "1.2.3",
-        default_start: 0.0,
-        default_stop: 1.0,
-        default_step: 0.1,
-        extra_log_categories: &[],
-    };
+    const INFO: ModelInfo = ModelInfo::new(
+        "toy",
+        "{00000000-0000-0000-0000-000000000001}",
+        "A counter for the layer's own tests",
+    )
+    .author("tests")
+    .version("1.2.3")
+    .experiment(0.0, 1.0, 0.1);
 
     fn variables() -> Vec<Variable<Self>> {
         crate::variables![Toy;

@@ -161,25 +161,21 @@ fn option<T>(
 }
 
 impl Model for ControllerFmu {
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "MRD-AAS ride-height controller",
-        model_identifier: "mrd_aas_controller",
-        guid: "{a6b5c93c-0c58-419b-8d66-18ead862b617}",
-        description:
-            "Ride-height controller for a quarter car with an active air spring and an MR damper: \
+    const INFO: ModelInfo = ModelInfo::new(
+        "mrd_aas_controller",
+        "{a6b5c93c-0c58-419b-8d66-18ead862b617}",
+        "Ride-height controller for a quarter car with an active air spring and an MR damper: \
 the adaptive RBF-NN backstepping law with mass estimation and input-delay compensation of \
 Sensors 2024, 24, 156 (law = adaptive), a hybrid-MPC surrogate (hmpc) and a PI baseline (pi). \
 Inputs: measured height x1, velocity x2, spring pressure x3 and the height setpoint; outputs: \
 the two valve duty cycles and the damper current. The RBF network in resources/rbf_network.json \
 (6x9x4 Gaussian grid; another file with the network_file parameter) is trained by `harness train` on the damper test-bench data of the plant's \
 default damper; online, only its weights adapt (gamma_w; switch off with adaptation = false).",
-        author: "mrd-aas project",
-        version: env!("CARGO_PKG_VERSION"),
-        default_start: 0.0,
-        default_stop: 20.0,
-        default_step: 1e-3,
-        extra_log_categories: &[],
-    };
+    )
+    .named("MRD-AAS ride-height controller")
+    .author("mrd-aas project")
+    .version(env!("CARGO_PKG_VERSION"))
+    .experiment(0.0, 20.0, 1e-3);
 
     fn variables() -> Vec<Variable<Self>> {
         // min/max of every Real and Integer row: `suspension::ranges::CONTROLLER_RANGES`.

@@ -157,24 +157,20 @@ impl DelayFmu {
 }
 
 impl Model for DelayFmu {
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "mrd_aas_delay",
-        model_identifier: "mrd_aas_delay",
-        guid: "{303fcad1-bdc7-48f4-806f-54d53dce2caf}",
-        description: "Variable transport delay of four Real signals, u1..u4 -> y1..y4: \
+    const INFO: ModelInfo = ModelInfo::new(
+        "mrd_aas_delay",
+        "{303fcad1-bdc7-48f4-806f-54d53dce2caf}",
+        "Variable transport delay of four Real signals, u1..u4 -> y1..y4: \
 y_i(t) = u_i(t - tau(t)), linearly interpolated between communication points, the value at \
 the start before it. The inputs set before fmi2DoStep(t, h) are the values at t + h (a sender \
 stepped first); tau from tau_expr (an expression of t: tau1..tau3, math::sin, ...) or, when it \
 is empty, the input tau. mode = causal never delivers older data after newer. The history \
 holds max_delay (s) at a fixed communication step; a delay above it, negative or NaN is \
 fmi2Error. The same delay line as the mrd-aas master's delayed connections.",
-        author: "mrd-aas project",
-        version: env!("CARGO_PKG_VERSION"),
-        default_start: 0.0,
-        default_stop: 20.0,
-        default_step: 1e-3,
-        extra_log_categories: &[],
-    };
+    )
+    .author("mrd-aas project")
+    .version(env!("CARGO_PKG_VERSION"))
+    .experiment(0.0, 20.0, 1e-3);
 
     /// The history is a ring of communication steps.
     const VARIABLE_STEP: bool = false;

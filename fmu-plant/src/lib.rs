@@ -116,19 +116,15 @@ fn integer_parameter(name: &'static str, v: &mut i32) -> SetOutcome {
 }
 
 impl Model for PlantFmu {
-    const INFO: ModelInfo = ModelInfo {
-            model_name: "mrd_aas_plant",
-            model_identifier: "mrd_aas_plant",
-            guid: "{064b36ef-db5c-43fb-a781-67ff48809b68}",
-            description: "Quarter vehicle with an active air spring (PWM inflation/deflation valves) and an MR damper \
+    const INFO: ModelInfo = ModelInfo::new(
+        "mrd_aas_plant",
+        "{064b36ef-db5c-43fb-a781-67ff48809b68}",
+        "Quarter vehicle with an active air spring (PWM inflation/deflation valves) and an MR damper \
                           on an ISO 8608 road (plant.md of the MRD-AAS reproduction)",
-            author: "mrd-aas project",
-            version: env!("CARGO_PKG_VERSION"),
-            default_start: 0.0,
-            default_stop: 20.0,
-            default_step: 1e-3,
-            extra_log_categories: &[],
-        };
+    )
+    .author("mrd-aas project")
+    .version(env!("CARGO_PKG_VERSION"))
+    .experiment(0.0, 20.0, 1e-3);
 
     fn variables() -> Vec<Variable<Self>> {
         // min/max of every Real and Integer row: `suspension::ranges::PLANT_RANGES`.

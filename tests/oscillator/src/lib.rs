@@ -96,18 +96,14 @@ fn not_negative(name: &str, x: &mut f64) -> SetOutcome {
 }
 
 impl Model for Oscillator {
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "oscillator",
-        model_identifier: "oscillator",
-        guid: "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
-        description: "Damped oscillator m x'' + c x' + k x = F with an exact step; tests the FMI export layer",
-        author: "mrd-aas project",
-        version: env!("CARGO_PKG_VERSION"),
-        default_start: 0.0,
-        default_stop: 10.0,
-        default_step: 1e-3,
-        extra_log_categories: &[],
-    };
+    const INFO: ModelInfo = ModelInfo::new(
+        "oscillator",
+        "{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
+        "Damped oscillator m x'' + c x' + k x = F with an exact step; tests the FMI export layer",
+    )
+    .author("mrd-aas project")
+    .version(env!("CARGO_PKG_VERSION"))
+    .experiment(0.0, 10.0, 1e-3);
 
     fn variables() -> Vec<Variable<Self>> {
         variables![Oscillator;
