@@ -142,8 +142,7 @@ pub fn run_stroke(
         damper,
         motion,
         stroke.current,
-        total,
-        first_kept,
+        first_kept..=total,
         index,
         cfg,
     )
@@ -173,8 +172,7 @@ pub fn run_random_stroke(
         damper,
         motion,
         stroke.current,
-        total,
-        first_kept,
+        first_kept..=total,
         index,
         cfg,
     )
@@ -193,17 +191,17 @@ pub fn run_bench_stroke(
     }
 }
 
-/// The sample loop of the bench: `motion(t) = (x, v)` imposed, samples `first_kept..=total`
-/// recorded.
+/// The sample loop of the bench: `motion(t) = (x, v)` imposed, samples `k / sample_rate`
+/// for `k` in `samples` recorded (counting from 0 at the start of the stroke).
 fn drive(
     damper: &Damper,
     motion: impl Fn(f64) -> (f64, f64),
     i_cmd: f64,
-    total: u64,
-    first_kept: u64,
+    samples: std::ops::RangeInclusive<u64>,
     index: usize,
     cfg: &BenchConfig,
 ) -> Result<Vec<BenchSample>, TrainingError> {
+    let (first_kept, total) = (*samples.start(), *samples.end());
     let fs = cfg.sample_rate;
     let n = cfg.substeps as u64;
     let fine_rate = fs * n as f64;
