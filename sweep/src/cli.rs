@@ -10,21 +10,42 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Arguments of `harness sweep`.
+/// What `harness sweep` and `harness tune` share: the file, parallelism, output folder.
 #[derive(Debug, clap::Args)]
-pub struct SweepArgs {
-    /// The sweep file (JSON; see studies/README.md).
+pub struct StudyArgs {
+    /// The sweep or tune file (JSON; see studies/README.md).
     pub file: PathBuf,
-    /// Points run at the same time [default: the number of CPUs].
+    /// Points (tune: candidates) run at the same time [default: the number of CPUs].
     #[arg(long, short)]
     pub jobs: Option<usize>,
-    /// Output folder [default: out/<sweep file stem>]. A folder with records of the same
-    /// plan is resumed: finished points are not run again.
+    /// Output folder [default: out/<file stem>]. A folder with records of the same plan
+    /// is resumed: finished points are not run again.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Keep each run's own files (CSV, summary.json) in OUT/runs/<index>/.
     #[arg(long)]
     pub keep_runs: bool,
+    /// No progress bar and no closing line.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl StudyArgs {
+    fn options(&self) -> Options {
+        Options {
+            jobs: jobs(self.jobs),
+            out: self.out.clone().unwrap_or_else(|| default_out(&self.file)),
+            keep_runs: self.keep_runs,
+            progress: !self.quiet,
+        }
+    }
+}
+
+/// Arguments of `harness sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub study: StudyArgs,
     /// Print the plan (JSON: fingerprint, header, every point's values) and run nothing.
     #[arg(long, conflicts_with_all = ["points", "assemble"])]
     pub plan: bool,
@@ -38,27 +59,13 @@ pub struct SweepArgs {
     /// Draw a PNG per collected metric into OUT/figures after the sweep.
     #[arg(long)]
     pub plot: bool,
-    /// No progress bar and no closing line.
-    #[arg(long, short)]
-    pub quiet: bool,
 }
 
-/// Arguments of `harness tune`.
+/// Arguments of `harness tune` (the file: a sweep file with a `tune` section).
 #[derive(Debug, clap::Args)]
 pub struct TuneArgs {
-    /// The tune file (a sweep file with a `tune` section; see studies/README.md).
-    pub file: PathBuf,
-    /// Candidates evaluated at the same time [default: the number of CPUs].
-    #[arg(long, short)]
-    pub jobs: Option<usize>,
-    /// Output folder [default: out/<file stem>]; resumed like a sweep's.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Keep each run's own files in OUT/runs/<index>/.
-    #[arg(long)]
-    pub keep_runs: bool,
-    #[arg(long, short)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub study: StudyArgs,
 }
 
 fn default_out(file: &Path) -> PathBuf {
@@ -151,7 +158,7 @@ pub fn plan_files(study: &Study) -> Vec<String> {
 
 /// Entry point of `harness sweep`.
 pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
-    let study = match Study::load(&args.file, runner) {
+    let study = match Study::load(&args.study.file, runner) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("harness sweep: error: {e}");
@@ -159,7 +166,7 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
         }
     };
     if study.is_tune() {
-        eprintln!("harness sweep: error: {}: this is a tune file (it has `tune`); run it with `harness tune`", args.file.display());
+        eprintln!("harness sweep: error: {}: this is a tune file (it has `tune`); run it with `harness tune`", args.study.file.display());
         return ExitCode::from(EXIT_BAD_INPUT);
     }
     if args.plan {
@@ -169,13 +176,8 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
         );
         return ExitCode::from(EXIT_OK);
     }
-    let out = args.out.clone().unwrap_or_else(|| default_out(&args.file));
-    let opts = Options {
-        jobs: jobs(args.jobs),
-        out: out.clone(),
-        keep_runs: args.keep_runs,
-        progress: !args.quiet,
-    };
+    let opts = args.study.options();
+    let out = opts.out.clone();
     let (failed, total) = if args.assemble {
         let records = match engine::prepare_out(&out)
             .map_err(EngineError::from)
@@ -205,7 +207,7 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
         };
         match engine::run_sweep(&study, runner, &opts, only.as_deref()) {
             Ok(o) => {
-                if !args.quiet {
+                if !args.study.quiet {
                     eprintln!(
                         "harness sweep: {} points ({} resumed, {} run, {} failed) in {:.1} s with {} jobs; {}",
                         o.total, o.resumed, o.ran, o.failed, o.seconds, opts.jobs,
@@ -221,7 +223,7 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
         #[cfg(feature = "plot")]
         match crate::figures::draw(&study, &out) {
             Ok(files) => {
-                if !args.quiet {
+                if !args.study.quiet {
                     eprintln!(
                         "harness sweep: {} figures in {}",
                         files.len(),
@@ -250,23 +252,17 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
 
 /// Entry point of `harness tune`.
 pub fn tune_main(args: TuneArgs, runner: &dyn Runner) -> ExitCode {
-    let study = match Study::load(&args.file, runner) {
+    let study = match Study::load(&args.study.file, runner) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("harness tune: error: {e}");
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
-    let out = args.out.clone().unwrap_or_else(|| default_out(&args.file));
-    let opts = Options {
-        jobs: jobs(args.jobs),
-        out,
-        keep_runs: args.keep_runs,
-        progress: !args.quiet,
-    };
+    let opts = args.study.options();
     match crate::tune::run_tune(&study, runner, &opts) {
         Ok(o) => {
-            if !args.quiet {
+            if !args.study.quiet {
                 eprintln!(
                     "harness tune: {} evaluations ({} resumed, {} failed) in {:.1} s; results in {}",
                     o.evaluations, o.resumed, o.failed, o.seconds, o.results.display()
