@@ -86,6 +86,20 @@ fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
                 "suspension" if !["serde", "serde_json", "nalgebra"].contains(&d.as_str()) => {
                     Some("the physics depends on serde and nalgebra only")
                 }
+                "ssp"
+                    if [
+                        "suspension",
+                        "study",
+                        "crosscheck",
+                        "plotters",
+                        "rayon",
+                        "harness",
+                    ]
+                    .contains(&d.as_str())
+                        || is_fmu(d) =>
+                {
+                    Some("the SSP format is the master's: no physics, no study, no FMU crate")
+                }
                 "fmi2-export" if workspace.contains(&d) => {
                     Some("the export layer depends on no workspace crate")
                 }
@@ -121,6 +135,8 @@ fn no_forbidden_edge_in_the_workspace() {
         "fmi2-export",
         "transport-delay",
         "fmu-delay",
+        "fmu-signal",
+        "ssp",
     ] {
         assert!(
             g.contains_key(k),
@@ -152,6 +168,7 @@ fn the_rules_catch_each_kind_of_forbidden_edge() {
     add(&mut g, "sweep", "cosim");
     add(&mut g, "transport-delay", "cosim");
     add(&mut g, "fmu-delay", "cosim");
+    add(&mut g, "ssp", "study");
     let bad = violations(&g);
-    assert_eq!(bad.len(), 10, "{bad:#?}");
+    assert_eq!(bad.len(), 11, "{bad:#?}");
 }

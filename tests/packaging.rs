@@ -5,11 +5,12 @@ use mrd_aas::*;
 use std::io::Read;
 use std::process::Command;
 
-const FMUS: [&str; 4] = [
+const FMUS: [&str; 5] = [
     "oscillator",
     "mrd_aas_plant",
     "mrd_aas_controller",
     "mrd_aas_delay",
+    "mrd_aas_signal",
 ];
 
 fn entries(id: &str) -> Vec<(String, zip::CompressionMethod)> {

@@ -1,10 +1,11 @@
 //! `harness`: the command line of the co-simulation master and the project's tools. Each
-//! subcommand is one call into a library: `cosim` (run), `study` (package, rig, train,
+//! subcommand is one call into a library: `cosim` (run), `ssp` (ssp export, run FILE.ssp), `study` (package, rig, train,
 //! reproduce, bench), `crosscheck`, `sweep` (sweep, tune, sweep-bench; run by `study`'s
 //! runner so every point gets the study's metrics).
 
 use clap::{Parser, Subcommand};
 mod run;
+mod ssp;
 
 use std::process::ExitCode;
 use study::{bench, package, reproduce, rig, train};
@@ -24,8 +25,10 @@ struct Cli {
 enum Command {
     /// Build the FMUs (release cdylibs, glibc 2.17) and write target/fmu/<modelIdentifier>.fmu.
     Package(package::Args),
-    /// Run a co-simulation described by a scenario JSON file.
+    /// Run a co-simulation described by a scenario JSON file or an SSP package (.ssp).
     Run(run::Args),
+    /// SSP 1.0 packages: `ssp export SCENARIO.json OUT.ssp`.
+    Ssp(ssp::Args),
     /// Drive the damper models on the bench strokes and write the bench data (CSV).
     Rig(rig::Args),
     /// Train the RBF network on bench data and write the controller's network JSON.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Package(a) => package::main(a),
         Command::Run(a) => run::main(a),
+        Command::Ssp(a) => ssp::main(a),
         Command::Rig(a) => rig::main(a),
         Command::Train(a) => train::main(a),
         Command::Reproduce(a) => reproduce::main(a),

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 /// Command-line arguments of `harness run`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scenario JSON file.
+    /// The scenario JSON file, or an SSP package (.ssp, as `harness ssp export` writes).
     pub scenario: PathBuf,
     /// Output directory [default: out/<scenario file stem>].
     #[arg(long)]
@@ -29,6 +29,10 @@ pub struct Args {
     /// still written).
     #[arg(long)]
     pub strict: bool,
+    /// .ssp only: step with this coupling instead of the package's (jacobi: what libcosim
+    /// and ecos do; gauss-seidel needs the package's order).
+    #[arg(long, value_name = "SCHEME")]
+    pub coupling: Option<String>,
 }
 
 /// Entry point of `harness run`; the exit codes are `cosim::error`'s.
@@ -46,11 +50,46 @@ pub fn main(args: Args) -> ExitCode {
         strict: args.strict,
         extra_files: Vec::new(),
     };
-    match study::run::run_scenario(&args.scenario, &opts) {
+    let is_ssp = args.scenario.extension().is_some_and(|e| e == "ssp");
+    let result = if is_ssp {
+        run_ssp(&args, &opts)
+    } else if args.coupling.is_some() {
+        Err(cosim::RunError::Load(
+            "--coupling is for .ssp packages; a scenario file sets its own `coupling`".into(),
+        ))
+    } else {
+        study::run::run_scenario(&args.scenario, &opts)
+    };
+    match result {
         Ok(o) => ExitCode::from(o.exit_code()),
         Err(e) => {
             eprintln!("harness run: error: {e}");
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+/// Unpack, check and run an SSP package with the study's observers.
+fn run_ssp(args: &Args, opts: &Options) -> Result<cosim::run::RunOutcome, cosim::RunError> {
+    let pkg = ssp::SspPackage::open(&args.scenario)?;
+    let mut sc = pkg.scenario()?;
+    match args.coupling.as_deref() {
+        None => {}
+        Some("jacobi") => sc.scenario.coupling.scheme = cosim::Scheme::Jacobi,
+        Some("gauss-seidel") if sc.scenario.coupling.order.is_some() => {
+            sc.scenario.coupling.scheme = cosim::Scheme::GaussSeidel
+        }
+        Some(o) => {
+            return Err(cosim::RunError::Load(format!(
+                "--coupling {o}: use jacobi, or gauss-seidel for a package with an order"
+            )))
+        }
+    }
+    let sc = cosim::run::apply_stop_time(sc, opts.stop_time)?;
+    cosim::out_dir::check_replaceable(&opts.out_dir)?;
+    let slaves = cosim::run::load_fmus(&sc)?;
+    // `pkg` (the unpacked FMUs) lives until the run is over.
+    let r = study::run::run_loaded(&sc, slaves, opts);
+    drop(pkg);
+    r
 }

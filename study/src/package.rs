@@ -46,6 +46,11 @@ pub const FMUS: &[FmuCrate] = &[
         resources: None,
     },
     FmuCrate {
+        package: "fmu-signal",
+        model_identifier: "mrd_aas_signal",
+        resources: None,
+    },
+    FmuCrate {
         package: "oscillator",
         model_identifier: "oscillator",
         resources: None,

@@ -95,7 +95,7 @@ impl<'de> Deserialize<'de> for Delay {
 
 impl Delay {
     /// Check the numbers and parse the expression.
-    pub(crate) fn resolve(&self) -> Result<DelaySpec, String> {
+    pub fn resolve(&self) -> Result<DelaySpec, String> {
         let bounded = |text: &str, max_delay: Option<f64>, mode: DelayMode| {
             Ok(DelaySpec::Expr {
                 expr: TimeExpr::parse(text)?,

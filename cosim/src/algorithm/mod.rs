@@ -29,8 +29,7 @@
 mod delay;
 mod exchange;
 
-pub(crate) use delay::DelaySpec;
-pub use delay::{seconds_to_steps, Delay, DelayExceeded, DelayLine, DelayMode};
+pub use delay::{seconds_to_steps, Delay, DelayExceeded, DelayLine, DelayMode, DelaySpec};
 pub(crate) use exchange::{Exchange, RealSource, SlaveIo};
 
 use crate::error::{RunError, SimError};
