@@ -91,6 +91,17 @@ impl SspPackage {
             .map_err(|e| err("", format!("cannot read the package: {e}")))?;
         let mut zip = zip::ZipArchive::new(f)
             .map_err(|e| err("", format!("not an SSP package (a zip archive): {e}")))?;
+        // A truncated package can still show a zip: an FMU stored inside it, whose own
+        // directory is then the last one in the file.
+        if zip.offset() != 0 {
+            return Err(err(
+                "",
+                format!(
+                    "not an SSP package (a zip archive): the last zip directory in the file describes an archive starting at byte {}, not the file (truncated?)",
+                    zip.offset()
+                ),
+            ));
+        }
         let dir = std::env::temp_dir().join(format!(
             "mrd-aas-ssp-{}-{}",
             std::process::id(),
