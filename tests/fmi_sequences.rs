@@ -97,3 +97,8 @@ fn write_fmu_state_seeds() {
 fn delay_call_sequences_follow_the_state_table() {
     sequences("mrd_aas_delay", &[], &[]);
 }
+
+#[test]
+fn signal_call_sequences_follow_the_state_table() {
+    sequences("mrd_aas_signal", &[], &[]);
+}

@@ -10,7 +10,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import fmu
 
-ALL = ["oscillator", "mrd_aas_plant", "mrd_aas_controller", "mrd_aas_delay", "pyplant"]
+ALL = ["oscillator", "mrd_aas_plant", "mrd_aas_controller", "mrd_aas_delay", "mrd_aas_signal", "pyplant"]
 
 
 @pytest.mark.parametrize("name", ALL)
@@ -59,3 +59,18 @@ def test_controller_at_rest_on_the_setpoint_commands_nothing():
     assert abs(r["F_delta_hat"][-1]) < 1.0
     assert np.max(r["duty_inflate"]) < 0.01 and np.max(r["duty_deflate"]) < 0.01
     assert np.all((r["duty_inflate"] == 0) | (r["duty_deflate"] == 0))
+
+
+def test_signal_fmu_in_fmpy_gives_its_tables_and_expressions():
+    """The signal FMU's outputs at the communication points are its signals there: a ramp
+    table, a step table, an expression of t, the default 0."""
+    r = simulate_fmu(str(fmu("mrd_aas_signal")), stop_time=2.0, step_size=1e-3, output_interval=1e-3,
+                     start_values={"signal1": "linear: 0 0; 1 2", "signal2": "step: 0 0; 0.5 1",
+                                   "signal3": "0.018*math::cos(0.01*t) + tau3"})
+    t = r["time"]
+    assert len(t) == 2001 and t[-1] == 2.0
+    assert np.max(np.abs(r["y1"] - np.minimum(2 * t, 2.0))) < 1e-12
+    assert np.array_equal(r["y2"], np.where(np.arange(2001) >= 500, 1.0, 0.0))
+    tau3 = 0.030 + 0.005 * np.cos(np.pi * t) * np.sin(0.5 * np.pi * t)
+    assert np.max(np.abs(r["y3"] - (0.018 * np.cos(0.01 * t) + tau3))) < 1e-15
+    assert np.all(r["y4"] == 0.0)
