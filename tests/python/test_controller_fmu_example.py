@@ -100,3 +100,41 @@ def test_the_example_runs_as_a_script():
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert "height" in p.stdout and "m_s_hat" in p.stdout
+
+
+# ------------------------------------------- the libcosim and ecos examples (SSP package)
+
+sys.path.insert(0, str(REPO / "docs" / "examples"))
+import controller_ecos  # noqa: E402
+import controller_libcosim  # noqa: E402
+
+SSP_STOP = 5.0
+
+
+@pytest.fixture(scope="module")
+def fig6a_package(tmp_path_factory):
+    """fig6a_tau3_flat exported, and `harness run` of it in Jacobi coupling."""
+    for name in ("mrd_aas_plant", "mrd_aas_controller", "mrd_aas_delay", "mrd_aas_signal"):
+        fmu(name)
+    d = tmp_path_factory.mktemp("example_ssp")
+    ssp = d / "fig6a.ssp"
+    for args in (["ssp", "export", REPO / "scenarios" / "fig6a_tau3_flat.json", ssp],
+                 ["run", ssp, "--coupling", "jacobi", "--stop-time", str(SSP_STOP), "--out", d / "run", "-q"]):
+        p = subprocess.run([str(harness_binary()), *map(str, args)], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+    return ssp, read_csv(d / "run" / "plant.csv"), read_csv(d / "run" / "controller.csv")
+
+
+@pytest.mark.parametrize("example", [controller_libcosim, controller_ecos], ids=["libcosim", "ecos"])
+def test_ssp_example_equals_the_harness_in_jacobi(fig6a_package, example):
+    ssp, plant, controller = fig6a_package
+    r = example.run(str(ssp), SSP_STOP)
+    n = round(SSP_STOP / 0.001)
+    for key, values in r.items():
+        comp, var = key.split(".")
+        ref = (plant if comp == "plant" else controller)[var][1:]
+        assert len(values) == n == len(ref)
+        assert np.array_equal(np.array(values), ref), f"{example.__name__}: {key} differs"
+    # The example shows the controller at work: it raises the car towards +50 mm.
+    assert max(r["plant.delta"]) > 0.02
+    assert max(r["controller.duty_inflate"]) > 0
