@@ -152,6 +152,13 @@ fn fresh_name(base: &str, taken: &[String]) -> String {
         .expect("some name is free")
 }
 
+/// `(component, variable)`.
+type End = (String, String);
+
+/// Delayed connections sharing one delay FMU: `(tau text, max_delay, mode)` and the
+/// connections `(index in the scenario, from, to)`.
+type DelayGroup = ((String, f64, String), Vec<(usize, End, End)>);
+
 /// Write the package of `sc` to `out`.
 pub fn export(
     sc: &LoadedScenario,
@@ -227,11 +234,7 @@ pub fn export(
     let h = s.step;
     let n_steps = cosim::scenario::step_count(s.start_time, s.stop_time, h)
         .map_err(|m| SspError::new(file, "field `stop_time`", m))?;
-    // (tau text, max_delay, mode) -> connections [(from, to)]
-    let mut groups: Vec<(
-        (String, f64, String),
-        Vec<(usize, (String, String), (String, String))>,
-    )> = Vec::new();
+    let mut groups: Vec<DelayGroup> = Vec::new();
     for (ci, c) in s.connections.iter().enumerate() {
         let from = split(format!("connections[{ci}].from"), &c.from)?;
         let to = split(format!("connections[{ci}].to"), &c.to)?;

@@ -228,7 +228,17 @@ def test_libcosim_runs_the_coupled_fmus_like_the_harness(harness_jacobi):
 
 # -------------------------------------------------------------------------------- ecos
 
-def ecos_series(sim) -> dict:
+def ecos_series(sim, parameter_set: str) -> dict:
+    """Initialize `sim` with the named parameter set, run it, read every output of plant and
+    controller after initialization and after each step."""
+    sim.init(parameter_set=parameter_set)
+    try:
+        return _ecos_samples(sim)
+    finally:
+        sim.terminate()
+
+
+def _ecos_samples(sim) -> dict:
     getters = {"Real": sim.get_real, "Integer": sim.get_integer, "Boolean": sim.get_bool}
     outs = [(f, v, getters[t]) for f in COMPARED
             for v, (c, t) in model_types(MODELS[f]).items() if c == "output" and t in getters]
@@ -251,11 +261,7 @@ def test_ecos_runs_the_exported_package_like_the_harness(package, harness_jacobi
 
     EcosLib.set_log_level("warn")
     sim = EcosSimulation(step_size=H, ssp_path=str(package))
-    sim.init(parameter_set="scenario")
-    try:
-        series = ecos_series(sim)
-    finally:
-        sim.terminate()
+    series = ecos_series(sim, "scenario")
     compare(harness_jacobi, series, "ecos (SSP) vs harness jacobi")
 
 
@@ -270,11 +276,7 @@ def test_ecos_runs_the_coupled_fmus_like_the_harness(harness_jacobi):
         for a, x, b, y in CONNECTIONS:
             ss.make_real_connection(f"{a}::{x}", f"{b}::{y}")
         sim = EcosSimulation(step_size=H, structure=ss)
-    sim.init(parameter_set="initial")
-    try:
-        series = ecos_series(sim)
-    finally:
-        sim.terminate()
+    series = ecos_series(sim, "initial")
     compare(harness_jacobi, series, "ecos (API) vs harness jacobi")
 
 
