@@ -215,7 +215,6 @@ pub fn export(
             values,
         });
     }
-    let n_user = components.len();
     let taken = |c: &[Component]| c.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
 
     // Plain connections, and the delayed ones grouped by their delay.
@@ -455,11 +454,11 @@ pub fn export(
     );
 
     // The archive: deterministic (entries in a fixed order, zip's default timestamp).
+    let tmp = out.with_extension("ssp.partial");
     let write = || -> std::io::Result<()> {
         if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
-        let tmp = out.with_extension("ssp.partial");
         let mut zip = zip::ZipWriter::new(std::fs::File::create(&tmp)?);
         let deflate = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Deflated);
@@ -479,10 +478,13 @@ pub fn export(
         zip.finish()?;
         std::fs::rename(&tmp, out)
     };
-    write().map_err(|e| SspError::new(out, "", format!("cannot write the package: {e}")))?;
+    write().map_err(|e| {
+        // A half-written archive is never left where a package is expected.
+        let _ = std::fs::remove_file(&tmp);
+        SspError::new(out, "", format!("cannot write the package: {e}"))
+    })?;
     report.components = components.iter().map(|c| c.name.clone()).collect();
     report.connections = connections.len();
-    debug_assert!(n_user <= components.len());
     Ok(report)
 }
 
