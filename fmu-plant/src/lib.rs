@@ -11,7 +11,7 @@ use fmi2_export::*;
 use serde::{Deserialize, Serialize};
 use suspension::plant::{
     check_input, check_integer_parameter, check_real_parameter, DamperModel, InitMode, Plant,
-    PlantInputs, PlantOutputs, PlantParams, RoadClass, ValveMode,
+    PlantInputs, PlantOutputs, PlantParams, RoadClass, Solver, ValveMode,
 };
 
 /// The model instance: parameters and inputs as set by the master, and the plant once
@@ -197,6 +197,11 @@ impl Model for PlantFmu {
             [parameter Real "v" in "km/h", "Vehicle speed: travelled distance x = v (t - t_start)", params.speed_kmh, check = parameter],
             // --- integration ---
             [parameter Real "h_int" in "s", "RK4 internal step; each fmi2DoStep takes ceil(h/h_int) equal substeps (capped at 5e-5 s for bouc_wen)", params.h_int, check = parameter],
+            [parameter String "solver", "Integrator of each fmi2DoStep: rk4 (ceil(h/h_int) equal substeps, the default) or dopri5 (embedded \
+                 Dormand-Prince 5(4) with error control by rtol and atol; PWM edges, road knots and communication points are step boundaries)",
+                params.solver, show = Solver::as_str, parse = Solver::parse],
+            [parameter Real "rtol" in "1", "dopri5 relative tolerance (unused by rk4)", params.rtol, check = parameter],
+            [parameter Real "atol" in "1", "dopri5 absolute tolerance, in each state's unit (unused by rk4)", params.atol, check = parameter],
             [calculated Real "h_int_effective" in "s", "RK4 internal step actually used (h_int, capped for bouc_wen)",
                 |s| s.h_int_effective()],
             // --- inputs ---

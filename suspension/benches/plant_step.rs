@@ -1,5 +1,6 @@
-//! Times `Plant::step` at a 1 ms communication step (target: <= 5 us median with the
-//! defaults). Run with `cargo bench -p suspension --bench plant_step`.
+//! Times `Plant::step` at a 1 ms communication step (target: <= 1.5 us median with the
+//! defaults). Run with `cargo bench -p suspension --bench plant_step`. The first case
+//! builds the class B road table; the later ones find it in the process's table cache.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -14,7 +15,12 @@ fn time_steps(params: PlantParams, inputs: PlantInputs, label: &str) {
         }
     }
     let h = 1e-3;
-    let steps: u64 = 20_000;
+    // `PLANT_BENCH_STEPS=n`: fewer steps, for `valgrind --tool=callgrind` (instruction
+    // counts per step do not depend on the machine's load).
+    let steps: u64 = std::env::var("PLANT_BENCH_STEPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000);
     let mut plant = Plant::new(params, &inputs, 0.0, Some(steps as f64 * h)).unwrap();
     let repeats: u64 = std::env::var("PLANT_BENCH_REPEATS")
         .ok()
@@ -22,6 +28,7 @@ fn time_steps(params: PlantParams, inputs: PlantInputs, label: &str) {
         .unwrap_or(1);
     let batch = 100;
     let mut per_step = Vec::new();
+    let mut total_ns = 0.0;
     let start_state = plant.clone();
     for _ in 0..repeats {
         plant = start_state.clone();
@@ -32,14 +39,23 @@ fn time_steps(params: PlantParams, inputs: PlantInputs, label: &str) {
                 plant.step(k as f64 * h, h, black_box(&inputs)).unwrap();
                 k += 1;
             }
-            per_step.push(start.elapsed().as_nanos() as f64 / batch as f64);
+            let ns = start.elapsed().as_nanos() as f64;
+            total_ns += ns;
+            per_step.push(ns / batch as f64);
         }
     }
     black_box(plant.outputs());
     per_step.sort_by(f64::total_cmp);
     let median = per_step[per_step.len() / 2];
     let p90 = per_step[per_step.len() * 9 / 10];
-    println!("plant_step {label}: median {median:.0} ns per 1 ms step (p90 {p90:.0} ns), {} substeps per step", (h / plant.h_int_effective()).round());
+    // The mean includes the steps that extend the road table (200 cosines per 5 mm knot,
+    // unless another plant of the process built them: the table is shared).
+    let mean = total_ns / (repeats * steps) as f64;
+    println!(
+        "plant_step {label}: median {median:.0} ns per 1 ms step (p90 {p90:.0} ns, mean {mean:.0} ns \
+         with the road table's growth), {} substeps per step",
+        (h / plant.h_int_effective()).round()
+    );
 }
 
 fn main() {

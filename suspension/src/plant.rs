@@ -17,7 +17,7 @@ pub mod valves;
 pub use error::PlantError;
 pub use params::{
     check_input, check_integer_parameter, check_real_parameter, DamperModel, InitMode, PlantInputs,
-    PlantParams, RoadClass, ValveMode,
+    PlantParams, RoadClass, Solver, ValveMode,
 };
 pub use quarter_car::{Plant, PlantOutputs, RateReport, State};
 pub use road::{Road, SplitMix64};

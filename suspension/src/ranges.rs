@@ -354,6 +354,20 @@ pub const PLANT_RANGES: &[Range] = &[
         "s",
         "RK4 step: the accuracy contract needs 1e-4 s (6.25e-6 s as its reference); above 1e-2 s RK4 is unstable on the 13 Hz wheel mode",
     ),
+    refuse(
+        "rtol",
+        1e-10,
+        1e-2,
+        "1",
+        "DOPRI5 relative tolerance: below 1e-10 the error estimate is round-off; above 1e-2 the error control no longer keeps the step stable on the damper's friction state",
+    ),
+    refuse(
+        "atol",
+        1e-14,
+        1e-3,
+        "1",
+        "DOPRI5 absolute tolerance, in the units of each state (m, m/s, kg, K, A): below 1e-14 it is under the round-off of the smallest states; above 1e-3 it exceeds the body travel it should resolve",
+    ),
     // --- inputs ---
     refuse("m_s", 1.0, 5000.0, "kg", MASS_WHY),
     Range {

@@ -40,6 +40,15 @@ pub enum PlantError {
     StepBelowResolution { t: f64, h: f64 },
     /// A saved plant state that no plant can have produced.
     BadState { what: String },
+    /// DOPRI5's error control could not meet the tolerances: it needed a step below the
+    /// time resolution at `time`, or more attempts than one call may take.
+    ToleranceNotMet {
+        time: f64,
+        h: f64,
+        attempts: u64,
+        rtol: f64,
+        atol: f64,
+    },
 }
 
 impl fmt::Display for PlantError {
@@ -90,6 +99,18 @@ impl fmt::Display for PlantError {
                 "step size h = {h} s is below the time resolution at t = {t} s (t + h == t)"
             ),
             PlantError::BadState { what } => write!(f, "not a state of this plant: {what}"),
+            PlantError::ToleranceNotMet {
+                time,
+                h,
+                attempts,
+                rtol,
+                atol,
+            } => write!(
+                f,
+                "dopri5 could not meet rtol = {rtol}, atol = {atol} at t = {time} s: step \
+                 size {h:e} s after {attempts} attempts in this step; loosen the tolerances \
+                 or use solver = rk4"
+            ),
         }
     }
 }

@@ -34,6 +34,18 @@ pub enum ValveMode {
     Switching,
 }
 
+/// The integrator of a communication step (plant.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// Classical RK4 in `ceil(h / h_int)` equal substeps.
+    #[default]
+    Rk4,
+    /// Embedded Dormand-Prince 5(4) with error control (`rtol`, `atol`); PWM edges, road
+    /// knots and communication points are step boundaries it lands on.
+    Dopri5,
+}
+
 /// ISO 8608 road class, or a flat road.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum RoadClass {
@@ -103,6 +115,10 @@ named_enum!(RoadClass, "road_class", [
     RoadClass::F => "F",
     RoadClass::G => "G",
     RoadClass::H => "H",
+]);
+named_enum!(Solver, "solver", [
+    Solver::Rk4 => "rk4",
+    Solver::Dopri5 => "dopri5",
 ]);
 named_enum!(InitMode, "init_mode", [
     InitMode::StaticEquilibrium => "static_equilibrium",
@@ -215,6 +231,11 @@ pub struct PlantParams {
     // --- integration ---
     /// RK4 internal step, s (capped at 5e-5 s with `bouc_wen`).
     pub h_int: f64,
+    pub solver: Solver,
+    /// DOPRI5 tolerances: a step is accepted when the RMS over the states of its error
+    /// estimate, each divided by `atol + rtol |x_i|`, is at most 1 (units of the states).
+    pub rtol: f64,
+    pub atol: f64,
 }
 
 /// The step cap of the Bouc-Wen model (its hysteresis is stiff, plant.md section 7).
@@ -265,6 +286,9 @@ impl Default for PlantParams {
             road_knot_spacing: 0.005,
             speed_kmh: 40.0,
             h_int: 1e-4,
+            solver: Solver::Rk4,
+            rtol: 1e-6,
+            atol: 1e-9,
         }
     }
 }
@@ -300,7 +324,7 @@ impl PlantParams {
     }
 
     /// Every Real parameter by its FMU name, in table order.
-    pub fn real_fields(&self) -> [(&'static str, f64); 46] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 48] {
         let d = &self.damper_tanh;
         [
             ("A_as", self.a_as),
@@ -349,6 +373,8 @@ impl PlantParams {
             ("road_knot_spacing", self.road_knot_spacing),
             ("v", self.speed_kmh),
             ("h_int", self.h_int),
+            ("rtol", self.rtol),
+            ("atol", self.atol),
         ]
     }
 

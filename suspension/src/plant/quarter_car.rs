@@ -4,7 +4,7 @@
 use super::air_spring::{self, AirFlows};
 use super::damper::{CoilTerms, Damper};
 use super::error::PlantError;
-use super::params::{InitMode, PlantInputs, PlantParams, ValveMode};
+use super::params::{InitMode, PlantInputs, PlantParams, Solver, ValveMode};
 use super::road::Road;
 use super::tire;
 use super::valves::{self, ValveOrifice};
@@ -13,8 +13,10 @@ use crate::ranges::MAX_SUBSTEPS_PER_STEP;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+mod dopri5;
 mod report;
 mod snapshot;
+pub use dopri5::Dopri5State;
 pub use report::{AirFlowsReport, PlantOutputs, RateReport, State};
 use snapshot::PlantSnapshot;
 
@@ -100,6 +102,8 @@ pub struct Plant {
     inputs: PlantInputs,
     outputs: PlantOutputs,
     notices: Vec<String>,
+    /// DOPRI5's step-size state (unused by RK4).
+    dopri5: Dopri5State,
 }
 
 /// Number of equal substeps for a span: `ceil(span / h_int)` after rounding the ratio
@@ -212,6 +216,7 @@ impl Plant {
             inputs: u,
             outputs: PlantOutputs::default(),
             notices,
+            dopri5: Dopri5State::default(),
         };
         if let Err(what) = plant.check_domain(&plant.x) {
             return Err(PlantError::LeftDomain {
@@ -245,6 +250,11 @@ impl Plant {
     pub fn notices(&self) -> &[String] {
         &self.notices
     }
+    /// DOPRI5's proposed step and its accepted and rejected steps (zeros with RK4).
+    pub fn dopri5_state(&self) -> Dopri5State {
+        self.dopri5
+    }
+
     /// The RK4 step actually used, s.
     pub fn h_int_effective(&self) -> f64 {
         self.derived.h_int
@@ -293,15 +303,20 @@ impl Plant {
         }
 
         let mut x = self.x;
+        let mut dopri5 = self.dopri5;
         // Start of the last segment: the outputs show the valves as they were over it.
         let mut last_segment_start = t;
+        let mut segment = |a: f64, b: f64, x: &mut X| match self.params.solver {
+            Solver::Rk4 => self.integrate_segment(a, b, t, &u, x),
+            Solver::Dopri5 => self.integrate_segment_dopri5((a, b), t, &u, x, &mut dopri5),
+        };
         let result = match self.params.valve_mode {
-            ValveMode::Averaged => self.integrate_segment(t, t_end, t, &u, &mut x),
+            ValveMode::Averaged => segment(t, t_end, &mut x),
             ValveMode::Switching => {
                 let mut r = Ok(());
                 let mut a = t;
                 for b in self.pwm_edges(t, h, &u).into_iter().chain([t_end]) {
-                    r = self.integrate_segment(a, b, t, &u, &mut x);
+                    r = segment(a, b, &mut x);
                     if r.is_err() {
                         break;
                     }
@@ -313,6 +328,7 @@ impl Plant {
         };
         result?;
         self.x = x;
+        self.dopri5 = dopri5;
         self.lift_off_time = x[LIFT];
         self.time = t_end;
         self.inputs = u;

@@ -5,6 +5,8 @@ use super::params::PlantParams;
 use crate::ranges::{MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS};
 use std::f64::consts::PI;
 
+mod table_cache;
+
 /// SplitMix64, the phase generator of the spec (an independent implementation must
 /// reproduce the road bit for bit).
 #[derive(Debug, Clone)]
@@ -134,10 +136,39 @@ impl Road {
             return;
         }
         let count = count.min(self.knot_capacity());
-        self.knots.reserve(count.saturating_sub(self.knots.len()));
-        for k in self.knots.len()..count {
-            let (z, dz) = self.exact(k as f64 * self.dx);
-            self.knots.push([z, dz]);
+        if count <= self.knots.len() {
+            return;
+        }
+        self.knots.reserve(count - self.knots.len());
+        // Another plant of this process may have built these knots already (same bits).
+        let key = self.table_key();
+        if let Some(known) = table_cache::lookup(&key) {
+            let have = known.len().min(count);
+            if have > self.knots.len() {
+                self.knots.extend_from_slice(&known[self.knots.len()..have]);
+            }
+        }
+        if count > self.knots.len() {
+            for k in self.knots.len()..count {
+                let (z, dz) = self.exact(k as f64 * self.dx);
+                self.knots.push([z, dz]);
+            }
+            table_cache::offer(&key, &self.knots);
+        }
+    }
+
+    /// Everything a knot's value depends on besides its index.
+    fn table_key(&self) -> table_cache::RoadKey {
+        table_cache::RoadKey {
+            dx: self.dx.to_bits(),
+            offset: self.offset.to_bits(),
+            harmonics: self
+                .amplitude
+                .iter()
+                .zip(&self.wavenumber)
+                .zip(&self.phase)
+                .map(|((a, k), p)| [a.to_bits(), k.to_bits(), p.to_bits()])
+                .collect(),
         }
     }
 
@@ -241,6 +272,41 @@ mod tests {
         for (got, want) in road.phases().iter().zip(expect) {
             assert_eq!(*got, want);
         }
+    }
+
+    #[test]
+    fn knots_from_the_process_cache_have_the_bits_of_a_fresh_build() {
+        // Road 1 builds 700 knots; road 2 (same road) takes them and builds on to 1200;
+        // road 3 (another seed) must not see them. Every knot is checked against the sum.
+        let p = PlantParams {
+            road_seed: 0x5eed_cace,
+            ..PlantParams::default()
+        };
+        let mut first = Road::new(&p);
+        first.build_knots(700);
+        let mut second = Road::new(&p);
+        second.build_knots(1200);
+        let mut other = Road::new(&PlantParams {
+            road_seed: 0x5eed_cacf,
+            ..p.clone()
+        });
+        other.build_knots(900);
+        for road in [&first, &second, &other] {
+            for (k, knot) in road.knots.iter().enumerate() {
+                let (z, dz) = road.exact(k as f64 * road.dx);
+                assert_eq!(
+                    [knot[0].to_bits(), knot[1].to_bits()],
+                    [z.to_bits(), dz.to_bits()]
+                );
+            }
+        }
+        assert_eq!((first.knots.len(), second.knots.len()), (700, 1200));
+        assert_eq!(&second.knots[..700], &first.knots[..]);
+        assert_ne!(other.knots[5], second.knots[5]);
+        // A shorter request after a longer table exists takes exactly what it asks for.
+        let mut third = Road::new(&p);
+        third.build_knots(300);
+        assert_eq!(&third.knots[..], &second.knots[..300]);
     }
 
     #[test]

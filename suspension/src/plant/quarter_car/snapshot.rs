@@ -2,7 +2,7 @@
 //! which is rebuilt from the parameters (same bits), checked before it becomes a plant.
 
 use super::PlantOutputs;
-use super::{Derived, Plant, X};
+use super::{Derived, Dopri5State, Plant, X};
 use crate::plant::error::PlantError;
 use crate::plant::params::{PlantInputs, PlantParams};
 use crate::plant::road::Road;
@@ -21,6 +21,7 @@ pub(super) struct PlantSnapshot {
     inputs: PlantInputs,
     outputs: PlantOutputs,
     notices: Vec<String>,
+    dopri5: Dopri5State,
 }
 
 impl From<Plant> for PlantSnapshot {
@@ -36,6 +37,7 @@ impl From<Plant> for PlantSnapshot {
             inputs: p.inputs,
             outputs: p.outputs,
             notices: p.notices,
+            dopri5: p.dopri5,
         }
     }
 }
@@ -80,7 +82,11 @@ impl TryFrom<PlantSnapshot> for Plant {
             inputs: s.inputs,
             outputs: s.outputs,
             notices: s.notices,
+            dopri5: s.dopri5,
         };
+        if !(plant.dopri5.h_next.is_finite() && plant.dopri5.h_next >= 0.0) {
+            return bad(format!("dopri5 step size {} s", plant.dopri5.h_next));
+        }
         if let Err(what) = plant.check_domain(&plant.x) {
             return bad(what);
         }
