@@ -155,12 +155,21 @@ fn exit_code(failure: Option<&RunError>, strict: bool, warnings: u64) -> u8 {
 
 /// Load every FMU of the scenario (unpack, parse, instantiate).
 pub fn load_fmus(sc: &LoadedScenario) -> Result<Vec<Box<dyn Slave>>, RunError> {
+    load_fmus_with(sc, None)
+}
+
+/// [`load_fmus`], unpacking each FMU file once for all the runs of `cache`: their slaves
+/// share one loaded library (and what it keeps per process, e.g. the plant's road tables).
+pub fn load_fmus_with(
+    sc: &LoadedScenario,
+    cache: Option<&fmi2::ImportCache>,
+) -> Result<Vec<Box<dyn Slave>>, RunError> {
     // So an FMU's own messages reach the errors even when `main` is not the caller.
     fmi2::logging::ensure_installed();
     let mut out: Vec<Box<dyn Slave>> = Vec::new();
     for (i, f) in sc.scenario.fmus.iter().enumerate() {
         let path = sc.fmu_path(i);
-        let slave = Fmi2Slave::load(&path, &f.name).map_err(|m| {
+        let slave = Fmi2Slave::load_with(&path, &f.name, cache).map_err(|m| {
             let hint = if path.exists() {
                 String::new()
             } else {

@@ -6,11 +6,12 @@
 //!
 //! `WP_CASE=<road>:<solver>:<h_int or rtol>` (e.g. `B:dopri5:1e-6`) runs that one case
 //! without the reference, for an instruction count under
-//! `valgrind --tool=callgrind --toggle-collect='*run_case*'`.
+//! `valgrind --tool=callgrind --toggle-collect='*work_precision*steps*'` (divide by
+//! `STEPS - 1`; `substep_times`, the RK4 count, is included: about 2% of a step).
 
 use std::hint::black_box;
 use std::time::Instant;
-use suspension::plant::{Plant, PlantInputs, PlantParams, RoadClass, Solver, ValveMode};
+use suspension::plant::{Plant, PlantInputs, PlantParams, Road, RoadClass, Solver, ValveMode};
 
 const H: f64 = 1e-3;
 const STEPS: usize = 3000;
@@ -35,13 +36,9 @@ struct Run {
     rejected: u64,
 }
 
+/// Steps 1.. of the run (the measured part), recording `z_s` and `p`; the RK4 substeps.
 #[inline(never)]
-fn run_case(params: PlantParams) -> Run {
-    let mut plant = Plant::new(params, &inputs(0), 0.0, Some(STEPS as f64 * H)).unwrap();
-    // Build the road table first: it is shared by every case and not the integrator's cost.
-    plant.step(0.0, H, &inputs(0)).unwrap();
-    let (mut z_s, mut p) = (vec![plant.outputs().z_s], vec![plant.outputs().p_bar]);
-    let start = Instant::now();
+fn steps(plant: &mut Plant, z_s: &mut Vec<f64>, p: &mut Vec<f64>) -> u64 {
     let mut rk4_substeps = 0u64;
     for k in 1..STEPS {
         let u = inputs(k);
@@ -52,6 +49,21 @@ fn run_case(params: PlantParams) -> Run {
         z_s.push(plant.outputs().z_s);
         p.push(plant.outputs().p_bar);
     }
+    rk4_substeps
+}
+
+fn run_case(params: PlantParams) -> Run {
+    // Build the run's road table first (the plant takes it from the process's cache): it
+    // is the same for every case and not the integrator's cost.
+    let mut road = Road::new(&params);
+    road.build_knots(
+        (params.speed_mps() * STEPS as f64 * H / params.road_knot_spacing) as usize + 3,
+    );
+    let mut plant = Plant::new(params, &inputs(0), 0.0, Some(STEPS as f64 * H)).unwrap();
+    plant.step(0.0, H, &inputs(0)).unwrap();
+    let (mut z_s, mut p) = (vec![plant.outputs().z_s], vec![plant.outputs().p_bar]);
+    let start = Instant::now();
+    let rk4_substeps = steps(&mut plant, &mut z_s, &mut p);
     let ns = start.elapsed().as_nanos() as f64 / (STEPS - 1) as f64;
     let d = plant.dopri5_state();
     let rhs = match plant.params().solver {

@@ -5,6 +5,7 @@
 use super::derived;
 use super::plan::{effective_scenario, RunSpec, Source};
 use super::traces::Traces;
+use cosim::fmi2::ImportCache;
 use cosim::run::{self as cosim_run, Options};
 use cosim::LoadedScenario;
 use rayon::prelude::*;
@@ -45,6 +46,7 @@ fn run_one(
     root: &Path,
     runs_dir: &Path,
     quick_stop: Option<f64>,
+    fmus: &ImportCache,
 ) -> Result<RunData, String> {
     let started = Instant::now();
     let sdir = scenario_dir(root);
@@ -76,7 +78,8 @@ fn run_one(
         serde_json::to_string_pretty(&runnable).expect("serializes") + "\n",
     ));
 
-    let slaves = cosim_run::load_fmus(&sc).map_err(|e| format!("{}: {e}", spec.name))?;
+    let slaves =
+        cosim_run::load_fmus_with(&sc, Some(fmus)).map_err(|e| format!("{}: {e}", spec.name))?;
     let outcome =
         crate::run::run_loaded(&sc, slaves, &opts).map_err(|e| format!("{}: {e}", spec.name))?;
     let mut summary = outcome.summary;
@@ -115,13 +118,16 @@ pub fn run_all(
     order.sort_by(|&a, &b| specs[b].cost.total_cmp(&specs[a].cost).then(a.cmp(&b)));
     let done = AtomicUsize::new(0);
     let total = specs.len();
+    // Each FMU unpacked and loaded once for all the runs (the plant's road tables are then
+    // built once per road, not once per run); the folders go when it is dropped.
+    let fmus = ImportCache::default();
     let (results, extra) = pool.install(|| {
         rayon::join(
             || {
                 order
                     .par_iter()
                     .map(|&i| {
-                        let r = run_one(&specs[i], root, runs_dir, quick_stop);
+                        let r = run_one(&specs[i], root, runs_dir, quick_stop, &fmus);
                         let k = done.fetch_add(1, Ordering::SeqCst) + 1;
                         match &r {
                             Ok(d) => eprintln!(
