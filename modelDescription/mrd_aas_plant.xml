@@ -416,6 +416,18 @@
     <ScalarVariable name="distance" valueReference="82" description="Travelled distance since the start" causality="output" variability="continuous">
       <Real unit="m"/>
     </ScalarVariable>
+    <!-- 90 -->
+    <ScalarVariable name="solver" valueReference="4" description="Integrator of each fmi2DoStep: rk4 (ceil(h/h_int) equal substeps, the default) or dopri5 (embedded Dormand-Prince 5(4) with error control by rtol and atol; PWM edges, road knots and communication points are step boundaries)" causality="parameter" variability="fixed">
+      <String start="rk4"/>
+    </ScalarVariable>
+    <!-- 91 -->
+    <ScalarVariable name="rtol" valueReference="83" description="dopri5 relative tolerance (unused by rk4)" causality="parameter" variability="fixed">
+      <Real unit="1" min="1e-10" max="0.01" start="1e-6"/>
+    </ScalarVariable>
+    <!-- 92 -->
+    <ScalarVariable name="atol" valueReference="84" description="dopri5 absolute tolerance, in each state&apos;s unit (unused by rk4)" causality="parameter" variability="fixed">
+      <Real unit="1" min="1e-14" max="0.001" start="1e-9"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -197,11 +197,6 @@ impl Model for PlantFmu {
             [parameter Real "v" in "km/h", "Vehicle speed: travelled distance x = v (t - t_start)", params.speed_kmh, check = parameter],
             // --- integration ---
             [parameter Real "h_int" in "s", "RK4 internal step; each fmi2DoStep takes ceil(h/h_int) equal substeps (capped at 5e-5 s for bouc_wen)", params.h_int, check = parameter],
-            [parameter String "solver", "Integrator of each fmi2DoStep: rk4 (ceil(h/h_int) equal substeps, the default) or dopri5 (embedded \
-                 Dormand-Prince 5(4) with error control by rtol and atol; PWM edges, road knots and communication points are step boundaries)",
-                params.solver, show = Solver::as_str, parse = Solver::parse],
-            [parameter Real "rtol" in "1", "dopri5 relative tolerance (unused by rk4)", params.rtol, check = parameter],
-            [parameter Real "atol" in "1", "dopri5 absolute tolerance, in each state's unit (unused by rk4)", params.atol, check = parameter],
             [calculated Real "h_int_effective" in "s", "RK4 internal step actually used (h_int, capped for bouc_wen)",
                 |s| s.h_int_effective()],
             // --- inputs ---
@@ -243,6 +238,13 @@ impl Model for PlantFmu {
             [output Real "air_inflated" in "kg", "Total air mass inflated since the start (air use)", |s| s.outputs().air_inflated],
             [output Real "air_deflated" in "kg", "Total air mass deflated since the start (air use)", |s| s.outputs().air_deflated],
             [output Real "distance" in "m", "Travelled distance since the start", |s| s.outputs().distance],
+            // --- integrator choice (last, so that the older variables keep their value
+            // references and indices) ---
+            [parameter String "solver", "Integrator of each fmi2DoStep: rk4 (ceil(h/h_int) equal substeps, the default) or dopri5 (embedded \
+                 Dormand-Prince 5(4) with error control by rtol and atol; PWM edges, road knots and communication points are step boundaries)",
+                params.solver, show = Solver::as_str, parse = Solver::parse],
+            [parameter Real "rtol" in "1", "dopri5 relative tolerance (unused by rk4)", params.rtol, check = parameter],
+            [parameter Real "atol" in "1", "dopri5 absolute tolerance, in each state's unit (unused by rk4)", params.atol, check = parameter],
         ]
     }
 
