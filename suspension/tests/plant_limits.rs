@@ -320,8 +320,8 @@ fn every_plant_parameter_and_input_has_a_range_holding_its_default() {
         ],
         plant_range,
     );
-    // 46 Real parameters, 2 Integer ones, 6 inputs: nothing else in the table.
-    assert_eq!(PLANT_RANGES.len(), 46 + 2 + 6);
+    // 48 Real parameters, 2 Integer ones, 6 inputs: nothing else in the table.
+    assert_eq!(PLANT_RANGES.len(), 48 + 2 + 6);
 }
 
 #[test]
