@@ -43,7 +43,7 @@ fn unpack(path: &Path) -> Result<Fmi2Import, String> {
 
 /// FMU archives unpacked once and shared by the slaves loaded through the cache (a sweep
 /// loads the same FMUs for every point: this saves the unzip of each archive per run; the
-/// shared library is then loaded once and instantiated many times, which FMI 2.0 allows
+/// shared library is then loaded once (and stays loaded) and instantiated many times, which FMI 2.0 allows
 /// unless `canBeInstantiatedOnlyOncePerProcess="true"`: such an FMU is unpacked per
 /// slave). Keyed by path, size and modification time, so a rebuilt FMU is unpacked again.
 /// The unpacked folders are removed when the cache and its slaves are dropped.
@@ -52,8 +52,17 @@ pub struct ImportCache {
     map: Mutex<HashMap<PathBuf, CachedImport>>,
 }
 
-/// An unpacked FMU with the size and modification time of the archive it came from.
-type CachedImport = (u64, Option<SystemTime>, Arc<Fmi2Import>);
+/// An unpacked FMU with the size and modification time of the archive it came from, and
+/// its shared library held open: each instance opens the library itself, and without this
+/// handle the last instance's close would unload it, so the next run (a sweep's next point)
+/// would load it afresh and lose what the FMU keeps per process (the plant's road tables).
+/// Declared before the import so that it is closed before the folder goes.
+type CachedImport = (
+    u64,
+    Option<SystemTime>,
+    Option<fmi::fmi2::binding::Fmi2Binding>,
+    Arc<Fmi2Import>,
+);
 
 impl ImportCache {
     fn import(&self, path: &Path) -> Result<Arc<Fmi2Import>, String> {
@@ -61,7 +70,7 @@ impl ImportCache {
             .map_err(|e| format!("cannot read FMU {}: {e}", path.display()))?;
         let key = (meta.len(), meta.modified().ok());
         let mut map = self.map.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some((len, time, import)) = map.get(path) {
+        if let Some((len, time, _, import)) = map.get(path) {
             if (*len, *time) == key {
                 return Ok(import.clone());
             }
@@ -73,7 +82,13 @@ impl ImportCache {
             .as_ref()
             .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process == Some(true));
         if !once {
-            map.insert(path.to_path_buf(), (key.0, key.1, import.clone()));
+            // Best effort: an FMU whose library does not open fails in `load_with` anyway.
+            let library = import
+                .model_description()
+                .co_simulation
+                .as_ref()
+                .and_then(|cs| import.binding(&cs.model_identifier).ok());
+            map.insert(path.to_path_buf(), (key.0, key.1, library, import.clone()));
         }
         Ok(import)
     }
