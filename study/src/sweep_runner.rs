@@ -2,7 +2,7 @@
 //! observer (`crate::run`): the only place that knows both.
 
 use cosim::fmi2::logging as fmu_log;
-use cosim::fmi2::{Fmi2Slave, ImportCache};
+use cosim::fmi2::ImportCache;
 use cosim::run::Options;
 use cosim::slave::VarType;
 use cosim::{LoadedScenario, Slave};
@@ -34,25 +34,9 @@ fn scratch() -> PathBuf {
     ))
 }
 
-/// The scenario's FMUs, unpacked through `cache` (errors as `run::load_fmus` words them).
+/// The scenario's FMUs, unpacked through `cache`.
 fn load_fmus(sc: &LoadedScenario, cache: &ImportCache) -> Result<Vec<Box<dyn Slave>>, String> {
-    fmu_log::ensure_installed();
-    sc.scenario
-        .fmus
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            Fmi2Slave::load_with(&sc.fmu_path(i), &f.name, Some(cache))
-                .map(|s| Box::new(s) as Box<dyn Slave>)
-                .map_err(|m| {
-                    format!(
-                        "{}: field `fmus[{i}].path` = \"{}\": {m}",
-                        sc.file.display(),
-                        f.path
-                    )
-                })
-        })
-        .collect()
+    cosim::run::load_fmus_with(sc, Some(cache)).map_err(|e| e.to_string())
 }
 
 fn run_in(sc: &LoadedScenario, slaves: Vec<Box<dyn Slave>>, dir: &Path) -> Result<Value, String> {
