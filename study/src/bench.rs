@@ -6,7 +6,10 @@
 //!    chain stepped by a bare loop over the `fmi` crate (one `fmi2SetReal`, `fmi2DoStep`,
 //!    `fmi2GetReal` per FMU and step, exactly the calls the master makes). The difference per
 //!    FMU-step is the master's own cost (target <= 50 ns). The same chain of mock slaves
-//!    gives the master's cost without any FFI.
+//!    gives the master's cost without any FFI. Peers installed in the venv step the same
+//!    chain in the same run (`python/bench_peers.py`: an fmpy hand loop over `FMU2Slave`,
+//!    ecospy), each printed in ns per FMU-step and as the ratio to our master and bare loop
+//!    (target: master >= 5x ahead of ecos); a peer not installed is printed as such.
 //! 2. Plant and controller step cost through the `fmi` crate (inputs held constant).
 //! 3. Closed loop: a scenario (default `scenarios/fig6a_tau3.json`, 20 s at 1 ms) as a
 //!    multiple of real time, with its recording and without (target >= 500x recorded), and
@@ -41,6 +44,13 @@ pub struct Args {
     /// Directory holding the packaged FMUs [default: target/fmu].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
+    /// Peers stepping the same oscillator chain in this run, through the venv's Python
+    /// (`python/bench_peers.py`): a comma-separated list of fmpy, ecos; empty for none.
+    #[arg(long, default_value = "fmpy,ecos")]
+    pub peers: String,
+    /// The Python that runs the peers [default: .venv/bin/python of the workspace].
+    #[arg(long)]
+    pub python: Option<PathBuf>,
 }
 
 const H: f64 = 0.001;
@@ -227,6 +237,81 @@ fn best(repeat: usize, mut f: impl FnMut() -> Result<f64, String>) -> Result<f64
     Ok(b)
 }
 
+/// One peer's result from `python/bench_peers.py`: seconds per FMU-step, or why none.
+type PeerFigure = Result<f64, String>;
+
+/// Runs `python/bench_peers.py` on the chain; (peer, figure) in the order asked. A peer
+/// that is not installed (or no Python at all) is a figure "not installed", not a failure.
+fn time_peers(args: &Args, osc: &Path, n: usize) -> Vec<(String, PeerFigure)> {
+    let peers: Vec<String> = args
+        .peers
+        .split(',')
+        .filter(|p| !p.is_empty())
+        .map(str::to_string)
+        .collect();
+    if peers.is_empty() {
+        return Vec::new();
+    }
+    let root = crate::package::workspace_root();
+    let python = args
+        .python
+        .clone()
+        .unwrap_or_else(|| root.join(".venv").join("bin").join("python"));
+    let all = |why: String| {
+        peers
+            .iter()
+            .map(|p| (p.clone(), Err(why.clone())))
+            .collect()
+    };
+    if !python.is_file() {
+        return all(format!("not installed (no Python at {})", python.display()));
+    }
+    let out = std::process::Command::new(&python)
+        .arg(root.join("python").join("bench_peers.py"))
+        .arg(osc)
+        .args([
+            "--chain",
+            &n.to_string(),
+            "--steps",
+            &args.steps.to_string(),
+        ])
+        .args(["--repeat", &args.repeat.clamp(1, 3).to_string()])
+        .args(["--step-size", &H.to_string(), "--peers", &args.peers])
+        .stderr(std::process::Stdio::inherit())
+        .output();
+    let out = match out {
+        Err(e) => return all(format!("failed: cannot run {}: {e}", python.display())),
+        Ok(o) if !o.status.success() => {
+            return all(format!("failed: bench_peers.py exited with {}", o.status))
+        }
+        Ok(o) => o,
+    };
+    let json: serde_json::Value = match serde_json::from_slice(&out.stdout) {
+        Ok(v) => v,
+        Err(e) => return all(format!("failed: bench_peers.py printed no JSON ({e})")),
+    };
+    peers
+        .iter()
+        .map(|p| {
+            let r = &json["peers"][p];
+            let fig = match r["status"].as_str() {
+                Some("ok") => r["ns_per_fmu_step"]
+                    .as_f64()
+                    .map(|x| x * 1e-9)
+                    .ok_or_else(|| "failed: no ns_per_fmu_step".to_string()),
+                Some("not installed") => Err("not installed".to_string()),
+                Some(s) => Err(format!("{s}: {}", r["error"].as_str().unwrap_or("?"))),
+                None => Err("failed: missing from bench_peers.py's output".to_string()),
+            };
+            let label = match r["version"].as_str() {
+                Some(v) => format!("{p} {v}"),
+                None => p.clone(),
+            };
+            (label, fig)
+        })
+        .collect()
+}
+
 fn ns(x: f64) -> String {
     format!("{:.1} ns", x * 1e9)
 }
@@ -357,6 +442,39 @@ pub fn main(args: Args) -> std::process::ExitCode {
                     "master overhead per FMU-step (master - bare):  {}  (difference of two timings; noisy)",
                     ns(over)
                 );
+                let ours = [
+                    ("master", m / fmu_steps),
+                    ("bare fmi-crate loop", r / fmu_steps),
+                ];
+                println!(
+                    "-- peers on the same chain, this run (best of {}) --",
+                    args.repeat.clamp(1, 3)
+                );
+                for (peer, fig) in time_peers(&args, &osc, n) {
+                    match fig {
+                        Ok(p) => {
+                            let ratios: Vec<String> = ours
+                                .iter()
+                                .map(|(name, x)| format!("{name} {:.1}x faster", p / x))
+                                .collect();
+                            let target = if peer.starts_with("ecos") {
+                                let met = p / ours[0].1 >= 5.0;
+                                format!(
+                                    " (target master >= 5x: {})",
+                                    if met { "met" } else { "NOT met" }
+                                )
+                            } else {
+                                String::new()
+                            };
+                            println!(
+                                "{peer} per FMU-step: {}: {}{target}",
+                                ns(p),
+                                ratios.join(", ")
+                            );
+                        }
+                        Err(why) => println!("{peer}: {why}"),
+                    }
+                }
             }
             (m, r, s1) => {
                 for e in [m.err(), r.err(), s1.err()].into_iter().flatten() {
