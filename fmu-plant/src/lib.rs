@@ -11,7 +11,7 @@ use fmi2_export::*;
 use serde::{Deserialize, Serialize};
 use suspension::plant::{
     check_input, check_integer_parameter, check_real_parameter, DamperModel, InitMode, Plant,
-    PlantInputs, PlantOutputs, PlantParams, RoadClass, ValveMode,
+    PlantInputs, PlantOutputs, PlantParams, RoadClass, Solver, ValveMode,
 };
 
 /// The model instance: parameters and inputs as set by the master, and the plant once
@@ -234,6 +234,13 @@ impl Model for PlantFmu {
             [output Real "air_inflated" in "kg", "Total air mass inflated since the start (air use)", |s| s.outputs().air_inflated],
             [output Real "air_deflated" in "kg", "Total air mass deflated since the start (air use)", |s| s.outputs().air_deflated],
             [output Real "distance" in "m", "Travelled distance since the start", |s| s.outputs().distance],
+            // --- integrator choice (last, so that the older variables keep their value
+            // references and indices) ---
+            [parameter String "solver", "Integrator of each fmi2DoStep: rk4 (ceil(h/h_int) equal substeps, the default) or dopri5 (embedded \
+                 Dormand-Prince 5(4) with error control by rtol and atol; PWM edges, road knots and communication points are step boundaries)",
+                params.solver, show = Solver::as_str, parse = Solver::parse],
+            [parameter Real "rtol" in "1", "dopri5 relative tolerance (unused by rk4)", params.rtol, check = parameter],
+            [parameter Real "atol" in "1", "dopri5 absolute tolerance, in each state's unit (unused by rk4)", params.atol, check = parameter],
         ]
     }
 
