@@ -44,6 +44,8 @@ pub struct Series {
     pub dashed: bool,
     /// Line width in pixels.
     pub width: u32,
+    /// `Some(radius)`: a filled circle of that radius (px) at each point, no line.
+    pub marker: Option<u32>,
 }
 
 impl Series {
@@ -54,6 +56,14 @@ impl Series {
             color: None,
             dashed: false,
             width: 2,
+            marker: None,
+        }
+    }
+    /// Points, not a line: a filled circle of `radius` px at each.
+    pub fn markers(label: impl Into<String>, points: Vec<(f64, f64)>, radius: u32) -> Self {
+        Series {
+            marker: Some(radius.max(1)),
+            ..Series::line(label, points)
         }
     }
     pub fn color(mut self, rgb: (u8, u8, u8)) -> Self {
@@ -443,6 +453,20 @@ fn draw_panel(panel: &Panel, area: &Area<'_>) -> Result<(), String> {
     for (k, s) in panel.series.iter().enumerate() {
         let (r, g, b) = s.color.unwrap_or(PALETTE[k % PALETTE.len()]);
         let style = RGBColor(r, g, b).stroke_width(s.width);
+        if let Some(radius) = s.marker {
+            let dot = RGBColor(r, g, b).filled();
+            let at = s
+                .points
+                .iter()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|&p| Circle::new(p, radius, dot));
+            let anno = chart.draw_series(at).map_err(|x| e(&x))?;
+            if !s.label.is_empty() {
+                anno.label(s.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 12, y), radius.min(6), dot));
+            }
+            continue;
+        }
         // A non-finite point breaks the line there rather than poisoning the range.
         let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
         for &(x, y) in &s.points {

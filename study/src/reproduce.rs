@@ -23,6 +23,7 @@ pub mod provenance;
 pub mod report;
 pub mod robustness;
 pub mod traces;
+pub mod tune_results;
 
 use crate::package::{fmu_dir, workspace_root};
 use serde_json::{json, Value};
@@ -263,7 +264,13 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
             r.traces = traces::Traces::default();
         }
     }
-    let all_figures = pool.install(|| figures::draw_all(&runs, &report_dir))?;
+    // The tuning trade-off from studies/tune_results/ (issue 13), drawn with the others.
+    let mut queue = figures::build_all(&runs, &report_dir)?;
+    match tune_results::figure_of(&root.join(tune_results::DIR)) {
+        Ok(f) => queue.push((f, tune_results::FIGURE.to_string())),
+        Err(e) => eprintln!("harness reproduce: warning: no tuning trade-off figure: {e}"),
+    }
+    let all_figures = pool.install(|| figures::draw(queue, &report_dir))?;
     eprintln!(
         "reproduce: figures done at {:.1} s; writing the report",
         started.elapsed().as_secs_f64()

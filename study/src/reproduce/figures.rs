@@ -39,8 +39,20 @@ pub fn runs_used() -> Vec<String> {
     v.push("table3_adaptive_flat__no_static_start".into());
     v.push("fig6a_tau3__meas_filter".into());
     v.push("table3_adaptive_literal".into());
+    // The tuned preset's figures (issue 13), over the paper preset's tau3 runs above.
+    for run in TUNED_RUNS {
+        v.push(format!("{run}__tuned"));
+    }
     v
 }
+
+/// Paper-preset runs that have a `__tuned` twin drawn in the tuned figures.
+const TUNED_RUNS: [&str; 4] = [
+    "fig6a_tau3",
+    "fig6a_tau3_flat",
+    "fig6b_tau3",
+    "fig6b_tau3_flat",
+];
 
 const STRIDE: usize = 10;
 const TAU_COLOURS: [(u8, u8, u8); 3] = [(0, 114, 178), (0, 158, 115), (213, 94, 0)];
@@ -100,6 +112,27 @@ fn save(
 
 /// Draws every figure into `dir`; returns the file names written.
 pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<String>, String> {
+    draw(build_all(runs, dir)?, dir)
+}
+
+/// Draws queued figures into `dir` in parallel (PNG encoding is the costly part; each file
+/// is independent); returns the file names written, in queue order.
+pub fn draw(queue: Vec<(Figure, String)>, dir: &Path) -> Result<Vec<String>, String> {
+    queue
+        .par_iter()
+        .map(|(fig, name)| {
+            fig.save_png(&dir.join(name))
+                .map(|_| name.clone())
+                .map_err(|e| e.to_string())
+        })
+        .collect()
+}
+
+/// Every figure of the runs, with its file name (not drawn yet).
+pub fn build_all(
+    runs: &BTreeMap<String, RunData>,
+    dir: &Path,
+) -> Result<Vec<(Figure, String)>, String> {
     let mut out: Vec<(Figure, String)> = Vec::new();
     let get = |n: &str| runs.get(n);
     for (fig, speed) in [("fig6a", 40), ("fig6b", 100)] {
@@ -406,12 +439,196 @@ pub fn draw_all(runs: &BTreeMap<String, RunData>, dir: &Path) -> Result<Vec<Stri
             .panel(literal);
         save(f, dir, "additions.png", &mut out)?;
     }
-    // PNG encoding is the costly part; each file is independent.
-    out.par_iter()
-        .map(|(fig, name)| {
-            fig.save_png(&dir.join(name))
-                .map(|_| name.clone())
-                .map_err(|e| e.to_string())
-        })
-        .collect()
+    tuned(runs, dir, &mut out)?;
+    Ok(out)
+}
+
+/// A colour mixed 75 % with white: the paper preset behind the tuned one.
+fn faint((r, g, b): (u8, u8, u8)) -> (u8, u8, u8) {
+    let mix = |c: u8| (c as f64 + 0.75 * (255.0 - c as f64)).round() as u8;
+    (mix(r), mix(g), mix(b))
+}
+
+const TUNED: (u8, u8, u8) = (0, 114, 178);
+const TUNED_FLAT: (u8, u8, u8) = (213, 94, 0);
+
+/// Fig. 6, 7 and 8 for `gains = "tuned"` (tau3), the paper preset's same run faint behind
+/// each trace; the limits drawn are issue 13's targets.
+fn tuned(
+    runs: &BTreeMap<String, RunData>,
+    dir: &Path,
+    out: &mut Vec<(Figure, String)>,
+) -> Result<(), String> {
+    let pair = |run: &str| (runs.get(run), runs.get(&format!("{run}__tuned")));
+    for (fig, speed) in [("fig6a", 40), ("fig6b", 100)] {
+        let mut f = Figure::new(format!(
+            "Fig. 6{}, tuned preset: ride height under tau3, +50 mm, mass stages 300/330/360/330/300 kg (paper preset faint)",
+            &fig[4..]
+        ))
+        .layout(Layout::Rows);
+        let mut any = false;
+        for (suffix, what) in [
+            ("", format!("road class B at {speed} km/h")),
+            ("_flat", "flat road".to_string()),
+        ] {
+            let (paper, tuned) = pair(&format!("{fig}_tau3{suffix}"));
+            let Some(t) = tuned else { continue };
+            any = true;
+            let mut p = Panel::new("time [s]", "deflection delta [mm]")
+                .title(what)
+                .legend(LegendPosition::LowerRight);
+            if let Some(r) = paper {
+                p = p.series(
+                    Series::line("delta, paper preset", pts(r, "plant.delta", 1e3))
+                        .color(faint(TUNED)),
+                );
+            }
+            p = p
+                .series(
+                    Series::line("delta, tuned preset", pts(t, "plant.delta", 1e3)).color(TUNED),
+                )
+                .series(
+                    Series::line("x_d (shaped reference)", pts(t, "controller.x_d", 1e3))
+                        .color(BLACK)
+                        .dashed(),
+                );
+            f = f.panel(p);
+        }
+        if any {
+            save(f, dir, &format!("{fig}_tuned.png"), out)?;
+        }
+    }
+
+    // Fig. 7: the mass estimate, road B and flat, with the issue's bounds (5 kg road, 1 kg flat).
+    let (road, flat) = (pair("fig6a_tau3"), pair("fig6a_tau3_flat"));
+    if road.1.is_some() || flat.1.is_some() {
+        let mut est = Panel::new("time [s]", "sprung mass [kg]")
+            .title("estimate m_s_hat and true m_s")
+            .legend(LegendPosition::UpperRight);
+        let mut err = Panel::new("time [s]", "m_s_hat - m_s [kg]")
+            .title("estimation error; targets: 1 kg flat, 5 kg road B, from 2 s into a stage")
+            .legend(LegendPosition::UpperRight);
+        for ((paper, tuned), what, colour) in [(road, "road B", TUNED), (flat, "flat", TUNED_FLAT)]
+        {
+            for (r, preset, c) in [(paper, "paper", faint(colour)), (tuned, "tuned", colour)] {
+                let Some(r) = r else { continue };
+                let (a, b) = span(r);
+                est = est.series(
+                    Series::line(
+                        format!("m_s_hat, {preset}, {what}"),
+                        pts(r, "controller.m_s_hat", 1.0),
+                    )
+                    .color(c),
+                );
+                err = err.series(
+                    Series::line(
+                        format!("{preset}, {what}"),
+                        diff(r, "controller.m_s_hat", &["plant.m_s"], a, b, STRIDE),
+                    )
+                    .color(c),
+                );
+            }
+        }
+        if let Some(r) = road.1.or(flat.1) {
+            est = est.series(
+                Series::line("m_s (true)", pts(r, "plant.m_s", 1.0))
+                    .color(BLACK)
+                    .width(3),
+            );
+            let (a, b) = span(r);
+            for (v, label) in [
+                (5.0, "+-5 kg (road B target)"),
+                (1.0, "+-1 kg (flat target)"),
+            ] {
+                for (sign, l) in [(1.0, label), (-1.0, "")] {
+                    err = err.series(
+                        Series::line(l, vec![(a, sign * v), (b, sign * v)])
+                            .color(if v > 1.0 { GREY } else { BLACK })
+                            .dashed()
+                            .width(1),
+                    );
+                }
+            }
+        }
+        let f = Figure::new(
+            "Fig. 7, tuned preset: sprung-mass estimate (fig6a_tau3, 40 km/h; paper preset faint)",
+        )
+        .layout(Layout::Rows)
+        .panel(est)
+        .panel(err);
+        save(f, dir, "fig7_tuned.png", out)?;
+    }
+
+    // Fig. 8: the damper-model error the controller sees, road B.
+    if let (paper, Some(t)) = road {
+        let (a, b) = span(t);
+        let (za, zb) = (a.max(10.0).min(b), (a.max(10.0) + 1.0).min(b));
+        let residual = |r: &RunData, from: f64, to: f64, stride: usize| {
+            diff(
+                r,
+                "plant.F_d",
+                &["controller.F_damper_model", "controller.F_delta_hat"],
+                from,
+                to,
+                stride,
+            )
+        };
+        let panel = |from: f64, to: f64, stride: usize, title: String| {
+            let mut p = Panel::new("time [s]", "F_d - (tanh model + F_delta_hat) [N]")
+                .title(title)
+                .legend(LegendPosition::UpperRight);
+            if let Some(r) = paper {
+                p = p.series(
+                    Series::line("paper preset", residual(r, from, to, stride)).color(faint(TUNED)),
+                );
+            }
+            p = p.series(Series::line("tuned preset", residual(t, from, to, stride)).color(TUNED));
+            for (v, l) in [(20.0, "+-20 N (paper's bound)"), (-20.0, "")] {
+                p = p.series(
+                    Series::line(l, vec![(from, v), (to, v)])
+                        .color(BLACK)
+                        .dashed()
+                        .width(1),
+                );
+            }
+            p
+        };
+        let forces = Panel::new("time [s]", "damper force [N]")
+            .title(format!("tuned preset, zoom {za:.0}-{zb:.0} s"))
+            .legend(LegendPosition::UpperRight)
+            .series(
+                Series::line(
+                    "F_d true (plant)",
+                    t.traces.points("plant.F_d", za, zb, 1, 1.0),
+                )
+                .color(BLACK)
+                .width(3),
+            )
+            .series(
+                Series::line(
+                    "tanh model of the controller",
+                    t.traces.points("controller.F_damper_model", za, zb, 1, 1.0),
+                )
+                .color(TUNED_FLAT),
+            )
+            .series(
+                Series::line(
+                    "tanh + network F_delta_hat",
+                    t.traces
+                        .points("controller.F_damper_model", za, zb, 1, 1.0)
+                        .into_iter()
+                        .zip(t.traces.points("controller.F_delta_hat", za, zb, 1, 1.0))
+                        .map(|((x, m), (_, n))| (x, m + n))
+                        .collect(),
+                )
+                .color(TUNED),
+            );
+        let f = Figure::new("Fig. 8, tuned preset: damper-model error under tau3 (fig6a_tau3, road class B at 40 km/h; paper preset faint)")
+            .layout(Layout::Rows)
+            .panel(panel(a, b, STRIDE, "whole run".into()))
+            .panel(forces)
+            .panel(panel(za, zb, 1, format!("zoom {za:.0}-{zb:.0} s")));
+        save(f, dir, "fig8_tuned.png", out)?;
+    }
+    Ok(())
 }

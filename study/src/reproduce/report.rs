@@ -98,6 +98,8 @@ pub struct Report {
     pub markdown: String,
     pub entries: Vec<Entry>,
     pub verdicts: Vec<VerdictRow>,
+    /// Issue 13's targets, per preset.
+    pub targets: Vec<TargetVerdictRow>,
     pub console: String,
 }
 
@@ -107,7 +109,164 @@ pub struct Report {
 struct Claims {
     /// Appended to a failing verdict's reason on the paper-literal connection.
     literal_note: String,
+    /// The paper's Table 3, per window (the template's `paper_t3`).
+    paper_table3: Vec<PaperWindow>,
     claim: Vec<Claim>,
+    /// Issue 13's targets for the gain presets.
+    #[serde(default)]
+    target: Vec<Target>,
+}
+
+/// One window of the paper's Table 3: RMSE (mm) and RT (s) of the baseline, the proposed
+/// law and the improvement (%); no RT where the paper prints "-".
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PaperWindow {
+    window: String,
+    rmse: [f64; 3],
+    rt: Option<[f64; 3]>,
+}
+
+/// `paper_table3` as the template indexes it: `(window, rmse x3, rt x3 or none)`.
+fn paper_rows(windows: &[PaperWindow]) -> J {
+    let rows: Vec<Vec<J>> = windows
+        .iter()
+        .map(|w| {
+            let rt =
+                w.rt.map_or([J::from(()), J::from(()), J::from(())], |r| r.map(J::from));
+            std::iter::once(J::from(w.window.as_str()))
+                .chain(w.rmse.map(J::from))
+                .chain(rt)
+                .collect()
+        })
+        .collect();
+    J::from(rows)
+}
+
+/// The `each` / `let` / `skip` part of a claim or a target.
+struct Scope<'a> {
+    id: &'a str,
+    each: &'a toml::Table,
+    lets: &'a toml::Table,
+    skip: Option<&'a str>,
+}
+
+impl Scope<'_> {
+    /// The evaluation contexts: `base` with one value of `each` (if any) and the `let`
+    /// names, in order; those where `skip` holds left out.
+    fn contexts(
+        &self,
+        env: &Environment,
+        base: &BTreeMap<String, J>,
+    ) -> Result<Vec<BTreeMap<String, J>>, Error> {
+        let bindings: Vec<Option<(String, J)>> = match self.each.iter().next() {
+            Some((k, toml::Value::Array(vs))) => vs
+                .iter()
+                .map(|v| Some((k.clone(), J::from_serialize(v))))
+                .collect(),
+            _ => vec![None],
+        };
+        let mut out = Vec::new();
+        for b in bindings {
+            let mut ctx = base.clone();
+            ctx.extend(b);
+            for (name, expr) in self.lets {
+                let expr = expr
+                    .as_str()
+                    .ok_or_else(|| fail(format!("{}: let {name} is not text", self.id)))?;
+                let v = eval(env, expr, &ctx)?;
+                ctx.insert(name.clone(), v);
+            }
+            if let Some(s) = self.skip {
+                if eval(env, s, &ctx)?.is_true() {
+                    continue;
+                }
+            }
+            out.push(ctx);
+        }
+        Ok(out)
+    }
+}
+
+/// One of issue 13's targets (`[[target]]` in claims.toml): rows with the paper preset's
+/// and the tuned preset's value, each tested by the row's `rule`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Target {
+    id: String,
+    statement: String,
+    /// Not run by any tune (other road seeds, fig6b, road C, 400 kg, the 200 s run).
+    #[serde(default)]
+    held_out: bool,
+    #[serde(default)]
+    each: toml::Table,
+    #[serde(default, rename = "let")]
+    lets: toml::Table,
+    skip: Option<String>,
+    row: Vec<TargetRow>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TargetRow {
+    /// Template; default: the statement on a row with a rule, empty on a detail row.
+    target: Option<String>,
+    measure: String,
+    runs: String,
+    /// Expressions: the paper preset's value, the tuned preset's (a key, or a text).
+    cells: [String; 2],
+    decimals: usize,
+    #[serde(default = "dash")]
+    missing: String,
+    /// Expression of `x` (a cell's value; `preset` names the column): the target. A row
+    /// with a rule gets a verdict per preset.
+    rule: Option<String>,
+    /// `[condition, text]`: the first whose condition holds gives the note (`paper` and
+    /// `tuned` are the verdicts' names).
+    #[serde(default)]
+    reasons: Vec<[String; 2]>,
+}
+
+/// A target's verdict for one preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetVerdict {
+    Met,
+    NotMet,
+    NotMeasured,
+}
+
+impl TargetVerdict {
+    pub fn text(self) -> &'static str {
+        match self {
+            TargetVerdict::Met => "met",
+            TargetVerdict::NotMet => "not met",
+            TargetVerdict::NotMeasured => "not measured",
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            TargetVerdict::Met => "met",
+            TargetVerdict::NotMet => "not_met",
+            TargetVerdict::NotMeasured => "not_measured",
+        }
+    }
+}
+
+/// A target row with a rule, as summary.json lists it.
+#[derive(Debug, Clone, Serialize)]
+pub struct TargetVerdictRow {
+    pub id: String,
+    pub target: String,
+    pub held_out: bool,
+    pub runs: String,
+    pub measure: String,
+    pub paper: String,
+    pub tuned: String,
+    /// `None` where the cell is a text (the comparison does not apply to that preset).
+    pub verdict_paper: Option<TargetVerdict>,
+    pub verdict_tuned: Option<TargetVerdict>,
+    pub note: String,
 }
 
 #[derive(Deserialize)]
@@ -477,6 +636,14 @@ fn environment(reg: &Arc<Reg>) -> Environment<'static> {
             Ok::<_, Error>(all)
         },
     );
+    // Two lists of keys interleaved (a1, b1, a2, ...), as far as both go: the pairs of
+    // `count_less`.
+    env.add_function("zip", |a: Vec<J>, b: Vec<J>| {
+        a.into_iter()
+            .zip(b)
+            .flat_map(|(x, y)| [x, y])
+            .collect::<Vec<_>>()
+    });
     env.add_function("each", |pattern: String, values: Vec<String>| {
         values
             .iter()
@@ -499,15 +666,132 @@ fn eval(env: &Environment, expr: &str, ctx: &BTreeMap<String, J>) -> Result<J, E
         .map_err(|e| fail(format!("report: `{expr}`: {e:#}")))
 }
 
+/// The targets tables' rows from `claims.toml` (tuning cases, then held-out cases).
+fn target_rows(
+    env: &Environment,
+    reg: &Reg,
+    quick: bool,
+    claims: &Claims,
+    paper_t3: &J,
+) -> Result<(Vec<J>, Vec<TargetVerdictRow>), Error> {
+    let mut tables = Vec::new();
+    let mut verdicts = Vec::new();
+    for held_out in [false, true] {
+        let mut rows = Vec::new();
+        // The statement shown on the first of its rows only.
+        let mut last = String::new();
+        for target in claims.target.iter().filter(|t| t.held_out == held_out) {
+            let base = BTreeMap::from([
+                ("target_id".to_string(), J::from(target.id.as_str())),
+                ("paper_t3".to_string(), paper_t3.clone()),
+            ]);
+            let scope = Scope {
+                id: &target.id,
+                each: &target.each,
+                lets: &target.lets,
+                skip: target.skip.as_deref(),
+            };
+            for ctx in scope.contexts(env, &base)? {
+                for row in &target.row {
+                    let cells = row
+                        .cells
+                        .iter()
+                        .map(|e| eval(env, e, &ctx))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    let texts = cells
+                        .iter()
+                        .map(|x| reg.text(x, row.decimals, &row.missing, false))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    // A key's value tested by the rule; a text cell has no verdict.
+                    let test = |x: &J, preset: &str| -> Result<Option<TargetVerdict>, Error> {
+                        let (Some(rule), Ok(k)) = (&row.rule, key(x)) else {
+                            return Ok(None);
+                        };
+                        let Some(v) = reg.value(&k)?.filter(|v| v.is_finite()) else {
+                            return Ok(Some(TargetVerdict::NotMeasured));
+                        };
+                        let mut c = ctx.clone();
+                        c.insert("x".into(), J::from(v));
+                        c.insert("preset".into(), J::from(preset));
+                        Ok(Some(if eval(env, rule, &c)?.is_true() {
+                            TargetVerdict::Met
+                        } else {
+                            TargetVerdict::NotMet
+                        }))
+                    };
+                    let shown = |v: Option<TargetVerdict>| {
+                        v.map(|v| if quick { TargetVerdict::NotMeasured } else { v })
+                    };
+                    let (vp, vt) = (
+                        shown(test(&cells[0], "paper")?),
+                        shown(test(&cells[1], "tuned")?),
+                    );
+                    let mut c = ctx.clone();
+                    let name = |v: Option<TargetVerdict>| v.map_or("", TargetVerdict::name);
+                    c.insert("paper".into(), J::from(name(vp)));
+                    c.insert("tuned".into(), J::from(name(vt)));
+                    let mut note = String::new();
+                    for [when, text] in &row.reasons {
+                        if eval(env, when, &c)?.is_true() {
+                            note = env.render_str(text, &c)?;
+                            break;
+                        }
+                    }
+                    let default_text = if row.rule.is_some() {
+                        target.statement.as_str()
+                    } else {
+                        ""
+                    };
+                    let text = env.render_str(row.target.as_deref().unwrap_or(default_text), &c)?;
+                    let (measure, runs) = (
+                        env.render_str(&row.measure, &c)?,
+                        env.render_str(&row.runs, &c)?,
+                    );
+                    let text = if text.is_empty() { last.clone() } else { text };
+                    let shown_text = if text == last {
+                        String::new()
+                    } else {
+                        text.clone()
+                    };
+                    last.clone_from(&text);
+                    if row.rule.is_some() {
+                        verdicts.push(TargetVerdictRow {
+                            id: target.id.clone(),
+                            target: text.clone(),
+                            held_out,
+                            runs: runs.clone(),
+                            measure: measure.clone(),
+                            paper: texts[0].clone(),
+                            tuned: texts[1].clone(),
+                            verdict_paper: vp,
+                            verdict_tuned: vt,
+                            note: note.clone(),
+                        });
+                    }
+                    let bold = |v: Option<TargetVerdict>| {
+                        v.map_or(String::new(), |v| format!("**{}**", v.text()))
+                    };
+                    rows.push(minijinja::context! {
+                        target => shown_text, measure, runs, cells, decimals => row.decimals,
+                        missing => row.missing, verdict_paper => bold(vp),
+                        verdict_tuned => bold(vt), note,
+                    });
+                }
+            }
+        }
+        tables.push(minijinja::context! { held_out, rows });
+    }
+    Ok((tables, verdicts))
+}
+
 /// The verdict tables' rows from `claims.toml`, per connection.
 fn claim_rows(
     env: &Environment,
     reg: &Reg,
     quick: bool,
-    claims: &str,
+    claims: &Claims,
+    paper_t3: &J,
 ) -> Result<(Vec<J>, Vec<VerdictRow>), Error> {
-    let claims: Claims =
-        toml::from_str(claims).map_err(|e| fail(format!("report/claims.toml: {e}")))?;
     let mut tables = Vec::new();
     let mut verdicts: Vec<VerdictRow> = Vec::new();
     for (conn, c) in [("ride-height", ""), ("paper-literal", "_literal")] {
@@ -522,29 +806,15 @@ fn claim_rows(
                 ("c".to_string(), J::from(c)),
                 ("literal".to_string(), J::from(literal)),
                 ("claim_id".to_string(), J::from(claim.id.as_str())),
+                ("paper_t3".to_string(), paper_t3.clone()),
             ]);
-            let bindings: Vec<Option<(String, J)>> = match claim.each.iter().next() {
-                Some((k, toml::Value::Array(vs))) => vs
-                    .iter()
-                    .map(|v| Some((k.clone(), J::from_serialize(v))))
-                    .collect(),
-                _ => vec![None],
+            let scope = Scope {
+                id: &claim.id,
+                each: &claim.each,
+                lets: &claim.lets,
+                skip: claim.skip.as_deref(),
             };
-            for b in bindings {
-                let mut ctx = base.clone();
-                ctx.extend(b);
-                for (name, expr) in &claim.lets {
-                    let expr = expr
-                        .as_str()
-                        .ok_or_else(|| fail(format!("{}: let {name} is not text", claim.id)))?;
-                    let v = eval(env, expr, &ctx)?;
-                    ctx.insert(name.clone(), v);
-                }
-                if let Some(s) = &claim.skip {
-                    if eval(env, s, &ctx)?.is_true() {
-                        continue;
-                    }
-                }
+            for ctx in scope.contexts(env, &base)? {
                 for row in &claim.row {
                     let cells = row
                         .cells
@@ -687,8 +957,37 @@ fn render_inner(
         robustness: ctx.robustness.cloned().unwrap_or(Value::Null),
         entries: Mutex::new(Vec::new()),
     });
-    let env = environment(&reg);
-    let (tables, verdicts) = claim_rows(&env, &reg, ctx.quick_stop.is_some(), claims)?;
+    let mut env = environment(&reg);
+    let claims: Claims =
+        toml::from_str(claims).map_err(|e| fail(format!("report/claims.toml: {e}")))?;
+    // The paper's keys of one Table 3 RMSE column, one per window.
+    let windows: Vec<(String, [f64; 3])> = claims
+        .paper_table3
+        .iter()
+        .map(|w| (w.window.clone(), w.rmse))
+        .collect();
+    env.add_function(
+        "paper_column",
+        move |what: String| -> Result<Vec<J>, Error> {
+            let col = ["RMSE baseline", "RMSE proposed", "RMSE improvement %"]
+                .iter()
+                .position(|c| *c == what)
+                .ok_or_else(|| fail(format!("report: no paper column `{what}`")))?;
+            Ok(windows
+                .iter()
+                .map(|(w, v)| {
+                    J::from_object(Key(Src::Paper {
+                        what: format!("Table 3 {w} {what}"),
+                        value: v[col],
+                    }))
+                })
+                .collect())
+        },
+    );
+    let paper_t3 = paper_rows(&claims.paper_table3);
+    let quick = ctx.quick_stop.is_some();
+    let (tables, verdicts) = claim_rows(&env, &reg, quick, &claims, &paper_t3)?;
+    let (target_tables, targets) = target_rows(&env, &reg, quick, &claims, &paper_t3)?;
     let plant = |name: &'static str| {
         move |s: &Value| {
             let v = &s["fmus"][0]["parameters"][name];
@@ -721,6 +1020,7 @@ fn render_inner(
         quick_stop => ctx.quick_stop.map(|t| t.to_string()), figures => ctx.figures,
         setup, specs, tables, timing_mark => TIMING_MARK, meas_filter_hz => MEAS_FILTER_HZ.to_string(),
         held_out_seeds => HELD_OUT_SEEDS.to_vec(), tune => tune_settings(),
+        paper_t3, target_tables,
     })?;
     numbers
         .entries
@@ -742,10 +1042,32 @@ fn render_inner(
             truncate(&v.measure, 70)
         );
     }
+    if !targets.is_empty() {
+        let _ = writeln!(
+            console,
+            "\n{:<13} {:<13} {:>9} {:>9}  issue 13 target [measure]",
+            "paper", "tuned", "paper", "tuned"
+        );
+    }
+    for t in &targets {
+        let v = |v: Option<TargetVerdict>| v.map_or("-", TargetVerdict::text);
+        let _ = writeln!(
+            console,
+            "{:<13} {:<13} {:>9} {:>9}  {}{} [{}]",
+            v(t.verdict_paper),
+            v(t.verdict_tuned),
+            t.paper,
+            t.tuned,
+            if t.held_out { "(held out) " } else { "" },
+            t.target,
+            truncate(&t.measure, 70)
+        );
+    }
     Ok(Report {
         markdown,
         entries: std::mem::take(&mut numbers.entries),
         verdicts,
+        targets,
         console,
     })
 }
@@ -779,7 +1101,19 @@ fn tune_settings() -> J {
             Some(t["population"].as_u64()? * (t["generations"].as_u64()? + 1))
         })
         .map_or_else(|| "an unknown number of".to_string(), |n| n.to_string());
-    J::from_serialize(serde_json::json!({"values": values.join(", "), "budget": budget}))
+    // The tune results behind the trade-off figure: which objective terms the chosen
+    // adaptive evaluation leaves above 0, or why there are none.
+    let results =
+        super::tune_results::read(&crate::package::workspace_root().join(super::tune_results::DIR));
+    let (missed, results_error) = match &results {
+        Ok(t) => (super::tune_results::missed_terms(t), None),
+        Err(e) => (Vec::new(), Some(e.clone())),
+    };
+    J::from_serialize(serde_json::json!({
+        "values": values.join(", "), "budget": budget,
+        "missed_terms": missed, "results_error": results_error,
+        "refresh": super::tune_results::REFRESH,
+    }))
 }
 
 /// [`try_write`]; an error here is a fault of the template or the claims table (both are

@@ -72,6 +72,11 @@ impl Traces {
         Ok(t)
     }
 
+    /// Traces from series in memory (`"fmu.variable"` -> values, one per `time`).
+    pub fn from_series(time: Vec<f64>, columns: BTreeMap<String, Vec<f64>>) -> Traces {
+        Traces { time, columns }
+    }
+
     pub fn get(&self, name: &str) -> Option<&[f64]> {
         self.columns.get(name).map(Vec::as_slice)
     }

@@ -421,7 +421,16 @@ impl AdaptiveState {
                         .zip(basis.iter())
                     {
                         let next = *w + rate * hj - sig * (*w - w0);
-                        *w = next.clamp(w0 - bound, w0 + bound);
+                        // `clamp`'s result without its per-call `lo <= hi` assert, which
+                        // kept this loop scalar (bound > 0 is checked once, above).
+                        let (lo, hi) = (w0 - bound, w0 + bound);
+                        *w = if next < lo {
+                            lo
+                        } else if next > hi {
+                            hi
+                        } else {
+                            next
+                        };
                     }
                 } else {
                     net.add_scaled_basis(basis, h * w_rate);

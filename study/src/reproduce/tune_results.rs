@@ -1,0 +1,290 @@
+//! The tune results of issue 13 (`studies/tune_results/<law>.csv`, every evaluation of a
+//! `harness tune` with its objective terms, and `<law>_best.json`, the evaluation it chose)
+//! as the report's trade-off figure: the flat-road cost (`J_flat + J_t3flat`) against the
+//! road cost (`J_road`) of every adaptive evaluation, its Pareto front, the chosen one,
+//! and the tuned baselines' evaluations and choices. Read at each reproduction, so a new
+//! tune with the same columns shows without a code change; missing or unreadable results
+//! are a message that names the file, never a panic.
+
+use super::robustness::Table;
+use crate::plot::{Figure, Layout, LegendPosition, Panel, Series};
+use std::path::Path;
+
+/// The folder, relative to the workspace root.
+pub const DIR: &str = "studies/tune_results";
+/// The figure in the report folder.
+pub const FIGURE: &str = "pareto.png";
+/// How the results are made.
+pub const REFRESH: &str =
+    "harness tune studies/tune_<law>.json (studies/README.md, \"Tuning the presets\")";
+/// The laws' result files (stems) and labels; `adaptive` is required, the others are drawn
+/// where present.
+pub const LAWS: [(&str, &str); 4] = [
+    ("adaptive", "adaptive"),
+    ("hmpc_tanh", "hmpc, tanh damping"),
+    ("hmpc_linear", "hmpc, linear damping"),
+    ("pi", "pi"),
+];
+/// The objective terms (tune_*.json): flat-road ones, then the road one.
+pub const FLAT_TERMS: [&str; 2] = ["J_flat", "J_t3flat"];
+pub const ROAD_TERM: &str = "J_road";
+
+/// One evaluation: its index and objective terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    pub index: u64,
+    pub j_flat: f64,
+    pub j_t3flat: f64,
+    pub j_road: f64,
+    pub cost: f64,
+}
+
+impl Evaluation {
+    pub fn flat(&self) -> f64 {
+        self.j_flat + self.j_t3flat
+    }
+}
+
+/// One law's tune.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawTune {
+    pub law: &'static str,
+    pub label: &'static str,
+    /// Evaluations with status `ok`.
+    pub evaluations: Vec<Evaluation>,
+    /// Evaluations that failed (status not `ok`).
+    pub failed: usize,
+    /// The chosen evaluation's index (`<law>_best.json`; without it the least cost).
+    pub chosen: Option<u64>,
+}
+
+impl LawTune {
+    pub fn chosen(&self) -> Option<&Evaluation> {
+        self.chosen
+            .and_then(|i| self.evaluations.iter().find(|e| e.index == i))
+    }
+}
+
+fn parse(path: &Path, row: usize, column: &str, text: &str) -> Result<f64, String> {
+    text.trim().parse::<f64>().map_err(|_| {
+        format!(
+            "{}: row {row}: column `{column}` is not a number: {text:?}",
+            path.display()
+        )
+    })
+}
+
+/// One law's results from `dir`; `Ok(None)` where its CSV is absent.
+pub fn read_law(
+    dir: &Path,
+    law: &'static str,
+    label: &'static str,
+) -> Result<Option<LawTune>, String> {
+    let path = dir.join(format!("{law}.csv"));
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let t = Table::read(&path)?;
+    let col = |name: &str| {
+        t.header.iter().position(|h| h == name).ok_or_else(|| {
+            format!(
+                "{} has no column `{name}` (the columns of `harness tune`'s results.csv)",
+                path.display()
+            )
+        })
+    };
+    let (index, status, cost) = (col("index")?, col("status")?, col("cost")?);
+    let (jf, jt, jr) = (col(FLAT_TERMS[0])?, col(FLAT_TERMS[1])?, col(ROAD_TERM)?);
+    let mut evaluations = Vec::new();
+    let mut failed = 0;
+    for (k, r) in t.rows.iter().enumerate() {
+        if r.get(status).map(String::as_str) != Some("ok") {
+            failed += 1;
+            continue;
+        }
+        let num = |c: usize, name: &str| parse(&path, k + 1, name, r.get(c).map_or("", |s| s));
+        evaluations.push(Evaluation {
+            index: num(index, "index")? as u64,
+            j_flat: num(jf, FLAT_TERMS[0])?,
+            j_t3flat: num(jt, FLAT_TERMS[1])?,
+            j_road: num(jr, ROAD_TERM)?,
+            cost: num(cost, "cost")?,
+        });
+    }
+    let best = dir.join(format!("{law}_best.json"));
+    let chosen = if best.is_file() {
+        let text = std::fs::read_to_string(&best)
+            .map_err(|e| format!("cannot read {}: {e}", best.display()))?;
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", best.display()))?;
+        Some(v["index"].as_u64().ok_or_else(|| {
+            format!(
+                "{}: no integer `index` (the chosen evaluation)",
+                best.display()
+            )
+        })?)
+    } else {
+        evaluations
+            .iter()
+            .min_by(|a, b| a.cost.total_cmp(&b.cost))
+            .map(|e| e.index)
+    };
+    Ok(Some(LawTune {
+        law,
+        label,
+        evaluations,
+        failed,
+        chosen,
+    }))
+}
+
+/// Every law's results in `dir` (workspace-relative [`DIR`] in a reproduction); an error
+/// names the file and what is wrong, or that the adaptive law's results are missing.
+pub fn read(dir: &Path) -> Result<Vec<LawTune>, String> {
+    let mut out = Vec::new();
+    for (law, label) in LAWS {
+        if let Some(t) = read_law(dir, law, label)? {
+            out.push(t);
+        }
+    }
+    match out.first() {
+        Some(t) if t.law == "adaptive" && !t.evaluations.is_empty() => Ok(out),
+        Some(t) if t.law == "adaptive" => Err(format!(
+            "{}: no evaluation with status ok",
+            dir.join("adaptive.csv").display()
+        )),
+        _ => Err(format!(
+            "{} is missing: make it with `{REFRESH}` and copy its results.csv there",
+            dir.join("adaptive.csv").display()
+        )),
+    }
+}
+
+/// The evaluations no other one beats in both costs, by rising flat-road cost.
+pub fn pareto_front(e: &[Evaluation]) -> Vec<&Evaluation> {
+    let mut v: Vec<&Evaluation> = e.iter().collect();
+    v.sort_by(|a, b| {
+        a.flat()
+            .total_cmp(&b.flat())
+            .then(a.j_road.total_cmp(&b.j_road))
+    });
+    let mut front: Vec<&Evaluation> = Vec::new();
+    for x in v {
+        if front.last().is_none_or(|l| x.j_road < l.j_road) {
+            front.push(x);
+        }
+    }
+    front
+}
+
+/// The objective terms of the adaptive law's chosen evaluation that are not zero (the
+/// targets it misses), in the objective's order.
+pub fn missed_terms(tunes: &[LawTune]) -> Vec<&'static str> {
+    let Some(c) = tunes.first().and_then(LawTune::chosen) else {
+        return Vec::new();
+    };
+    [
+        (FLAT_TERMS[0], c.j_flat),
+        (FLAT_TERMS[1], c.j_t3flat),
+        (ROAD_TERM, c.j_road),
+    ]
+    .into_iter()
+    .filter(|(_, v)| *v > 0.0)
+    .map(|(n, _)| n)
+    .collect()
+}
+
+const ADAPTIVE: (u8, u8, u8) = (0, 114, 178);
+const CHOSEN: (u8, u8, u8) = (213, 94, 0);
+const BASELINES: [(u8, u8, u8); 3] = [(0, 158, 115), (204, 121, 167), (230, 159, 0)];
+/// log10 axes: costs of 0 (every target met) drawn at this floor.
+const LOG_FLOOR: f64 = 1e-2;
+
+fn log10(v: f64) -> f64 {
+    v.max(LOG_FLOOR).log10()
+}
+
+/// The trade-off figure: the adaptive evaluations on linear axes with their front and the
+/// choice; every law on log10 axes (the baselines' costs include the mass terms of a law
+/// without a mass estimate, so only the ranking within a law means something).
+pub fn figure(tunes: &[LawTune]) -> Figure {
+    let pts = |t: &LawTune, f: fn(f64) -> f64| -> Vec<(f64, f64)> {
+        t.evaluations
+            .iter()
+            .map(|e| (f(e.flat()), f(e.j_road)))
+            .collect()
+    };
+    let same = |v: f64| v;
+    let x_label = "flat-road cost J_flat + J_t3flat (0: met)";
+    let y_label = "road-B cost J_road (0: met)";
+    let mut lin = Panel::new(x_label, y_label).legend(LegendPosition::UpperRight);
+    let mut log = Panel::new(
+        format!("log10 of the {x_label}"),
+        format!("log10 of the {y_label}"),
+    )
+    .title(format!(
+        "every law, log10 axes (0 drawn at {})",
+        LOG_FLOOR.log10()
+    ))
+    .legend(LegendPosition::LowerRight);
+    if let Some(a) = tunes.first() {
+        lin = lin.title(format!(
+            "adaptive law: {} evaluations{}",
+            a.evaluations.len(),
+            if a.failed > 0 {
+                format!(" ({} failed, not drawn)", a.failed)
+            } else {
+                String::new()
+            }
+        ));
+        lin = lin.series(Series::markers("an evaluation", pts(a, same), 4).color(ADAPTIVE));
+        let front: Vec<(f64, f64)> = pareto_front(&a.evaluations)
+            .iter()
+            .map(|e| (e.flat(), e.j_road))
+            .collect();
+        lin = lin.series(
+            Series::line("Pareto front (no evaluation better in both)", front)
+                .color((0, 0, 0))
+                .width(1),
+        );
+        if let Some(c) = a.chosen() {
+            lin = lin.series(
+                Series::markers(
+                    format!("chosen: evaluation {} (least cost)", c.index),
+                    vec![(c.flat(), c.j_road)],
+                    8,
+                )
+                .color(CHOSEN),
+            );
+        }
+    }
+    for (k, t) in tunes.iter().enumerate() {
+        let colour = if k == 0 {
+            ADAPTIVE
+        } else {
+            BASELINES[(k - 1) % BASELINES.len()]
+        };
+        log = log.series(Series::markers(t.label, pts(t, log10), 3).color(colour));
+        if let Some(c) = t.chosen() {
+            log = log.series(
+                Series::markers(
+                    format!("{}: chosen", t.label),
+                    vec![(log10(c.flat()), log10(c.j_road))],
+                    8,
+                )
+                .color(if k == 0 { CHOSEN } else { colour }),
+            );
+        }
+    }
+    Figure::new(
+        "Tuning trade-off (harness tune, every evaluation): flat-road cost against road-B cost",
+    )
+    .layout(Layout::Columns)
+    .panel(lin)
+    .panel(log)
+}
+
+/// The figure of the results in `dir`, or why there is none (a message naming the file).
+pub fn figure_of(dir: &Path) -> Result<Figure, String> {
+    read(dir).map(|t| figure(&t))
+}
