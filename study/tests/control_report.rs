@@ -523,7 +523,7 @@ fn the_trade_off_figure_reads_the_tune_results() {
         .find(|s| s.label.contains("chosen"))
         .unwrap()
         .points;
-    assert_eq!(chosen, &vec![(0.3, 0.6)]);
+    assert_eq!(chosen, &vec![(0.3f64.log10(), 0.6f64.log10())]);
     let png = dir.join("pareto.png");
     fig.save_png(&png).unwrap();
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
@@ -603,4 +603,14 @@ fn missing_or_broken_tune_results_give_a_message_naming_the_file() {
     for d in [empty, no_col, bad, best] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+/// Development aid: draws the trade-off figure of the checked-in tune results into
+/// `TUNE_FIGURE_OUT` (a file path), to look at it.
+#[test]
+#[ignore]
+fn draw_the_checked_in_trade_off() {
+    let out = PathBuf::from(std::env::var("TUNE_FIGURE_OUT").unwrap());
+    let fig = tune_results::figure_of(&root().join(tune_results::DIR)).unwrap();
+    fig.save_png(&out).unwrap();
 }

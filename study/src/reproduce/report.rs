@@ -666,6 +666,41 @@ fn eval(env: &Environment, expr: &str, ctx: &BTreeMap<String, J>) -> Result<J, E
         .map_err(|e| fail(format!("report: `{expr}`: {e:#}")))
 }
 
+/// A row's cells evaluated (keys or texts) and as printed (not recorded: the template
+/// prints and records them).
+fn row_cells(
+    env: &Environment,
+    reg: &Reg,
+    ctx: &BTreeMap<String, J>,
+    exprs: &[String],
+    decimals: usize,
+    missing: &str,
+) -> Result<(Vec<J>, Vec<String>), Error> {
+    let cells = exprs
+        .iter()
+        .map(|e| eval(env, e, ctx))
+        .collect::<Result<Vec<_>, _>>()?;
+    let texts = cells
+        .iter()
+        .map(|x| reg.text(x, decimals, missing, false))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((cells, texts))
+}
+
+/// The text of the first `[condition, text]` whose condition holds ("" if none).
+fn first_reason(
+    env: &Environment,
+    reasons: &[[String; 2]],
+    ctx: &BTreeMap<String, J>,
+) -> Result<String, Error> {
+    for [when, text] in reasons {
+        if eval(env, when, ctx)?.is_true() {
+            return env.render_str(text, ctx);
+        }
+    }
+    Ok(String::new())
+}
+
 /// The targets tables' rows from `claims.toml` (tuning cases, then held-out cases).
 fn target_rows(
     env: &Environment,
@@ -693,15 +728,8 @@ fn target_rows(
             };
             for ctx in scope.contexts(env, &base)? {
                 for row in &target.row {
-                    let cells = row
-                        .cells
-                        .iter()
-                        .map(|e| eval(env, e, &ctx))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    let texts = cells
-                        .iter()
-                        .map(|x| reg.text(x, row.decimals, &row.missing, false))
-                        .collect::<Result<Vec<_>, _>>()?;
+                    let (cells, texts) =
+                        row_cells(env, reg, &ctx, &row.cells, row.decimals, &row.missing)?;
                     // A key's value tested by the rule; a text cell has no verdict.
                     let test = |x: &J, preset: &str| -> Result<Option<TargetVerdict>, Error> {
                         let (Some(rule), Ok(k)) = (&row.rule, key(x)) else {
@@ -730,13 +758,7 @@ fn target_rows(
                     let name = |v: Option<TargetVerdict>| v.map_or("", TargetVerdict::name);
                     c.insert("paper".into(), J::from(name(vp)));
                     c.insert("tuned".into(), J::from(name(vt)));
-                    let mut note = String::new();
-                    for [when, text] in &row.reasons {
-                        if eval(env, when, &c)?.is_true() {
-                            note = env.render_str(text, &c)?;
-                            break;
-                        }
-                    }
+                    let note = first_reason(env, &row.reasons, &c)?;
                     let default_text = if row.rule.is_some() {
                         target.statement.as_str()
                     } else {
@@ -816,15 +838,8 @@ fn claim_rows(
             };
             for ctx in scope.contexts(env, &base)? {
                 for row in &claim.row {
-                    let cells = row
-                        .cells
-                        .iter()
-                        .map(|e| eval(env, e, &ctx))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    let texts = cells
-                        .iter()
-                        .map(|x| reg.text(x, row.decimals, &row.missing, false))
-                        .collect::<Result<Vec<_>, _>>()?;
+                    let (cells, texts) =
+                        row_cells(env, reg, &ctx, &row.cells, row.decimals, &row.missing)?;
                     let test = |x: &J| -> Result<Option<bool>, Error> {
                         let (Some(rule), Ok(k)) = (&row.rule, key(x)) else {
                             return Ok(None);
@@ -851,13 +866,7 @@ fn claim_rows(
                         "verdict".into(),
                         J::from(verdict.map_or(String::new(), Verdict::name)),
                     );
-                    let mut reason = String::new();
-                    for [when, text] in &row.reasons {
-                        if eval(env, when, &c)?.is_true() {
-                            reason = env.render_str(text, &c)?;
-                            break;
-                        }
-                    }
+                    let mut reason = first_reason(env, &row.reasons, &c)?;
                     if literal
                         && matches!(
                             verdict,

@@ -204,44 +204,49 @@ fn log10(v: f64) -> f64 {
     v.max(LOG_FLOOR).log10()
 }
 
-/// The trade-off figure: the adaptive evaluations on linear axes with their front and the
-/// choice; every law on log10 axes (the baselines' costs include the mass terms of a law
-/// without a mass estimate, so only the ranking within a law means something).
+/// Axis range of `v` with 5 % margins, and `top` of the span added above (room for a
+/// legend where no point is).
+fn range(v: impl Iterator<Item = f64> + Clone, top: f64) -> (f64, f64) {
+    let lo = v.clone().fold(f64::INFINITY, f64::min);
+    let hi = v.fold(f64::NEG_INFINITY, f64::max);
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let span = (hi - lo).max(0.1);
+    (lo - 0.05 * span, hi + (0.05 + top) * span)
+}
+
+/// The trade-off figure, both costs on log10 axes (they span three decades): left the
+/// adaptive evaluations with their Pareto front and the choice; right every law with its
+/// choice (the baselines' costs include the mass terms of a law without a mass estimate,
+/// so only the ranking within a law means something).
 pub fn figure(tunes: &[LawTune]) -> Figure {
-    let pts = |t: &LawTune, f: fn(f64) -> f64| -> Vec<(f64, f64)> {
-        t.evaluations
-            .iter()
-            .map(|e| (f(e.flat()), f(e.j_road)))
-            .collect()
-    };
-    let same = |v: f64| v;
-    let x_label = "flat-road cost J_flat + J_t3flat (0: met)";
-    let y_label = "road-B cost J_road (0: met)";
+    let at = |e: &Evaluation| (log10(e.flat()), log10(e.j_road));
+    let pts = |t: &LawTune| -> Vec<(f64, f64)> { t.evaluations.iter().map(at).collect() };
+    let x_label = "log10 of the flat-road cost J_flat + J_t3flat";
+    let y_label = "log10 of the road-B cost J_road";
+    let floor = LOG_FLOOR.log10();
     let mut lin = Panel::new(x_label, y_label).legend(LegendPosition::UpperRight);
-    let mut log = Panel::new(
-        format!("log10 of the {x_label}"),
-        format!("log10 of the {y_label}"),
-    )
-    .title(format!(
-        "every law, log10 axes (0 drawn at {})",
-        LOG_FLOOR.log10()
-    ))
-    .legend(LegendPosition::LowerRight);
     if let Some(a) = tunes.first() {
-        lin = lin.title(format!(
-            "adaptive law: {} evaluations{}",
-            a.evaluations.len(),
-            if a.failed > 0 {
-                format!(" ({} failed, not drawn)", a.failed)
-            } else {
-                String::new()
-            }
-        ));
-        lin = lin.series(Series::markers("an evaluation", pts(a, same), 4).color(ADAPTIVE));
-        let front: Vec<(f64, f64)> = pareto_front(&a.evaluations)
-            .iter()
-            .map(|e| (e.flat(), e.j_road))
-            .collect();
+        let all = pts(a);
+        let (x, y) = (
+            range(all.iter().map(|p| p.0), 0.0),
+            range(all.iter().map(|p| p.1), 0.45),
+        );
+        lin = lin
+            .title(format!(
+                "adaptive law: {} evaluations{} (a cost of 0, every target met, at {floor})",
+                a.evaluations.len(),
+                if a.failed > 0 {
+                    format!(", {} failed (not drawn)", a.failed)
+                } else {
+                    String::new()
+                }
+            ))
+            .x_range(x.0, x.1)
+            .y_range(y.0, y.1);
+        lin = lin.series(Series::markers("an evaluation", all, 4).color(ADAPTIVE));
+        let front: Vec<(f64, f64)> = pareto_front(&a.evaluations).into_iter().map(at).collect();
         lin = lin.series(
             Series::line("Pareto front (no evaluation better in both)", front)
                 .color((0, 0, 0))
@@ -250,30 +255,37 @@ pub fn figure(tunes: &[LawTune]) -> Figure {
         if let Some(c) = a.chosen() {
             lin = lin.series(
                 Series::markers(
-                    format!("chosen: evaluation {} (least cost)", c.index),
-                    vec![(c.flat(), c.j_road)],
+                    format!("chosen: evaluation {} (the tuned preset)", c.index),
+                    vec![at(c)],
                     8,
                 )
                 .color(CHOSEN),
             );
         }
     }
+    let every: Vec<(f64, f64)> = tunes.iter().flat_map(pts).collect();
+    let (x, y) = (
+        range(every.iter().map(|p| p.0), 0.0),
+        range(every.iter().map(|p| p.1), 0.6),
+    );
+    let mut log = Panel::new(x_label, y_label)
+        .title("every law's evaluations and choice")
+        .legend(LegendPosition::UpperLeft)
+        .x_range(x.0, x.1)
+        .y_range(y.0, y.1);
     for (k, t) in tunes.iter().enumerate() {
         let colour = if k == 0 {
             ADAPTIVE
         } else {
             BASELINES[(k - 1) % BASELINES.len()]
         };
-        log = log.series(Series::markers(t.label, pts(t, log10), 3).color(colour));
+        log = log.series(Series::markers(t.label, pts(t), 3).color(colour));
         if let Some(c) = t.chosen() {
-            log = log.series(
-                Series::markers(
-                    format!("{}: chosen", t.label),
-                    vec![(log10(c.flat()), log10(c.j_road))],
-                    8,
-                )
-                .color(if k == 0 { CHOSEN } else { colour }),
-            );
+            log =
+                log.series(
+                    Series::markers(format!("{}: chosen", t.label), vec![at(c)], 8)
+                        .color(if k == 0 { CHOSEN } else { colour }),
+                );
         }
     }
     Figure::new(
