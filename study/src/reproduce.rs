@@ -7,7 +7,8 @@
 //! 2. Derived metrics from the recorded series ([`derived`]), the figures ([`figures`]).
 //! 3. `report/REPORT.md` ([`report`]): provenance, verdicts, reasons, Table 3 beside the
 //!    paper's, the additions, the figures; `report/summary.json`: every number of the
-//!    report with its source; `report/runs/*.json`: the runs' summaries and derived
+//!    report with its source, the claims' verdicts and issue 13's targets' verdicts per
+//!    preset; `report/runs/*.json`: the runs' summaries and derived
 //!    metrics; `report/bench.json`. All deterministic except the one timing line
 //!    ([`report::TIMING_PREFIX`]).
 //!
@@ -327,6 +328,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         "bench_figures": bench_json["figures"],
         "robustness": { "status": robust_doc["status"], "stale_reasons": robust_doc["stale_reasons"], "figure": robust_doc["figure"] },
         "verdicts": rep.verdicts,
+        "targets": rep.targets,
         "numbers": rep.entries,
     });
     write(&report_dir.join("summary.json"), &pretty(&summary))?;

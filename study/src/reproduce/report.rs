@@ -1,6 +1,7 @@
 //! REPORT.md from two files beside this one: `report/claims.toml`, the paper's claims as a
 //! table (per claim: its id, the paper's statement, the rows with the numbers each cites, the
-//! rule that gives the verdict and the reasons), and `report/report.md.j2`, the prose and
+//! rule that gives the verdict and the reasons; issue 13's targets likewise, with a verdict
+//! per gain preset; the paper's Table 3), and `report/report.md.j2`, the prose and
 //! the other tables (a minijinja template). Both name numbers by their registry keys
 //! ([`Src`]: a run's summary or derived metrics at a JSON pointer, the bench results, the
 //! paper's table, a calculation on those); every number printed goes through [`Numbers`]
