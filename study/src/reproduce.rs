@@ -7,7 +7,8 @@
 //! 2. Derived metrics from the recorded series ([`derived`]), the figures ([`figures`]).
 //! 3. `report/REPORT.md` ([`report`]): provenance, verdicts, reasons, Table 3 beside the
 //!    paper's, the additions, the figures; `report/summary.json`: every number of the
-//!    report with its source; `report/runs/*.json`: the runs' summaries and derived
+//!    report with its source, the claims' verdicts and issue 13's targets' verdicts per
+//!    preset; `report/runs/*.json`: the runs' summaries and derived
 //!    metrics; `report/bench.json`. All deterministic except the one timing line
 //!    ([`report::TIMING_PREFIX`]).
 //!
@@ -23,6 +24,7 @@ pub mod provenance;
 pub mod report;
 pub mod robustness;
 pub mod traces;
+pub mod tune_results;
 
 use crate::package::{fmu_dir, workspace_root};
 use serde_json::{json, Value};
@@ -263,7 +265,13 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
             r.traces = traces::Traces::default();
         }
     }
-    let all_figures = pool.install(|| figures::draw_all(&runs, &report_dir))?;
+    // The tuning trade-off from studies/tune_results/ (issue 13), drawn with the others.
+    let mut queue = figures::build_all(&runs, &report_dir)?;
+    match tune_results::figure_of(&root.join(tune_results::DIR)) {
+        Ok(f) => queue.push((f, tune_results::FIGURE.to_string())),
+        Err(e) => eprintln!("harness reproduce: warning: no tuning trade-off figure: {e}"),
+    }
+    let all_figures = pool.install(|| figures::draw(queue, &report_dir))?;
     eprintln!(
         "reproduce: figures done at {:.1} s; writing the report",
         started.elapsed().as_secs_f64()
@@ -320,6 +328,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         "bench_figures": bench_json["figures"],
         "robustness": { "status": robust_doc["status"], "stale_reasons": robust_doc["stale_reasons"], "figure": robust_doc["figure"] },
         "verdicts": rep.verdicts,
+        "targets": rep.targets,
         "numbers": rep.entries,
     });
     write(&report_dir.join("summary.json"), &pretty(&summary))?;
