@@ -194,14 +194,24 @@ impl Study {
                 }
                 let write = resolve(&p.target, &format!("{f}.target"))?;
                 targets.push((p.target.clone(), format!("{f}.target")));
-                if write.var_type != crate::runner::VarType::Real {
-                    return Err(err(
-                        &format!("{f}.target"),
-                        format!(
-                            "{} is {}; tuning needs Real targets",
-                            write.what, write.var_type
-                        ),
-                    ));
+                match write.var_type {
+                    crate::runner::VarType::Real => {}
+                    // Searched as a Real and rounded: whole bounds keep the rounded value
+                    // inside them.
+                    crate::runner::VarType::Integer => {
+                        if p.low.fract() != 0.0 || p.high.fract() != 0.0 {
+                            return Err(err(&f, format!("{} is Integer: its bounds must be whole numbers, got [{}, {}]", write.what, p.low, p.high)));
+                        }
+                    }
+                    other => {
+                        return Err(err(
+                            &format!("{f}.target"),
+                            format!(
+                                "{} is {other}; tuning needs Real or Integer targets",
+                                write.what
+                            ),
+                        ));
+                    }
                 }
                 columns.push(Column {
                     name: p.name.clone(),

@@ -1,5 +1,6 @@
-//! `harness tune`: minimise an objective over bounded continuous parameters with argmin's
-//! particle swarm (derivative-free, bounded, population-based). The swarm hands a whole
+//! `harness tune`: minimise an objective over bounded parameters with argmin's particle
+//! swarm (derivative-free, bounded, population-based). An Integer target is searched as a
+//! Real and rounded to the nearest whole number before it is run and recorded. The swarm hands a whole
 //! generation to [`argmin::core::CostFunction::bulk_cost`], which evaluates it on the
 //! sweep's rayon pool; candidate `k` of generation `g` is evaluation `g * population + k`,
 //! so indices, draws (a seeded Xoshiro256++) and results do not depend on `--jobs`. Every
@@ -31,6 +32,8 @@ struct Problem<'a> {
     pool: rayon::ThreadPool,
     /// Per search dimension: log scale?
     log: Vec<bool>,
+    /// Per search dimension: an Integer target (rounded)?
+    integer: Vec<bool>,
     state: Mutex<TuneState>,
     bar: indicatif::ProgressBar,
 }
@@ -48,11 +51,19 @@ fn bits(x: &[f64]) -> Vec<String> {
 }
 
 impl Problem<'_> {
-    /// Search space (log where asked) to parameter values.
+    /// Search space (log where asked) to parameter values (Integer targets rounded).
     fn values(&self, p: &[f64]) -> Vec<f64> {
         p.iter()
             .zip(&self.log)
-            .map(|(x, l)| if *l { x.exp() } else { *x })
+            .zip(&self.integer)
+            .map(|((x, l), i)| {
+                let v = if *l { x.exp() } else { *x };
+                if *i {
+                    v.round()
+                } else {
+                    v
+                }
+            })
             .collect()
     }
 
@@ -88,7 +99,7 @@ impl Problem<'_> {
                             )))
                         }
                         None => {
-                            let values: Vec<Value> = vals.iter().map(|v| json!(v)).collect();
+                            let values = json_values(self.study, &vals);
                             let mut r = engine::evaluate(self.study, self.runner, index, Some(generation), &values, self.opts);
                             r.params_bits = b;
                             engine::write_record(&self.opts.out, &r)
@@ -173,6 +184,7 @@ pub fn run_tune(
     let generations = t.generations.unwrap_or(DEFAULT_GENERATIONS);
     let total = population * (generations + 1);
     let log: Vec<bool> = t.parameters.iter().map(|p| p.scale == Scale::Log).collect();
+    let integer: Vec<bool> = study.columns.iter().map(is_integer).collect();
     // One bound of every parameter, in the space the swarm searches (log for Scale::Log).
     let bounds = |bound: fn(&TuneParam) -> f64| -> Vec<f64> {
         t.parameters
@@ -190,6 +202,7 @@ pub fn run_tune(
         opts,
         pool: engine::pool(opts.jobs)?,
         log,
+        integer,
         state: Mutex::new(TuneState {
             next_index: 0,
             generation: 0,
@@ -260,8 +273,23 @@ pub fn record_values(r: &Record) -> Vec<f64> {
         .collect()
 }
 
+fn is_integer(c: &crate::study::Column) -> bool {
+    c.write.var_type == crate::runner::VarType::Integer
+}
+
+/// A candidate's values as the scenario gets them: whole numbers for Integer targets (so
+/// results.csv and best.json show `5`, not `5.0`).
+fn json_values(study: &Study, vals: &[f64]) -> Vec<Value> {
+    study
+        .columns
+        .iter()
+        .zip(vals)
+        .map(|(c, v)| if is_integer(c) { json!(*v as i64) } else { json!(v) })
+        .collect()
+}
+
 fn write_best(study: &Study, out: &Path, best: &Record) -> Result<PathBuf, EngineError> {
-    let vals: Vec<Value> = record_values(best).into_iter().map(|v| json!(v)).collect();
+    let vals = json_values(study, &record_values(best));
     let mut full = study
         .scenario(&vals)
         .map_err(|(_, m)| EngineError::Output(m))?;
@@ -362,8 +390,8 @@ pub fn describe(study: &Study, r: &Record) -> String {
     study
         .columns
         .iter()
-        .zip(record_values(r))
-        .map(|(c, v)| format!("{}={}", c.name, cell(&json!(v))))
+        .zip(json_values(study, &record_values(r)))
+        .map(|(c, v)| format!("{}={}", c.name, cell(&v)))
         .collect::<Vec<_>>()
         .join(", ")
 }

@@ -32,12 +32,13 @@ impl Runner for Mock {
                     var("a", "parameter", VarType::Real),
                     var("b", "parameter", VarType::Real),
                     var("seed", "parameter", VarType::Integer),
+                    var("n", "parameter", VarType::Integer),
                     var("mode", "parameter", VarType::String),
                     var("u", "input", VarType::Real),
                     var("y", "output", VarType::Real),
                 ],
             }],
-            summary_shape: json!({"metrics": {"f": 0.0, "g": 0, "h": 0.0, "maybe": null}}),
+            summary_shape: json!({"metrics": {"f": 0.0, "g": 0, "h": 0.0, "k": 0, "maybe": null}}),
         })
     }
 
@@ -54,6 +55,12 @@ impl Runner for Mock {
         if a == 13.0 {
             return Err("FMU 'm' returned fmi2Error from fmi2DoStep at t = 0.5 s".into());
         }
+        let n = match p.get("n") {
+            None => 4,
+            Some(v) => v
+                .as_i64()
+                .ok_or_else(|| format!("n = {v} reached the FMU as a non-integer number"))?,
+        };
         if let Some(dir) = keep {
             std::fs::create_dir_all(dir).unwrap();
             std::fs::write(dir.join("summary.json"), "{}").unwrap();
@@ -62,6 +69,7 @@ impl Runner for Mock {
             "f": (a - 3.0).powi(2) + (b + 1.0).powi(2),
             "g": p["seed"].as_u64().unwrap_or(0) % 7,
             "h": s["stop_time"],
+            "k": (n - 4) * (n - 4),
             "maybe": null,
         }}))
     }
@@ -414,6 +422,51 @@ fn tune_finds_the_minimum_deterministically_and_resumes() {
         std::fs::read(d.join("t1/results.csv")).unwrap(),
         std::fs::read(d.join("t3/results.csv")).unwrap()
     );
+}
+
+#[test]
+fn tune_rounds_integer_targets_and_records_them_as_integers() {
+    let d = tmp("tune-int");
+    let f = write_sweep(
+        &d,
+        json!({"collect": [{"name": "f", "pointer": "/metrics/f"}, {"name": "k", "pointer": "/metrics/k"}],
+        "objectives": [{"name": "fk", "expr": "f + 10 * k"}],
+        "tune": {"objective": "fk", "population": 8, "generations": 8, "parameters": [
+        {"name": "a", "target": {"parameter": "m.a"}, "low": -10, "high": 10},
+        {"name": "n", "target": {"parameter": "m.n"}, "low": 1, "high": 30, "scale": "log"}]}}),
+    );
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let o = sweep::tune::run_tune(&study, &m, &opts(&d.join("t"), 2)).unwrap();
+    // Every run got a JSON integer (the mock fails otherwise).
+    assert_eq!(o.failed, 0);
+    let best = o.best.unwrap();
+    let v = sweep::tune::record_values(&best);
+    assert_eq!(v[1], 4.0, "{v:?}");
+    let csv = std::fs::read_to_string(d.join("t/results.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = head.iter().position(|h| *h == "n").unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for line in csv.lines().skip(1) {
+        let cell = line.split(',').nth(col).unwrap();
+        let n: i64 = cell.parse().unwrap_or_else(|_| panic!("n cell {cell:?} is not an integer"));
+        assert!((1..=30).contains(&n), "{n}");
+        seen.insert(n);
+    }
+    // The swarm searched more than one value.
+    assert!(seen.len() > 3, "{seen:?}");
+    let doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("t/best.json")).unwrap()).unwrap();
+    assert_eq!(doc["values"]["n"], json!(4));
+    assert_eq!(doc["scenario_fragment"]["fmus"][0]["parameters"]["n"], json!(4));
+    // Fractional bounds on an Integer target are refused.
+    let bad = write_sweep(
+        &d.join("bad"),
+        json!({"tune": {"objective": "f", "parameters": [
+        {"name": "n", "target": {"parameter": "m.n"}, "low": 1.5, "high": 30}]}}),
+    );
+    let e = Study::load(&bad, &m).unwrap_err().to_string();
+    assert!(e.contains("whole numbers") && e.contains("1.5"), "{e}");
 }
 
 #[test]
