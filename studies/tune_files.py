@@ -1,0 +1,245 @@
+#!/usr/bin/env python3
+"""Writes the tune files of issue 13 (studies/tune_*.json) from one definition: the cases,
+the collected metrics and the objective are the same for every law; only the searched
+parameters and the fixed switches differ. Run it after changing anything here:
+
+    python3 studies/tune_files.py            # rewrites studies/tune_*.json
+
+Tuning seeds: road seed 1 (the shipped scenarios') plus 6 and 7. Held out, never run by a
+tune: road seeds 2-5, drift200_tau3, fig6b_tau3_roadC, mass400_tau3_flat (and fig6b).
+"""
+import json
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SEED = 13
+# Road seeds the tune runs (the shipped scenarios use 1); 2-5 are held out.
+TUNE_SEEDS = [1, 6, 7]
+HELD_OUT_SEEDS = [2, 3, 4, 5]
+assert not set(TUNE_SEEDS) & set(HELD_OUT_SEEDS)
+# The paper preset's raw Table 3 road-B RMSE per window (mm) on each tuning seed: the
+# "no worse than the paper preset" normalisers (harness run of table3_adaptive with
+# plant.road_seed = k, gains = "paper").
+PAPER_RAW = {
+    1: [4.570, 4.559, 4.426, 5.089, 8.612],
+    6: [5.388, 4.127, 4.853, 5.298, 7.521],
+    7: [5.260, 5.241, 3.661, 5.609, 7.479],
+}
+# Paper's proposed Table 3 flat-road RMSE (mm): the flat targets.
+PAPER_T3FLAT = [0.15, 2.80, 0.19, 6.86, 0.16]
+
+
+def road_tag(seed):
+    """Case-name suffix: seed 1 keeps the old names (f6road, t3road)."""
+    return "" if seed == 1 else str(seed)
+
+
+def cases():
+    out = [
+        {"name": "f6flat", "base": "../scenarios/fig6a_tau3_flat.json"},
+        {"name": "t3flat", "base": "../scenarios/table3_adaptive_flat.json"},
+    ]
+    for s in TUNE_SEEDS:
+        for stem, name in [("fig6a_tau3", "f6road"), ("table3_adaptive", "t3road")]:
+            case = {"name": name + road_tag(s), "base": f"../scenarios/{stem}.json"}
+            if s != 1:
+                case["base"] = inline_seed(stem, s)
+            out.append(case)
+    return out
+
+
+def inline_seed(stem, seed):
+    """The shipped scenario with another road seed, inline (FMU paths relative to here)."""
+    with open(os.path.join(HERE, "..", "scenarios", f"{stem}.json")) as f:
+        scn = json.load(f)
+    for fmu in scn["fmus"]:
+        fmu["path"] = os.path.normpath(os.path.join("..", "scenarios", fmu["path"]))
+        if fmu["name"] == "plant":
+            fmu["parameters"]["road_seed"] = seed
+    scn["description"] = f"{stem} with road seed {seed} (a tuning seed): " + scn["description"]
+    return scn
+
+
+def collect():
+    c = []
+
+    def add(name, case, ptr):
+        c.append({"name": name, "case": case, "pointer": ptr})
+
+    def fig6a(case):
+        for e in range(5):
+            add(f"{case}_settle{e}", case, f"/metrics/tracking/0/raw/events/{e}/max_abs_after_settle_mm")
+            add(f"{case}_ww{e}", case, f"/metrics/tracking/0/raw/events/{e}/wrong_way_s")
+        for e in (1, 2):
+            add(f"{case}_sink{e}", case, f"/metrics/tracking/0/raw/events/{e}/sink_mm")
+        for s in range(5):
+            add(f"{case}_merr{s}", case, f"/metrics/mass/stages/{s}/max_abs_error_after_kg")
+        add(f"{case}_bound", case, "/metrics/mass/bounds/min_distance_kg")
+
+    def table3(case):
+        for w in range(5):
+            add(f"{case}_raw{w}", case, f"/metrics/tracking/0/raw/windows/{w}/rmse_mm")
+            add(f"{case}_lp{w}", case, f"/metrics/tracking/0/lowpass/windows/{w}/rmse_mm")
+        add(f"{case}_merr", case, "/metrics/mass/windows/0/max_abs_error_kg")
+        add(f"{case}_bound", case, "/metrics/mass/bounds/min_distance_kg")
+
+    fig6a("f6flat")
+    for s in TUNE_SEEDS:
+        fig6a("f6road" + road_tag(s))
+    table3("t3flat")
+    for s in TUNE_SEEDS:
+        table3("t3road" + road_tag(s))
+    return c
+
+
+def pos(x):
+    return f"max(0.0, {x})"
+
+
+def objectives():
+    j_flat = " + ".join(
+        [pos(f"f6flat_settle{e} - 1.0") for e in range(5)]
+        + [pos(f"f6flat_merr{s} - 1.0") for s in range(5)]
+        + [pos(f"f6flat_sink{e} - 6.0") + "/6.0" for e in (1, 2)]
+        + [pos(f"f6flat_ww{e} - 0.05") + "/0.05" for e in range(5)]
+    )
+    j_t3flat = " + ".join(pos(f"t3flat_raw{w}/{v} - 1.0") for w, v in enumerate(PAPER_T3FLAT))
+    objs = [{"name": "J_flat", "expr": j_flat}, {"name": "J_t3flat", "expr": j_t3flat}]
+    per_seed = []
+    for s in TUNE_SEEDS:
+        f6, t3 = "f6road" + road_tag(s), "t3road" + road_tag(s)
+        terms = (
+            [pos(f"{f6}_merr{k} - 5.0") + "/5.0" for k in range(5)]
+            + [pos(f"2.0 - {f6}_bound"), pos(f"2.0 - {t3}_bound"), pos(f"{t3}_merr - 5.0") + "/5.0"]
+            + [pos(f"{t3}_lp0 - 1.0") + "/1.0", pos(f"{t3}_lp2 - 1.0") + "/1.0", pos(f"{t3}_lp4 - 3.0") + "/3.0"]
+            + [pos(f"{t3}_raw{w}/{v} - 1.0") for w, v in enumerate(PAPER_RAW[s])]
+        )
+        name = f"J_road_s{s}"
+        objs.append({"name": name, "expr": " + ".join(terms)})
+        per_seed.append(name)
+    # J_road: the mean over the tuning seeds (with one seed it was that seed's term).
+    objs.append({"name": "J_road", "expr": f"({' + '.join(per_seed)})/{float(len(per_seed))}"})
+    shape = (
+        [f"f6flat_settle{e}" for e in range(5)]
+        + [f"f6flat_merr{s}" for s in range(5)]
+        + [f"t3flat_raw{w}/{v}" for w, v in enumerate(PAPER_T3FLAT)]
+    )
+    n = float(len(TUNE_SEEDS))
+    for s in TUNE_SEEDS:
+        f6, t3 = "f6road" + road_tag(s), "t3road" + road_tag(s)
+        shape += [f"{t3}_lp{w}/{n}" for w in range(5)] + [f"{f6}_merr{k}/{5.0 * n}" for k in range(5)]
+    objs.append({"name": "J_shape", "expr": " + ".join(shape)})
+    objs.append({"name": "cost", "expr": "J_flat + J_t3flat + J_road + 0.01 * J_shape"})
+    return objs
+
+
+def param(name, low, high, scale="log"):
+    return {"name": name, "target": {"parameter": f"controller.{name}"}, "low": low, "high": high, "scale": scale}
+
+
+def fixed(name, value):
+    return {"target": {"parameter": f"controller.{name}"}, "value": value}
+
+
+# Budget: evaluations = population * (generations + 1), each running every case. The same
+# evaluations x cases for every law (hmpc: split between its two damping models).
+ADAPTIVE_BUDGET = (16, 15)  # 256 evaluations
+HMPC_BUDGET = (8, 15)  # 128 + 128
+
+COMMON = (
+    "Each candidate runs the {n} tuning cases (fig6a_tau3 and table3_adaptive on the flat road and on road B "
+    "seeds {seeds}, tau3) with the same controller parameters; the objective adds, per target of issue 13, "
+    "how far the case misses it (0 when met; the road terms J_road_sK per seed, J_road their mean), plus 1 % of "
+    "a shaping sum so the search keeps improving once targets are met. Held out (never run here): road seeds "
+    "2-5, drift200_tau3, fig6b_tau3_roadC, mass400_tau3_flat, fig6b. Generated by studies/tune_files.py."
+)
+
+
+def tune_file(description, fixed_set, parameters, budget):
+    pop, gens = budget
+    return {
+        "description": description + " " + COMMON.format(n=len(cases()), seeds=", ".join(map(str, TUNE_SEEDS))),
+        "base": "../scenarios/fig6a_tau3_flat.json",
+        "seed": SEED,
+        "cases": cases(),
+        "set": fixed_set,
+        "collect": collect(),
+        "objectives": objectives(),
+        "tune": {"objective": "cost", "population": pop, "generations": gens, "parameters": parameters},
+    }
+
+
+def files():
+    pop, gens = ADAPTIVE_BUDGET
+    n_eval = pop * (gens + 1)
+    hp, hg = HMPC_BUDGET
+    n_hmpc = hp * (hg + 1)
+    adaptive = tune_file(
+        f"Issue 13: the tuned preset of the adaptive law, {n_eval} evaluations ({pop} x {gens + 1}). "
+        "Fixed (set): prediction-error term from the a_s input (5 Hz), filter on the feedback only, network "
+        "weight bound 50 N, mass windup limit, roughness scheduling between 0.03 and 0.08 m/s (measured: flat "
+        "road <= 0.027 m/s, road B 0.10-0.16 m/s), the default network (resources/rbf_network.json: measured "
+        "against network_wide.json at the previous tuned set, docs/control.md section 9). Bounds widened where "
+        "the 40-evaluation tune's best ended at one (k1, eps_r, pe_rate, meas_filter_hz, k2_rough, k3_rough).",
+        [
+            fixed("pe_accel", "a_s_input"),
+            fixed("pe_filter_hz", 5.0),
+            fixed("meas_filter_scope", "feedback"),
+            fixed("nn_weight_bound", 50.0),
+            fixed("mass_windup_limit", True),
+            fixed("sched_r_lo", 0.03),
+            fixed("sched_r_hi", 0.08),
+        ],
+        [
+            param("k1", 0.5, 8.0),
+            param("k2", 10.0, 80.0),
+            param("k3", 2.0, 30.0),
+            param("k1_rough", 0.3, 3.0),
+            param("k2_rough", 3.0, 60.0),
+            param("k3_rough", 1.0, 20.0),
+            param("lambda", 5e-7, 1e-5),
+            param("eps_r", 1e-4, 1e-2),
+            param("pe_rate", 10.0, 200.0),
+            param("e2_dead_zone", 0.03, 0.4),
+            param("meas_filter_hz", 0.2, 1.0),
+        ],
+        ADAPTIVE_BUDGET,
+    )
+    pi = tune_file(
+        f"Issue 13: the pi baseline with the adaptive law's budget ({n_eval} evaluations x the same cases) and "
+        "objective; the mass terms are constant for a law without a mass estimate.",
+        [fixed("law", "pi")],
+        [param("pi_kp", 5.0, 500.0), param("pi_ki", 0.5, 300.0), param("pi_dead_band", 0.0001, 0.005)],
+        ADAPTIVE_BUDGET,
+    )
+    hmpc = {}
+    for damping in ("linear", "tanh"):
+        hmpc[damping] = tune_file(
+            f"Issue 13: the hmpc baseline, damping model {damping}; the adaptive law's budget ({n_eval} "
+            f"evaluations x the same cases) split between the two damping models: {n_hmpc} + {n_hmpc}. "
+            "hmpc_N is an Integer (searched as a Real, rounded); the mass terms are constant for a law without a "
+            "mass estimate.",
+            [fixed("law", "hmpc"), fixed("hmpc_damping", damping)],
+            [
+                param("T_mpc", 0.01, 0.15),
+                param("hmpc_N", 2, 7, "linear"),
+                param("hmpc_q", 1e4, 1e9),
+                param("hmpc_r", 1e-4, 1.0),
+                param("hmpc_s", 1e-4, 1.0),
+            ],
+            HMPC_BUDGET,
+        )
+    return {
+        "tune_adaptive.json": adaptive,
+        "tune_pi.json": pi,
+        "tune_hmpc_linear.json": hmpc["linear"],
+        "tune_hmpc_tanh.json": hmpc["tanh"],
+    }
+
+
+if __name__ == "__main__":
+    for name, doc in files().items():
+        with open(os.path.join(HERE, name), "w") as f:
+            json.dump(doc, f, indent=1)
+            f.write("\n")
+        print("wrote", os.path.join("studies", name))
