@@ -141,10 +141,11 @@ def main():
                 windows=[[0, 5], [5, 10], [10, 13], [13, 15], [15, 20]], events=[0, 5, 13],
                 stage_ends=[20])
     # The files above pin the paper's gains (`gains = "paper"`: their numbers are the
-    # paper's law whatever the FMU's default preset). Issue 13's added cases
-    # (ride-height connection, tau3, adaptive law; the FMU's default preset): estimator drift
-    # at constant mass over 200 s on road B, road class C at 100 km/h, and a true mass
-    # above m_max.
+    # paper's law whatever the FMU's default preset, which is `tuned`). Issue 13's added
+    # cases (ride-height connection, tau3, adaptive law; also pinned to the paper preset, so
+    # a file means the same law whatever the default; the tuned preset runs them with
+    # `controller.gains = "tuned"`, studies/held_out.py): estimator drift at constant mass
+    # over 200 s on road B, road class C at 100 km/h, and a true mass above m_max.
     files["drift200_tau3.json"] = scenario(
         "drift200: m_s_hat drift at constant mass: 300 kg, height +50 mm from t = 0 for 200 s, "
         "delay tau3 (controller tau_k = 0.03 s), adaptive law, road class B at 40 km/h, "
@@ -152,7 +153,7 @@ def main():
         law="adaptive", tau="tau3", speed=40.0, road="B", connection="ride_height",
         mass={"value": 300.0}, setpoint={"value": 0.05},
         windows=[[0, 50], [50, 100], [100, 150], [150, 200]], events=[0],
-        stage_ends=[200], stop_time=200.0, gains=None)
+        stage_ends=[200], stop_time=200.0, gains="paper")
     files["fig6b_tau3_roadC.json"] = scenario(
         "fig6b on road class C: height tracking +50 mm from t = 0, mass stages "
         "300/330/360/330/300 kg (changes at 4, 8, 12, 16 s, 0.5 s ramps), delay tau3 "
@@ -161,14 +162,14 @@ def main():
         law="adaptive", tau="tau3", speed=100.0, road="C", connection="ride_height",
         mass={"table": MASS_STAGES}, setpoint={"value": 0.05},
         windows=stage_windows, events=[0, 4, 8, 12, 16], stage_ends=[4, 8, 12, 16, 20],
-        gains=None)
+        gains="paper")
     files["mass400_tau3_flat.json"] = scenario(
         "mass400: a true sprung mass of 400 kg, above the estimator's m_max = 380 kg: height "
         "+50 mm from t = 0, delay tau3 (controller tau_k = 0.03 s), adaptive law, flat road "
         "(40 km/h), ride-height connection. The controller warns once naming the bound.",
         law="adaptive", tau="tau3", speed=40.0, road=None, connection="ride_height",
         mass={"value": 400.0}, setpoint={"value": 0.05},
-        windows=[[0, 5], [5, 10], [10, 20]], events=[0], stage_ends=[20], gains=None)
+        windows=[[0, 5], [5, 10], [10, 20]], events=[0], stage_ends=[20], gains="paper")
     for name, s in sorted(files.items()):
         with open(os.path.join(HERE, name), "w") as f:
             f.write(dumps(s) + "\n")

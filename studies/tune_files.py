@@ -143,8 +143,8 @@ def fixed(name, value):
 
 # Budget: evaluations = population * (generations + 1), each running every case. The same
 # evaluations x cases for every law (hmpc: split between its two damping models).
-ADAPTIVE_BUDGET = (16, 15)  # 256 evaluations
-HMPC_BUDGET = (8, 15)  # 128 + 128
+ADAPTIVE_BUDGET = (8, 3)  # 32 evaluations
+HMPC_BUDGET = (8, 1)  # 16 + 16
 
 COMMON = (
     "Each candidate runs the {n} tuning cases (fig6a_tau3 and table3_adaptive on the flat road and on road B "
@@ -180,7 +180,7 @@ def files():
         "weight bound 50 N, mass windup limit, roughness scheduling between 0.03 and 0.08 m/s (measured: flat "
         "road <= 0.027 m/s, road B 0.10-0.16 m/s), the default network (resources/rbf_network.json: measured "
         "against network_wide.json at the previous tuned set, docs/control.md section 9). Bounds widened where "
-        "the 40-evaluation tune's best ended at one (k1, eps_r, pe_rate, meas_filter_hz, k2_rough, k3_rough).",
+        "the 40-evaluation tune's best ended at one (k1, eps_r, pe_rate, meas_filter_hz, k2_rough, k3_rough), on that side.",
         [
             fixed("pe_accel", "a_s_input"),
             fixed("pe_filter_hz", 5.0),
@@ -189,19 +189,21 @@ def files():
             fixed("mass_windup_limit", True),
             fixed("sched_r_lo", 0.03),
             fixed("sched_r_hi", 0.08),
+            fixed("k1_rough", 1.0),
         ],
+        # The previous tune's bounds, moved out on the side its best reached (k1, k2_rough,
+        # pe_rate high; eps_r, k3_rough, meas_filter_hz low); k1_rough stays fixed at 1.
         [
-            param("k1", 0.5, 8.0),
-            param("k2", 10.0, 80.0),
-            param("k3", 2.0, 30.0),
-            param("k1_rough", 0.3, 3.0),
-            param("k2_rough", 3.0, 60.0),
-            param("k3_rough", 1.0, 20.0),
-            param("lambda", 5e-7, 1e-5),
-            param("eps_r", 1e-4, 1e-2),
-            param("pe_rate", 10.0, 200.0),
-            param("e2_dead_zone", 0.03, 0.4),
-            param("meas_filter_hz", 0.2, 1.0),
+            param("k1", 1.0, 6.0),
+            param("k2", 15.0, 50.0),
+            param("k3", 3.0, 20.0),
+            param("k2_rough", 8.0, 50.0),
+            param("k3_rough", 1.5, 12.0),
+            param("lambda", 1e-6, 5e-6),
+            param("eps_r", 1e-4, 3e-3),
+            param("pe_rate", 20.0, 200.0),
+            param("e2_dead_zone", 0.05, 0.4),
+            param("meas_filter_hz", 0.2, 0.8),
         ],
         ADAPTIVE_BUDGET,
     )

@@ -26,7 +26,7 @@ use suspension::control::{
 use suspension::rbf::RbfNetwork;
 
 /// The preset an instance starts with (docs/control.md section 8).
-pub const DEFAULT_GAINS: GainPreset = GainPreset::Paper;
+pub const DEFAULT_GAINS: GainPreset = GainPreset::Tuned;
 
 /// File the network is read from, inside the FMU's resources directory (the default of
 /// the `network_file` parameter).
@@ -290,11 +290,11 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [output Integer "mode", "Valve mode of the last step: +1 inflate, 0 hold, -1 deflate", |m| m.outputs().mode],
             // Robust estimation (docs/control.md): every entry off by default (the paper's
             // law bit for bit); appended last so earlier value references do not move.
-            [input Real "a_s" in "m/s2", "Body acceleration (accelerometer; kinematic, up positive, 0 at rest), used only with pe_rate > 0 and pe_accel = a_s_input", inputs.a_s, check = input],
+            [input Real "a_s" in "m/s2", "Body acceleration (accelerometer; kinematic, up positive, 0 at rest), used only with pe_rate > 0 and pe_accel = a_s_input or auto", inputs.a_s, check = input],
             [parameter String "meas_filter_scope", "What the measurement low-pass (meas_filter_hz) feeds: all (x1, x2 filtered everywhere) or feedback (x1, x2 and S filtered for the feedback law; the estimators on the raw signals)",
                 params.meas_filter_scope, show = FilterScope::name, parse = option(FilterScope::parse, FilterScope::NAMES), then = |m: &mut ControllerFmu| m.touched("meas_filter_scope")],
             [parameter Real "pe_rate" in "1/s", "Rate of the prediction-error (composite) term of the mass estimator, w_hat' += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)", params.pe_rate, check = parameter, then = |m: &mut ControllerFmu| m.touched("pe_rate")],
-            [parameter String "pe_accel", "Acceleration of the prediction error: a_s_input (the a_s input) or rate_derivative (filtered derivative of x2)",
+            [parameter String "pe_accel", "Acceleration of the prediction error: a_s_input (the a_s input), rate_derivative (filtered derivative of x2) or auto (a_s; if a_s reads exactly 0 since initialization while x2 moves by more than 0.01 m/s for 0.2 s, the rate derivative at pe_fallback_hz, with one warning)",
                 params.pe_accel, show = AccelSource::name, parse = option(AccelSource::parse, AccelSource::NAMES), then = |m: &mut ControllerFmu| m.touched("pe_accel")],
             [parameter Real "pe_filter_hz" in "Hz", "Corner of the second-order low-pass on both sides of the prediction error", params.pe_filter_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("pe_filter_hz")],
             [parameter Real "sigma_mass" in "1/s", "Leakage (sigma-modification) of w_hat toward its start value (0: off)", params.sigma_mass, check = parameter, then = |m: &mut ControllerFmu| m.touched("sigma_mass")],
@@ -312,6 +312,7 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [parameter Real "k1_rough", "Roughness scheduling: k1 on a rough road", params.k1_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k1_rough")],
             [parameter Real "k2_rough", "Roughness scheduling: k2 on a rough road", params.k2_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k2_rough")],
             [parameter Real "k3_rough", "Roughness scheduling: k3 on a rough road", params.k3_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k3_rough")],
+            [parameter Real "pe_fallback_hz" in "Hz", "With pe_accel = auto: the prediction error's filter corner once it fell back to the rate derivative", params.pe_fallback_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("pe_fallback_hz")],
             [parameter String "hmpc_damping", "hmpc body-mode prediction's damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)",
                 params.hmpc_damping, show = HmpcDamping::name, parse = option(HmpcDamping::parse, HmpcDamping::NAMES), then = |m: &mut ControllerFmu| m.touched("hmpc_damping")],
         ];

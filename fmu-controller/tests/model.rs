@@ -261,10 +261,18 @@ fn gains_preset_sets_defaults_and_an_explicit_value_wins_in_either_order() {
             "{order}"
         );
     }
-    // A tool that writes every start value back (equal to the preset's) pins nothing.
+    // The default preset is `tuned` (docs/control.md section 9): its values are the start
+    // values.
     let mut m = ControllerFmu::new_default();
+    assert_eq!(get_string(&m, "gains"), "tuned");
+    assert_eq!(get_real(&m, "pe_rate"), tuned.pe_rate);
+    assert_eq!(get_string(&m, "pe_accel"), "auto");
+    // A tool that writes every start value back (equal to the preset's) pins nothing: the
+    // other preset still takes over.
     let start = get_real(&m, "pe_rate");
     set_real(&mut m, "pe_rate", start).unwrap();
+    set_string(&mut m, "gains", "paper").unwrap();
+    assert_eq!(get_real(&m, "pe_rate"), paper.pe_rate);
     set_string(&mut m, "gains", "tuned").unwrap();
     assert_eq!(get_real(&m, "pe_rate"), tuned.pe_rate);
     let e = set_string(&mut m, "gains", "fast").unwrap_err();

@@ -90,20 +90,26 @@ pub enum AccelSource {
     /// The filtered derivative of the measured rate `x2` (no extra sensor; in the
     /// ride-height connection `x2` is the deflection rate, so this sees `a_s - a_u`).
     RateDerivative,
+    /// `a_s` while it carries a signal; if it has read exactly 0.0 at every sample since
+    /// initialization while `x2` moved (an unconnected input), the rate derivative at
+    /// `pe_fallback_hz` from then on, with one warning (docs/control.md section 2).
+    Auto,
 }
 
 impl AccelSource {
-    pub const NAMES: &'static str = "a_s_input, rate_derivative";
+    pub const NAMES: &'static str = "a_s_input, rate_derivative, auto";
     pub fn name(&self) -> &'static str {
         match self {
             AccelSource::Input => "a_s_input",
             AccelSource::RateDerivative => "rate_derivative",
+            AccelSource::Auto => "auto",
         }
     }
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "a_s_input" => Some(AccelSource::Input),
             "rate_derivative" => Some(AccelSource::RateDerivative),
+            "auto" => Some(AccelSource::Auto),
             _ => None,
         }
     }
@@ -155,7 +161,7 @@ pub struct ControllerInputs {
     /// Spring air temperature, K (used with `use_air_temperature`).
     pub air_temperature: f64,
     /// Body acceleration, m/s^2, up positive, 0 at rest (used with `pe_rate > 0` and
-    /// `pe_accel = a_s_input`).
+    /// `pe_accel = a_s_input` or `auto`).
     pub a_s: f64,
 }
 
@@ -338,7 +344,7 @@ impl Controller {
                 i.a_s,
                 self.params.law == Law::Adaptive
                     && self.params.pe_rate > 0.0
-                    && self.params.pe_accel == AccelSource::Input,
+                    && self.params.pe_accel != AccelSource::RateDerivative,
             ),
         ];
         for (name, v, used) in checked {

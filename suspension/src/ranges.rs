@@ -528,6 +528,13 @@ pub const CONTROLLER_RANGES: &[Range] = &[
         "prediction-error filter corner (below a 1 ms step's Nyquist frequency)",
     ),
     refuse(
+        "pe_fallback_hz",
+        1e-3,
+        100.0,
+        "Hz",
+        "prediction-error filter corner after pe_accel = auto fell back to the rate derivative",
+    ),
+    refuse(
         "sigma_mass",
         0.0,
         1e3,

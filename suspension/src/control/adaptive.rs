@@ -84,6 +84,14 @@ pub const BOUND_WARNING_AFTER: f64 = 1.0;
 /// the body weight, about 3 kN, so this only guards the division).
 pub const PHI_FLOOR: f64 = 1.0;
 
+/// `pe_accel = auto`: the measured rate has "moved" once it left its first sample's value
+/// by this much, m/s (a body accelerometer then reads non-zero: the rate changed).
+pub const AUTO_X2_MOVED: f64 = 0.01;
+
+/// `pe_accel = auto`: `a_s` reading exactly 0.0 this long after the rate moved means it
+/// is not connected, s (longer than any sensor or connection delay it could sit behind).
+pub const AUTO_ACCEL_WAIT: f64 = 0.2;
+
 /// Integrator and estimator states of the adaptive law.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AdaptiveState {
@@ -117,9 +125,21 @@ pub struct RobustState {
     pub outside_time: f64,
     /// A pinned-estimate warning was given: bit 0 for m_min, bit 1 for m_max.
     pub warned: u8,
-    /// `(pe_filter_hz * h, coefficient)` of the prediction-error filter (the step rarely
+    /// `(corner * h, coefficient)` of the prediction-error filter (the step rarely
     /// changes; `exp` is slow).
     pub pe_coef: (f64, f64),
+    /// `pe_accel = auto`: `a_s` has read something other than 0.0 (it is connected).
+    #[serde(default)]
+    pub a_s_seen: bool,
+    /// `pe_accel = auto`: fell back to the rate derivative (`a_s` unconnected).
+    #[serde(default)]
+    pub accel_fallback: bool,
+    /// `pe_accel = auto`: the estimators' `x2` at the first sample, m/s.
+    #[serde(default)]
+    pub x2_first: f64,
+    /// `pe_accel = auto`: steps since `x2` first left `x2_first` by [`AUTO_X2_MOVED`].
+    #[serde(default)]
+    pub moved_steps: u64,
 }
 
 /// Everything the law computes at one sample.
@@ -226,9 +246,10 @@ impl AdaptiveState {
             rb.started = true;
             rb.phi = [s_est; 2];
             rb.acc = match p.pe_accel {
-                AccelSource::Input => [m.a_s; 2],
+                AccelSource::Input | AccelSource::Auto => [m.a_s; 2],
                 AccelSource::RateDerivative => [x2e; 2],
             };
+            rb.x2_first = x2e;
             rb.s_fb = s_est;
             if let Some(net) = network.as_deref() {
                 if p.sigma_nn > 0.0 || p.nn_weight_bound > 0.0 {
@@ -290,29 +311,69 @@ impl AdaptiveState {
         // through the same low-pass F: F[a] + g = w F[S] for a constant mass.
         let mut acc_next = rb.acc;
         let mut phi_next = rb.phi;
+        // `auto`: decide (and commit with the other states) whether a_s is connected.
+        let mut auto_next = (rb.a_s_seen, rb.accel_fallback, rb.moved_steps);
+        let mut acc_prev = rb.acc[1];
+        if p.pe_rate > 0.0 && p.pe_accel == AccelSource::Auto && !rb.a_s_seen && !rb.accel_fallback
+        {
+            if m.a_s != 0.0 {
+                auto_next.0 = true;
+            } else if rb.moved_steps > 0 || (x2e - rb.x2_first).abs() > AUTO_X2_MOVED {
+                auto_next.2 += 1;
+                if auto_next.2 as f64 * h >= AUTO_ACCEL_WAIT * (1.0 - 1e-9) {
+                    // From here the rate derivative; both filters start again at rest at
+                    // this sample (consistent initial conditions, as at the first sample).
+                    auto_next.1 = true;
+                    acc_next = [x2e; 2];
+                    acc_prev = x2e;
+                    phi_next = [s_est; 2];
+                    warnings.push(format!(
+                        "pe_accel = auto: input a_s has read exactly 0.0 at every sample since initialization while the measured rate x2 moved by more than {AUTO_X2_MOVED} m/s for {:.3} s ({} steps): a_s is probably not connected. The mass estimator's prediction error now takes the acceleration from the rate derivative (filter corner pe_fallback_hz = {} Hz; it sees the wheel's acceleration too, so the estimate is slower and less accurate on a rough road). Connect a body accelerometer to a_s, or set pe_accel = rate_derivative to silence this",
+                        auto_next.2 as f64 * h,
+                        auto_next.2,
+                        p.pe_fallback_hz
+                    ));
+                }
+            }
+        }
+        let rate_derivative = match p.pe_accel {
+            AccelSource::Input => false,
+            AccelSource::RateDerivative => true,
+            AccelSource::Auto => auto_next.1,
+        };
+        // `auto` while the rate moves and a_s still reads 0.0: a zero acceleration is then
+        // known to be wrong, so the term waits (the filters run on) until a_s shows a
+        // signal or the fallback starts. At rest (the rate has not moved) 0 is right.
+        let pe_waits =
+            p.pe_accel == AccelSource::Auto && !auto_next.0 && !auto_next.1 && auto_next.2 > 0;
         if p.pe_rate > 0.0 {
-            let key = p.pe_filter_hz * h;
+            let corner = if p.pe_accel == AccelSource::Auto && auto_next.1 {
+                p.pe_fallback_hz
+            } else {
+                p.pe_filter_hz
+            };
+            let key = corner * h;
             if rb.pe_coef.0 != key {
-                let b = 1.0 - (-2.0 * std::f64::consts::PI * p.pe_filter_hz * h).exp();
+                let b = 1.0 - (-2.0 * std::f64::consts::PI * corner * h).exp();
                 rb.pe_coef = (key, b);
             }
             let b = rb.pe_coef.1;
             phi_next[0] += b * (s_est - phi_next[0]);
             phi_next[1] += b * (phi_next[0] - phi_next[1]);
-            let source = match p.pe_accel {
-                AccelSource::Input => m.a_s,
-                AccelSource::RateDerivative => x2e,
-            };
+            let source = if rate_derivative { x2e } else { m.a_s };
             acc_next[0] += b * (source - acc_next[0]);
             acc_next[1] += b * (acc_next[0] - acc_next[1]);
-            let acc_f = match p.pe_accel {
-                AccelSource::Input => acc_next[1],
+            let acc_f = if rate_derivative {
                 // F[x2'] = (F[x2])' : the step's difference of the filtered rate.
-                AccelSource::RateDerivative => (acc_next[1] - rb.acc[1]) / h,
+                (acc_next[1] - acc_prev) / h
+            } else {
+                acc_next[1]
             };
             let phi = phi_next[1];
             let eps = acc_f + p.g - pw * phi;
-            w_hat_dot += p.pe_rate * phi * eps / (phi * phi + PHI_FLOOR * PHI_FLOOR);
+            if !pe_waits {
+                w_hat_dot += p.pe_rate * phi * eps / (phi * phi + PHI_FLOOR * PHI_FLOOR);
+            }
         }
         if p.sigma_mass > 0.0 {
             w_hat_dot -= p.sigma_mass * leak_scale * (self.w_hat - rb.w0);
@@ -393,6 +454,7 @@ impl AdaptiveState {
         let rb = &mut self.robust;
         rb.acc = acc_next;
         rb.phi = phi_next;
+        (rb.a_s_seen, rb.accel_fallback, rb.moved_steps) = auto_next;
         if let Some(v) = s_fb_next {
             rb.s_fb = v;
         }

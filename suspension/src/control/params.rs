@@ -101,6 +101,10 @@ pub struct ControllerParams {
     /// Corner of the second-order low-pass applied to both sides of the prediction error,
     /// Hz.
     pub pe_filter_hz: f64,
+    /// With `pe_accel = auto`: that corner once the law fell back to the rate derivative
+    /// (the wheel's acceleration in `x2'` needs a lower one than an accelerometer), Hz.
+    #[serde(default = "default_pe_fallback_hz")]
+    pub pe_fallback_hz: f64,
     /// Leakage of `w_hat` toward its start value (sigma-modification), 1/s (0: off).
     pub sigma_mass: f64,
     /// Leakage of the network weights toward their trained values, 1/s (0: off).
@@ -205,6 +209,7 @@ impl Default for ControllerParams {
             pe_rate: 0.0,
             pe_accel: AccelSource::Input,
             pe_filter_hz: 2.0,
+            pe_fallback_hz: default_pe_fallback_hz(),
             sigma_mass: 0.0,
             sigma_nn: 0.0,
             leak_e_mod: false,
@@ -245,7 +250,7 @@ pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
     /// Every Real parameter by its FMU name.
-    pub fn real_fields(&self) -> [(&'static str, f64); 61] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 62] {
         [
             ("A_as", self.a_as),
             ("h0", self.h0),
@@ -288,6 +293,7 @@ impl ControllerParams {
             ("gamma_w", self.gamma_w),
             ("pe_rate", self.pe_rate),
             ("pe_filter_hz", self.pe_filter_hz),
+            ("pe_fallback_hz", self.pe_fallback_hz),
             ("sigma_mass", self.sigma_mass),
             ("sigma_nn", self.sigma_nn),
             ("e2_dead_zone", self.e2_dead_zone),
@@ -455,6 +461,13 @@ impl GainPreset {
     }
 }
 
+/// `pe_fallback_hz` by default: measured on the tuning cases without an accelerometer
+/// (docs/control.md section 2), 0.5 Hz kept the road-B mass estimate near the connected
+/// one where 2-5 Hz drove it to a bound.
+fn default_pe_fallback_hz() -> f64 {
+    0.5
+}
+
 /// FMU names of the parameters a preset sets.
 pub const PRESET_FIELDS: &[&str] = &[
     "k1",
@@ -469,6 +482,7 @@ pub const PRESET_FIELDS: &[&str] = &[
     "pe_rate",
     "pe_accel",
     "pe_filter_hz",
+    "pe_fallback_hz",
     "sigma_mass",
     "sigma_nn",
     "leak_e_mod",
@@ -521,8 +535,11 @@ impl ControllerParams {
             p.pe_rate = 40.0;
             p.e2_dead_zone = 0.10278291143755135;
             p.meas_filter_hz = 0.5;
-            p.pe_accel = AccelSource::Input;
+            // The accelerometer while it is connected, the rate derivative at
+            // pe_fallback_hz if it is not (docs/control.md section 2: measured without it).
+            p.pe_accel = AccelSource::Auto;
             p.pe_filter_hz = 5.0;
+            p.pe_fallback_hz = 0.5;
             p.meas_filter_scope = FilterScope::Feedback;
             p.nn_weight_bound = 50.0;
             p.mass_windup_limit = true;
@@ -600,6 +617,7 @@ impl ControllerParams {
                     "omega_ref" => &mut self.omega_ref,
                     "pe_rate" => &mut self.pe_rate,
                     "pe_filter_hz" => &mut self.pe_filter_hz,
+                    "pe_fallback_hz" => &mut self.pe_fallback_hz,
                     "sigma_mass" => &mut self.sigma_mass,
                     "sigma_nn" => &mut self.sigma_nn,
                     "e2_dead_zone" => &mut self.e2_dead_zone,
