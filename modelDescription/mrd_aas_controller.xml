@@ -224,7 +224,7 @@
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="k1" valueReference="35" description="Backstepping gain k1 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="2.0"/>
+      <Real min="0.0" max="1000000.0" start="3.0"/>
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="k2" valueReference="36" description="Backstepping gain k2 (Table 2)" causality="parameter" variability="fixed">
@@ -308,7 +308,7 @@
     </ScalarVariable>
     <!-- 62 -->
     <ScalarVariable name="T_mpc" valueReference="51" description="hmpc sample time" causality="parameter" variability="fixed">
-      <Real unit="s" min="0.0001" max="10.0" start="0.09011107246557687"/>
+      <Real unit="s" min="0.0001" max="10.0" start="0.06"/>
     </ScalarVariable>
     <!-- 63 -->
     <ScalarVariable name="hmpc_q" valueReference="52" description="hmpc weight of the squared height error" causality="parameter" variability="fixed">
@@ -336,7 +336,7 @@
     </ScalarVariable>
     <!-- 69 -->
     <ScalarVariable name="pi_ki" valueReference="56" description="pi: duty per metre-second of integrated error" causality="parameter" variability="fixed">
-      <Real unit="1/(m.s)" min="0.0" max="1000000.0" start="129.07341638528814"/>
+      <Real unit="1/(m.s)" min="0.0" max="1000000.0" start="86.0"/>
     </ScalarVariable>
     <!-- 70 -->
     <ScalarVariable name="pi_dead_band" valueReference="57" description="pi: dead band on |e1| (valves shut, integral held)" causality="parameter" variability="fixed">
@@ -428,7 +428,7 @@
     </ScalarVariable>
     <!-- 92 -->
     <ScalarVariable name="pe_rate" valueReference="76" description="Rate of the prediction-error (composite) term of the mass estimator, w_hat&apos; += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)" causality="parameter" variability="fixed">
-      <Real unit="1/s" min="0.0" max="1000.0" start="40.0"/>
+      <Real unit="1/s" min="0.0" max="1000.0" start="80.0"/>
     </ScalarVariable>
     <!-- 93 -->
     <ScalarVariable name="pe_accel" valueReference="4" description="Acceleration of the prediction error: a_s_input (the a_s input), rate_derivative (filtered derivative of x2) or auto (a_s; if a_s reads exactly 0 since initialization while x2 moves by more than 0.01 m/s for 0.2 s, the rate derivative at pe_fallback_hz, with one warning)" causality="parameter" variability="fixed">
@@ -439,60 +439,60 @@
       <Real unit="Hz" min="0.001" max="100.0" start="5.0"/>
     </ScalarVariable>
     <!-- 95 -->
-    <ScalarVariable name="pe_fallback_hz" valueReference="78" description="With pe_accel = auto: the prediction error&apos;s filter corner once it fell back to the rate derivative" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.001" max="100.0" start="0.5"/>
+    <ScalarVariable name="sigma_mass" valueReference="78" description="Leakage (sigma-modification) of w_hat toward its start value (0: off)" causality="parameter" variability="fixed">
+      <Real unit="1/s" min="0.0" max="1000.0" start="0.0"/>
     </ScalarVariable>
     <!-- 96 -->
-    <ScalarVariable name="sigma_mass" valueReference="79" description="Leakage (sigma-modification) of w_hat toward its start value (0: off)" causality="parameter" variability="fixed">
+    <ScalarVariable name="sigma_nn" valueReference="79" description="Leakage of the network weights toward their trained values (0: off)" causality="parameter" variability="fixed">
       <Real unit="1/s" min="0.0" max="1000.0" start="0.0"/>
     </ScalarVariable>
     <!-- 97 -->
-    <ScalarVariable name="sigma_nn" valueReference="80" description="Leakage of the network weights toward their trained values (0: off)" causality="parameter" variability="fixed">
-      <Real unit="1/s" min="0.0" max="1000.0" start="0.0"/>
-    </ScalarVariable>
-    <!-- 98 -->
     <ScalarVariable name="leak_e_mod" valueReference="8" description="e-modification: scale sigma_mass and sigma_nn by |e2|" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- 99 -->
-    <ScalarVariable name="e2_dead_zone" valueReference="81" description="Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)" causality="parameter" variability="fixed">
+    <!-- 98 -->
+    <ScalarVariable name="e2_dead_zone" valueReference="80" description="Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)" causality="parameter" variability="fixed">
       <Real min="0.0" max="100.0" start="0.10278291143755135"/>
     </ScalarVariable>
-    <!-- 100 -->
-    <ScalarVariable name="nn_weight_bound" valueReference="82" description="Largest change of a network weight from its trained value (0: no bound)" causality="parameter" variability="fixed">
+    <!-- 99 -->
+    <ScalarVariable name="nn_weight_bound" valueReference="81" description="Largest change of a network weight from its trained value (0: no bound)" causality="parameter" variability="fixed">
       <Real unit="N" min="0.0" max="100000.0" start="50.0"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 100 -->
     <ScalarVariable name="mass_windup_limit" valueReference="9" description="Hold w_hat within 5*rho of the projection band (no windup beyond a mass bound)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 101 -->
     <ScalarVariable name="gains" valueReference="5" description="Gain preset: paper (Table 2 as printed, every robust-estimation switch off) or tuned (found by harness tune, docs/control.md section 8). It sets the defaults of the gains and switches; a parameter set to another value than its start value keeps it, in any order of the set calls" causality="parameter" variability="fixed">
       <String start="tuned"/>
     </ScalarVariable>
-    <!-- 103 -->
-    <ScalarVariable name="sched_r_lo" valueReference="83" description="Roughness scheduling: roughness (RMS of x2 above the measurement filter&apos;s corner) where the blend to the rough-road setting starts" causality="parameter" variability="fixed">
+    <!-- 102 -->
+    <ScalarVariable name="sched_r_lo" valueReference="82" description="Roughness scheduling: roughness (RMS of x2 above the measurement filter&apos;s corner) where the blend to the rough-road setting starts" causality="parameter" variability="fixed">
       <Real unit="m/s" min="0.0" max="10.0" start="0.03"/>
     </ScalarVariable>
-    <!-- 104 -->
-    <ScalarVariable name="sched_r_hi" valueReference="84" description="Roughness scheduling: roughness where the blend reaches the rough-road setting (filtered feedback, k*_rough); 0: off" causality="parameter" variability="fixed">
+    <!-- 103 -->
+    <ScalarVariable name="sched_r_hi" valueReference="83" description="Roughness scheduling: roughness where the blend reaches the rough-road setting (filtered feedback, k*_rough); 0: off" causality="parameter" variability="fixed">
       <Real unit="m/s" min="0.0" max="10.0" start="0.08"/>
     </ScalarVariable>
-    <!-- 105 -->
-    <ScalarVariable name="sched_hz" valueReference="85" description="Roughness scheduling: corner of the low-pass on the squared rate" causality="parameter" variability="fixed">
+    <!-- 104 -->
+    <ScalarVariable name="sched_hz" valueReference="84" description="Roughness scheduling: corner of the low-pass on the squared rate" causality="parameter" variability="fixed">
       <Real unit="Hz" min="0.001" max="50.0" start="0.2"/>
     </ScalarVariable>
-    <!-- 106 -->
-    <ScalarVariable name="k1_rough" valueReference="86" description="Roughness scheduling: k1 on a rough road" causality="parameter" variability="fixed">
+    <!-- 105 -->
+    <ScalarVariable name="k1_rough" valueReference="85" description="Roughness scheduling: k1 on a rough road" causality="parameter" variability="fixed">
       <Real min="0.0" max="1000000.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 107 -->
-    <ScalarVariable name="k2_rough" valueReference="87" description="Roughness scheduling: k2 on a rough road" causality="parameter" variability="fixed">
+    <!-- 106 -->
+    <ScalarVariable name="k2_rough" valueReference="86" description="Roughness scheduling: k2 on a rough road" causality="parameter" variability="fixed">
       <Real min="0.0" max="1000000.0" start="15.0"/>
     </ScalarVariable>
-    <!-- 108 -->
-    <ScalarVariable name="k3_rough" valueReference="88" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
+    <!-- 107 -->
+    <ScalarVariable name="k3_rough" valueReference="87" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
       <Real min="0.0" max="1000000.0" start="4.999999999999999"/>
+    </ScalarVariable>
+    <!-- 108 -->
+    <ScalarVariable name="pe_fallback_hz" valueReference="88" description="With pe_accel = auto: the prediction error&apos;s filter corner once it fell back to the rate derivative" causality="parameter" variability="fixed">
+      <Real unit="Hz" min="0.001" max="100.0" start="0.5"/>
     </ScalarVariable>
     <!-- 109 -->
     <ScalarVariable name="hmpc_damping" valueReference="6" description="hmpc body-mode prediction&apos;s damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)" causality="parameter" variability="fixed">

@@ -8,7 +8,8 @@ and writes them to OUT/held_out.jsonl.
     python3 studies/held_out.py --out /tmp/held_out --only noas  # one group
 
 Groups: `heldout` (road seeds 2-5, drift200_tau3, fig6b_tau3_roadC, mass400_tau3_flat,
-fig6b_tau3; paper and tuned), `noas` (the tuned preset on the tuning cases with the a_s
+fig6b_tau3; paper and tuned; the tuned hmpc on seeds 2-5), `baselines` (the tuned hmpc and
+pi on Table 3, flat and road B seed 1), `noas` (the tuned preset on the tuning cases with the a_s
 connection removed: an unconnected accelerometer), `tuning` (the tuned preset on the tuning
 cases, for reference). Needs target/release/harness and target/fmu (scripts/package).
 """
@@ -38,6 +39,9 @@ def runs():
             add("heldout", f"{stem}__{gains}", stem, g)
     for k in HELD_OUT_SEEDS:
         add("heldout", f"table3_hmpc__seed{k}__tuned", "table3_hmpc", {"gains": "tuned"}, {"road_seed": k})
+    # The tuned baselines on the tuning cases' Table 3 (the adaptive law's comparison).
+    for stem in ("table3_hmpc", "table3_hmpc_flat", "table3_pi", "table3_pi_flat"):
+        add("baselines", f"{stem}__tuned", stem, {"gains": "tuned"})
     cases = [("fig6a_tau3_flat", {}), ("table3_adaptive_flat", {})]
     cases += [(s, {"road_seed": k}) for k in (1, 6, 7) for s in ("fig6a_tau3", "table3_adaptive")]
     for stem, plant in cases:
@@ -105,11 +109,13 @@ def run_one(r, out):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", required=True)
-    ap.add_argument("--only", default=None, help="heldout, noas or tuning")
+    ap.add_argument("--only", default=None, help="heldout, baselines, noas or tuning")
+    ap.add_argument("--match", default="", help="only runs whose name contains this")
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args()
-    todo = [r for r in runs() if a.only in (None, r["group"])]
-    with cf.ThreadPoolExecutor(a.jobs) as ex, open(os.path.join(a.out, "held_out.jsonl") if os.makedirs(a.out, exist_ok=True) is None else "", "w") as f:
+    todo = [r for r in runs() if a.only in (None, r["group"]) and a.match in r["name"]]
+    os.makedirs(a.out, exist_ok=True)
+    with cf.ThreadPoolExecutor(a.jobs) as ex, open(os.path.join(a.out, "held_out.jsonl"), "w") as f:
         for rec in ex.map(lambda r: run_one(r, a.out), todo):
             line = json.dumps(rec)
             print(line, flush=True)

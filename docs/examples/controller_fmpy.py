@@ -27,8 +27,10 @@ REPO = Path(__file__).resolve().parents[2]
 # ride-height sensor measures (the default). Paper-literal: the body displacement and
 # velocity, as the paper's x1, x2.
 WIRING = {
-    "ride_height": {"x1": "delta", "x2": "delta_dot", "x3": "p"},
-    "paper_literal": {"x1": "z_s", "x2": "v_s", "x3": "p"},
+    # a_s: the body accelerometer the default preset's mass estimator reads
+    # (docs/controller-fmu.md, "Gain presets"); the plant FMU outputs it.
+    "ride_height": {"x1": "delta", "x2": "delta_dot", "x3": "p", "a_s": "a_s"},
+    "paper_literal": {"x1": "z_s", "x2": "v_s", "x3": "p", "a_s": "a_s"},
 }
 # Plant input <- controller output.
 COMMANDS = {"duty_inflate": "duty_inflate", "duty_deflate": "duty_deflate",

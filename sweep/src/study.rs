@@ -200,7 +200,13 @@ impl Study {
                     // inside them.
                     crate::runner::VarType::Integer => {
                         if p.low.fract() != 0.0 || p.high.fract() != 0.0 {
-                            return Err(err(&f, format!("{} is Integer: its bounds must be whole numbers, got [{}, {}]", write.what, p.low, p.high)));
+                            return Err(err(
+                                &f,
+                                format!(
+                                    "{} is Integer: its bounds must be whole numbers, got [{}, {}]",
+                                    write.what, p.low, p.high
+                                ),
+                            ));
                         }
                     }
                     other => {

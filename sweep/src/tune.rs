@@ -284,7 +284,13 @@ fn json_values(study: &Study, vals: &[f64]) -> Vec<Value> {
         .columns
         .iter()
         .zip(vals)
-        .map(|(c, v)| if is_integer(c) { json!(*v as i64) } else { json!(v) })
+        .map(|(c, v)| {
+            if is_integer(c) {
+                json!(*v as i64)
+            } else {
+                json!(v)
+            }
+        })
         .collect()
 }
 

@@ -449,7 +449,9 @@ fn tune_rounds_integer_targets_and_records_them_as_integers() {
     let mut seen = std::collections::BTreeSet::new();
     for line in csv.lines().skip(1) {
         let cell = line.split(',').nth(col).unwrap();
-        let n: i64 = cell.parse().unwrap_or_else(|_| panic!("n cell {cell:?} is not an integer"));
+        let n: i64 = cell
+            .parse()
+            .unwrap_or_else(|_| panic!("n cell {cell:?} is not an integer"));
         assert!((1..=30).contains(&n), "{n}");
         seen.insert(n);
     }
@@ -458,7 +460,10 @@ fn tune_rounds_integer_targets_and_records_them_as_integers() {
     let doc: Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("t/best.json")).unwrap()).unwrap();
     assert_eq!(doc["values"]["n"], json!(4));
-    assert_eq!(doc["scenario_fragment"]["fmus"][0]["parameters"]["n"], json!(4));
+    assert_eq!(
+        doc["scenario_fragment"]["fmus"][0]["parameters"]["n"],
+        json!(4)
+    );
     // Fractional bounds on an Integer target are refused.
     let bad = write_sweep(
         &d.join("bad"),

@@ -46,15 +46,17 @@ def test_plant_on_class_b_road_moves_and_stays_physical():
     assert np.all(r["p"] > 4.0) and np.all(r["p"] < 7.0)
 
 
-def test_controller_at_rest_on_the_setpoint_commands_nothing():
+@pytest.mark.parametrize("gains", ["paper", "tuned"])
+def test_controller_at_rest_on_the_setpoint_commands_nothing(gains):
     # Body exactly at the setpoint, at rest, at the static pressure of 300 kg: the static
     # balance start estimates 300 kg and the law asks for almost no air. Almost: the
     # trained network's residual at rest (F_delta_hat = -0.27 N, not 0) is a force the
-    # law corrects, with a deflation duty of about 0.3 %; a wrong mass or sign would
-    # open a valve by tens of percent.
+    # law corrects, with a deflation duty of about 0.3 % (paper preset); a wrong mass or
+    # sign would open a valve by tens of percent. The tuned preset (the default) reads
+    # a_s = 0 here, which is right at rest: no fallback, the same at-rest behaviour.
     p_static = 1.0133 + 300 * 9.807 / 0.0072 / 1e5
     r = simulate_fmu(str(fmu("mrd_aas_controller")), stop_time=1.0, output_interval=1e-3,
-                     start_values={"x3": p_static})
+                     start_values={"x3": p_static, "gains": gains})
     assert abs(r["m_s_hat"][-1] - 300.0) < 0.5
     assert abs(r["F_delta_hat"][-1]) < 1.0
     assert np.max(r["duty_inflate"]) < 0.01 and np.max(r["duty_deflate"]) < 0.01

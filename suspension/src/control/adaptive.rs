@@ -321,12 +321,14 @@ impl AdaptiveState {
             } else if rb.moved_steps > 0 || (x2e - rb.x2_first).abs() > AUTO_X2_MOVED {
                 auto_next.2 += 1;
                 if auto_next.2 as f64 * h >= AUTO_ACCEL_WAIT * (1.0 - 1e-9) {
-                    // From here the rate derivative; both filters start again at rest at
-                    // this sample (consistent initial conditions, as at the first sample).
+                    // From here the rate derivative. Its filter starts at rest at this
+                    // sample (filtered acceleration 0), so the regressor's filter starts at
+                    // the weight the current estimate balances, g/p(w_hat): eps = 0 at the
+                    // switch, not the road's instantaneous force (a kick to the estimate).
                     auto_next.1 = true;
                     acc_next = [x2e; 2];
                     acc_prev = x2e;
-                    phi_next = [s_est; 2];
+                    phi_next = [p.g / pw; 2];
                     warnings.push(format!(
                         "pe_accel = auto: input a_s has read exactly 0.0 at every sample since initialization while the measured rate x2 moved by more than {AUTO_X2_MOVED} m/s for {:.3} s ({} steps): a_s is probably not connected. The mass estimator's prediction error now takes the acceleration from the rate derivative (filter corner pe_fallback_hz = {} Hz; it sees the wheel's acceleration too, so the estimate is slower and less accurate on a rough road). Connect a body accelerometer to a_s, or set pe_accel = rate_derivative to silence this",
                         auto_next.2 as f64 * h,

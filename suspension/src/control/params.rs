@@ -523,16 +523,19 @@ impl ControllerParams {
         let mut p = ControllerParams::default();
         if g == GainPreset::Tuned {
             // Issue 13, found by `harness tune` (studies/README.md: the objective, the
-            // cases, the budget; every evaluation in studies/tune_results/). The adaptive law: studies/tune_adaptive.json, best of 40 evaluations
-            // (index 39); fixed there by `set`: the switches below it.
-            p.k1 = 2.0;
+            // cases, the budget; every evaluation in studies/tune_results/). The adaptive
+            // law: the best of the first 40-evaluation tune (road seed 1) with `k1` and
+            // `pe_rate` moved past that tune's bounds (cost 1.61 against 1.86 on the
+            // 3-seed objective of studies/tune_adaptive.json, whose own 32 evaluations
+            // reached 2.74: docs/control.md section 9); fixed by `set`: the switches below.
+            p.k1 = 3.0;
             p.k2 = 29.67224466107989;
             p.k3 = 6.559598799561771;
             p.k2_rough = 15.0;
             p.k3_rough = 4.999999999999999;
             p.lambda = 2.464260633566711e-06;
             p.eps_r = 0.0010000000000000002;
-            p.pe_rate = 40.0;
+            p.pe_rate = 80.0;
             p.e2_dead_zone = 0.10278291143755135;
             p.meas_filter_hz = 0.5;
             // The accelerometer while it is connected, the rate derivative at
@@ -546,16 +549,18 @@ impl ControllerParams {
             p.sched_r_lo = 0.03;
             p.sched_r_hi = 0.08;
             p.k1_rough = 1.0;
-            // hmpc: studies/tune_hmpc_tanh.json (cost 248.3) beat
-            // tune_hmpc_linear.json; best of its 20 evaluations (index 12).
+            // hmpc: the first tune's best (tanh, beat linear) with T_mpc moved down by a
+            // probe (cost 237.9 against 251.0 on the 3-seed objective; the new tunes'
+            // best: 252.1 tanh, 276.5 linear): docs/control.md section 9.
             p.hmpc_damping = HmpcDamping::Tanh;
-            p.t_mpc = 0.09011107246557687;
+            p.t_mpc = 0.06;
             p.hmpc_q = 100000000.00000018;
             p.hmpc_r = 0.0010000000000000002;
             p.hmpc_s = 0.0037094838449811683;
-            // pi: studies/tune_pi.json, best of its 40 evaluations (index 18).
+            // pi: the first tune's best with pi_ki moved down by a probe (cost 188.8
+            // against 191.6; the new tune's best: 209.5): docs/control.md section 9.
             p.pi_kp = 74.70358434721909;
-            p.pi_ki = 129.07341638528814;
+            p.pi_ki = 86.0;
             p.pi_dead_band = 0.0015407328331803573;
         }
         p
