@@ -101,6 +101,10 @@ pub struct ControllerParams {
     /// Corner of the second-order low-pass applied to both sides of the prediction error,
     /// Hz.
     pub pe_filter_hz: f64,
+    /// With `pe_accel = auto`: that corner once the law fell back to the rate derivative
+    /// (the wheel's acceleration in `x2'` needs a lower one than an accelerometer), Hz.
+    #[serde(default = "default_pe_fallback_hz")]
+    pub pe_fallback_hz: f64,
     /// Leakage of `w_hat` toward its start value (sigma-modification), 1/s (0: off).
     pub sigma_mass: f64,
     /// Leakage of the network weights toward their trained values, 1/s (0: off).
@@ -205,6 +209,7 @@ impl Default for ControllerParams {
             pe_rate: 0.0,
             pe_accel: AccelSource::Input,
             pe_filter_hz: 2.0,
+            pe_fallback_hz: default_pe_fallback_hz(),
             sigma_mass: 0.0,
             sigma_nn: 0.0,
             leak_e_mod: false,
@@ -245,7 +250,7 @@ pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
     /// Every Real parameter by its FMU name.
-    pub fn real_fields(&self) -> [(&'static str, f64); 61] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 62] {
         [
             ("A_as", self.a_as),
             ("h0", self.h0),
@@ -288,6 +293,7 @@ impl ControllerParams {
             ("gamma_w", self.gamma_w),
             ("pe_rate", self.pe_rate),
             ("pe_filter_hz", self.pe_filter_hz),
+            ("pe_fallback_hz", self.pe_fallback_hz),
             ("sigma_mass", self.sigma_mass),
             ("sigma_nn", self.sigma_nn),
             ("e2_dead_zone", self.e2_dead_zone),
@@ -455,6 +461,13 @@ impl GainPreset {
     }
 }
 
+/// `pe_fallback_hz` by default: measured on the tuning cases without an accelerometer
+/// (docs/control.md section 2), 0.5 Hz kept the road-B mass estimate near the connected
+/// one where 2-5 Hz drove it to a bound.
+fn default_pe_fallback_hz() -> f64 {
+    0.5
+}
+
 /// FMU names of the parameters a preset sets.
 pub const PRESET_FIELDS: &[&str] = &[
     "k1",
@@ -469,6 +482,7 @@ pub const PRESET_FIELDS: &[&str] = &[
     "pe_rate",
     "pe_accel",
     "pe_filter_hz",
+    "pe_fallback_hz",
     "sigma_mass",
     "sigma_nn",
     "leak_e_mod",
@@ -509,36 +523,44 @@ impl ControllerParams {
         let mut p = ControllerParams::default();
         if g == GainPreset::Tuned {
             // Issue 13, found by `harness tune` (studies/README.md: the objective, the
-            // cases, the budget; every evaluation in studies/tune_results/). The adaptive law: studies/tune_adaptive.json, best of 40 evaluations
-            // (index 39); fixed there by `set`: the switches below it.
-            p.k1 = 2.0;
+            // cases, the budget; every evaluation in studies/tune_results/). The adaptive
+            // law: the best of the first 40-evaluation tune (road seed 1) with `k1` and
+            // `pe_rate` moved past that tune's bounds (cost 1.61 against 1.86 on the
+            // 3-seed objective of studies/tune_adaptive.json, whose own 32 evaluations
+            // reached 2.74: docs/control.md section 9); fixed by `set`: the switches below.
+            p.k1 = 3.0;
             p.k2 = 29.67224466107989;
             p.k3 = 6.559598799561771;
             p.k2_rough = 15.0;
             p.k3_rough = 4.999999999999999;
             p.lambda = 2.464260633566711e-06;
             p.eps_r = 0.0010000000000000002;
-            p.pe_rate = 40.0;
+            p.pe_rate = 80.0;
             p.e2_dead_zone = 0.10278291143755135;
             p.meas_filter_hz = 0.5;
-            p.pe_accel = AccelSource::Input;
+            // The accelerometer while it is connected, the rate derivative at
+            // pe_fallback_hz if it is not (docs/control.md section 2: measured without it).
+            p.pe_accel = AccelSource::Auto;
             p.pe_filter_hz = 5.0;
+            p.pe_fallback_hz = 0.5;
             p.meas_filter_scope = FilterScope::Feedback;
             p.nn_weight_bound = 50.0;
             p.mass_windup_limit = true;
             p.sched_r_lo = 0.03;
             p.sched_r_hi = 0.08;
             p.k1_rough = 1.0;
-            // hmpc: studies/tune_hmpc_tanh.json (cost 248.3) beat
-            // tune_hmpc_linear.json; best of its 20 evaluations (index 12).
+            // hmpc: the first tune's best (tanh, beat linear) with T_mpc moved down by a
+            // probe (cost 237.9 against 251.0 on the 3-seed objective; the new tunes'
+            // best: 252.1 tanh, 276.5 linear): docs/control.md section 9.
             p.hmpc_damping = HmpcDamping::Tanh;
-            p.t_mpc = 0.09011107246557687;
+            p.t_mpc = 0.06;
             p.hmpc_q = 100000000.00000018;
             p.hmpc_r = 0.0010000000000000002;
             p.hmpc_s = 0.0037094838449811683;
-            // pi: studies/tune_pi.json, best of its 40 evaluations (index 18).
+            // pi: the first tune's best with pi_ki moved down by a probe (cost 188.8
+            // against 191.6; the new tune's best: 209.5): docs/control.md section 9.
             p.pi_kp = 74.70358434721909;
-            p.pi_ki = 129.07341638528814;
+            p.pi_ki = 86.0;
             p.pi_dead_band = 0.0015407328331803573;
         }
         p
@@ -600,6 +622,7 @@ impl ControllerParams {
                     "omega_ref" => &mut self.omega_ref,
                     "pe_rate" => &mut self.pe_rate,
                     "pe_filter_hz" => &mut self.pe_filter_hz,
+                    "pe_fallback_hz" => &mut self.pe_fallback_hz,
                     "sigma_mass" => &mut self.sigma_mass,
                     "sigma_nn" => &mut self.sigma_nn,
                     "e2_dead_zone" => &mut self.e2_dead_zone,
