@@ -237,6 +237,9 @@ fn best(repeat: usize, mut f: impl FnMut() -> Result<f64, String>) -> Result<f64
     Ok(b)
 }
 
+/// The peers `python/bench_peers.py` knows (its `PEERS`).
+const PEERS: [&str; 2] = ["fmpy", "ecos"];
+
 /// One peer's result from `python/bench_peers.py`: seconds per FMU-step, or why none.
 type PeerFigure = Result<f64, String>;
 
@@ -323,6 +326,17 @@ pub fn main(args: Args) -> std::process::ExitCode {
         println!(
             "note: a debug build; run `cargo run --release -p harness -- bench` for the figures"
         );
+    }
+    if let Some(p) = args
+        .peers
+        .split(',')
+        .find(|p| !p.is_empty() && !PEERS.contains(p))
+    {
+        eprintln!(
+            "error: --peers: unknown peer `{p}` (known: {}; empty for none)",
+            PEERS.join(", ")
+        );
+        return std::process::ExitCode::from(2);
     }
     let fmu_dir = args.fmu_dir.clone().unwrap_or_else(crate::package::fmu_dir);
     let mut failed = false;
