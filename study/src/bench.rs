@@ -240,10 +240,28 @@ fn best(repeat: usize, mut f: impl FnMut() -> Result<f64, String>) -> Result<f64
 /// The peers `python/bench_peers.py` knows (its `PEERS`).
 const PEERS: [&str; 2] = ["fmpy", "ecos"];
 
+/// Rounds of the chain timing in which the peers run too.
+const PEER_ROUNDS: usize = 3;
+
 /// One peer's result from `python/bench_peers.py`: seconds per FMU-step, or why none.
 type PeerFigure = Result<f64, String>;
 
-/// Runs `python/bench_peers.py` on the chain; (peer, figure) in the order asked. A peer
+/// Best of each peer over rounds of [`time_peers`] (a round's error if it never succeeded).
+fn merge_peers(best: &mut Vec<(String, PeerFigure)>, round: Vec<(String, PeerFigure)>) {
+    if best.is_empty() {
+        *best = round;
+        return;
+    }
+    for ((_, b), (_, r)) in best.iter_mut().zip(round) {
+        match (&*b, r) {
+            (Ok(x), Ok(y)) => *b = Ok(x.min(y)),
+            (Err(_), Ok(y)) => *b = Ok(y),
+            _ => {}
+        }
+    }
+}
+
+/// Runs `python/bench_peers.py` once on the chain; (peer, figure) in the order asked. A peer
 /// that is not installed (or no Python at all) is a figure "not installed", not a failure.
 fn time_peers(args: &Args, osc: &Path, n: usize) -> Vec<(String, PeerFigure)> {
     let peers: Vec<String> = args
@@ -278,7 +296,7 @@ fn time_peers(args: &Args, osc: &Path, n: usize) -> Vec<(String, PeerFigure)> {
             "--steps",
             &args.steps.to_string(),
         ])
-        .args(["--repeat", &args.repeat.clamp(1, 3).to_string()])
+        .args(["--repeat", "1"])
         .args(["--step-size", &H.to_string(), "--peers", &args.peers])
         .stderr(std::process::Stdio::inherit())
         .output();
@@ -402,8 +420,13 @@ pub fn main(args: Args) -> std::process::ExitCode {
         let sc = LoadedScenario::parse(&text, &fmu_dir.join("bench-chain.json"))
             .expect("bench scenario");
         // Interleaved, so both see the same load on a shared machine; best of each.
+        // The peers too, in at most 3 of the rounds (fmpy takes seconds per round).
         let (mut master, mut raw) = (Ok(f64::INFINITY), Ok(f64::INFINITY));
-        for _ in 0..args.repeat.max(1) {
+        let mut peers = Vec::new();
+        for round in 0..args.repeat.max(1) {
+            if round < PEER_ROUNDS {
+                merge_peers(&mut peers, time_peers(&args, &osc, n));
+            }
             let m = cosim::run::load_fmus(&sc)
                 .map_err(|e| e.to_string())
                 .and_then(|sl| time_master(&sc, sl));
@@ -462,9 +485,9 @@ pub fn main(args: Args) -> std::process::ExitCode {
                 ];
                 println!(
                     "-- peers on the same chain, this run (best of {}) --",
-                    args.repeat.clamp(1, 3)
+                    args.repeat.clamp(1, PEER_ROUNDS)
                 );
-                for (peer, fig) in time_peers(&args, &osc, n) {
+                for (peer, fig) in peers {
                     match fig {
                         Ok(p) => {
                             let ratios: Vec<String> = ours
