@@ -75,6 +75,9 @@ def time_ecos(fmu, n, steps, h):
         dt = time.perf_counter() - t0
         if abs(sim.get_time() - steps * h) > 0.5 * h:
             raise RuntimeError(f"ecos stopped at t = {sim.get_time()}, not {steps * h}")
+        # ecos accepts a connection to a name it lacks silently: check the chain is live.
+        if n > 1 and sim.get_real(f"m{n - 1}::F") != sim.get_real(f"m{n - 2}::x"):
+            raise RuntimeError("ecos: the chain's last connection carries no value")
         sim.terminate()
     ss.free()
     return dt
