@@ -14,6 +14,19 @@ use suspension::plant::{
     PlantInputs, PlantOutputs, PlantParams, RoadClass, Solver, ValveMode,
 };
 
+/// Frees the road tables the plants of this copy of the library share when the host
+/// unloads it (`dlclose` runs `.fini_array`): Rust drops no static, and hosts that load a
+/// fresh copy per simulation (fmpy's `simulate_fmu`) would keep every copy's tables.
+#[cfg(target_os = "linux")]
+#[used]
+#[link_section = ".fini_array"]
+static RELEASE_ROAD_TABLES_ON_UNLOAD: extern "C" fn() = {
+    extern "C" fn release() {
+        suspension::plant::road::table_cache::release_all();
+    }
+    release
+};
+
 /// The model instance: parameters and inputs as set by the master, and the plant once
 /// initialization is done.
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -5,7 +5,7 @@ use super::params::PlantParams;
 use crate::ranges::{MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS};
 use std::f64::consts::PI;
 
-mod table_cache;
+pub mod table_cache;
 
 /// SplitMix64, the phase generator of the spec (an independent implementation must
 /// reproduce the road bit for bit).

@@ -61,3 +61,22 @@ pub(super) fn offer(key: &RoadKey, knots: &[[f64; 2]]) {
         knots: Arc::new(knots.to_vec()),
     });
 }
+
+/// Drops every shared table. For the FMU's unload hook: Rust never drops a static, and a
+/// host that loads a fresh copy of the library per simulation (fmpy's `simulate_fmu`) would
+/// otherwise keep each copy's tables after `dlclose`. Skips the clearing (and blocks no
+/// one) if another thread holds the store at that moment.
+pub fn release_all() {
+    let mut t = match TABLES.try_lock() {
+        Ok(t) => t,
+        Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner(),
+        Err(std::sync::TryLockError::WouldBlock) => return,
+    };
+    // Replace, not clear: `clear` keeps the capacity.
+    *t = Vec::new();
+}
+
+/// Knots held by all entries together (for tests of the unload hook).
+pub fn cached_knots() -> usize {
+    tables().iter().map(|e| e.knots.len()).sum()
+}
