@@ -32,23 +32,36 @@ pub use xml::{model_description, print_model_description};
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
-        mod fmi2_exports {
-            #![allow(non_snake_case, clippy::missing_safety_doc)]
+        $crate::fmi2_functions!(fmi2_exports, $model, #[no_mangle]);
+    };
+}
+
+/// The 34 shims of [`export_fmi2!`] in `pub mod $module`, with the given attribute on
+/// each (`#[no_mangle]` there). Without one they are ordinary Rust items exporting no
+/// symbol, so one Rust program can link several models and call each model's C ABI in
+/// process (the fuzz targets: instrumented code, which a dlopened FMU is not);
+/// `$module::lookup` gives each function by its FMI name.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! fmi2_functions {
+    ($module:ident, $model:ty $(, #[$attr:meta])?) => {
+        pub mod $module {
+            #![allow(non_snake_case, dead_code, clippy::missing_safety_doc)]
             use super::*;
             use std::ffi::c_char;
             use $crate::api;
             use $crate::ffi::*;
             type M = $model;
 
-            #[no_mangle]
+            $(#[$attr])?
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
                 api::get_types_platform()
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub extern "C" fn fmi2GetVersion() -> *const c_char {
                 api::get_version()
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetDebugLogging(
                 c: fmi2Component,
                 on: fmi2Boolean,
@@ -57,7 +70,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::set_debug_logging::<M>(c, on, n, cats) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2Instantiate(
                 name: fmi2String,
                 ty: fmi2Type,
@@ -69,11 +82,11 @@ macro_rules! export_fmi2 {
             ) -> fmi2Component {
                 unsafe { api::instantiate::<M>(name, ty, guid, res, f, visible, logging) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
                 unsafe { api::free_instance::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetupExperiment(
                 c: fmi2Component,
                 tol_defined: fmi2Boolean,
@@ -86,23 +99,23 @@ macro_rules! export_fmi2 {
                     api::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
                 }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
                 unsafe { api::enter_initialization_mode::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
                 unsafe { api::exit_initialization_mode::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
                 unsafe { api::terminate::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
                 unsafe { api::reset::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetReal(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -111,7 +124,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get::<M, f64>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetInteger(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -120,7 +133,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get::<M, i32>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetBoolean(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -129,7 +142,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get::<M, bool>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetString(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -138,7 +151,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get_string::<M>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetReal(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -147,7 +160,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::set::<M, f64>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetInteger(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -156,7 +169,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::set::<M, i32>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetBoolean(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -165,7 +178,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::set::<M, bool>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetString(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -174,28 +187,28 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::set_string::<M>(c, vr, n, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetFMUstate(
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
                 unsafe { api::get_fmu_state::<M>(c, s) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetFMUstate(
                 c: fmi2Component,
                 s: fmi2FMUstate,
             ) -> fmi2Status {
                 unsafe { api::set_fmu_state::<M>(c, s) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2FreeFMUstate(
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
                 unsafe { api::free_fmu_state::<M>(c, s) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
                 c: fmi2Component,
                 s: fmi2FMUstate,
@@ -203,7 +216,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::serialized_fmu_state_size::<M>(c, s, size) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
                 c: fmi2Component,
                 s: fmi2FMUstate,
@@ -212,7 +225,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::serialize_fmu_state::<M>(c, s, b, size) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 c: fmi2Component,
                 b: *const fmi2Byte,
@@ -221,7 +234,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::deserialize_fmu_state::<M>(c, b, size, s) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
                 _u: *const fmi2ValueReference,
@@ -233,7 +246,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get_directional_derivative::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: fmi2Component,
                 _vr: *const fmi2ValueReference,
@@ -243,7 +256,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::set_real_input_derivatives::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
                 c: fmi2Component,
                 _vr: *const fmi2ValueReference,
@@ -253,7 +266,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get_real_output_derivatives::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2DoStep(
                 c: fmi2Component,
                 t: fmi2Real,
@@ -262,11 +275,11 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::do_step::<M>(c, t, h, no_prior) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
                 unsafe { api::cancel_step::<M>(c) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
@@ -274,7 +287,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get_status::<M>(c, k, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetRealStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
@@ -282,7 +295,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get_real_status::<M>(c, k, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetIntegerStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
@@ -290,7 +303,7 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get_integer_status::<M>(c, k, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
@@ -298,13 +311,55 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { api::get_boolean_status::<M>(c, k, v) }
             }
-            #[no_mangle]
+            $(#[$attr])?
             pub unsafe extern "C" fn fmi2GetStringStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
                 v: *mut fmi2String,
             ) -> fmi2Status {
                 unsafe { api::get_string_status::<M>(c, k, v) }
+            }
+
+            /// The function named `name` (an FMI 2.0 function name), if it is one.
+            pub fn lookup(name: &str) -> Option<*const std::ffi::c_void> {
+                let f: *const std::ffi::c_void = match name {
+                    "fmi2GetTypesPlatform" => fmi2GetTypesPlatform as *const _,
+                    "fmi2GetVersion" => fmi2GetVersion as *const _,
+                    "fmi2SetDebugLogging" => fmi2SetDebugLogging as *const _,
+                    "fmi2Instantiate" => fmi2Instantiate as *const _,
+                    "fmi2FreeInstance" => fmi2FreeInstance as *const _,
+                    "fmi2SetupExperiment" => fmi2SetupExperiment as *const _,
+                    "fmi2EnterInitializationMode" => fmi2EnterInitializationMode as *const _,
+                    "fmi2ExitInitializationMode" => fmi2ExitInitializationMode as *const _,
+                    "fmi2Terminate" => fmi2Terminate as *const _,
+                    "fmi2Reset" => fmi2Reset as *const _,
+                    "fmi2GetReal" => fmi2GetReal as *const _,
+                    "fmi2GetInteger" => fmi2GetInteger as *const _,
+                    "fmi2GetBoolean" => fmi2GetBoolean as *const _,
+                    "fmi2GetString" => fmi2GetString as *const _,
+                    "fmi2SetReal" => fmi2SetReal as *const _,
+                    "fmi2SetInteger" => fmi2SetInteger as *const _,
+                    "fmi2SetBoolean" => fmi2SetBoolean as *const _,
+                    "fmi2SetString" => fmi2SetString as *const _,
+                    "fmi2GetFMUstate" => fmi2GetFMUstate as *const _,
+                    "fmi2SetFMUstate" => fmi2SetFMUstate as *const _,
+                    "fmi2FreeFMUstate" => fmi2FreeFMUstate as *const _,
+                    "fmi2SerializedFMUstateSize" => fmi2SerializedFMUstateSize as *const _,
+                    "fmi2SerializeFMUstate" => fmi2SerializeFMUstate as *const _,
+                    "fmi2DeSerializeFMUstate" => fmi2DeSerializeFMUstate as *const _,
+                    "fmi2GetDirectionalDerivative" => fmi2GetDirectionalDerivative as *const _,
+                    "fmi2SetRealInputDerivatives" => fmi2SetRealInputDerivatives as *const _,
+                    "fmi2GetRealOutputDerivatives" => fmi2GetRealOutputDerivatives as *const _,
+                    "fmi2DoStep" => fmi2DoStep as *const _,
+                    "fmi2CancelStep" => fmi2CancelStep as *const _,
+                    "fmi2GetStatus" => fmi2GetStatus as *const _,
+                    "fmi2GetRealStatus" => fmi2GetRealStatus as *const _,
+                    "fmi2GetIntegerStatus" => fmi2GetIntegerStatus as *const _,
+                    "fmi2GetBooleanStatus" => fmi2GetBooleanStatus as *const _,
+                    "fmi2GetStringStatus" => fmi2GetStringStatus as *const _,
+                    _ => return None,
+                };
+                Some(f)
             }
         }
     };

@@ -435,4 +435,5 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
     }
 }
 
+#[cfg(feature = "export")]
 fmi2_export::export_fmi2!(ControllerFmu);

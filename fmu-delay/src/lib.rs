@@ -330,4 +330,5 @@ fmi2Error. The same delay line as the mrd-aas master's delayed connections.",
     }
 }
 
+#[cfg(feature = "export")]
 fmi2_export::export_fmi2!(DelayFmu);

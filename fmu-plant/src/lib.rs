@@ -304,4 +304,5 @@ impl Model for PlantFmu {
     }
 }
 
+#[cfg(feature = "export")]
 fmi2_export::export_fmi2!(PlantFmu);

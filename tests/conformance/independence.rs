@@ -179,7 +179,7 @@ fn a_thousand_load_instantiate_free_unload_cycles() {
             assert_eq!((fmi.fmi2DoStep)(c, 0.0, 1e-3, 1), OK);
             (fmi.fmi2FreeInstance)(c);
         }
-        fmi.lib.close().unwrap();
+        fmi.lib.unwrap().close().unwrap();
     };
     for _ in 0..50 {
         cycle(); // warm up allocator pools

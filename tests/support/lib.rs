@@ -180,9 +180,10 @@ pub type Vr = c_uint;
 
 macro_rules! fmi2_functions {
     ($($name:ident : $ty:ty),* $(,)?) => {
-        /// The 34 FMI 2.0 CS functions of one loaded library.
+        /// The 34 FMI 2.0 CS functions of one loaded library (or of a model linked into
+        /// this program: `lib` is then None).
         pub struct Fmi2 {
-            pub lib: libloading::Library,
+            pub lib: Option<libloading::Library>,
             $(pub $name: $ty,)*
         }
         pub const FUNCTION_NAMES: &[&str] = &[$(stringify!($name)),*];
@@ -193,8 +194,22 @@ macro_rules! fmi2_functions {
                     let lib = libloading::Library::new(so).unwrap_or_else(|e| panic!("{}: {e}", so.display()));
                     $(let $name: $ty = *lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes())
                         .unwrap_or_else(|e| panic!("{} lacks {}: {e}", so.display(), stringify!($name)));)*
-                    Fmi2 { lib, $($name,)* }
+                    Fmi2 { lib: Some(lib), $($name,)* }
                 }
+            }
+
+            /// The functions of a model linked into this program, by FMI name (the
+            /// `lookup` of `fmi2_export::fmi2_functions!`): the fuzz targets call the
+            /// model in process, so its code is instrumented.
+            ///
+            /// # Safety
+            /// `lookup(name)` must be a function of the FMI 2.0 signature `name` names.
+            pub unsafe fn linked(lookup: fn(&str) -> Option<*const c_void>) -> Fmi2 {
+                $(let p = lookup(stringify!($name))
+                    .unwrap_or_else(|| panic!("linked model lacks {}", stringify!($name)));
+                // SAFETY: the caller guarantees `p` has this function's signature.
+                let $name = unsafe { std::mem::transmute::<*const c_void, $ty>(p) };)*
+                Fmi2 { lib: None, $($name,)* }
             }
         }
     };
@@ -248,10 +263,18 @@ pub struct Fmu {
 
 impl Fmu {
     pub fn open(id: &str) -> Fmu {
+        Fmu::open_with(id, |dir| {
+            Fmi2::load(&dir.join("binaries/linux64").join(format!("{id}.so")))
+        })
+    }
+
+    /// As `open` (unpacked: the model description and resources), with the functions
+    /// `functions(folder)` gives, e.g. `Fmi2::linked` for a model linked in process.
+    pub fn open_with(id: &str, functions: impl FnOnce(&Path) -> Fmi2) -> Fmu {
         let dir = unpack(&fmu_path(id));
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
         let guid = attr(&xml, "guid").expect("guid attribute");
-        let fmi = Fmi2::load(&dir.join("binaries/linux64").join(format!("{id}.so")));
+        let fmi = functions(&dir);
         Fmu {
             dir,
             id: id.to_string(),

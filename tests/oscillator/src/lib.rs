@@ -179,4 +179,5 @@ impl Model for Oscillator {
     }
 }
 
+#[cfg(feature = "export")]
 export_fmi2!(Oscillator);

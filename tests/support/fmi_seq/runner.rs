@@ -37,7 +37,11 @@ impl Runner {
     /// Opens `target/fmu/<id>.fmu`; `excluded` names variables the sequences never set;
     /// `profiles` start values by variable name (see the field).
     pub fn new(id: &str, excluded: &[&str], profiles: &[&[(&str, &str)]]) -> Runner {
-        let fmu = Fmu::open(id);
+        Runner::with_fmu(Fmu::open(id), excluded, profiles)
+    }
+
+    /// As `new`, on an opened FMU (e.g. one whose model is linked in process).
+    pub fn with_fmu(fmu: Fmu, excluded: &[&str], profiles: &[&[(&str, &str)]]) -> Runner {
         let vars = variables(&fmu.xml);
         let watch: Vec<Vr> = vars
             .iter()
