@@ -184,15 +184,42 @@ fn a_thousand_load_instantiate_free_unload_cycles() {
     for _ in 0..50 {
         cycle(); // warm up allocator pools
     }
+    // The counter sees what this process holds: 64 kB kept shows as 64 kB.
+    let (heap_before, counter) = heap_in_use();
+    let kept = std::hint::black_box(vec![1u8; 65536]);
+    let seen = heap_in_use().0 as i64 - heap_before as i64;
+    assert!(
+        (65536..65536 + 4096).contains(&seen),
+        "{counter} saw {seen} B of 65536"
+    );
+    drop(kept);
+    // Both heap readings right after a cycle, nothing else between them: glibc counts
+    // freed small blocks cached per thread (tcache) as in use, so other work in between
+    // shows as a few kB either way.
     let before = rss_kb();
+    let (heap_before, counter) = heap_in_use();
     for _ in 0..1000 {
         cycle();
     }
-    let grown = rss_kb().saturating_sub(before);
-    println!("RSS growth over 1000 cycles: {grown} kB");
-    assert!(
-        grown < 4096,
-        "resident memory grew by {grown} kB over 1000 cycles"
+    let heap_grown = heap_in_use().0 as i64 - heap_before as i64;
+    let rss_grown = rss_kb().saturating_sub(before);
+    println!(
+        "RSS growth over 1000 cycles: {rss_grown} kB; heap in use: {heap_grown:+} B ({counter})"
     );
+    // What a cycle keeps: heap it never frees (the hook box of 94743eb was 16 B per
+    // load: 16,000 B here) or a library that does not unload.
+    assert!(
+        heap_grown < 1000,
+        "the heap in use grew by {heap_grown} B over 1000 cycles ({counter})"
+    );
+    assert_eq!(mappings_of(&so), 0, "oscillator.so is still mapped");
+    // The resident set also holds a sanitizer's quarantine and bookkeeping (ASan: 55 MB
+    // over these cycles, with no byte leaked): checked only without one.
+    if !under_a_memory_checker() {
+        assert!(
+            rss_grown < 4096,
+            "resident memory grew by {rss_grown} kB over 1000 cycles"
+        );
+    }
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -464,6 +464,59 @@ pub fn rss_kb() -> u64 {
         .unwrap()
 }
 
+/// Bytes of heap this process holds (handed out by the allocator and not yet freed), and
+/// whose count it is. Under AddressSanitizer its own count of live bytes (blocks held in
+/// its quarantine after `free` are not live), else glibc's `mallinfo2` (in-use bytes of
+/// the arenas plus mmapped blocks). Unlike the resident set, this does not grow with an
+/// allocator's or a sanitizer's bookkeeping (quarantine, stack depot, shadow pages), so a
+/// growth is memory the program really kept.
+pub fn heap_in_use() -> (u64, &'static str) {
+    type Count = unsafe extern "C" fn() -> usize;
+    let this = libloading::os::unix::Library::this();
+    // SAFETY: the ASan runtime's interface function has this signature (no arguments,
+    // returns size_t); absent without the sanitizer.
+    if let Ok(count) = unsafe { this.get::<Count>(b"__sanitizer_get_current_allocated_bytes\0") } {
+        // SAFETY: as above; it only reads the allocator's statistics.
+        return (unsafe { count() } as u64, "AddressSanitizer live bytes");
+    }
+    #[repr(C)]
+    struct Mallinfo2 {
+        arena: usize,
+        ordblks: usize,
+        smblks: usize,
+        hblks: usize,
+        hblkhd: usize,
+        usmblks: usize,
+        fsmblks: usize,
+        uordblks: usize,
+        fordblks: usize,
+        keepcost: usize,
+    }
+    extern "C" {
+        fn mallinfo2() -> Mallinfo2;
+    }
+    // SAFETY: glibc >= 2.33 (Debian 12 has 2.36); returns the struct by value.
+    let m = unsafe { mallinfo2() };
+    ((m.uordblks + m.hblkhd) as u64, "glibc mallinfo2")
+}
+
+/// Whether this process runs under a memory checker (AddressSanitizer linked in, or
+/// valgrind's preload mapped), whose bookkeeping makes the resident set meaningless.
+pub fn under_a_memory_checker() -> bool {
+    let maps = std::fs::read_to_string("/proc/self/maps").unwrap_or_default();
+    heap_in_use().1 != "glibc mallinfo2" || maps.contains("vgpreload")
+}
+
+/// Mappings of `path` in this process (0 once a loaded library is really unloaded).
+pub fn mappings_of(path: &Path) -> usize {
+    let name = path.to_string_lossy();
+    std::fs::read_to_string("/proc/self/maps")
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| l.ends_with(name.as_ref()))
+        .count()
+}
+
 /// Issue 16's contract for a refused call: `what` returned fmi2Error within 1 s and the
 /// log has a line holding every needle (the variable, the value, the range).
 pub fn assert_refused(
