@@ -301,3 +301,269 @@ mod issue16 {
         }
     }
 }
+
+/// Issue 16's target for the attack class of D1-D3: every sequence that made the plant
+/// allocate tens of GB, panic (crash) or loop (hang) is answered with fmi2Error within
+/// 1 s, with a log line naming what was refused, and the instance comes back with
+/// fmi2Reset. Each value is tried where a host can send it: a fixed parameter both
+/// before and in initialization mode, a step size on the road it attacks.
+mod attack_class {
+    use super::*;
+    use std::time::Instant;
+
+    #[derive(Clone, Copy)]
+    enum At {
+        /// The last value set right after fmi2Instantiate is refused.
+        Instantiated,
+        /// ... or in initialization mode.
+        Init,
+        /// fmi2DoStep(h) after one 1 ms step (no stop time unless given) is refused.
+        Step { h: f64, stop: Option<f64> },
+    }
+
+    struct Attack {
+        class: &'static str,
+        strings: &'static [(&'static str, &'static str)],
+        integers: &'static [(&'static str, i32)],
+        reals: &'static [(&'static str, f64)],
+        at: At,
+        /// Text the log line must hold besides the refused variable and value (or the
+        /// step size `h = ... s`).
+        needles: &'static [&'static str],
+    }
+
+    const fn set(
+        class: &'static str,
+        integers: &'static [(&'static str, i32)],
+        reals: &'static [(&'static str, f64)],
+        at: At,
+        needles: &'static [&'static str],
+    ) -> Attack {
+        Attack {
+            class,
+            strings: &[],
+            integers,
+            reals,
+            at,
+            needles,
+        }
+    }
+
+    const fn step(
+        class: &'static str,
+        strings: &'static [(&'static str, &'static str)],
+        integers: &'static [(&'static str, i32)],
+        reals: &'static [(&'static str, f64)],
+        h: f64,
+        needles: &'static [&'static str],
+    ) -> Attack {
+        Attack {
+            class,
+            strings,
+            integers,
+            reals,
+            at: At::Step { h, stop: None },
+            needles,
+        }
+    }
+
+    use At::{Init, Instantiated};
+    const FLAT: &[(&str, &str)] = &[("road_class", "flat")];
+    const ROAD_B: &[(&str, &str)] = &[("road_class", "B")];
+    const ATTACKS: &[Attack] = &[
+        // Crash: tens of GB allocated (an OOM kill) or a panic in the road table.
+        set(
+            "crash",
+            &[("N_road", i32::MAX)],
+            &[],
+            Instantiated,
+            &["[2, 10000]"],
+        ),
+        set("crash", &[("N_road", i32::MAX)], &[], Init, &["[2, 10000]"]),
+        set("crash", &[("N_road", 100_000_000)], &[], Instantiated, &[]),
+        set("crash", &[("N_road", 100_000_000)], &[], Init, &[]),
+        set("crash", &[], &[("v", 1e6)], Instantiated, &["[0, 300]"]),
+        set("crash", &[], &[("v", 1e6)], Init, &["[0, 300]"]),
+        set(
+            "crash",
+            &[],
+            &[("road_knot_spacing", 1e-300)],
+            Instantiated,
+            &[],
+        ),
+        set("crash", &[], &[("road_knot_spacing", 1e-300)], Init, &[]),
+        set(
+            "crash",
+            &[],
+            &[("road_knot_spacing", 5e-324)],
+            Instantiated,
+            &[],
+        ),
+        step("crash", ROAD_B, &[], &[], 1e6, &[]),
+        step("crash", ROAD_B, &[], &[], 1e300, &[]),
+        step("crash", ROAD_B, &[], &[], f64::MAX, &[]),
+        step(
+            "crash",
+            &[("road_class", "H")],
+            &[("N_road", 10_000)],
+            &[("v", 300.0)],
+            1e6,
+            &[],
+        ),
+        // Hang: a tiny internal step, a huge step size, or a long step beyond the road
+        // table where every lookup sums 10,000 harmonics.
+        set(
+            "hang",
+            &[],
+            &[("h_int", 1e-300)],
+            Instantiated,
+            &["[0.0000001, 0.01]"],
+        ),
+        set("hang", &[], &[("h_int", 1e-300)], Init, &[]),
+        set("hang", &[], &[("h_int", 5e-324)], Instantiated, &[]),
+        set("hang", &[], &[("h_int", 1e-12)], Init, &[]),
+        step("hang", FLAT, &[], &[], 1e300, &["RK4 substeps"]),
+        step("hang", FLAT, &[], &[], f64::MAX, &["RK4 substeps"]),
+        step("hang", FLAT, &[], &[], 1e6, &["RK4 substeps"]),
+        step("hang", FLAT, &[], &[], 1e20, &["RK4 substeps"]),
+        step("hang", FLAT, &[], &[], 100.0001, &["RK4 substeps"]),
+        step(
+            "hang",
+            FLAT,
+            &[],
+            &[("h_int", 1e-7)],
+            1.0,
+            &["RK4 substeps"],
+        ),
+        step(
+            "hang",
+            ROAD_B,
+            &[],
+            &[("h_int", 1e-7)],
+            1.0,
+            &["RK4 substeps"],
+        ),
+        step(
+            "hang",
+            &[("road_class", "flat"), ("valve_mode", "switching")],
+            &[],
+            &[("T_pwm", 1e-4), ("h_int", 1e-2), ("duty_inflate", 0.5)],
+            1000.0,
+            &["RK4 substeps"],
+        ),
+        step(
+            "hang",
+            &[("road_class", "A")],
+            &[("N_road", 10_000)],
+            &[("v", 300.0), ("road_knot_spacing", 1e-4)],
+            100.0,
+            &["N_road = 10000"],
+        ),
+        step(
+            "hang",
+            &[("road_class", "A")],
+            &[("N_road", 10_000)],
+            &[("v", 300.0), ("road_knot_spacing", 1e-4)],
+            10.0,
+            &["N_road = 10000"],
+        ),
+        step(
+            "hang",
+            &[("road_class", "A")],
+            &[("N_road", 5_000)],
+            &[("v", 300.0), ("road_knot_spacing", 1e-4)],
+            1.0,
+            &["N_road = 5000"],
+        ),
+    ];
+
+    #[test]
+    fn every_attack_is_answered_with_fmi2error_within_a_second() {
+        let f = plant();
+        let crashes = ATTACKS.iter().filter(|a| a.class == "crash").count();
+        let hangs = ATTACKS.len() - crashes;
+        // The 13 crashing and 15 hanging sequences of the attack, each cause covered.
+        assert!(
+            crashes >= 13 && hangs >= 15,
+            "{crashes} crash, {hangs} hang"
+        );
+        for (i, a) in ATTACKS.iter().enumerate() {
+            let what = format!("attack {i} ({})", a.class);
+            let sink = LogSink::default();
+            let c = f.instantiate("attack", &sink);
+            assert!(!c.is_null());
+            // SAFETY (all calls): `c` is a live instance of `f`; pointers reference
+            // locals that outlive each call.
+            if matches!(a.at, Init) {
+                assert_eq!(
+                    unsafe { (f.fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0) },
+                    OK
+                );
+                assert_eq!(unsafe { (f.fmi.fmi2EnterInitializationMode)(c) }, OK);
+            }
+            for (name, value) in a.strings {
+                assert_eq!(
+                    f.set_string(c, name, value),
+                    OK,
+                    "{what}: {:?}",
+                    sink.take()
+                );
+            }
+            let n_sets = a.integers.len() + a.reals.len();
+            let mut k = 0;
+            let mut last = (OK, std::time::Duration::ZERO);
+            for (name, value) in a.integers {
+                let start = Instant::now();
+                let s = f.set_integer(c, name, *value);
+                last = (s, start.elapsed());
+                k += 1;
+                if k < n_sets || matches!(a.at, At::Step { .. }) {
+                    assert_eq!(s, OK, "{what}: {name}: {:?}", sink.take());
+                }
+            }
+            for (name, value) in a.reals {
+                let start = Instant::now();
+                let s = f.set_real(c, &[f.vr(name)], &[*value]);
+                last = (s, start.elapsed());
+                k += 1;
+                if k < n_sets || matches!(a.at, At::Step { .. }) {
+                    assert_eq!(s, OK, "{what}: {name}: {:?}", sink.take());
+                }
+            }
+            if let At::Step { h, stop } = a.at {
+                assert_eq!(f.initialize(c, stop), OK, "{what}: {:?}", sink.take());
+                assert_eq!(f.do_step(c, 0.0, 1e-3), OK, "{what}: {:?}", sink.take());
+                sink.take();
+                let start = Instant::now();
+                let s = f.do_step(c, 1e-3, h);
+                last = (s, start.elapsed());
+            }
+            let mut needles: Vec<String> = a.needles.iter().map(|n| n.to_string()).collect();
+            match a.at {
+                At::Step { h, .. } => needles.push(format!("h = {h} s")),
+                _ => {
+                    let (name, value) = match a.reals.last() {
+                        Some((name, v)) => (name, v.to_string()),
+                        None => {
+                            let (name, v) = a.integers.last().unwrap();
+                            (name, v.to_string())
+                        }
+                    };
+                    needles.push(name.to_string());
+                    needles.push(value);
+                }
+            }
+            let needles: Vec<&str> = needles.iter().map(String::as_str).collect();
+            assert_refused(&what, last.0, last.1, &sink, &needles);
+            // SAFETY: as above.
+            assert_eq!(
+                unsafe { (f.fmi.fmi2Reset)(c) },
+                OK,
+                "{what}: {:?}",
+                sink.take()
+            );
+            f.free(c);
+        }
+        println!("{crashes} crashing and {hangs} hanging sequences: fmi2Error within 1 s");
+    }
+}

@@ -13,6 +13,7 @@ runs = {
     # Flat road and a short horizon keep valgrind's 20-50x slowdown bearable.
     "mrd_aas_plant": dict(start_values={"road_class": "flat"}, stop_time=0.2),
     "mrd_aas_controller": dict(start_values={}, stop_time=0.2),
+    "mrd_aas_delay": dict(start_values={}, stop_time=0.2),
     "oscillator": dict(start_values={}, stop_time=0.5),
 }
 failed = 0

@@ -204,6 +204,14 @@ const MASS_WHY: &str = "a quarter of anything from a light car to a heavy truck"
 /// call is bounded whatever `h` the host sends.
 pub const MAX_SUBSTEPS_PER_STEP: u64 = 1_000_000;
 
+/// Most substep-harmonic products (RK4 substeps beyond the road table's reach x the
+/// harmonics `N_road`) one `fmi2DoStep` may cost: past the table every road lookup sums
+/// the harmonics, so [`MAX_SUBSTEPS_PER_STEP`] alone does not bound a call (1e6 substeps
+/// of `N_road` = 10,000 were about 2,000 s of CPU). The table's own budget,
+/// [`MAX_ROAD_TABLE_TERMS`]: about 1-2 s of CPU at the two lookups per substep. A longer
+/// step there is refused before any work.
+pub const MAX_ROAD_SUM_TERMS_PER_STEP: f64 = MAX_ROAD_TABLE_TERMS as f64;
+
 /// Longest controller step, s: the laws are sampled (every integral, filter and
 /// estimator advances once per `fmi2DoStep` by explicit Euler or an exact decay), so a
 /// longer step is no control, and one of 1e300 s would blow every state up to inf/NaN.

@@ -145,6 +145,71 @@ fn d2_the_substeps_of_one_step_are_bounded() {
 }
 
 #[test]
+fn d2_a_long_step_beyond_the_road_tables_reach_is_refused_before_any_work() {
+    // N_road at its maximum: the table's budget holds 3,355 knots (0.34 m at 0.1 mm);
+    // beyond, every lookup sums 10,000 harmonics. A 100 s step is 1e6 substeps (within
+    // MAX_SUBSTEPS_PER_STEP) and took about 2,000 s of CPU.
+    let params = PlantParams {
+        road_class: RoadClass::A,
+        n_road: 10_000,
+        speed_kmh: 300.0,
+        road_knot_spacing: 1e-4,
+        ..PlantParams::default()
+    };
+    let mut p = Plant::new(params, &PlantInputs::default(), 0.0, None).unwrap();
+    let reach = p.road().reach();
+    assert_eq!(p.road().knot_capacity(), MAX_ROAD_TABLE_TERMS / 10_000);
+    assert!((reach - 3354.0 * 1e-4).abs() < 1e-12, "{reach}");
+    let u = PlantInputs::default();
+    let start = std::time::Instant::now();
+    let err = p.step(0.0, 100.0, &u).unwrap_err();
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    let PlantError::RoadSumTooLong { beyond, terms, .. } = err else {
+        panic!("{err}");
+    };
+    // 1e6 substeps, all but the first 0.34 m of 8,333 m beyond the reach.
+    let expected = 1e6 * (8333.333333333334 - reach) / 8333.333333333334 * 1e4;
+    assert!(
+        (terms - expected).abs() < 1e-6 * expected,
+        "{terms} vs {expected}"
+    );
+    assert!(
+        (beyond - (8333.333333333334 - reach)).abs() < 1e-6,
+        "{beyond}"
+    );
+    let msg = err.to_string();
+    for needle in ["h = 100 s", "N_road = 10000", "road_knot_spacing"] {
+        assert!(msg.contains(needle), "{needle} in {msg}");
+    }
+    assert_eq!(
+        p.road().knot_count(),
+        0,
+        "refused before the table was built"
+    );
+    assert_eq!(p.time(), 0.0);
+    // Short steps go on past the reach with the exact road: 10 ms is 100 substeps x
+    // 10,000 terms, a thirtieth of the budget.
+    for k in 0..3 {
+        p.step(k as f64 * 1e-2, 1e-2, &u).unwrap();
+    }
+    assert!(83.3 * p.time() > reach, "{}", p.time());
+    // From beyond the reach, the budget exactly: 3,355 substeps (2^25 / 10,000 =
+    // 3,355.4) pass the check, 3,356 do not.
+    let t = p.time();
+    let within = p.clone().step(t, 3355e-4, &u);
+    assert!(
+        !matches!(within, Err(PlantError::RoadSumTooLong { .. })),
+        "{within:?}"
+    );
+    let over = p.clone().step(t, 3356e-4, &u).unwrap_err();
+    assert!(matches!(over, PlantError::RoadSumTooLong { .. }), "{over}");
+    // The flat road and a road within its table never count.
+    let mut q = started(flat(), None);
+    q.set_h_int(1e-2).unwrap();
+    q.step(q.time(), 1000.0, &u).unwrap();
+}
+
+#[test]
 fn d2_pwm_edges_of_a_long_switching_step_are_bounded_before_they_are_listed() {
     let params = PlantParams {
         valve_mode: ValveMode::Switching,

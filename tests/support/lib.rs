@@ -464,6 +464,26 @@ pub fn rss_kb() -> u64 {
         .unwrap()
 }
 
+/// CPU time this thread has used. An FMU call runs on the caller's thread, so this is
+/// its work: unlike the wall clock it does not count the time a loaded machine (or a
+/// `nice -n 19` campaign) leaves the thread waiting for a core.
+pub fn thread_cpu_time() -> std::time::Duration {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: c_int, t: *mut Timespec) -> c_int;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: c_int = 3;
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: `t` is a valid timespec for the call to fill (x86-64 Linux layout).
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    std::time::Duration::new(t.sec as u64, t.nsec as u32)
+}
+
 /// Bytes of heap this process holds (handed out by the allocator and not yet freed), and
 /// whose count it is. Under AddressSanitizer its own count of live bytes (blocks held in
 /// its quarantine after `free` are not live), else glibc's `mallinfo2` (in-use bytes of

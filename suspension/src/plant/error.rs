@@ -36,6 +36,19 @@ pub enum PlantError {
         h_int: f64,
         max: u64,
     },
+    /// The step drives so far beyond the road table's reach, where the road is the sum
+    /// of its harmonics, that it would cost more than
+    /// `crate::ranges::MAX_ROAD_SUM_TERMS_PER_STEP`; refused before any work.
+    RoadSumTooLong {
+        h: f64,
+        /// Distance of the step beyond the table's reach, m, and the reach.
+        beyond: f64,
+        reach: f64,
+        n_road: usize,
+        /// Substeps beyond the reach x harmonics.
+        terms: f64,
+        max: f64,
+    },
     /// `t + h` rounds to `t`: the step is below the time resolution at `t`.
     StepBelowResolution { t: f64, h: f64 },
     /// A saved plant state that no plant can have produced.
@@ -84,6 +97,20 @@ impl fmt::Display for PlantError {
                 "step size h = {h} s needs {substeps:e} RK4 substeps of h_int = {h_int} s; \
                  one step may take at most {max} (plant.md section 7): use a shorter \
                  communication step or a larger h_int"
+            ),
+            PlantError::RoadSumTooLong {
+                h,
+                beyond,
+                reach,
+                n_road,
+                terms,
+                max,
+            } => write!(
+                f,
+                "step size h = {h} s drives {beyond} m beyond the road table's reach \
+                 ({reach} m), where every lookup sums the N_road = {n_road} harmonics: \
+                 {terms:e} substep-harmonic terms, one step may take at most {max:e}: use a \
+                 shorter communication step, a smaller N_road or a coarser road_knot_spacing"
             ),
             PlantError::StepBelowResolution { t, h } => write!(
                 f,

@@ -9,7 +9,7 @@ use super::road::Road;
 use super::tire;
 use super::valves::{self, ValveOrifice};
 use crate::gas::PA_PER_BAR;
-use crate::ranges::MAX_SUBSTEPS_PER_STEP;
+use crate::ranges::{MAX_ROAD_SUM_TERMS_PER_STEP, MAX_SUBSTEPS_PER_STEP};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -288,6 +288,7 @@ impl Plant {
         }
         self.check_work(h, &u)?;
         let x_end = self.derived.speed * (t_end - self.t_start);
+        self.check_road_work(t, h, x_end)?;
         if x_end >= self.road.covered() && !self.road.is_flat() {
             Arc::make_mut(&mut self.road).ensure_covered(x_end);
         }
@@ -345,6 +346,36 @@ impl Plant {
                 substeps,
                 h_int,
                 max: MAX_SUBSTEPS_PER_STEP,
+            });
+        }
+        Ok(())
+    }
+
+    /// Refuses a step whose part beyond the road table's reach (where each lookup sums
+    /// the harmonics) costs more than [`MAX_ROAD_SUM_TERMS_PER_STEP`] substep-harmonic
+    /// terms, before any work; the substeps there are counted as a share of the step's.
+    fn check_road_work(&self, t: f64, h: f64, x_end: f64) -> Result<(), PlantError> {
+        let reach = self.road.reach();
+        if self.road.is_flat() || !(x_end > reach) {
+            return Ok(());
+        }
+        let x_start = self.derived.speed * (t - self.t_start);
+        let beyond = x_end - x_start.max(reach);
+        let share = if x_end > x_start {
+            beyond / (x_end - x_start)
+        } else {
+            1.0
+        };
+        let n_road = self.road.harmonics();
+        let terms = share * substep_count_f64(h, self.derived.h_int) * n_road as f64;
+        if terms > MAX_ROAD_SUM_TERMS_PER_STEP {
+            return Err(PlantError::RoadSumTooLong {
+                h,
+                beyond,
+                reach,
+                n_road,
+                terms,
+                max: MAX_ROAD_SUM_TERMS_PER_STEP,
             });
         }
         Ok(())

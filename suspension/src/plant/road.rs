@@ -127,6 +127,21 @@ impl Road {
         MAX_ROAD_KNOTS.min(MAX_ROAD_TABLE_TERMS / self.amplitude.len().max(1))
     }
 
+    /// Farthest distance the table can ever cover (its capacity), m: beyond it `eval`
+    /// sums the `N_road` harmonics at every evaluation (0 for a flat road).
+    pub fn reach(&self) -> f64 {
+        if self.is_flat() {
+            0.0
+        } else {
+            self.knot_capacity().saturating_sub(1) as f64 * self.dx
+        }
+    }
+
+    /// Number of harmonics summed by `exact`.
+    pub fn harmonics(&self) -> usize {
+        self.amplitude.len()
+    }
+
     /// Builds the table up to `count` knots, at most [`Self::knot_capacity`] (no-op for
     /// a flat road).
     pub fn build_knots(&mut self, count: usize) {

@@ -348,11 +348,13 @@ impl<'r> Session<'r> {
             Cp::Ahead => self.t + 1.0,
             Cp::Raw(x) => x,
         };
-        let started = std::time::Instant::now();
+        // CPU time, not wall time: a campaign at `nice -n 19` on a loaded machine waits
+        // seconds for a core (a refused h = inf "took 2.4 s" of wall time that way).
+        let started = crate::thread_cpu_time();
         let guard = watchdog::Call::start(self.at, t, h);
         let s = unsafe { (fmi.fmi2DoStep)(c, t, h, (!no_set_prior) as c_int) };
         drop(guard);
-        let took = started.elapsed();
+        let took = crate::thread_cpu_time().saturating_sub(started);
         // Arguments the FMU must refuse: a step size that is not positive and finite, a
         // communication point far from its time (rounding is tolerated), a step past the
         // declared stop time.
@@ -372,7 +374,7 @@ impl<'r> Session<'r> {
             self.find(
                 "fmi2DoStep",
                 format!(
-                    "t = {t:e}, h = {h:e}: took {:.1} s (more than 1 s)",
+                    "t = {t:e}, h = {h:e}: took {:.1} s of CPU (more than 1 s)",
                     took.as_secs_f64()
                 ),
             );
