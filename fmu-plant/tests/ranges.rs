@@ -5,7 +5,10 @@
 use quick_xml::events::Event;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use suspension::ranges::{OutOfRange, Range, CONTROLLER_RANGES, PLANT_RANGES};
+use suspension::ranges::{
+    OutOfRange, Range, CONTROLLER_RANGES, MAX_CONTROLLER_STEP, MAX_ROAD_KNOTS,
+    MAX_ROAD_SUM_TERMS_PER_STEP, MAX_ROAD_TABLE_TERMS, MAX_SUBSTEPS_PER_STEP, PLANT_RANGES,
+};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -161,6 +164,23 @@ fn ranges_markdown() -> String {
             );
         }
     }
+    s += &format!(
+        "\n## The work of one call\n\n\
+         In range, a value can still ask for unbounded work; each such request is refused\n\
+         before any work (`fmi2Error` naming it and what to change), so one call is bounded\n\
+         whatever the host sends:\n\n\
+         | bound | value | what it limits |\n|---|---|---|\n\
+         | `MAX_SUBSTEPS_PER_STEP` | {} | RK4 substeps of one plant `fmi2DoStep` (`ceil(h/h_int)`, plus the PWM segments in switching mode) |\n\
+         | `MAX_ROAD_SUM_TERMS_PER_STEP` | {} | substeps beyond the road table's reach x `N_road` in one plant step (there every road lookup sums the harmonics) |\n\
+         | `MAX_ROAD_TABLE_TERMS` | {} | cosine terms (knots x `N_road`) of the road table; a larger need shortens the table |\n\
+         | `MAX_ROAD_KNOTS` | {} | knots of the road table (16 bytes each) |\n\
+         | `MAX_CONTROLLER_STEP` | {} s | one controller `fmi2DoStep` |\n",
+        MAX_SUBSTEPS_PER_STEP,
+        MAX_ROAD_SUM_TERMS_PER_STEP,
+        MAX_ROAD_TABLE_TERMS,
+        MAX_ROAD_KNOTS,
+        MAX_CONTROLLER_STEP,
+    );
     s
 }
 
