@@ -70,7 +70,7 @@ fn controller_call_sequences_follow_the_state_table() {
 }
 
 /// Writes the seed corpus of the `fmu_state` fuzz target (serialized states of each FMU
-/// in several machine states, prefixed by the FMU's index in the target).
+/// in several machine states, prefixed by the FMU's index in the target's `IDS`).
 #[test]
 #[ignore = "writes fuzz/seeds/fmu_state; run after a change of the state format"]
 fn write_fmu_state_seeds() {
@@ -80,6 +80,7 @@ fn write_fmu_state_seeds() {
         ("mrd_aas_plant", mrd_aas::fmi_seq::PLANT_PROFILES),
         ("mrd_aas_controller", &[][..]),
         ("oscillator", &[][..]),
+        ("mrd_aas_delay", &[][..]),
     ]
     .into_iter()
     .enumerate()
