@@ -356,7 +356,7 @@ impl Plant {
     /// terms, before any work; the substeps there are counted as a share of the step's.
     fn check_road_work(&self, t: f64, h: f64, x_end: f64) -> Result<(), PlantError> {
         let reach = self.road.reach();
-        if self.road.is_flat() || !(x_end > reach) {
+        if self.road.is_flat() || x_end <= reach {
             return Ok(());
         }
         let x_start = self.derived.speed * (t - self.t_start);
