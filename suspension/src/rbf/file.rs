@@ -75,10 +75,13 @@ fn last_field_before_end(text: &str) -> Option<&'static str> {
 
 type FieldError = (String, String);
 
+/// A value as JSON for an error message: its first 40 bytes at most, cut at a character
+/// boundary.
 fn describe(v: &serde_json::Value) -> String {
     let s = v.to_string();
     if s.len() > 40 {
-        format!("{}...", &s[..40])
+        let end = (0..=40).rev().find(|&i| s.is_char_boundary(i)).unwrap_or(0);
+        format!("{}...", &s[..end])
     } else {
         s
     }
@@ -189,4 +192,22 @@ fn extract_data(value: &serde_json::Value) -> Result<NetworkData, FieldError> {
         widths,
         weights,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::describe;
+    use crate::rbf::RbfNetwork;
+
+    /// Found by the `network_json` fuzz target (fuzz/regressions/network_json/): a value
+    /// whose 40th byte falls inside a character panicked while the message was written.
+    #[test]
+    fn a_long_value_in_a_message_is_cut_at_a_character_boundary() {
+        let v = serde_json::Value::String(format!("{}\u{6666}", "a".repeat(37)));
+        // "\"" + 37 a's is 38 bytes, then U+6666 takes bytes 38..41.
+        assert_eq!(describe(&v), format!("\"{}...", "a".repeat(37)));
+        let found = r#""&&&&&&&&&&&&&&&&&&&}\"ax_c\u66666~]\"}\"a\u66666~""#;
+        let err = RbfNetwork::from_json_str(found, "found.json").unwrap_err();
+        assert!(err.to_string().contains("found.json"), "{err}");
+    }
 }
