@@ -137,7 +137,12 @@ fn a_thousand_load_instantiate_free_unload_cycles() {
         let out = rerun_alone(
             module_path!(),
             "a_thousand_load_instantiate_free_unload_cycles",
-            &[("MRD_CYCLE_CHILD", "1")],
+            // glibc counts freed blocks held in its per-thread cache (tcache) as in use:
+            // off in the child, so the heap reading is exact.
+            &[
+                ("MRD_CYCLE_CHILD", "1"),
+                ("GLIBC_TUNABLES", "glibc.malloc.tcache_count=0"),
+            ],
         );
         let text = String::from_utf8_lossy(&out.stdout);
         print!("{text}");
@@ -193,9 +198,7 @@ fn a_thousand_load_instantiate_free_unload_cycles() {
         "{counter} saw {seen} B of 65536"
     );
     drop(kept);
-    // Both heap readings right after a cycle, nothing else between them: glibc counts
-    // freed small blocks cached per thread (tcache) as in use, so other work in between
-    // shows as a few kB either way.
+    // Both heap readings right after a cycle, nothing else between them.
     let before = rss_kb();
     let (heap_before, counter) = heap_in_use();
     for _ in 0..1000 {
