@@ -180,9 +180,10 @@ pub type Vr = c_uint;
 
 macro_rules! fmi2_functions {
     ($($name:ident : $ty:ty),* $(,)?) => {
-        /// The 34 FMI 2.0 CS functions of one loaded library.
+        /// The 34 FMI 2.0 CS functions of one loaded library (or of a model linked into
+        /// this program: `lib` is then None).
         pub struct Fmi2 {
-            pub lib: libloading::Library,
+            pub lib: Option<libloading::Library>,
             $(pub $name: $ty,)*
         }
         pub const FUNCTION_NAMES: &[&str] = &[$(stringify!($name)),*];
@@ -193,8 +194,22 @@ macro_rules! fmi2_functions {
                     let lib = libloading::Library::new(so).unwrap_or_else(|e| panic!("{}: {e}", so.display()));
                     $(let $name: $ty = *lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes())
                         .unwrap_or_else(|e| panic!("{} lacks {}: {e}", so.display(), stringify!($name)));)*
-                    Fmi2 { lib, $($name,)* }
+                    Fmi2 { lib: Some(lib), $($name,)* }
                 }
+            }
+
+            /// The functions of a model linked into this program, by FMI name (the
+            /// `lookup` of `fmi2_export::fmi2_functions!`): the fuzz targets call the
+            /// model in process, so its code is instrumented.
+            ///
+            /// # Safety
+            /// `lookup(name)` must be a function of the FMI 2.0 signature `name` names.
+            pub unsafe fn linked(lookup: fn(&str) -> Option<*const c_void>) -> Fmi2 {
+                $(let p = lookup(stringify!($name))
+                    .unwrap_or_else(|| panic!("linked model lacks {}", stringify!($name)));
+                // SAFETY: the caller guarantees `p` has this function's signature.
+                let $name = unsafe { std::mem::transmute::<*const c_void, $ty>(p) };)*
+                Fmi2 { lib: None, $($name,)* }
             }
         }
     };
@@ -248,10 +263,18 @@ pub struct Fmu {
 
 impl Fmu {
     pub fn open(id: &str) -> Fmu {
+        Fmu::open_with(id, |dir| {
+            Fmi2::load(&dir.join("binaries/linux64").join(format!("{id}.so")))
+        })
+    }
+
+    /// As `open` (unpacked: the model description and resources), with the functions
+    /// `functions(folder)` gives, e.g. `Fmi2::linked` for a model linked in process.
+    pub fn open_with(id: &str, functions: impl FnOnce(&Path) -> Fmi2) -> Fmu {
         let dir = unpack(&fmu_path(id));
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
         let guid = attr(&xml, "guid").expect("guid attribute");
-        let fmi = Fmi2::load(&dir.join("binaries/linux64").join(format!("{id}.so")));
+        let fmi = functions(&dir);
         Fmu {
             dir,
             id: id.to_string(),
@@ -439,6 +462,79 @@ pub fn rss_kb() -> u64 {
         .and_then(|l| l.split_whitespace().nth(1))
         .and_then(|v| v.parse().ok())
         .unwrap()
+}
+
+/// CPU time this thread has used. An FMU call runs on the caller's thread, so this is
+/// its work: unlike the wall clock it does not count the time a loaded machine (or a
+/// `nice -n 19` campaign) leaves the thread waiting for a core.
+pub fn thread_cpu_time() -> std::time::Duration {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: c_int, t: *mut Timespec) -> c_int;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: c_int = 3;
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: `t` is a valid timespec for the call to fill (x86-64 Linux layout).
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    std::time::Duration::new(t.sec as u64, t.nsec as u32)
+}
+
+/// Bytes of heap this process holds (handed out by the allocator and not yet freed), and
+/// whose count it is. Under AddressSanitizer its own count of live bytes (blocks held in
+/// its quarantine after `free` are not live), else glibc's `mallinfo2` (in-use bytes of
+/// the arenas plus mmapped blocks). Unlike the resident set, this does not grow with an
+/// allocator's or a sanitizer's bookkeeping (quarantine, stack depot, shadow pages), so a
+/// growth is memory the program really kept.
+pub fn heap_in_use() -> (u64, &'static str) {
+    type Count = unsafe extern "C" fn() -> usize;
+    let this = libloading::os::unix::Library::this();
+    // SAFETY: the ASan runtime's interface function has this signature (no arguments,
+    // returns size_t); absent without the sanitizer.
+    if let Ok(count) = unsafe { this.get::<Count>(b"__sanitizer_get_current_allocated_bytes\0") } {
+        // SAFETY: as above; it only reads the allocator's statistics.
+        return (unsafe { count() } as u64, "AddressSanitizer live bytes");
+    }
+    #[repr(C)]
+    struct Mallinfo2 {
+        arena: usize,
+        ordblks: usize,
+        smblks: usize,
+        hblks: usize,
+        hblkhd: usize,
+        usmblks: usize,
+        fsmblks: usize,
+        uordblks: usize,
+        fordblks: usize,
+        keepcost: usize,
+    }
+    extern "C" {
+        fn mallinfo2() -> Mallinfo2;
+    }
+    // SAFETY: glibc >= 2.33 (Debian 12 has 2.36); returns the struct by value.
+    let m = unsafe { mallinfo2() };
+    ((m.uordblks + m.hblkhd) as u64, "glibc mallinfo2")
+}
+
+/// Whether this process runs under a memory checker (AddressSanitizer linked in, or
+/// valgrind's preload mapped), whose bookkeeping makes the resident set meaningless.
+pub fn under_a_memory_checker() -> bool {
+    let maps = std::fs::read_to_string("/proc/self/maps").unwrap_or_default();
+    heap_in_use().1 != "glibc mallinfo2" || maps.contains("vgpreload")
+}
+
+/// Mappings of `path` in this process (0 once a loaded library is really unloaded).
+pub fn mappings_of(path: &Path) -> usize {
+    let name = path.to_string_lossy();
+    std::fs::read_to_string("/proc/self/maps")
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| l.ends_with(name.as_ref()))
+        .count()
 }
 
 /// Issue 16's contract for a refused call: `what` returned fmi2Error within 1 s and the
