@@ -17,7 +17,7 @@ use suspension::plant::{
 /// Frees the road tables the plants of this copy of the library share when the host
 /// unloads it (`dlclose` runs `.fini_array`): Rust drops no static, and hosts that load a
 /// fresh copy per simulation (fmpy's `simulate_fmu`) would keep every copy's tables.
-#[cfg(target_os = "linux")]
+#[cfg(all(target_os = "linux", feature = "export"))]
 #[used]
 #[link_section = ".fini_array"]
 static RELEASE_ROAD_TABLES_ON_UNLOAD: extern "C" fn() = {
