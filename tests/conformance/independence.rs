@@ -226,3 +226,87 @@ fn a_thousand_load_instantiate_free_unload_cycles() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The plant's road tables are shared by the plants of one loaded copy of the library
+/// (`suspension`'s process-wide memo); unloading the library frees them (`.fini_array`
+/// hook in fmu-plant). Without the hook each load/run/unload on road B would keep that
+/// run's table: about 36 kB per cycle here.
+#[test]
+fn unloading_the_plant_frees_its_shared_road_tables() {
+    if std::env::var_os("MRD_CYCLE_CHILD").is_none() {
+        let out = rerun_alone(
+            module_path!(),
+            "unloading_the_plant_frees_its_shared_road_tables",
+            &[
+                ("MRD_CYCLE_CHILD", "1"),
+                ("GLIBC_TUNABLES", "glibc.malloc.tcache_count=0"),
+            ],
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        print!("{text}");
+        assert!(
+            out.status.success(),
+            "child failed: {text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains("road B cycles"),
+            "the child did not measure: {text}"
+        );
+        return;
+    }
+    let dir = unpack(&fmu_path("mrd_aas_plant"));
+    let so = dir.join("binaries/linux64/mrd_aas_plant.so");
+    let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
+    let guid = CString::new(attr(&xml, "guid").unwrap()).unwrap();
+    let road_vr: u32 = {
+        let at = xml
+            .find(r#"name="road_class""#)
+            .expect("road_class in the XML");
+        attr(&xml[at..], "valueReference").unwrap().parse().unwrap()
+    };
+    let name = CString::new("roads").unwrap();
+    let res = CString::new(file_uri(&dir.join("resources"))).unwrap();
+    let class_b = CString::new("B").unwrap();
+    let cycle = || {
+        let fmi = Fmi2::load(&so);
+        let sink = LogSink::default();
+        let cb = callbacks(&sink);
+        unsafe {
+            let c = (fmi.fmi2Instantiate)(
+                name.as_ptr(),
+                CO_SIMULATION,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &*cb,
+                0,
+                0,
+            );
+            assert!(!c.is_null());
+            let value: *const c_char = class_b.as_ptr();
+            assert_eq!((fmi.fmi2SetString)(c, &road_vr, 1, &value), OK);
+            // A stop time: the plant builds the table for the whole 1 s run.
+            (fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 1, 1.0);
+            assert_eq!((fmi.fmi2EnterInitializationMode)(c), OK);
+            assert_eq!((fmi.fmi2ExitInitializationMode)(c), OK);
+            assert_eq!((fmi.fmi2DoStep)(c, 0.0, 1e-3, 1), OK, "{:?}", sink.take());
+            (fmi.fmi2FreeInstance)(c);
+        }
+        fmi.lib.unwrap().close().unwrap();
+    };
+    for _ in 0..5 {
+        cycle(); // warm up allocator pools
+    }
+    let (heap_before, counter) = heap_in_use();
+    for _ in 0..20 {
+        cycle();
+    }
+    let heap_grown = heap_in_use().0 as i64 - heap_before as i64;
+    println!("road B cycles: heap in use {heap_grown:+} B over 20 ({counter})");
+    assert!(
+        heap_grown < 4096,
+        "the heap in use grew by {heap_grown} B over 20 road-B load/run/unload cycles ({counter})"
+    );
+    assert_eq!(mappings_of(&so), 0, "mrd_aas_plant.so is still mapped");
+    let _ = std::fs::remove_dir_all(dir);
+}
