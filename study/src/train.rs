@@ -351,6 +351,7 @@ pub fn train_network(
     })
 }
 
+/// Writes `text` to `path` through a temporary file in the same folder and a rename, so
 /// `path` holds either the old or the complete new content.
 pub fn write_atomically(path: &Path, text: &str) -> Result<(), String> {
     let dir = path

@@ -114,8 +114,6 @@ pub fn error_table(
     ErrorTable { rows }
 }
 
-/// Writes `text` to `path` through a temporary file in the same folder and a rename, so
-
 /// Fig. 3: one held-out stroke (15 mm at 0.75 Hz around +20 mm) at `current`: force vs
 /// time and force vs velocity, measured, tanh model, tanh model + network.
 pub fn fig3(
