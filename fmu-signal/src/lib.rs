@@ -78,22 +78,18 @@ fn zero() -> SignalSource {
 }
 
 impl Model for SignalFmu {
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "mrd_aas_signal",
-        model_identifier: "mrd_aas_signal",
-        guid: "{5b0f3c8e-2a51-4c7e-9d35-7f1e6a4c2b90}",
-        description: "Four Real signals of time, y1..y4, each given by a String parameter \
+    const INFO: ModelInfo = ModelInfo::new(
+        "mrd_aas_signal",
+        "{5b0f3c8e-2a51-4c7e-9d35-7f1e6a4c2b90}",
+        "Four Real signals of time, y1..y4, each given by a String parameter \
 signal1..signal4: an expression of t in the mrd-aas scenario syntax (t, pi, e, tau1..tau3, \
 math::sin, if(c, a, b), a constant) or a table 'linear: t v; t v; ...' / 'step: t v; ...'. \
 After fmi2DoStep number n the outputs are the signals at t0 + n*h; in initialization mode at \
 the start time. The same tables and expressions as the mrd-aas master's signals.",
-        author: "mrd-aas project",
-        version: env!("CARGO_PKG_VERSION"),
-        default_start: 0.0,
-        default_stop: 20.0,
-        default_step: 1e-3,
-        extra_log_categories: &[],
-    };
+    )
+    .author("mrd-aas project")
+    .version(env!("CARGO_PKG_VERSION"))
+    .experiment(0.0, 20.0, 1e-3);
 
     /// Time is a step count: `t0 + n*h` needs one `h`.
     const VARIABLE_STEP: bool = false;
