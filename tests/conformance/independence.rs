@@ -4,6 +4,7 @@
 use super::{osc, rerun_alone, trajectory};
 use mrd_aas::*;
 use std::ffi::{c_char, c_void, CString};
+use std::path::Path;
 use std::ptr::null_mut;
 
 #[test]
@@ -129,63 +130,78 @@ fn fmu_state_restore_and_serialization_are_bit_identical() {
     f.free(fresh);
 }
 
-#[test]
-fn a_thousand_load_instantiate_free_unload_cycles() {
-    // Resident memory is per process and the other tests run in parallel threads, so the
-    // measurement runs alone in a child process: this test binary, re-run on this test.
-    if std::env::var_os("MRD_CYCLE_CHILD").is_none() {
-        let out = rerun_alone(
-            module_path!(),
-            "a_thousand_load_instantiate_free_unload_cycles",
-            // glibc counts freed blocks held in its per-thread cache (tcache) as in use:
-            // off in the child, so the heap reading is exact.
-            &[
-                ("MRD_CYCLE_CHILD", "1"),
-                ("GLIBC_TUNABLES", "glibc.malloc.tcache_count=0"),
-            ],
-        );
-        let text = String::from_utf8_lossy(&out.stdout);
-        print!("{text}");
-        assert!(
-            out.status.success(),
-            "child failed: {text}{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        assert!(
-            text.contains("RSS growth over 1000 cycles"),
-            "the child did not measure: {text}"
-        );
-        return;
+/// Heap and resident memory are per process and the other tests run in parallel threads,
+/// so a cycle measurement runs alone in a child process (this test binary, re-run on
+/// `test`) with glibc's per-thread cache (tcache) off: glibc counts freed blocks held there
+/// as in use. The parent checks the child passed and printed `marker`; returns true in the
+/// child, which measures.
+fn measures_in_a_child(test: &str, marker: &str) -> bool {
+    if std::env::var_os("MRD_CYCLE_CHILD").is_some() {
+        return true;
     }
-    let dir = unpack(&fmu_path("oscillator"));
-    let so = dir.join("binaries/linux64/oscillator.so");
+    let out = rerun_alone(
+        module_path!(),
+        test,
+        &[
+            ("MRD_CYCLE_CHILD", "1"),
+            ("GLIBC_TUNABLES", "glibc.malloc.tcache_count=0"),
+        ],
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    print!("{text}");
+    assert!(
+        out.status.success(),
+        "child failed: {text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains(marker), "the child did not measure: {text}");
+    false
+}
+
+/// One load, instantiate, `configure`, initialize (with `stop` as the stop time), 1 ms
+/// step, free, unload of the library `so` of an unpacked FMU `dir`.
+fn load_run_unload(dir: &Path, so: &Path, configure: impl Fn(&Fmi2, Component), stop: Option<f64>) {
     let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
     let guid = CString::new(attr(&xml, "guid").unwrap()).unwrap();
     let name = CString::new("cycle").unwrap();
     let res = CString::new(file_uri(&dir.join("resources"))).unwrap();
-    let cycle = || {
-        let fmi = Fmi2::load(&so);
-        let sink = LogSink::default();
-        let cb = callbacks(&sink);
-        unsafe {
-            let c = (fmi.fmi2Instantiate)(
-                name.as_ptr(),
-                CO_SIMULATION,
-                guid.as_ptr(),
-                res.as_ptr(),
-                &*cb,
-                0,
-                1,
-            );
-            assert!(!c.is_null());
-            (fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0);
-            (fmi.fmi2EnterInitializationMode)(c);
-            (fmi.fmi2ExitInitializationMode)(c);
-            assert_eq!((fmi.fmi2DoStep)(c, 0.0, 1e-3, 1), OK);
-            (fmi.fmi2FreeInstance)(c);
-        }
-        fmi.lib.unwrap().close().unwrap();
-    };
+    let fmi = Fmi2::load(so);
+    let sink = LogSink::default();
+    let cb = callbacks(&sink);
+    // SAFETY: the C strings and callbacks outlive the instance, which is freed before the
+    // library is closed.
+    unsafe {
+        let c = (fmi.fmi2Instantiate)(
+            name.as_ptr(),
+            CO_SIMULATION,
+            guid.as_ptr(),
+            res.as_ptr(),
+            &*cb,
+            0,
+            1,
+        );
+        assert!(!c.is_null());
+        configure(&fmi, c);
+        (fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, stop.is_some() as i32, stop.unwrap_or(0.0));
+        assert_eq!((fmi.fmi2EnterInitializationMode)(c), OK);
+        assert_eq!((fmi.fmi2ExitInitializationMode)(c), OK);
+        assert_eq!((fmi.fmi2DoStep)(c, 0.0, 1e-3, 1), OK, "{:?}", sink.take());
+        (fmi.fmi2FreeInstance)(c);
+    }
+    fmi.lib.unwrap().close().unwrap();
+}
+
+#[test]
+fn a_thousand_load_instantiate_free_unload_cycles() {
+    if !measures_in_a_child(
+        "a_thousand_load_instantiate_free_unload_cycles",
+        "RSS growth over 1000 cycles",
+    ) {
+        return;
+    }
+    let dir = unpack(&fmu_path("oscillator"));
+    let so = dir.join("binaries/linux64/oscillator.so");
+    let cycle = || load_run_unload(&dir, &so, |_, _| {}, None);
     for _ in 0..50 {
         cycle(); // warm up allocator pools
     }
@@ -233,67 +249,29 @@ fn a_thousand_load_instantiate_free_unload_cycles() {
 /// run's table: about 36 kB per cycle here.
 #[test]
 fn unloading_the_plant_frees_its_shared_road_tables() {
-    if std::env::var_os("MRD_CYCLE_CHILD").is_none() {
-        let out = rerun_alone(
-            module_path!(),
-            "unloading_the_plant_frees_its_shared_road_tables",
-            &[
-                ("MRD_CYCLE_CHILD", "1"),
-                ("GLIBC_TUNABLES", "glibc.malloc.tcache_count=0"),
-            ],
-        );
-        let text = String::from_utf8_lossy(&out.stdout);
-        print!("{text}");
-        assert!(
-            out.status.success(),
-            "child failed: {text}{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        assert!(
-            text.contains("road B cycles"),
-            "the child did not measure: {text}"
-        );
+    if !measures_in_a_child(
+        "unloading_the_plant_frees_its_shared_road_tables",
+        "road B cycles",
+    ) {
         return;
     }
     let dir = unpack(&fmu_path("mrd_aas_plant"));
     let so = dir.join("binaries/linux64/mrd_aas_plant.so");
     let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
-    let guid = CString::new(attr(&xml, "guid").unwrap()).unwrap();
     let road_vr: u32 = {
         let at = xml
             .find(r#"name="road_class""#)
             .expect("road_class in the XML");
         attr(&xml[at..], "valueReference").unwrap().parse().unwrap()
     };
-    let name = CString::new("roads").unwrap();
-    let res = CString::new(file_uri(&dir.join("resources"))).unwrap();
     let class_b = CString::new("B").unwrap();
-    let cycle = || {
-        let fmi = Fmi2::load(&so);
-        let sink = LogSink::default();
-        let cb = callbacks(&sink);
-        unsafe {
-            let c = (fmi.fmi2Instantiate)(
-                name.as_ptr(),
-                CO_SIMULATION,
-                guid.as_ptr(),
-                res.as_ptr(),
-                &*cb,
-                0,
-                0,
-            );
-            assert!(!c.is_null());
-            let value: *const c_char = class_b.as_ptr();
-            assert_eq!((fmi.fmi2SetString)(c, &road_vr, 1, &value), OK);
-            // A stop time: the plant builds the table for the whole 1 s run.
-            (fmi.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 1, 1.0);
-            assert_eq!((fmi.fmi2EnterInitializationMode)(c), OK);
-            assert_eq!((fmi.fmi2ExitInitializationMode)(c), OK);
-            assert_eq!((fmi.fmi2DoStep)(c, 0.0, 1e-3, 1), OK, "{:?}", sink.take());
-            (fmi.fmi2FreeInstance)(c);
-        }
-        fmi.lib.unwrap().close().unwrap();
+    let road_b = |fmi: &Fmi2, c: Component| {
+        let value: *const c_char = class_b.as_ptr();
+        // SAFETY: `c` is a live instance of `fmi`; one value reference, one C string.
+        assert_eq!(unsafe { (fmi.fmi2SetString)(c, &road_vr, 1, &value) }, OK);
     };
+    // A stop time: the plant builds the table for the whole 1 s run.
+    let cycle = || load_run_unload(&dir, &so, road_b, Some(1.0));
     for _ in 0..5 {
         cycle(); // warm up allocator pools
     }
