@@ -264,8 +264,8 @@ pub fn tune_main(args: TuneArgs, runner: &dyn Runner) -> ExitCode {
         Ok(o) => {
             if !args.study.quiet {
                 eprintln!(
-                    "harness tune: {} evaluations ({} resumed, {} failed) in {:.1} s; results in {}",
-                    o.evaluations, o.resumed, o.failed, o.seconds, o.results.display()
+                    "harness tune: {} evaluations ({} resumed, {} failed) in {:.1} s, stopped because {}; results in {}",
+                    o.evaluations, o.resumed, o.failed, o.seconds, o.stopped, o.results.display()
                 );
                 match (&o.best, &o.fragment) {
                     (Some(b), Some(f)) => {

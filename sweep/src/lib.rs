@@ -1,7 +1,8 @@
 //! Parameter studies over co-simulation scenarios: a sweep file ([`spec`]) names a base
 //! scenario, axes of values ([`plan`]) and where they go ([`target`]), and what to read
 //! from each run's summary ([`study`]); [`engine`] runs the points in parallel, resumably,
-//! and writes one results.csv; [`tune`] minimises an objective with a particle swarm.
+//! and writes one results.csv; [`tune`] minimises an objective (particle swarm, or a compass
+//! search from a start).
 //! The engine knows no master: it talks to one through the [`Runner`] trait.
 
 pub mod bench;

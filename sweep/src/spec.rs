@@ -292,12 +292,34 @@ pub struct TuneSpec {
     /// A collected metric or an objective, minimised.
     pub objective: String,
     pub parameters: Vec<TuneParam>,
-    /// Candidates per generation (particles); default 8.
+    /// `particle_swarm` (default: a global search of the box) or `pattern` (a local
+    /// compass search from the parameters' `start`, for refining a known design).
+    #[serde(default)]
+    pub method: TuneMethod,
+    /// particle_swarm: candidates per generation (particles); default 8.
     #[serde(default)]
     pub population: Option<usize>,
-    /// Generations after the initial one; default 10.
+    /// particle_swarm: generations after the initial one; default 10.
     #[serde(default)]
     pub generations: Option<usize>,
+    /// pattern: evaluations in all, the start included; default 100.
+    #[serde(default)]
+    pub evaluations: Option<usize>,
+    /// pattern: the first poll step, a fraction of each parameter's searched range
+    /// (log space for `scale: "log"`); default 0.25.
+    #[serde(default)]
+    pub step: Option<f64>,
+    /// pattern: stop once every step is below this fraction of its range; default 0.001.
+    #[serde(default)]
+    pub min_step: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TuneMethod {
+    #[default]
+    ParticleSwarm,
+    Pattern,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -310,6 +332,9 @@ pub struct TuneParam {
     /// `log`: searched in log space (gains spanning decades).
     #[serde(default)]
     pub scale: Scale,
+    /// pattern: where the search starts (default: the middle of the searched range).
+    #[serde(default)]
+    pub start: Option<f64>,
 }
 
 /// Parse a sweep file's text; errors name the field path.

@@ -226,9 +226,7 @@ impl Study {
                     field: format!("{f}.target"),
                 });
             }
-            if t.population.is_some_and(|n| n < 2) {
-                return Err(err("tune.population", "must be at least 2".into()));
-            }
+            crate::tune::check_method(t).map_err(|(f, m)| err(&f, m))?;
         } else if spec.axes.is_empty() {
             return Err(err(
                 "axes",
@@ -624,8 +622,19 @@ impl Study {
                 "{:?}",
                 (t.population, t.generations, self.spec.seed, &t.objective)
             ));
+            // The pattern search's settings join the fingerprint only when used, so the
+            // fingerprints of swarm tunes (and their records) stay as they were.
+            if t.method == spec::TuneMethod::Pattern {
+                eat(&format!(
+                    "pattern:{:?}",
+                    (t.evaluations, t.step, t.min_step)
+                ));
+            }
             for p in &t.parameters {
                 eat(&format!("{}:{}:{}:{:?}", p.name, p.low, p.high, p.scale));
+                if let Some(x) = p.start {
+                    eat(&format!("start:{:016x}", x.to_bits()));
+                }
             }
         }
         format!("{h:016x}")

@@ -529,3 +529,154 @@ fn cases_run_every_point_in_each_scenario_and_collect_by_case() {
         assert!(e.contains(want), "{e}");
     }
 }
+
+fn pattern_file(d: &Path, evaluations: usize) -> PathBuf {
+    write_sweep(
+        d,
+        json!({"tune": {"objective": "f", "method": "pattern", "evaluations": evaluations, "parameters": [
+        {"name": "a", "target": {"parameter": "m.a"}, "low": -10, "high": 10, "start": -8},
+        {"name": "b", "target": {"parameter": "m.b"}, "low": 0.01, "high": 100, "scale": "log", "start": 50}]}}),
+    )
+}
+
+fn rows(csv: &Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            head.iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn pattern_tune_starts_at_start_polls_each_parameter_and_converges() {
+    let d = tmp("pattern");
+    let f = pattern_file(&d, 200);
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let o1 = sweep::tune::run_tune(&study, &m, &opts(&d.join("t1"), 1)).unwrap();
+    assert!(o1.stopped.contains("min_step"), "{}", o1.stopped);
+    let n = o1.evaluations;
+    assert!((40..200).contains(&n), "{n}");
+    let r = rows(&d.join("t1/results.csv"));
+    // Evaluation 0 is the start; generation 1 polls a +- 5 (a quarter of its range) and
+    // b by a quarter of its log range, clamped to the bounds.
+    let num = |i: usize, c: &str| r[i][c].parse::<f64>().unwrap();
+    assert_eq!((num(0, "a"), num(0, "b")), (-8.0, 50.0));
+    assert_eq!((num(1, "a"), num(1, "b")), (-3.0, 50.0));
+    assert_eq!((num(2, "a"), num(2, "b")), (-10.0, 50.0));
+    let up = (50f64.ln() + 0.25 * (100f64.ln() - 0.01f64.ln()))
+        .exp()
+        .min(100.0);
+    assert_eq!(num(3, "b"), up);
+    assert!((num(4, "b") - 50.0 * (-0.25 * 1e4f64.ln()).exp()).abs() < 1e-9);
+    // f = (a-3)^2 + (b+1)^2 over b >= 0.01: minimum 1.0201 at a = 3, b = 0.01.
+    let best = o1.best.clone().unwrap();
+    let v = sweep::tune::record_values(&best);
+    assert!((v[0] - 3.0).abs() < 0.05, "{v:?}");
+    assert!(v[1] < 0.02, "{v:?}");
+    assert!(best.objective.unwrap() < 1.03, "{best:?}");
+    // Same bits for any --jobs, and a resumed tune runs only what is missing.
+    let m3 = Mock::default();
+    sweep::tune::run_tune(&study, &m3, &opts(&d.join("t3"), 3)).unwrap();
+    let csv = |p: &str| std::fs::read(d.join(p)).unwrap();
+    assert_eq!(csv("t1/results.csv"), csv("t3/results.csv"));
+    for i in 30..n {
+        std::fs::remove_file(d.join(format!("t1/points/{i}.json"))).unwrap();
+    }
+    let m4 = Mock::default();
+    let o4 = sweep::tune::run_tune(&study, &m4, &opts(&d.join("t1"), 2)).unwrap();
+    assert_eq!(o4.resumed, 30);
+    assert_eq!(m4.calls.lock().unwrap().values().sum::<usize>(), n - 30);
+    assert_eq!(csv("t1/results.csv"), csv("t3/results.csv"));
+    // A budget is a hard limit, also inside a generation (polls beyond it are not run).
+    let short = Study::load(&pattern_file(&d.join("short"), 7), &m).unwrap();
+    let o = sweep::tune::run_tune(&short, &m, &opts(&d.join("t7"), 2)).unwrap();
+    assert_eq!(o.evaluations, 7);
+    assert!(o.stopped.contains("budget of 7"), "{}", o.stopped);
+}
+
+#[test]
+fn pattern_tune_on_an_integer_stops_when_its_steps_converge() {
+    let d = tmp("pattern-int");
+    let f = write_sweep(
+        &d,
+        json!({"collect": [{"name": "f", "pointer": "/metrics/f"}, {"name": "g", "pointer": "/metrics/g"}, {"name": "k", "pointer": "/metrics/k"}],
+        "objectives": [],
+        "tune": {"objective": "k", "method": "pattern", "evaluations": 1000, "parameters": [
+        {"name": "n", "target": {"parameter": "m.n"}, "low": 1, "high": 30, "start": 25}]}}),
+    );
+    let m = Mock::default();
+    let study = Study::load(&f, &m).unwrap();
+    let o = sweep::tune::run_tune(&study, &m, &opts(&d.join("t"), 2)).unwrap();
+    assert_eq!(o.failed, 0);
+    let v = sweep::tune::record_values(o.best.as_ref().unwrap());
+    assert_eq!(v, vec![4.0]);
+    assert!(o.stopped.contains("min_step"), "{}", o.stopped);
+    // Polls that round to a value already seen in their generation are not run.
+    assert!(o.evaluations < 40, "{}", o.evaluations);
+    let r = rows(&d.join("t/results.csv"));
+    let mut per_gen: BTreeMap<(String, String), usize> = BTreeMap::new();
+    for row in &r {
+        *per_gen
+            .entry((row["generation"].clone(), row["n"].clone()))
+            .or_default() += 1;
+    }
+    assert!(per_gen.values().all(|&c| c == 1), "{per_gen:?}");
+}
+
+#[test]
+fn tune_method_settings_are_checked_before_any_run() {
+    let d = tmp("pattern-bad");
+    let m = Mock::default();
+    let load = |dir: &str, tune: Value| {
+        let f = write_sweep(&d.join(dir), json!({ "tune": tune }));
+        Study::load(&f, &m).unwrap_err().to_string()
+    };
+    let p = |extra: Value| {
+        let mut a = json!({"name": "a", "target": {"parameter": "m.a"}, "low": -10, "high": 10});
+        for (k, v) in extra.as_object().unwrap() {
+            a[k] = v.clone();
+        }
+        a
+    };
+    let e = load(
+        "outside",
+        json!({"objective": "f", "method": "pattern", "parameters": [p(json!({"start": 12}))]}),
+    );
+    assert!(
+        e.contains("tune.parameters[0].start") && e.contains("12") && e.contains("[-10, 10]"),
+        "{e}"
+    );
+    let e = load(
+        "mixed",
+        json!({"objective": "f", "method": "pattern", "population": 8, "parameters": [p(json!({}))]}),
+    );
+    assert!(
+        e.contains("tune.population") && e.contains("particle_swarm"),
+        "{e}"
+    );
+    let e = load(
+        "swarm-start",
+        json!({"objective": "f", "parameters": [p(json!({"start": 1}))]}),
+    );
+    assert!(
+        e.contains("tune.parameters[0].start") && e.contains("pattern"),
+        "{e}"
+    );
+    let e = load(
+        "step",
+        json!({"objective": "f", "method": "pattern", "step": 1.5, "parameters": [p(json!({}))]}),
+    );
+    assert!(e.contains("tune.step") && e.contains("1.5"), "{e}");
+    let e = load(
+        "method",
+        json!({"objective": "f", "method": "simplex", "parameters": [p(json!({}))]}),
+    );
+    assert!(e.contains("tune.method") && e.contains("simplex"), "{e}");
+}
