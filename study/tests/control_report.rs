@@ -488,23 +488,17 @@ fn the_trade_off_figure_reads_the_tune_results() {
         "{HEADER}\n0,0,1,0.5,0.1,3.0,1,3.6,ok,\n1,0,2,2.0,0,1.0,1,3.0,ok,\n2,0,3,3.0,0,2.0,1,5.0,ok,\n3,1,4,,,,,,failed,diverged\n4,1,5,0,0.3,0.6,1,0.9,ok,\n"
     );
     let pi = format!("{HEADER}\n0,0,1,200,10,40,1,250,ok,\n1,0,1,150,5,60,1,215,ok,\n");
-    let dir = tune_dir(
-        "ok",
-        &[
-            ("adaptive.csv", &csv),
-            ("adaptive_best.json", r#"{"index": 4}"#),
-            ("pi.csv", &pi),
-        ],
-    );
+    let dir = tune_dir("ok", &[("adaptive.csv", &csv), ("pi.csv", &pi)]);
     let t = tune_results::read(&dir).unwrap();
     assert_eq!(t.len(), 2);
     assert_eq!(
         (t[0].law, t[0].evaluations.len(), t[0].failed),
         ("adaptive", 4, 1)
     );
+    // The choice is the least cost.
     assert_eq!(t[0].chosen().unwrap().index, 4);
-    // Without a best file the least cost is the choice.
     assert_eq!(t[1].chosen().unwrap().index, 1);
+    assert_eq!(t[0].budget(), "5 (particle swarm)");
     // Front: (0.3, 0.6) [4], then (2.0, 1.0)? no: 1.0 > 0.6, so only index 4 and those
     // with a smaller road cost at a larger flat cost.
     let front: Vec<u64> = tune_results::pareto_front(&t[0].evaluations)
@@ -537,7 +531,34 @@ fn the_trade_off_figure_reads_the_tune_results() {
         .map(|e| e.index)
         .collect();
     assert_eq!(front, [4, 5]);
-    for d in [dir, dir2] {
+
+    // Later stages (their own indices from 0) join the law; the least cost over all of
+    // them is the choice, and the budget counts the rows of each stage.
+    let refine = format!("{HEADER}\n0,0,5,0,0.3,0.6,1,0.9,ok,\n1,1,5,0,0.1,0.5,1,0.6,ok,\n");
+    let refine2 = format!("{HEADER}\n0,0,5,0,0.1,0.5,1,0.6,ok,\n1,1,6,,,,,,failed,x\n");
+    let dir3 = tune_dir(
+        "stages",
+        &[
+            ("adaptive.csv", &csv),
+            ("refine_adaptive.csv", &refine),
+            ("refine2_adaptive.csv", &refine2),
+        ],
+    );
+    let t = tune_results::read(&dir3).unwrap();
+    let c = t[0].chosen().unwrap();
+    // A tie (stage 2's start repeats stage 1's best) goes to the first that ran.
+    assert_eq!((c.stage, c.index, c.cost), (1, 1, 0.6));
+    assert_eq!((t[0].evaluations.len(), t[0].failed), (7, 2));
+    assert_eq!(
+        t[0].budget(),
+        "5 (particle swarm) + 2 (compass search from the previous preset) + 2 (compass search from stage 1's best)"
+    );
+    let fig = tune_results::figure(&t);
+    assert!(fig.panels[0]
+        .series
+        .iter()
+        .any(|s| s.label.contains("evaluation 1 of stage 1")));
+    for d in [dir, dir2, dir3] {
         let _ = std::fs::remove_dir_all(d);
     }
 }
@@ -566,16 +587,17 @@ fn missing_or_broken_tune_results_give_a_message_naming_the_file() {
         "{e}"
     );
 
+    // A broken later stage is named, not skipped.
     let best = tune_dir(
-        "best",
+        "stage",
         &[
             ("adaptive.csv", &format!("{HEADER}\n0,0,1,1,0,1,1,2,ok,\n")),
-            ("adaptive_best.json", "{\"index\": \"seven\"}"),
+            ("refine2_adaptive.csv", "index,status\n0,ok\n"),
         ],
     );
     let e = tune_results::read(&best).unwrap_err();
     assert!(
-        e.contains("adaptive_best.json") && e.contains("index"),
+        e.contains("refine2_adaptive.csv") && e.contains("cost"),
         "{e}"
     );
 

@@ -298,7 +298,7 @@ pub fn runs() -> Vec<RunSpec> {
     out
 }
 
-/// Road seeds held out of the tune (it ran seed 1 only: studies/tune_adaptive.json).
+/// Road seeds held out of every tune (they ran seeds 1, 6 and 7: studies/tune_files.py).
 pub const HELD_OUT_SEEDS: [u32; 4] = [2, 3, 4, 5];
 
 /// Issue 13: the tuned preset (`gains = "tuned"`) on the tuning cases, on the held-out

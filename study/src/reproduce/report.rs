@@ -284,25 +284,22 @@ fn tune_settings() -> J {
             format!("`{n}` = {v}")
         })
         .collect();
-    let file = crate::package::workspace_root().join("studies/tune_adaptive.json");
-    let budget = std::fs::read_to_string(&file)
-        .ok()
-        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-        .and_then(|v| {
-            let t = &v["tune"];
-            Some(t["population"].as_u64()? * (t["generations"].as_u64()? + 1))
-        })
-        .map_or_else(|| "an unknown number of".to_string(), |n| n.to_string());
-    // The tune results behind the trade-off figure: which objective terms the chosen
-    // adaptive evaluation leaves above 0, or why there are none.
+    // The tune results behind the trade-off figure: each law's evaluations per stage,
+    // which objective terms the chosen adaptive evaluation leaves above 0, or why there
+    // are none.
     let results =
         super::tune_results::read(&crate::package::workspace_root().join(super::tune_results::DIR));
     let (missed, results_error) = match &results {
         Ok(t) => (super::tune_results::missed_terms(t), None),
         Err(e) => (Vec::new(), Some(e.clone())),
     };
+    let budgets: Vec<Value> = results
+        .iter()
+        .flatten()
+        .map(|t| serde_json::json!({"label": t.label, "budget": t.budget()}))
+        .collect();
     J::from_serialize(serde_json::json!({
-        "values": values.join(", "), "budget": budget,
+        "values": values.join(", "), "budgets": budgets,
         "missed_terms": missed, "results_error": results_error,
         "refresh": super::tune_results::REFRESH,
     }))

@@ -1,10 +1,11 @@
-//! The tune results of issue 13 (`studies/tune_results/<law>.csv`, every evaluation of a
-//! `harness tune` with its objective terms, and `<law>_best.json`, the evaluation it chose)
-//! as the report's trade-off figure: the flat-road cost (`J_flat + J_t3flat`) against the
-//! road cost (`J_road`) of every adaptive evaluation, its Pareto front, the chosen one,
-//! and the tuned baselines' evaluations and choices. Read at each reproduction, so a new
-//! tune with the same columns shows without a code change; missing or unreadable results
-//! are a message that names the file, never a panic.
+//! The tune results of issue 13 (`studies/tune_results/<stage><law>.csv`: every evaluation
+//! of each `harness tune` stage with its objective terms) as the report's trade-off figure:
+//! the flat-road cost (`J_flat + J_t3flat`) against the road cost (`J_road`) of every
+//! adaptive evaluation, its Pareto front, the chosen one, and the tuned baselines'
+//! evaluations and choices. The chosen evaluation of a law is its least cost over every
+//! stage (each preset is its law's least cost: docs/control.md section 9). Read at each
+//! reproduction, so a new tune with the same columns shows without a code change; missing
+//! or unreadable results are a message that names the file, never a panic.
 
 use super::robustness::Table;
 use crate::plot::{Figure, Layout, LegendPosition, Panel, Series};
@@ -25,13 +26,22 @@ pub const LAWS: [(&str, &str); 4] = [
     ("hmpc_linear", "hmpc, linear damping"),
     ("pi", "pi"),
 ];
+/// The stages of a law's tune in the order they ran: the file-name prefix and what it was
+/// (studies/README.md, "Tuning the presets").
+pub const STAGES: [(&str, &str); 4] = [
+    ("", "particle swarm"),
+    ("refine_", "compass search from the previous preset"),
+    ("refine2_", "compass search from stage 1's best"),
+    ("refine3_", "particle swarm, the rest of the budget"),
+];
 /// The objective terms (tune_*.json): flat-road ones, then the road one.
 pub const FLAT_TERMS: [&str; 2] = ["J_flat", "J_t3flat"];
 pub const ROAD_TERM: &str = "J_road";
 
-/// One evaluation: its index and objective terms.
+/// One evaluation: its stage (into [`STAGES`]), index within the stage and objective terms.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
+    pub stage: usize,
     pub index: u64,
     pub j_flat: f64,
     pub j_t3flat: f64,
@@ -50,18 +60,31 @@ impl Evaluation {
 pub struct LawTune {
     pub law: &'static str,
     pub label: &'static str,
-    /// Evaluations with status `ok`.
+    /// Evaluations with status `ok`, stage by stage.
     pub evaluations: Vec<Evaluation>,
     /// Evaluations that failed (status not `ok`).
     pub failed: usize,
-    /// The chosen evaluation's index (`<law>_best.json`; without it the least cost).
-    pub chosen: Option<u64>,
+    /// Rows (evaluations run, failed ones included) per stage of [`STAGES`]; 0: absent.
+    pub per_stage: [usize; STAGES.len()],
 }
 
 impl LawTune {
+    /// The least-cost evaluation over every stage (ties: the first that ran).
     pub fn chosen(&self) -> Option<&Evaluation> {
-        self.chosen
-            .and_then(|i| self.evaluations.iter().find(|e| e.index == i))
+        self.evaluations
+            .iter()
+            .min_by(|a, b| a.cost.total_cmp(&b.cost))
+    }
+
+    /// "32 (particle swarm) + 256 (compass search ...)": the evaluations of each stage run.
+    pub fn budget(&self) -> String {
+        STAGES
+            .iter()
+            .zip(self.per_stage)
+            .filter(|(_, n)| *n > 0)
+            .map(|((_, what), n)| format!("{n} ({what})"))
+            .collect::<Vec<_>>()
+            .join(" + ")
     }
 }
 
@@ -74,67 +97,57 @@ fn parse(path: &Path, row: usize, column: &str, text: &str) -> Result<f64, Strin
     })
 }
 
-/// One law's results from `dir`; `Ok(None)` where its CSV is absent.
+/// One law's results from `dir` (every stage's CSV present); `Ok(None)` where there is none.
 pub fn read_law(
     dir: &Path,
     law: &'static str,
     label: &'static str,
 ) -> Result<Option<LawTune>, String> {
-    let path = dir.join(format!("{law}.csv"));
-    if !path.is_file() {
-        return Ok(None);
-    }
-    let t = Table::read(&path)?;
-    let col = |name: &str| {
-        t.header.iter().position(|h| h == name).ok_or_else(|| {
-            format!(
-                "{} has no column `{name}` (the columns of `harness tune`'s results.csv)",
-                path.display()
-            )
-        })
-    };
-    let (index, status, cost) = (col("index")?, col("status")?, col("cost")?);
-    let (jf, jt, jr) = (col(FLAT_TERMS[0])?, col(FLAT_TERMS[1])?, col(ROAD_TERM)?);
     let mut evaluations = Vec::new();
     let mut failed = 0;
-    for (k, r) in t.rows.iter().enumerate() {
-        if r.get(status).map(String::as_str) != Some("ok") {
-            failed += 1;
+    let mut per_stage = [0; STAGES.len()];
+    for (stage, (prefix, _)) in STAGES.iter().enumerate() {
+        let path = dir.join(format!("{prefix}{law}.csv"));
+        if !path.is_file() {
             continue;
         }
-        let num = |c: usize, name: &str| parse(&path, k + 1, name, r.get(c).map_or("", |s| s));
-        evaluations.push(Evaluation {
-            index: num(index, "index")? as u64,
-            j_flat: num(jf, FLAT_TERMS[0])?,
-            j_t3flat: num(jt, FLAT_TERMS[1])?,
-            j_road: num(jr, ROAD_TERM)?,
-            cost: num(cost, "cost")?,
-        });
+        let t = Table::read(&path)?;
+        let col = |name: &str| {
+            t.header.iter().position(|h| h == name).ok_or_else(|| {
+                format!(
+                    "{} has no column `{name}` (the columns of `harness tune`'s results.csv)",
+                    path.display()
+                )
+            })
+        };
+        let (index, status, cost) = (col("index")?, col("status")?, col("cost")?);
+        let (jf, jt, jr) = (col(FLAT_TERMS[0])?, col(FLAT_TERMS[1])?, col(ROAD_TERM)?);
+        per_stage[stage] = t.rows.len();
+        for (k, r) in t.rows.iter().enumerate() {
+            if r.get(status).map(String::as_str) != Some("ok") {
+                failed += 1;
+                continue;
+            }
+            let num = |c: usize, name: &str| parse(&path, k + 1, name, r.get(c).map_or("", |s| s));
+            evaluations.push(Evaluation {
+                stage,
+                index: num(index, "index")? as u64,
+                j_flat: num(jf, FLAT_TERMS[0])?,
+                j_t3flat: num(jt, FLAT_TERMS[1])?,
+                j_road: num(jr, ROAD_TERM)?,
+                cost: num(cost, "cost")?,
+            });
+        }
     }
-    let best = dir.join(format!("{law}_best.json"));
-    let chosen = if best.is_file() {
-        let text = std::fs::read_to_string(&best)
-            .map_err(|e| format!("cannot read {}: {e}", best.display()))?;
-        let v: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", best.display()))?;
-        Some(v["index"].as_u64().ok_or_else(|| {
-            format!(
-                "{}: no integer `index` (the chosen evaluation)",
-                best.display()
-            )
-        })?)
-    } else {
-        evaluations
-            .iter()
-            .min_by(|a, b| a.cost.total_cmp(&b.cost))
-            .map(|e| e.index)
-    };
+    if per_stage.iter().all(|n| *n == 0) {
+        return Ok(None);
+    }
     Ok(Some(LawTune {
         law,
         label,
         evaluations,
         failed,
-        chosen,
+        per_stage,
     }))
 }
 
@@ -255,7 +268,10 @@ pub fn figure(tunes: &[LawTune]) -> Figure {
         if let Some(c) = a.chosen() {
             lin = lin.series(
                 Series::markers(
-                    format!("chosen: evaluation {} (the tuned preset)", c.index),
+                    format!(
+                        "chosen: evaluation {} of stage {} (the tuned preset)",
+                        c.index, c.stage
+                    ),
                     vec![at(c)],
                     8,
                 )
