@@ -388,3 +388,51 @@ fn the_robustness_study_plans_600_paired_points_within_its_ranges() {
     let seeds: std::collections::BTreeSet<String> = (0..200).map(|i| vals(i)[1].clone()).collect();
     assert_eq!(seeds.len(), 200, "road seeds repeat");
 }
+
+/// The tuned preset's study (`robustness_tuned.json`) draws exactly the conditions of
+/// `robustness.json` (same seed and axes), point by point, under another plan (its `set`
+/// differs), and its runs have `gains = "tuned"`, which the base scenario pins to "paper".
+#[test]
+fn the_tuned_robustness_study_plans_the_same_conditions_with_the_tuned_preset() {
+    need_fmus();
+    let plan = |f: &str| -> serde_json::Value {
+        let r = sweep(&[root().join(f).to_str().unwrap(), "--plan"]);
+        assert!(r.status.success(), "{f}: {}", stderr(&r));
+        serde_json::from_slice(&r.stdout).unwrap()
+    };
+    let (paper, tuned) = (
+        plan("studies/robustness.json"),
+        plan("studies/robustness_tuned.json"),
+    );
+    assert_eq!(tuned["count"], 600);
+    assert_eq!(paper["header"], tuned["header"]);
+    assert_eq!(paper["columns"], tuned["columns"]);
+    assert_eq!(paper["points"], tuned["points"]);
+    assert_ne!(paper["fingerprint"], tuned["fingerprint"]);
+    // Point 400 (pi, the first condition) with gains = "tuned".
+    let d = tmp("robustness-tuned");
+    let r = sweep(&[
+        root()
+            .join("studies/robustness_tuned.json")
+            .to_str()
+            .unwrap(),
+        "--points",
+        "400",
+        "--keep-runs",
+        "--out",
+        d.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("runs/400/summary.json")).unwrap())
+            .unwrap();
+    let controller = summary["fmus"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["name"] == "controller")
+        .unwrap();
+    assert_eq!(controller["parameters"]["gains"], "tuned");
+    assert_eq!(controller["parameters"]["law"], "pi");
+}

@@ -54,10 +54,14 @@ pub struct Args {
     #[arg(long)]
     pub jobs: Option<usize>,
     /// First adopt a finished `harness sweep studies/robustness.json --out DIR` as the
-    /// checked-in robustness results (studies/results/), with the commit and FMU hashes
-    /// (`scripts/robustness` does both).
+    /// checked-in robustness results of the paper preset (studies/results/), with the
+    /// commit and FMU hashes (`scripts/robustness` does both).
     #[arg(long, value_name = "DIR")]
     pub adopt_robustness: Option<PathBuf>,
+    /// The same for the tuned preset's study: a finished `harness sweep
+    /// studies/robustness_tuned.json --out DIR` (with or without --adopt-robustness).
+    #[arg(long, value_name = "DIR")]
+    pub adopt_robustness_tuned: Option<PathBuf>,
 }
 
 /// What an invocation produced.
@@ -190,8 +194,13 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         },
     });
 
-    if let Some(dir) = &args.adopt_robustness {
-        eprintln!("{}", robustness::adopt(&root, dir, &fmu_info)?);
+    for (dir, study) in [
+        (&args.adopt_robustness, robustness::PAPER),
+        (&args.adopt_robustness_tuned, robustness::TUNED),
+    ] {
+        if let Some(dir) = dir {
+            eprintln!("{}", robustness::adopt(&root, dir, &fmu_info, &study)?);
+        }
     }
 
     clean_report_dir(&report_dir)?;
@@ -233,27 +242,34 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
     );
 
     let t = Instant::now();
-    let mut robust_doc = robustness::document(&root, &fmu_info);
-    if robust_doc["status"] != "fresh" {
+    let mut robust_doc = robustness::documents(&root, &fmu_info);
+    for (study, part) in robustness::parts(&robust_doc) {
+        let Some(part) = part.filter(|p| p["status"] != "fresh") else {
+            continue;
+        };
         eprintln!(
             "harness reproduce: warning: the robustness results ({}) are {}{}; remake them with `{}`",
-            robustness::RESULTS,
-            robust_doc["status"].as_str().unwrap_or("?"),
-            robust_doc["stale_reasons"]
+            study.results,
+            part["status"].as_str().unwrap_or("?"),
+            part["stale_reasons"]
                 .as_array()
                 .map(|r| format!(": {}", r.iter().filter_map(Value::as_str).collect::<Vec<_>>().join("; ")))
                 .unwrap_or_default(),
             robustness::REFRESH
         );
     }
-    robust_doc["figure"] = match robustness::figure(&root, &report_dir.join(robustness::FIGURE)) {
-        Ok(true) => json!(robustness::FIGURE),
-        Ok(false) => Value::Null,
-        Err(e) => return Err(format!("robustness figure: {e}")),
-    };
+    robustness::figures(&root, &report_dir, &mut robust_doc)?;
     eprintln!(
         "reproduce: robustness results ({}) read and drawn in {:.2} s",
-        robust_doc["status"].as_str().unwrap_or("?"),
+        robustness::parts(&robust_doc)
+            .iter()
+            .map(|(s, p)| format!(
+                "{} {}",
+                s.name,
+                p.and_then(|p| p["status"].as_str()).unwrap_or("?")
+            ))
+            .collect::<Vec<_>>()
+            .join(", "),
         t.elapsed().as_secs_f64()
     );
 
@@ -316,6 +332,10 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         .filter(|r| !r.complete())
         .map(|r| r.spec.name.clone())
         .collect();
+    // Per study: status, why stale, figure (the tuned study's under its key).
+    let brief = |d: &Value| json!({ "status": d["status"], "stale_reasons": d["stale_reasons"], "figure": d["figure"] });
+    let mut robust_summary = brief(&robust_doc);
+    robust_summary[robustness::TUNED_KEY] = brief(&robust_doc[robustness::TUNED_KEY]);
     let summary = json!({
         "generated_by": "harness reproduce",
         "quick_stop_s": quick_stop,
@@ -326,7 +346,7 @@ pub fn reproduce(args: &Args) -> Result<Outcome, String> {
         })).collect::<Vec<_>>(),
         "figures": all_figures,
         "bench_figures": bench_json["figures"],
-        "robustness": { "status": robust_doc["status"], "stale_reasons": robust_doc["stale_reasons"], "figure": robust_doc["figure"] },
+        "robustness": robust_summary,
         "verdicts": rep.verdicts,
         "targets": rep.targets,
         "numbers": rep.entries,

@@ -71,6 +71,7 @@ fn reproduce_into(tag: &str) -> PathBuf {
         quick_stop: QUICK_STOP,
         jobs: Some(2),
         adopt_robustness: None,
+        adopt_robustness_tuned: None,
     };
     let out = study::reproduce::reproduce(&args).unwrap_or_else(|e| panic!("{e}"));
     assert!(
@@ -245,6 +246,7 @@ fn report_has_its_sections_figures_and_files() {
         "## Fig. 6 and Fig. 7 runs",
         "## Fig. 3",
         "## Robustness",
+        "### The tuned preset on the same conditions",
         "## Figures",
         "## Runs",
     ] {

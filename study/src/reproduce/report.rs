@@ -44,8 +44,9 @@ pub struct Ctx<'a> {
     pub quick_stop: Option<f64>,
     pub figures: &'a [String],
     pub threads: usize,
-    /// The robustness study's document (`robustness::document`); `None`: no section (a
-    /// report folder written before the study was part of the report).
+    /// The robustness studies' document (`robustness::documents`: the paper preset's, the
+    /// tuned preset's under `tuned`); `None`: no section (a report folder written before
+    /// the study was part of the report; one without `tuned` has no tuned subsection).
     pub robustness: Option<&'a Value>,
 }
 
@@ -208,7 +209,7 @@ fn render_inner(
         .collect();
     let markdown = env.render_str(template, minijinja::context! {
         prov => J::from_serialize(ctx.provenance), bench_doc => J::from_serialize(ctx.bench),
-        robust_doc => J::from_serialize(ctx.robustness),
+        robust_doc => J::from_serialize(ctx.robustness), robust_tuned => robust_study(&super::robustness::TUNED),
         quick_stop => ctx.quick_stop.map(|t| t.to_string()), figures => ctx.figures,
         setup, specs, tables, timing_mark => TIMING_MARK, meas_filter_hz => MEAS_FILTER_HZ.to_string(),
         held_out_seeds => HELD_OUT_SEEDS.to_vec(), tune => tune_settings(),
@@ -305,6 +306,14 @@ fn tune_settings() -> J {
         "values": values.join(", "), "budget": budget,
         "missed_terms": missed, "results_error": results_error,
         "refresh": super::tune_results::REFRESH,
+    }))
+}
+
+/// A robustness study's files and adopting option, as the prose names them.
+fn robust_study(s: &super::robustness::Study) -> J {
+    J::from_serialize(serde_json::json!({
+        "name": s.name, "sweep": s.sweep, "results": s.results, "provenance": s.provenance,
+        "figure": s.figure, "adopt_option": s.adopt_option,
     }))
 }
 

@@ -1,33 +1,100 @@
-//! The robustness study of the report (issue 12): `studies/robustness.json`, 200 random
-//! conditions (road seed, speed, load, delay scale) run for each of the three laws.
+//! The robustness studies of the report (issues 12 and 13): Monte Carlo sweeps of 200
+//! random conditions (road seed, speed, load, delay scale) run for each of the three laws,
+//! one per gain preset ([`STUDIES`]): [`PAPER`] (`studies/robustness.json`: the base
+//! scenario's `gains = "paper"`) and [`TUNED`] (`studies/robustness_tuned.json`: the same
+//! seed and axes, so the same conditions, with `controller.gains = "tuned"` set on every
+//! point).
 //!
-//! The 600 runs of 20 s take minutes, more than the reproduction's budget, so the report
-//! reads a checked-in `results.csv` ([`RESULTS`]) made by the documented command
-//! (`scripts/robustness`: `harness sweep`, then `harness reproduce --adopt-robustness`),
-//! with its provenance beside it ([`PROVENANCE`]: the commit, the FMU hashes, the sweep
-//! plan's fingerprint). Each reproduction compares that provenance with the FMUs it runs
-//! and the plan the sweep file gives now; a difference marks the section and the JSON
-//! `stale` and is printed as a warning, so an outdated table cannot pass unnoticed.
+//! The 600 runs of 20 s of a study take minutes, more than the reproduction's budget, so
+//! the report reads a checked-in `results.csv` per study ([`Study::results`]) made by the
+//! documented command (`scripts/robustness`: `harness sweep`, then `harness reproduce
+//! --adopt-robustness DIR` / `--adopt-robustness-tuned DIR`), with its provenance beside
+//! it ([`Study::provenance`]: the commit, the FMU hashes, the sweep plan's fingerprint).
+//! Each reproduction compares that provenance with the FMUs it runs and the plan the sweep
+//! file gives now; a difference marks the section and the JSON `stale` and is printed as
+//! a warning, so an outdated table cannot pass unnoticed.
 //!
 //! Statistics per law over the conditions that ran: P50 and P95 (linear interpolation
-//! between order statistics, numpy's default) and the worst (largest) value.
+//! between order statistics, numpy's default) and the worst (largest) value. Paired
+//! comparisons pair condition `k` of one law (or study) with condition `k` of the other,
+//! after checking that both rows have the same condition (every [`CONDITIONS`] column).
+//!
+//! The report's document (`report/robustness.json`) is the paper study's at the top level
+//! (its keys as before the tuned study existed) with the tuned study's under
+//! [`TUNED_KEY`], which also holds the paired comparison of each law's tuned preset with
+//! its paper preset, condition by condition ([`versus`]).
 
 use super::provenance;
-use crate::plot::{Figure, Layout, LegendPosition, Panel, Series};
+use crate::plot::{Figure, Layout, LegendPosition, Panel, Series, PALETTE};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::path::Path;
+use suspension::control::{ControllerParams, GainPreset};
 
-/// The sweep file, relative to the workspace root.
-pub const SWEEP: &str = "studies/robustness.json";
-/// The checked-in results of [`SWEEP`].
-pub const RESULTS: &str = "studies/results/robustness.csv";
+/// One robustness study of the report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Study {
+    /// Short name ("paper", "tuned"): messages and the figure's title.
+    pub name: &'static str,
+    /// The gain preset every point runs with (the estimator's range comes from it).
+    pub preset: GainPreset,
+    /// The sweep file, relative to the workspace root.
+    pub sweep: &'static str,
+    /// The checked-in results of [`Study::sweep`].
+    pub results: &'static str,
+    /// How [`Study::results`] was made.
+    pub provenance: &'static str,
+    /// The figure in the report folder.
+    pub figure: &'static str,
+    /// The `harness reproduce` option that adopts a finished sweep of it.
+    pub adopt_option: &'static str,
+    /// The study whose [`PROPOSED`] law the figure draws dashed behind this one's.
+    pub behind: Option<&'static Study>,
+}
+
+/// The paper preset's study (issue 12): the base scenario pins `gains = "paper"`.
+pub const PAPER: Study = Study {
+    name: "paper",
+    preset: GainPreset::Paper,
+    sweep: "studies/robustness.json",
+    results: "studies/results/robustness.csv",
+    provenance: "studies/results/robustness.provenance.json",
+    figure: "robustness.png",
+    adopt_option: "--adopt-robustness",
+    behind: None,
+};
+
+/// The tuned preset's study (issue 13): [`PAPER`]'s conditions with `gains = "tuned"`.
+pub const TUNED: Study = Study {
+    name: "tuned",
+    preset: GainPreset::Tuned,
+    sweep: "studies/robustness_tuned.json",
+    results: "studies/results/robustness_tuned.csv",
+    provenance: "studies/results/robustness_tuned.provenance.json",
+    figure: "robustness_tuned.png",
+    adopt_option: "--adopt-robustness-tuned",
+    behind: Some(&PAPER),
+};
+
+/// Every study, in the report's order.
+pub const STUDIES: [Study; 2] = [PAPER, TUNED];
+
+/// The key of the tuned study's document inside the report's robustness document.
+pub const TUNED_KEY: &str = "tuned";
+
+/// The paper study's sweep file (kept for the callers of the single-study version).
+pub const SWEEP: &str = PAPER.sweep;
+/// The paper study's checked-in results.
+pub const RESULTS: &str = PAPER.results;
 /// How [`RESULTS`] was made.
-pub const PROVENANCE: &str = "studies/results/robustness.provenance.json";
-/// The command that remakes both.
+pub const PROVENANCE: &str = PAPER.provenance;
+/// The command that remakes the results of every study.
 pub const REFRESH: &str = "scripts/robustness";
-/// The figure in the report folder.
-pub const FIGURE: &str = "robustness.png";
+/// The paper study's figure.
+pub const FIGURE: &str = PAPER.figure;
+
+/// The results.csv columns that make a condition: a paired comparison checks them equal.
+pub const CONDITIONS: [&str; 4] = ["road_seed", "v_kmh", "load_kg", "delay_x_tau3"];
 
 /// The metrics of the table: results.csv column, label, unit, factor to the unit.
 pub const METRICS: [(&str, &str, &str, f64); 4] = [
@@ -70,8 +137,10 @@ fn stats(values: &[f64], factor: f64) -> Value {
     })
 }
 
-/// results.csv read back: the header and the rows as text cells.
+/// results.csv read back: the file it came from, the header and the rows as text cells.
 pub struct Table {
+    /// The file, for messages.
+    pub file: String,
     pub header: Vec<String>,
     pub rows: Vec<Vec<String>>,
 }
@@ -93,13 +162,18 @@ impl Table {
                     .map_err(|e| format!("{}: {e}", path.display()))
             })
             .collect::<Result<_, _>>()?;
-        Ok(Table { header, rows })
+        Ok(Table {
+            file: path.display().to_string(),
+            header,
+            rows,
+        })
     }
 
     pub fn col(&self, name: &str) -> Result<usize, String> {
         self.header.iter().position(|h| h == name).ok_or_else(|| {
             format!(
-                "{RESULTS} has no column `{name}` (has: {})",
+                "{} has no column `{name}` (has: {})",
+                self.file,
                 self.header.join(", ")
             )
         })
@@ -124,19 +198,74 @@ fn by_law(t: &Table) -> Result<LawRows<'_>, String> {
     Ok(out)
 }
 
+/// Checks that `a` (of table `ta`) and `b` (of `tb`) are the same conditions, row by row:
+/// as many rows and every [`CONDITIONS`] cell the same text.
+fn check_same_conditions(
+    (ta, a, what_a): (&Table, &[&Vec<String>], &str),
+    (tb, b, what_b): (&Table, &[&Vec<String>], &str),
+) -> Result<(), String> {
+    if a.len() != b.len() {
+        return Err(format!(
+            "{what_a} has {} conditions, {what_b} {}: not a paired study",
+            a.len(),
+            b.len()
+        ));
+    }
+    for c in CONDITIONS {
+        let (ca, cb) = (ta.col(c)?, tb.col(c)?);
+        if let Some(k) = (0..a.len()).find(|&k| a[k][ca] != b[k][cb]) {
+            return Err(format!(
+                "condition {k}: {what_a} has {c} = {}, {what_b} {c} = {}: not a paired study",
+                a[k][ca], b[k][cb]
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn number(cell: &str) -> Option<f64> {
     cell.parse::<f64>().ok().filter(|x| x.is_finite())
 }
 
+/// Per metric: in how many conditions (both runs `ok` with a value) `mine` is lower than
+/// `theirs` (key `lower`) and how many such pairs there are.
+fn lower_counts(
+    t: &Table,
+    mine: &[&Vec<String>],
+    u: &Table,
+    theirs: &[&Vec<String>],
+    lower: &str,
+) -> Result<Value, String> {
+    let (sa, sb) = (t.col("status")?, u.col("status")?);
+    let mut m = serde_json::Map::new();
+    for (name, ..) in METRICS {
+        let (ca, cb) = (t.col(name)?, u.col(name)?);
+        let pairs: Vec<(f64, f64)> = mine
+            .iter()
+            .zip(theirs)
+            .filter(|(a, b)| a[sa] == "ok" && b[sb] == "ok")
+            .filter_map(|(a, b)| Some((number(&a[ca])?, number(&b[cb])?)))
+            .collect();
+        m.insert(
+            name.to_string(),
+            json!({
+                "pairs": pairs.len(),
+                lower: pairs.iter().filter(|(a, b)| a < b).count(),
+            }),
+        );
+    }
+    Ok(Value::Object(m))
+}
+
 /// How far the mass stages rise above the load: the base scenario's `plant.m_s` table
-/// (largest value minus the first), to tell the conditions whose heaviest stage stays
-/// within the estimator's range.
-pub fn stage_rise_kg(root: &Path) -> Result<f64, String> {
-    let sweep: Value = read_json(&root.join(SWEEP))?;
-    let base = sweep["base"]
+/// (largest value minus the first) of the sweep file `sweep`, to tell the conditions whose
+/// heaviest stage stays within the estimator's range.
+pub fn stage_rise_kg(root: &Path, sweep: &str) -> Result<f64, String> {
+    let spec: Value = read_json(&root.join(sweep))?;
+    let base = spec["base"]
         .as_str()
-        .ok_or_else(|| format!("{SWEEP}: `base` is not a file name"))?;
-    let base_path = root.join(SWEEP).parent().unwrap_or(root).join(base);
+        .ok_or_else(|| format!("{sweep}: `base` is not a file name"))?;
+    let base_path = root.join(sweep).parent().unwrap_or(root).join(base);
     let scn = read_json(&base_path)?;
     let table = scn["signals"]
         .as_array()
@@ -154,20 +283,23 @@ fn read_json(path: &Path) -> Result<Value, String> {
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The statistics document of the report (`report/robustness.json`) from the results
-/// table: per law the counts and each metric's statistics, over all conditions and over
-/// those whose heaviest stage (load + `stage_rise`) is within the estimator's range
-/// (`design_max_kg`), and the paired comparison of [`PROPOSED`] with each other law.
+/// The statistics document of one study from its results table: per law the counts and
+/// each metric's statistics, over all conditions and over those whose heaviest stage
+/// (load + `stage_rise`) is within the estimator's range (`design_max_kg`), and the paired
+/// comparison of [`PROPOSED`] with each other law (the laws' rows checked to be the same
+/// conditions).
 pub fn statistics(t: &Table, stage_rise: f64, design_max_kg: f64) -> Result<Value, String> {
     let laws = by_law(t)?;
     let status = t.col("status")?;
     let load = t.col("load_kg")?;
     let conditions = laws.first().map_or(0, |(_, r)| r.len());
-    if let Some((l, r)) = laws.iter().find(|(_, r)| r.len() != conditions) {
-        return Err(format!(
-            "{RESULTS}: law `{l}` has {} rows, the first law {conditions}: not a paired study",
-            r.len()
-        ));
+    if let Some((first, rows)) = laws.first() {
+        for (l, r) in &laws[1..] {
+            check_same_conditions(
+                (t, rows, &format!("{}: law `{first}`", t.file)),
+                (t, r, &format!("law `{l}`")),
+            )?;
+        }
     }
     let cols: Vec<usize> = METRICS
         .iter()
@@ -210,23 +342,10 @@ pub fn statistics(t: &Table, stage_rise: f64, design_max_kg: f64) -> Result<Valu
     let mut paired = serde_json::Map::new();
     if let Some((_, mine)) = laws.iter().find(|(l, _)| l == PROPOSED) {
         for (other, theirs) in laws.iter().filter(|(l, _)| l != PROPOSED) {
-            let mut m = serde_json::Map::new();
-            for ((name, ..), &c) in METRICS.iter().zip(&cols) {
-                let pairs: Vec<(f64, f64)> = mine
-                    .iter()
-                    .zip(theirs)
-                    .filter(|(a, b)| ok(a) && ok(b))
-                    .filter_map(|(a, b)| Some((number(&a[c])?, number(&b[c])?)))
-                    .collect();
-                m.insert(
-                    name.to_string(),
-                    json!({
-                        "pairs": pairs.len(),
-                        "proposed_lower": pairs.iter().filter(|(a, b)| a < b).count(),
-                    }),
-                );
-            }
-            paired.insert(other.clone(), Value::Object(m));
+            paired.insert(
+                other.clone(),
+                lower_counts(t, mine, t, theirs, "proposed_lower")?,
+            );
         }
     }
     Ok(json!({
@@ -239,9 +358,100 @@ pub fn statistics(t: &Table, stage_rise: f64, design_max_kg: f64) -> Result<Valu
     }))
 }
 
+/// Each law's tuned preset against its paper preset on the same conditions: per law of
+/// `tuned` that `paper` has too (in `tuned`'s order), the number of conditions and per
+/// metric the pairs (both runs `ok`) and in how many of them the tuned preset's value is
+/// the lower (`tuned_lower`). Rows are paired by their position within the law, after
+/// checking that both are the same condition.
+pub fn versus(tuned: &Table, paper: &Table) -> Result<Value, String> {
+    let theirs = by_law(paper)?;
+    let mut out = serde_json::Map::new();
+    for (law, mine) in by_law(tuned)? {
+        let Some((_, theirs)) = theirs.iter().find(|(l, _)| *l == law) else {
+            continue;
+        };
+        check_same_conditions(
+            (tuned, &mine, &format!("{}: law `{law}`", tuned.file)),
+            (paper, theirs, &format!("{}: law `{law}`", paper.file)),
+        )?;
+        let mut m = match lower_counts(tuned, &mine, paper, theirs, "tuned_lower")? {
+            Value::Object(m) => m,
+            _ => unreachable!("lower_counts gives an object"),
+        };
+        m.insert("conditions".into(), json!(mine.len()));
+        out.insert(law, Value::Object(m));
+    }
+    Ok(Value::Object(out))
+}
+
+/// What the tunes ran (studies/tune_*.json: each case's plant road class, seed and
+/// speed), to show that a study's conditions are held out: the road seeds of the cases on
+/// a road (not flat), their speeds, and how many of `t`'s conditions use such a seed.
+pub fn held_out(root: &Path, t: &Table) -> Result<Value, String> {
+    let dir = root.join("studies");
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .map_err(|e| format!("cannot read {}: {e}", dir.display()))?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("tune_") && n.ends_with(".json"))
+        .collect();
+    files.sort();
+    let (mut seeds, mut speeds) = (Vec::<i64>::new(), Vec::<f64>::new());
+    for f in &files {
+        let spec = read_json(&dir.join(f))?;
+        for (k, case) in spec["cases"].as_array().into_iter().flatten().enumerate() {
+            let scn = match &case["base"] {
+                Value::String(p) => read_json(&dir.join(p))?,
+                v => v.clone(),
+            };
+            let plant = scn["fmus"]
+                .as_array()
+                .and_then(|a| a.iter().find(|x| x["name"] == "plant"))
+                .ok_or_else(|| format!("studies/{f}: cases[{k}] has no `plant` FMU"))?;
+            let p = &plant["parameters"];
+            if p["road_class"].as_str() == Some("flat") {
+                continue;
+            }
+            let seed = p["road_seed"].as_i64().ok_or_else(|| {
+                format!(
+                    "studies/{f}: cases[{k}]: plant.road_seed is {}, not an integer",
+                    p["road_seed"]
+                )
+            })?;
+            if !seeds.contains(&seed) {
+                seeds.push(seed);
+            }
+            if let Some(v) = p["v"].as_f64() {
+                if !speeds.contains(&v) {
+                    speeds.push(v);
+                }
+            }
+        }
+    }
+    seeds.sort_unstable();
+    speeds.sort_by(f64::total_cmp);
+    let seed_col = t.col("road_seed")?;
+    let hits = t
+        .rows
+        .iter()
+        .filter(|r| r[seed_col].parse::<i64>().is_ok_and(|s| seeds.contains(&s)))
+        .count();
+    Ok(json!({
+        "tune_files": files.iter().map(|f| format!("studies/{f}")).collect::<Vec<_>>(),
+        "road_seeds": seeds,
+        "speeds_kmh": speeds,
+        "rows_with_a_tuning_seed": hits,
+    }))
+}
+
 /// Why the checked-in results may not be those of this code: FMU hashes and the plan's
-/// fingerprint against the checked-in provenance. Empty: fresh.
-pub fn stale_reasons(recorded: &Value, fmus_now: &[Value], fingerprint_now: &str) -> Vec<String> {
+/// fingerprint (of the sweep file `sweep`) against the checked-in provenance. Empty: fresh.
+pub fn stale_reasons(
+    recorded: &Value,
+    fmus_now: &[Value],
+    fingerprint_now: &str,
+    sweep: &str,
+) -> Vec<String> {
     let mut why = Vec::new();
     let then: BTreeMap<String, String> = recorded["fmus"]
         .as_array()
@@ -271,30 +481,31 @@ pub fn stale_reasons(recorded: &Value, fmus_now: &[Value], fingerprint_now: &str
     match recorded["fingerprint"].as_str() {
         Some(f) if f == fingerprint_now => {}
         Some(f) => why.push(format!(
-            "{SWEEP} plans fingerprint {fingerprint_now} now, the results are of plan {f}"
+            "{sweep} plans fingerprint {fingerprint_now} now, the results are of plan {f}"
         )),
         None => why.push("the provenance has no plan fingerprint".to_string()),
     }
     why
 }
 
-/// The fingerprint of the sweep plan as `harness sweep` computes it (the base scenario
-/// is described by a one-step run).
-pub fn fingerprint(root: &Path) -> Result<String, String> {
+/// The fingerprint of the plan of the sweep file `sweep` as `harness sweep` computes it
+/// (the base scenario is described by a one-step run).
+pub fn fingerprint(root: &Path, sweep: &str) -> Result<String, String> {
     cosim::fmi2::logging::install(false);
     let study = sweep::Study::load(
-        &root.join(SWEEP),
+        &root.join(sweep),
         &crate::sweep_runner::StudyRunner::default(),
     )
     .map_err(|e| e.to_string())?;
     Ok(study.fingerprint())
 }
 
-/// Adopt a finished `harness sweep` of [`SWEEP`] in `dir`: check its records are of the
-/// current plan and all there, copy its results.csv to [`RESULTS`] and write
-/// [`PROVENANCE`] (commit, FMU hashes, fingerprint, command, wall time).
-pub fn adopt(root: &Path, dir: &Path, fmus: &[Value]) -> Result<String, String> {
-    let fp = fingerprint(root)?;
+/// Adopt a finished `harness sweep` of `study`'s sweep file in `dir`: check its records
+/// are of the current plan and all there, copy its results.csv to [`Study::results`] and
+/// write [`Study::provenance`] (commit, FMU hashes, fingerprint, command, wall time).
+pub fn adopt(root: &Path, dir: &Path, fmus: &[Value], study: &Study) -> Result<String, String> {
+    let sweep = study.sweep;
+    let fp = fingerprint(root, sweep)?;
     let points = dir.join("points");
     let entries =
         std::fs::read_dir(&points).map_err(|e| format!("cannot read {}: {e}", points.display()))?;
@@ -307,7 +518,7 @@ pub fn adopt(root: &Path, dir: &Path, fmus: &[Value]) -> Result<String, String> 
         let r = read_json(&e.path())?;
         if r["fingerprint"].as_str() != Some(fp.as_str()) {
             return Err(format!(
-                "{}: a record of plan {} (the current plan of {SWEEP} is {fp}): rerun the sweep",
+                "{}: a record of plan {} (the current plan of {sweep} is {fp}): rerun the sweep of {sweep} (or adopt this folder with the option of its own study)",
                 e.path().display(),
                 r["fingerprint"]
             ));
@@ -326,15 +537,15 @@ pub fn adopt(root: &Path, dir: &Path, fmus: &[Value]) -> Result<String, String> 
     }
     let status = table.col("status")?;
     let failed = table.rows.iter().filter(|r| r[status] != "ok").count();
-    let dest = root.join(RESULTS);
+    let dest = root.join(study.results);
     if let Some(p) = dest.parent() {
         std::fs::create_dir_all(p).map_err(|e| format!("cannot create {}: {e}", p.display()))?;
     }
     std::fs::copy(&csv, &dest)
         .map_err(|e| format!("cannot copy {} to {}: {e}", csv.display(), dest.display()))?;
     let prov = json!({
-        "made_by": format!("{REFRESH} (harness sweep {SWEEP} --jobs N --out DIR; harness reproduce --adopt-robustness DIR)"),
-        "sweep": SWEEP,
+        "made_by": format!("{REFRESH} (harness sweep {sweep} --jobs N --out DIR; harness reproduce {} DIR)", study.adopt_option),
+        "sweep": sweep,
         "fingerprint": fp,
         "git": provenance::git(root),
         "tools": provenance::tools(root),
@@ -344,40 +555,46 @@ pub fn adopt(root: &Path, dir: &Path, fmus: &[Value]) -> Result<String, String> 
         "run_seconds_total": seconds,
         "results_fnv1a64": format!("{:016x}", provenance::fnv1a64(&std::fs::read(&dest).unwrap_or_default())),
     });
-    let path = root.join(PROVENANCE);
+    let path = root.join(study.provenance);
     std::fs::write(
         &path,
         serde_json::to_string_pretty(&prov).expect("serializes") + "\n",
     )
     .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let label = if *study == PAPER {
+        "robustness".to_string()
+    } else {
+        format!("robustness ({})", study.name)
+    };
     Ok(format!(
-        "robustness: adopted {n} points ({failed} failed) of {} into {RESULTS}",
-        dir.display()
+        "{label}: adopted {n} points ({failed} failed) of {} into {}",
+        dir.display(),
+        study.results
     ))
 }
 
-/// The report's robustness document: the statistics of the checked-in results, their
-/// provenance and whether they are stale. Missing results give a document that says so
-/// (the report then shows the command that makes them).
-pub fn document(root: &Path, fmus_now: &[Value]) -> Value {
-    let results = root.join(RESULTS);
+/// One study's document: the statistics of its checked-in results, their provenance and
+/// whether they are stale. Missing results give a document that says so (the report then
+/// shows the command that makes them).
+pub fn document(root: &Path, fmus_now: &[Value], study: &Study) -> Value {
+    let results = root.join(study.results);
     if !results.is_file() {
-        return json!({ "status": "missing", "results": RESULTS, "refresh": REFRESH });
+        return json!({ "status": "missing", "results": study.results, "refresh": REFRESH });
     }
-    let recorded = read_json(&root.join(PROVENANCE)).unwrap_or(Value::Null);
-    let design_max = suspension::control::ControllerParams::default().m_max;
+    let recorded = read_json(&root.join(study.provenance)).unwrap_or(Value::Null);
+    let design_max = ControllerParams::preset(study.preset).m_max;
     let computed = Table::read(&results).and_then(|t| {
-        let stats = statistics(&t, stage_rise_kg(root)?, design_max)?;
+        let stats = statistics(&t, stage_rise_kg(root, study.sweep)?, design_max)?;
         Ok(stats)
     });
     let mut doc = match computed {
         Ok(s) => s,
         Err(e) => {
-            return json!({ "status": "unreadable", "error": e, "results": RESULTS, "refresh": REFRESH })
+            return json!({ "status": "unreadable", "error": e, "results": study.results, "refresh": REFRESH })
         }
     };
-    let reasons = match fingerprint(root) {
-        Ok(fp) => stale_reasons(&recorded, fmus_now, &fp),
+    let reasons = match fingerprint(root, study.sweep) {
+        Ok(fp) => stale_reasons(&recorded, fmus_now, &fp, study.sweep),
         Err(e) => vec![format!("the sweep file cannot be planned: {e}")],
     };
     let bytes = std::fs::read(&results).unwrap_or_default();
@@ -385,52 +602,164 @@ pub fn document(root: &Path, fmus_now: &[Value]) -> Value {
     let mut reasons = reasons;
     if recorded["results_fnv1a64"].as_str() != Some(hash.as_str()) {
         reasons.push(format!(
-            "{RESULTS} (hash {hash}) is not the file its provenance describes"
+            "{} (hash {hash}) is not the file its provenance describes",
+            study.results
         ));
     }
     doc["status"] = json!(if reasons.is_empty() { "fresh" } else { "stale" });
     doc["stale_reasons"] = json!(reasons);
-    doc["results"] = json!(RESULTS);
+    doc["results"] = json!(study.results);
     doc["refresh"] = json!(REFRESH);
     doc["provenance"] = recorded;
     doc
 }
 
-/// Empirical CDF per law of each metric, one panel per metric.
-pub fn figure(root: &Path, path: &Path) -> Result<bool, String> {
-    let results = root.join(RESULTS);
+/// The report's robustness document: [`PAPER`]'s [`document`] with [`TUNED`]'s under
+/// [`TUNED_KEY`]; where the tuned results are readable, that one also has `versus_paper`
+/// (each law's tuned preset against its paper preset, [`versus`]; `null` with
+/// `versus_paper_error` where the paper results are missing, unreadable or of other
+/// conditions) and `held_out` (what the tunes ran, [`held_out`]; or `held_out_error`).
+pub fn documents(root: &Path, fmus_now: &[Value]) -> Value {
+    let mut doc = document(root, fmus_now, &PAPER);
+    let mut tuned = document(root, fmus_now, &TUNED);
+    if tuned.get("per_law").is_some() {
+        let table = Table::read(&root.join(TUNED.results));
+        let vs = table.as_ref().map_err(Clone::clone).and_then(|t| {
+            let paper = root.join(PAPER.results);
+            if !paper.is_file() {
+                return Err(format!("{} is missing", PAPER.results));
+            }
+            versus(t, &Table::read(&paper)?)
+        });
+        match vs {
+            Ok(v) => tuned["versus_paper"] = v,
+            Err(e) => {
+                tuned["versus_paper"] = Value::Null;
+                tuned["versus_paper_error"] = json!(e);
+            }
+        }
+        match table.and_then(|t| held_out(root, &t)) {
+            Ok(h) => tuned["held_out"] = h,
+            Err(e) => {
+                tuned["held_out"] = Value::Null;
+                tuned["held_out_error"] = json!(e);
+            }
+        }
+    }
+    doc[TUNED_KEY] = tuned;
+    doc
+}
+
+/// The studies of [`documents`]' document: each with its part of it (`None`: the document
+/// has none, as one written before the tuned study).
+pub fn parts(doc: &Value) -> [(Study, Option<&Value>); 2] {
+    [
+        (PAPER, (!doc.is_null()).then_some(doc)),
+        (TUNED, doc.get(TUNED_KEY)),
+    ]
+}
+
+/// Draws every study's figure into `report_dir` and records its name in the study's part
+/// of `doc` (`figure`: the file, or null without results).
+pub fn figures(root: &Path, report_dir: &Path, doc: &mut Value) -> Result<(), String> {
+    for study in STUDIES {
+        let drawn = figure(root, &report_dir.join(study.figure), &study)
+            .map_err(|e| format!("robustness figure {}: {e}", study.figure))?;
+        let part = if study == PAPER {
+            &mut *doc
+        } else {
+            &mut doc[TUNED_KEY]
+        };
+        part["figure"] = if drawn {
+            json!(study.figure)
+        } else {
+            Value::Null
+        };
+    }
+    Ok(())
+}
+
+/// Sorted values of `metric` (in its unit) of the `ok` rows of `rows`.
+fn cdf_values(
+    t: &Table,
+    rows: &[&Vec<String>],
+    metric: &str,
+    factor: f64,
+) -> Result<Vec<f64>, String> {
+    let (status, c) = (t.col("status")?, t.col(metric)?);
+    let mut v: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[status] == "ok")
+        .filter_map(|r| number(&r[c]))
+        .map(|x| x * factor)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    Ok(v)
+}
+
+/// A step line: up by 1/n at each value.
+fn cdf_points(v: &[f64]) -> Vec<(f64, f64)> {
+    let n = v.len() as f64;
+    let mut pts = Vec::with_capacity(2 * v.len());
+    for (k, x) in v.iter().enumerate() {
+        pts.push((*x, k as f64 / n));
+        pts.push((*x, (k + 1) as f64 / n));
+    }
+    pts
+}
+
+/// Empirical CDF per law of each metric of `study`, one panel per metric; with
+/// [`Study::behind`], that study's [`PROPOSED`] law dashed in the same colour as this
+/// one's (where its results are there). `Ok(false)`: no results, nothing drawn.
+pub fn figure(root: &Path, path: &Path, study: &Study) -> Result<bool, String> {
+    let results = root.join(study.results);
     if !results.is_file() {
         return Ok(false);
     }
     let t = Table::read(&results)?;
-    let status = t.col("status")?;
-    let mut fig = Figure::new(format!(
-        "Robustness: {} conditions per law, empirical CDFs",
-        by_law(&t)?.first().map_or(0, |(_, r)| r.len())
-    ))
-    .layout(Layout::Rows)
-    .size(1000, 1800);
+    let laws = by_law(&t)?;
+    let behind = match study.behind {
+        Some(b) if root.join(b.results).is_file() => Some((b, Table::read(&root.join(b.results))?)),
+        _ => None,
+    };
+    let n = laws.first().map_or(0, |(_, r)| r.len());
+    let title = if *study == PAPER {
+        format!("Robustness: {n} conditions per law, empirical CDFs")
+    } else {
+        let mut s = format!(
+            "Robustness, gains = \"{}\": {n} conditions per law, empirical CDFs",
+            study.name
+        );
+        if let Some((b, _)) = &behind {
+            s += &format!("; dashed: {PROPOSED} with gains = \"{}\"", b.name);
+        }
+        s
+    };
+    let mut fig = Figure::new(title).layout(Layout::Rows).size(1000, 1800);
     for (name, label, unit, factor) in METRICS {
-        let c = t.col(name)?;
         let mut panel = Panel::new(format!("{label} ({unit})"), "fraction of conditions")
             .y_range(0.0, 1.0)
             .legend(LegendPosition::LowerRight);
-        for (law, rows) in by_law(&t)? {
-            let mut v: Vec<f64> = rows
-                .iter()
-                .filter(|r| r[status] == "ok")
-                .filter_map(|r| number(&r[c]))
-                .map(|x| x * factor)
-                .collect();
-            v.sort_by(f64::total_cmp);
-            let n = v.len() as f64;
-            // A step line: up by 1/n at each value.
-            let mut pts = Vec::with_capacity(2 * v.len());
-            for (k, x) in v.iter().enumerate() {
-                pts.push((*x, k as f64 / n));
-                pts.push((*x, (k + 1) as f64 / n));
+        let mut proposed_colour = None;
+        for (k, (law, rows)) in laws.iter().enumerate() {
+            if law == PROPOSED {
+                proposed_colour = Some(PALETTE[k % PALETTE.len()]);
             }
-            panel = panel.series(Series::line(law, pts));
+            let v = cdf_values(&t, rows, name, factor)?;
+            panel = panel.series(Series::line(law, cdf_points(&v)));
+        }
+        if let Some((b, bt)) = &behind {
+            if let Some((_, rows)) = by_law(bt)?.into_iter().find(|(l, _)| l == PROPOSED) {
+                let v = cdf_values(bt, &rows, name, factor)?;
+                panel = panel.series(
+                    Series::line(
+                        format!("{PROPOSED}, gains = \"{}\"", b.name),
+                        cdf_points(&v),
+                    )
+                    .color(proposed_colour.unwrap_or(PALETTE[0]))
+                    .dashed(),
+                );
+            }
         }
         fig = fig.panel(panel);
     }
@@ -464,28 +793,94 @@ mod tests {
             "fmus": [fmu("p.fmu", "1111"), fmu("c.fmu", "2222")],
         });
         let now = [fmu("p.fmu", "1111"), fmu("c.fmu", "2222")];
-        assert!(stale_reasons(&recorded, &now, "aaaa").is_empty());
+        let sweep = TUNED.sweep;
+        assert!(stale_reasons(&recorded, &now, "aaaa", sweep).is_empty());
         let changed = [fmu("p.fmu", "1111"), fmu("c.fmu", "3333")];
-        let why = stale_reasons(&recorded, &changed, "aaaa");
+        let why = stale_reasons(&recorded, &changed, "aaaa", sweep);
         assert_eq!(why.len(), 1, "{why:?}");
         assert!(why[0].contains("c.fmu") && why[0].contains("3333") && why[0].contains("2222"));
-        let why = stale_reasons(&recorded, &now, "bbbb");
-        assert!(why.len() == 1 && why[0].contains("bbbb"), "{why:?}");
-        assert_eq!(stale_reasons(&Value::Null, &now, "aaaa").len(), 3);
+        let why = stale_reasons(&recorded, &now, "bbbb", sweep);
+        assert!(
+            why.len() == 1 && why[0].contains("bbbb") && why[0].contains(sweep),
+            "{why:?}"
+        );
+        assert_eq!(stale_reasons(&Value::Null, &now, "aaaa", sweep).len(), 3);
     }
 
-    fn table(rows: &[[&str; 7]]) -> Table {
-        let mut header: Vec<String> = ["law", "load_kg"].map(String::from).to_vec();
+    #[test]
+    fn the_studies_are_distinct_files_of_the_same_conditions() {
+        // Every file of one study differs from the other's, so adopting or drawing one
+        // never overwrites the other.
+        for f in [
+            |s: &Study| s.sweep,
+            |s: &Study| s.results,
+            |s: &Study| s.provenance,
+            |s: &Study| s.figure,
+            |s: &Study| s.adopt_option,
+        ] {
+            assert_ne!(f(&PAPER), f(&TUNED));
+        }
+        assert_eq!(
+            (PAPER.preset, TUNED.preset),
+            (GainPreset::Paper, GainPreset::Tuned)
+        );
+        // The tuned sweep is the paper one with only the description and `set` changed.
+        let root = crate::package::workspace_root();
+        let paper = read_json(&root.join(PAPER.sweep)).unwrap();
+        let tuned = read_json(&root.join(TUNED.sweep)).unwrap();
+        for k in ["base", "seed", "axes", "combine", "collect", "objectives"] {
+            assert_eq!(paper[k], tuned[k], "{k}");
+        }
+        assert!(paper.get("set").is_none());
+        assert_eq!(
+            tuned["set"],
+            json!([{ "target": { "parameter": "controller.gains" }, "value": "tuned" }])
+        );
+        let keys = |v: &Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+        let mut expected = keys(&paper);
+        expected.push("set".into());
+        expected.sort();
+        assert_eq!(keys(&tuned), expected);
+    }
+
+    /// A results table with the condition columns, `law`, the metrics and `status`: each
+    /// row is (law, condition number, load, rmse, rmse_lp, mass error, air kg, status);
+    /// condition `c` has road seed `c`, speed `40 + c`, delay factor `c / 10`.
+    /// (law, condition, load, rmse, rmse_lp, mass error, air, status).
+    type Row<'a> = (
+        &'a str,
+        u32,
+        &'a str,
+        &'a str,
+        &'a str,
+        &'a str,
+        &'a str,
+        &'a str,
+    );
+
+    fn table(rows: &[Row]) -> Table {
+        let mut header: Vec<String> = ["law", "road_seed", "v_kmh", "load_kg", "delay_x_tau3"]
+            .map(String::from)
+            .to_vec();
         header.extend(METRICS.iter().map(|m| m.0.to_string()));
         header.push("status".into());
         Table {
+            file: "t.csv".into(),
             header,
             rows: rows
                 .iter()
-                .map(|r| {
-                    let mut v: Vec<String> = r[..6].iter().map(|s| s.to_string()).collect();
-                    v.push(r[6].to_string());
-                    v
+                .map(|&(law, c, load, a, b, m, air, status)| {
+                    let cond = [
+                        c.to_string(),
+                        (40 + c).to_string(),
+                        load.to_string(),
+                        format!("{}", f64::from(c) / 10.0),
+                    ];
+                    [law.to_string()]
+                        .into_iter()
+                        .chain(cond)
+                        .chain([a, b, m, air, status].map(String::from))
+                        .collect()
                 })
                 .collect(),
         }
@@ -494,12 +889,12 @@ mod tests {
     #[test]
     fn statistics_per_law_skip_failed_rows_and_pair_conditions() {
         let t = table(&[
-            ["adaptive", "300", "1", "0.5", "2", "0.001", "ok"],
-            ["adaptive", "350", "3", "0.7", "40", "0.003", "ok"],
-            ["adaptive", "290", "", "", "", "", "failed"],
-            ["pi", "300", "2", "0.4", "5", "0.002", "ok"],
-            ["pi", "350", "2", "0.8", "50", "0.004", "ok"],
-            ["pi", "290", "9", "0.9", "9", "0.009", "ok"],
+            ("adaptive", 0, "300", "1", "0.5", "2", "0.001", "ok"),
+            ("adaptive", 1, "350", "3", "0.7", "40", "0.003", "ok"),
+            ("adaptive", 2, "290", "", "", "", "", "failed"),
+            ("pi", 0, "300", "2", "0.4", "5", "0.002", "ok"),
+            ("pi", 1, "350", "2", "0.8", "50", "0.004", "ok"),
+            ("pi", 2, "290", "9", "0.9", "9", "0.009", "ok"),
         ]);
         let s = statistics(&t, 60.0, 380.0).unwrap();
         assert_eq!(s["conditions"], 3);
@@ -530,10 +925,123 @@ mod tests {
         );
         // Unequal row counts are not a paired study.
         let t = table(&[
-            ["adaptive", "300", "1", "0.5", "2", "0.001", "ok"],
-            ["pi", "300", "2", "0.4", "5", "0.002", "ok"],
-            ["pi", "350", "2", "0.8", "50", "0.004", "ok"],
+            ("adaptive", 0, "300", "1", "0.5", "2", "0.001", "ok"),
+            ("pi", 0, "300", "2", "0.4", "5", "0.002", "ok"),
+            ("pi", 1, "350", "2", "0.8", "50", "0.004", "ok"),
         ]);
         assert!(statistics(&t, 60.0, 380.0).unwrap_err().contains("paired"));
+        // Nor are rows of other conditions in the same places: here the second law's
+        // conditions 0 and 1 are swapped.
+        let t = table(&[
+            ("adaptive", 0, "300", "1", "0.5", "2", "0.001", "ok"),
+            ("adaptive", 1, "300", "1", "0.5", "2", "0.001", "ok"),
+            ("pi", 1, "300", "2", "0.4", "5", "0.002", "ok"),
+            ("pi", 0, "300", "2", "0.8", "50", "0.004", "ok"),
+        ]);
+        let e = statistics(&t, 60.0, 380.0).unwrap_err();
+        assert!(
+            e.contains("condition 0") && e.contains("road_seed") && e.contains("paired"),
+            "{e}"
+        );
+    }
+
+    /// A tuned study of 7 conditions and the paper one, statistics and pairs worked out by
+    /// hand here (numpy's percentile: rank p/100 * (n - 1)).
+    #[test]
+    fn the_tuned_study_has_its_own_statistics_and_is_paired_with_the_paper_one() {
+        // Tuned adaptive RMSE over the 7 conditions (condition 5 failed): sorted
+        // 0.5, 1, 2, 4, 8, 16 (n = 6): P50 at rank 2.5 = 3, P95 at rank 4.75 =
+        // 8 + 0.75 * 8 = 14, worst 16.
+        let tuned_rmse = ["4", "1", "16", "0.5", "8", "", "2"];
+        // The paper preset's adaptive RMSE on the same conditions.
+        let paper_rmse = ["5", "1", "10", "0.7", "9", "3", "1"];
+        let loads = ["300", "330", "310", "350", "280", "300", "290"];
+        let rows = |rmse: &[&'static str; 7], other: &'static str, air: &'static str| {
+            let mut v = Vec::new();
+            for (c, (r, load)) in rmse.iter().zip(loads).enumerate() {
+                let status = if r.is_empty() { "failed" } else { "ok" };
+                v.push(("adaptive", c as u32, load, *r, *r, "1", air, status));
+            }
+            for (c, load) in loads.iter().enumerate() {
+                v.push(("hmpc", c as u32, *load, other, other, "0", "0.002", "ok"));
+            }
+            v
+        };
+        let tuned = table(&rows(&tuned_rmse, "3", "0.001"));
+        let paper = table(&rows(&paper_rmse, "6", "0.004"));
+        let s = statistics(&tuned, 60.0, 380.0).unwrap();
+        let m = &s["per_law"]["adaptive"]["metrics"]["rmse_mm"];
+        assert_eq!(
+            (m["n"].as_u64(), m["p50"].as_f64(), m["worst"].as_f64()),
+            (Some(6), Some(3.0), Some(16.0))
+        );
+        assert!((m["p95"].as_f64().unwrap() - 14.0).abs() < 1e-12, "{m}");
+        // In range (load + 60 <= 380 kg: loads 300, 310, 280, 300, 290 of conditions
+        // 0, 2, 4, 5, 6; 5 failed): 4, 16, 8, 2 sorted 2, 4, 8, 16: P50 6, P95 at rank
+        // 2.85 = 8 + 0.85 * 8 = 14.8.
+        let r = &s["per_law"]["adaptive"]["in_range"];
+        assert_eq!(
+            (r["conditions"].as_u64(), r["ok"].as_u64()),
+            (Some(5), Some(4))
+        );
+        assert_eq!(r["metrics"]["rmse_mm"]["p50"], 6.0);
+        assert!((r["metrics"]["rmse_mm"]["p95"].as_f64().unwrap() - 14.8).abs() < 1e-12);
+        // Tuned adaptive against tuned hmpc (3 mm everywhere): lower at 1, 0.5, 2.
+        let p = &s["paired"]["hmpc"]["rmse_mm"];
+        assert_eq!((&p["pairs"], &p["proposed_lower"]), (&json!(6), &json!(3)));
+
+        let vs = versus(&tuned, &paper).unwrap();
+        let a = &vs["adaptive"];
+        assert_eq!(a["conditions"], 7);
+        // Tuned 4 < 5, 1 = 1 (not lower), 16 > 10, 0.5 < 0.7, 8 < 9, (failed), 2 > 1.
+        assert_eq!(
+            (
+                a["rmse_mm"]["pairs"].clone(),
+                a["rmse_mm"]["tuned_lower"].clone()
+            ),
+            (json!(6), json!(3))
+        );
+        // Equal mass errors are never lower; air 1 g < 4 g in every pair.
+        assert_eq!(a["mass_err_max_kg"]["tuned_lower"], 0);
+        assert_eq!(a["air_kg"]["tuned_lower"], 6);
+        // hmpc tuned (3 mm) against hmpc paper (6 mm): lower in all 7.
+        assert_eq!(vs["hmpc"]["rmse_mm"]["tuned_lower"], 7);
+        assert_eq!(vs["hmpc"]["air_kg"]["tuned_lower"], 0);
+
+        // Mis-paired: the paper study's adaptive rows in another order, or of another
+        // speed, or fewer of them, are refused with the column and the condition.
+        let mut shuffled = rows(&paper_rmse, "6", "0.004");
+        shuffled.swap(2, 3);
+        let e = versus(&tuned, &table(&shuffled)).unwrap_err();
+        assert!(e.contains("condition 2") && e.contains("paired"), "{e}");
+        let mut other = table(&rows(&paper_rmse, "6", "0.004"));
+        let v = other.col("v_kmh").unwrap();
+        other.rows[4][v] = "99".into();
+        let e = versus(&tuned, &other).unwrap_err();
+        assert!(e.contains("condition 4") && e.contains("v_kmh = 99"), "{e}");
+        let mut fewer = rows(&paper_rmse, "6", "0.004");
+        fewer.remove(6);
+        let e = versus(&tuned, &table(&fewer)).unwrap_err();
+        assert!(e.contains("7 conditions") && e.contains("6"), "{e}");
+    }
+
+    #[test]
+    fn the_tunes_road_seeds_are_found_and_counted() {
+        let root = crate::package::workspace_root();
+        let t = table(&[
+            ("adaptive", 7, "300", "1", "1", "1", "0.001", "ok"),
+            ("adaptive", 8, "300", "1", "1", "1", "0.001", "ok"),
+            ("adaptive", 2, "300", "1", "1", "1", "0.001", "ok"),
+        ]);
+        let h = held_out(&root, &t).unwrap();
+        // studies/README.md: the tunes run road B seeds 1, 6 and 7 at 40 km/h (the flat
+        // cases' seed does not count: there is no road).
+        assert_eq!(h["road_seeds"], json!([1, 6, 7]));
+        assert_eq!(h["speeds_kmh"], json!([40.0]));
+        assert_eq!(h["rows_with_a_tuning_seed"], 1);
+        assert!(h["tune_files"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("studies/tune_adaptive.json")));
     }
 }

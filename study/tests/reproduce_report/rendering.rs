@@ -273,61 +273,83 @@ fn np_percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
-#[test]
-fn the_robustness_statistics_are_those_of_the_checked_in_results() {
-    use study::reproduce::robustness::{RESULTS, SWEEP};
-    let dir = first();
-    let doc = read_json(&dir.join("robustness.json"));
-    let root = study::package::workspace_root();
-    let mut rd = csv::Reader::from_path(root.join(RESULTS)).unwrap();
-    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
-    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
-    let rows: Vec<Vec<String>> = rd
-        .records()
-        .map(|r| r.unwrap().iter().map(String::from).collect())
-        .collect();
-    // The issue's study: at least 200 conditions, the same ones for each of the 3 laws.
-    let laws = ["adaptive", "hmpc", "pi"];
-    let of =
-        |law: &str| -> Vec<&Vec<String>> { rows.iter().filter(|r| r[col("law")] == law).collect() };
-    let n = of("adaptive").len();
+/// A robustness results.csv read here: header and rows.
+struct Csv {
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Csv {
+    fn read(path: &Path) -> Csv {
+        let mut rd = csv::Reader::from_path(path).unwrap();
+        Csv {
+            header: rd.headers().unwrap().iter().map(String::from).collect(),
+            rows: rd
+                .records()
+                .map(|r| r.unwrap().iter().map(String::from).collect())
+                .collect(),
+        }
+    }
+    fn col(&self, n: &str) -> usize {
+        self.header.iter().position(|h| h == n).unwrap()
+    }
+    fn of(&self, law: &str) -> Vec<&Vec<String>> {
+        self.rows
+            .iter()
+            .filter(|r| r[self.col("law")] == law)
+            .collect()
+    }
+    fn num(&self, r: &[String], c: &str) -> Option<f64> {
+        r[self.col(c)].parse::<f64>().ok()
+    }
+    /// The condition of a row: its road seed, speed, load and delay factor as written.
+    fn condition(&self, r: &[String]) -> [String; 4] {
+        ["road_seed", "v_kmh", "load_kg", "delay_x_tau3"].map(|c| r[self.col(c)].clone())
+    }
+}
+
+const LAWS: [&str; 3] = ["adaptive", "hmpc", "pi"];
+const METRIC_FACTORS: [(&str, f64); 4] = [
+    ("rmse_mm", 1.0),
+    ("rmse_lp_mm", 1.0),
+    ("mass_err_max_kg", 1.0),
+    ("air_kg", 1e3),
+];
+
+/// One study's results against its part of robustness.json: at least 200 conditions, the
+/// same for the 3 laws, within the issue's ranges, and every statistic re-done here.
+fn check_study(doc: &Value, results: &Csv, sweep: &Path) {
+    let n = results.of("adaptive").len();
     assert!(n >= 200, "{n} conditions");
-    assert_eq!(rows.len(), 3 * n);
-    for law in laws {
-        let rs = of(law);
+    assert_eq!(results.rows.len(), 3 * n);
+    for law in LAWS {
+        let rs = results.of(law);
         assert_eq!(rs.len(), n, "{law}");
-        for (a, b) in of("adaptive").iter().zip(&rs) {
-            for c in ["road_seed", "v_kmh", "load_kg", "delay_x_tau3"] {
-                assert_eq!(a[col(c)], b[col(c)], "{law}: {c}");
-            }
+        for (a, b) in results.of("adaptive").iter().zip(&rs) {
+            assert_eq!(results.condition(a), results.condition(b), "{law}");
         }
     }
     // The axes' ranges as the issue states them.
-    let spec = read_json(&root.join(SWEEP));
+    let spec = read_json(sweep);
     assert_eq!(spec["axes"].as_array().unwrap().len(), 5);
-    let num = |r: &Vec<String>, c: &str| r[col(c)].parse::<f64>().ok();
-    for r in of("adaptive") {
+    for r in results.of("adaptive") {
         let (v, m, d) = (
-            num(r, "v_kmh").unwrap(),
-            num(r, "load_kg").unwrap(),
-            num(r, "delay_x_tau3").unwrap(),
+            results.num(r, "v_kmh").unwrap(),
+            results.num(r, "load_kg").unwrap(),
+            results.num(r, "delay_x_tau3").unwrap(),
         );
         assert!(
             (30.0..=120.0).contains(&v) && (280.0..=380.0).contains(&m) && (0.0..=2.0).contains(&d)
         );
     }
     assert_eq!(doc["conditions"].as_u64(), Some(n as u64));
-    for law in laws {
-        for (m, factor) in [
-            ("rmse_mm", 1.0),
-            ("rmse_lp_mm", 1.0),
-            ("mass_err_max_kg", 1.0),
-            ("air_kg", 1e3),
-        ] {
-            let mut v: Vec<f64> = of(law)
+    for law in LAWS {
+        for (m, factor) in METRIC_FACTORS {
+            let mut v: Vec<f64> = results
+                .of(law)
                 .iter()
-                .filter(|r| r[col("status")] == "ok")
-                .filter_map(|r| num(r, m))
+                .filter(|r| r[results.col("status")] == "ok")
+                .filter_map(|r| results.num(r, m))
                 .map(|x| x * factor)
                 .collect();
             v.sort_by(f64::total_cmp);
@@ -350,6 +372,88 @@ fn the_robustness_statistics_are_those_of_the_checked_in_results() {
 }
 
 #[test]
+fn the_robustness_statistics_are_those_of_the_checked_in_results() {
+    use study::reproduce::robustness::{PAPER, TUNED};
+    let dir = first();
+    let doc = read_json(&dir.join("robustness.json"));
+    let md = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    let root = study::package::workspace_root();
+    let paper = Csv::read(&root.join(PAPER.results));
+    check_study(&doc, &paper, &root.join(PAPER.sweep));
+    let tuned_doc = &doc["tuned"];
+    assert!(md.contains("### The tuned preset on the same conditions"));
+    if !root.join(TUNED.results).is_file() {
+        // Not made yet: the report says so and how to make it.
+        assert_eq!(tuned_doc["status"], "missing", "{tuned_doc}");
+        assert!(
+            md.contains(&format!(
+                "**No results for the tuned preset**: `{}` is missing",
+                TUNED.results
+            )) && md.contains("--adopt-robustness-tuned DIR"),
+            "the report does not say the tuned results are missing"
+        );
+        return;
+    }
+    let tuned = Csv::read(&root.join(TUNED.results));
+    check_study(tuned_doc, &tuned, &root.join(TUNED.sweep));
+    // The same conditions as the paper study, row by row.
+    assert_eq!(tuned.rows.len(), paper.rows.len());
+    for (a, b) in tuned.rows.iter().zip(&paper.rows) {
+        assert_eq!(a[tuned.col("law")], b[paper.col("law")]);
+        assert_eq!(tuned.condition(a), paper.condition(b));
+    }
+    // Tuned against paper per law, re-done here by matching conditions by their values
+    // (not by position).
+    for law in LAWS {
+        let theirs: std::collections::HashMap<[String; 4], &Vec<String>> = paper
+            .of(law)
+            .into_iter()
+            .map(|r| (paper.condition(r), r))
+            .collect();
+        for (m, _) in METRIC_FACTORS {
+            let (mut pairs, mut lower) = (0, 0);
+            for a in tuned.of(law) {
+                let b = theirs[&tuned.condition(a)];
+                if a[tuned.col("status")] != "ok" || b[paper.col("status")] != "ok" {
+                    continue;
+                }
+                if let (Some(x), Some(y)) = (tuned.num(a, m), paper.num(b, m)) {
+                    pairs += 1;
+                    lower += usize::from(x < y);
+                }
+            }
+            let v = &tuned_doc["versus_paper"][law][m];
+            assert_eq!(v["pairs"].as_u64(), Some(pairs), "{law} {m}");
+            assert_eq!(v["tuned_lower"].as_u64(), Some(lower as u64), "{law} {m}");
+        }
+    }
+    // The tuned adaptive law against the tuned baselines, by position (the conditions
+    // are checked equal above).
+    for other in ["hmpc", "pi"] {
+        let lower = tuned
+            .of("adaptive")
+            .iter()
+            .zip(tuned.of(other))
+            .filter(|(a, b)| {
+                a[tuned.col("status")] == "ok"
+                    && b[tuned.col("status")] == "ok"
+                    && tuned.num(a, "rmse_mm") < tuned.num(b, "rmse_mm")
+                    && tuned.num(a, "rmse_mm").is_some()
+            })
+            .count();
+        assert_eq!(
+            tuned_doc["paired"][other]["rmse_mm"]["proposed_lower"].as_u64(),
+            Some(lower as u64),
+            "{other}"
+        );
+    }
+    assert!(
+        md.contains("Tuned against paper preset, per law"),
+        "no paired table"
+    );
+}
+
+#[test]
 fn robustness_results_of_other_fmus_are_marked_stale() {
     use study::reproduce::{provenance, robustness};
     require_fmus();
@@ -360,11 +464,165 @@ fn robustness_results_of_other_fmus_are_marked_stale() {
         .collect();
     let mut other = fmus.clone();
     other[1]["fnv1a64"] = Value::from("0123456789abcdef");
-    let doc = robustness::document(&root, &other);
-    assert_eq!(doc["status"], "stale", "{doc}");
-    let why = doc["stale_reasons"].to_string();
+    for study in robustness::STUDIES {
+        let doc = robustness::document(&root, &other, &study);
+        if !root.join(study.results).is_file() {
+            assert_eq!(doc["status"], "missing", "{}: {doc}", study.name);
+            continue;
+        }
+        assert_eq!(doc["status"], "stale", "{}: {doc}", study.name);
+        let why = doc["stale_reasons"].to_string();
+        assert!(
+            why.contains("mrd_aas_controller.fmu") && why.contains("0123456789abcdef"),
+            "{}: {why}",
+            study.name
+        );
+    }
+    // Each study is checked against its own plan: the two plans differ (the tuned one
+    // sets the preset), so one study's provenance is stale for the other's sweep file.
+    let (paper, tuned) = (robustness::PAPER, robustness::TUNED);
+    let fp_paper = robustness::fingerprint(&root, paper.sweep).unwrap();
+    let fp_tuned = robustness::fingerprint(&root, tuned.sweep).unwrap();
+    assert_ne!(fp_paper, fp_tuned);
+    let recorded = serde_json::json!({ "fingerprint": fp_paper, "fmus": fmus });
+    assert!(robustness::stale_reasons(&recorded, &fmus, &fp_paper, paper.sweep).is_empty());
+    let why = robustness::stale_reasons(&recorded, &fmus, &fp_tuned, tuned.sweep);
     assert!(
-        why.contains("mrd_aas_controller.fmu") && why.contains("0123456789abcdef"),
-        "{why}"
+        why.len() == 1 && why[0].contains(tuned.sweep) && why[0].contains(&fp_tuned),
+        "{why:?}"
     );
+}
+
+/// The checked-in report folder's robustness document with a tuned part (`tuned`) put in.
+fn with_tuned(tuned: Value) -> Written {
+    let mut w = checked_in();
+    let rd = w
+        .robustness
+        .as_mut()
+        .expect("the checked-in report has robustness.json");
+    assert!(rd.get("tuned").is_none() || rd["tuned"].is_object());
+    rd["tuned"] = tuned;
+    w
+}
+
+fn line_starting<'a>(md: &'a str, start: &str) -> Vec<&'a str> {
+    let l = md
+        .lines()
+        .find(|l| l.starts_with(start))
+        .unwrap_or_else(|| panic!("no line starting {start:?}"));
+    l.trim_matches('|').split(" | ").map(str::trim).collect()
+}
+
+#[test]
+fn the_tuned_robustness_subsection_shows_the_tuned_numbers_or_says_they_are_missing() {
+    use study::reproduce::report::{CLAIMS, TEMPLATE};
+    let w = checked_in();
+    let Some(paper) = w.robustness.clone() else {
+        panic!("the checked-in report has no robustness.json");
+    };
+    if paper["status"] == "missing" || paper["status"] == "unreadable" {
+        return;
+    }
+    let strip = |mut v: Value| {
+        if let Some(o) = v.as_object_mut() {
+            o.remove("tuned");
+        }
+        v
+    };
+    // A document without `tuned` (a report written before the tuned study) has no
+    // subsection.
+    let mut old = checked_in();
+    old.robustness = Some(strip(paper.clone()));
+    let old = render_written(&old, None, TEMPLATE, CLAIMS).unwrap();
+    assert!(!old
+        .markdown
+        .contains("### The tuned preset on the same conditions"));
+
+    // A tuned part: the paper's statistics with marked values changed.
+    let mut tuned = strip(paper.clone());
+    tuned["per_law"]["adaptive"]["metrics"]["rmse_mm"]["p50"] = 123.4561.into();
+    tuned["per_law"]["pi"]["in_range"]["metrics"]["air_kg"]["worst"] = 98.761.into();
+    tuned["paired"]["hmpc"]["rmse_lp_mm"]["proposed_lower"] = 17.into();
+    let mut vs = serde_json::Map::new();
+    for (k, law) in ["adaptive", "hmpc", "pi"].iter().enumerate() {
+        let mut m = serde_json::json!({ "conditions": 200 });
+        for (j, metric) in ["rmse_mm", "rmse_lp_mm", "mass_err_max_kg", "air_kg"]
+            .iter()
+            .enumerate()
+        {
+            m[*metric] = serde_json::json!({ "pairs": 199, "tuned_lower": 10 * k + j });
+        }
+        vs.insert(law.to_string(), m);
+    }
+    tuned["versus_paper"] = Value::Object(vs);
+    tuned["held_out"] = serde_json::json!({
+        "tune_files": ["studies/tune_adaptive.json"], "road_seeds": [1, 6, 7],
+        "speeds_kmh": [40.0], "rows_with_a_tuning_seed": 0,
+    });
+    tuned["figure"] = Value::Null;
+    let rep = render_written(&with_tuned(tuned), None, TEMPLATE, CLAIMS).unwrap();
+    let md = &rep.markdown;
+    // The paper section is the one without the tuned part, and so is everything after it.
+    let (head, rest) = md
+        .split_once("### The tuned preset on the same conditions")
+        .expect("a tuned subsection");
+    assert!(old.markdown.starts_with(head));
+    let tail = &rest[rest.find("\n## Figures").expect("the Figures section")..];
+    assert!(old.markdown.ends_with(tail));
+    // The paper's numbers are recorded as before, first; then the tuned part's cells, each
+    // from the tuned document or (its paper rows) the paper's.
+    assert_eq!(rep.entries[..old.entries.len()], old.entries[..]);
+    let tuned_entries = &rep.entries[old.entries.len()..];
+    assert!(!tuned_entries.is_empty());
+    // Tuned rows show the tuned values, paper rows the paper's.
+    let p = |ptr: &str| paper.pointer(ptr).and_then(Value::as_f64).unwrap();
+    let tuned_row = line_starting(rest, "| `adaptive` | tuned |");
+    assert_eq!(tuned_row[4], "123.456", "{tuned_row:?}");
+    let paper_row = line_starting(rest, "| `adaptive` | paper |");
+    assert_eq!(
+        paper_row[4],
+        format(p("/per_law/adaptive/metrics/rmse_mm/p50"), 3),
+        "{paper_row:?}"
+    );
+    // The in-range table (the second `pi | tuned` row): air worst in the last column.
+    let pi_rows: Vec<&str> = rest
+        .lines()
+        .filter(|l| l.starts_with("| `pi` | tuned |"))
+        .collect();
+    assert_eq!(pi_rows.len(), 2, "{pi_rows:?}");
+    assert!(pi_rows[1].ends_with("| 98.76 |"), "{}", pi_rows[1]);
+    let paired = line_starting(rest, "| `hmpc`, tuned |");
+    assert_eq!(paired[3], "17", "{paired:?}");
+    // Tuned against paper: law k, metric j has 10 k + j.
+    for (k, law) in ["adaptive", "hmpc", "pi"].iter().enumerate() {
+        let row = line_starting(rest, &format!("| `{law}` | 200 | 199 |"));
+        let expected: Vec<String> = (0..4).map(|j| (10 * k + j).to_string()).collect();
+        assert_eq!(row[3..], expected[..], "{law}: {row:?}");
+    }
+    // Every tuned cell is recorded with its source under /tuned.
+    let src = |e: &study::reproduce::numbers::Entry| match &e.source {
+        study::reproduce::numbers::Src::Robustness { pointer } => pointer.clone(),
+        other => panic!("a tuned-part entry of another source: {other:?}"),
+    };
+    assert!(tuned_entries
+        .iter()
+        .any(|e| src(e) == "/tuned/versus_paper/pi/air_kg/tuned_lower" && e.value == 23.0));
+    assert!(tuned_entries
+        .iter()
+        .all(|e| src(e).starts_with("/tuned/") || src(e).starts_with("/per_law/")));
+
+    // Missing tuned results: the section is there and says how to make them.
+    let missing = serde_json::json!({
+        "status": "missing", "results": "studies/results/robustness_tuned.csv",
+        "refresh": "scripts/robustness",
+    });
+    let md = render_written(&with_tuned(missing), None, TEMPLATE, CLAIMS)
+        .unwrap()
+        .markdown;
+    assert!(md.contains("### The tuned preset on the same conditions"));
+    assert!(md.contains(
+        "**No results for the tuned preset**: `studies/results/robustness_tuned.csv` is missing. Make it with `scripts/robustness`"
+    ));
+    assert!(md.contains("harness reproduce --adopt-robustness-tuned DIR"));
+    assert!(!md.contains("Tuned against paper preset"));
 }
