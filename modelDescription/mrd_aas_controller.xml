@@ -220,7 +220,7 @@
     </ScalarVariable>
     <!-- 40 -->
     <ScalarVariable name="meas_filter_hz" valueReference="34" description="Cut-off of the first-order low-pass on x1 and x2 (0: off)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="0.5"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.7071067811865476"/>
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="k1" valueReference="35" description="Backstepping gain k1 (Table 2)" causality="parameter" variability="fixed">
@@ -228,7 +228,7 @@
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="k2" valueReference="36" description="Backstepping gain k2 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="29.67224466107989"/>
+      <Real min="0.0" max="1000000.0" start="15.0"/>
     </ScalarVariable>
     <!-- 43 -->
     <ScalarVariable name="k3" valueReference="37" description="Backstepping gain k3 (Table 2)" causality="parameter" variability="fixed">
@@ -240,7 +240,7 @@
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="eps_r" valueReference="39" description="Robust term&apos;s epsilon_r (residual bound 0.2785*eps_r)" causality="parameter" variability="fixed">
-      <Real min="1e-9" max="1000.0" start="0.0010000000000000002"/>
+      <Real min="1e-9" max="1000.0" start="0.0004272870063962339"/>
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="d_max" valueReference="40" description="Bound of the pressure disturbance used by the robust term" causality="parameter" variability="fixed">
@@ -252,7 +252,7 @@
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="lambda" valueReference="42" description="Mass estimator gain (SI), w_hat&apos; = lambda*e2*S" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000.0" start="2.464260633566711e-6"/>
+      <Real min="0.0" max="1000.0" start="2.015187166394155e-6"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="rho" valueReference="43" description="Smoothing of the projection of w_hat = 1/m_s_hat" causality="parameter" variability="fixed">
@@ -308,7 +308,7 @@
     </ScalarVariable>
     <!-- 62 -->
     <ScalarVariable name="T_mpc" valueReference="51" description="hmpc sample time" causality="parameter" variability="fixed">
-      <Real unit="s" min="0.0001" max="10.0" start="0.06"/>
+      <Real unit="s" min="0.0001" max="10.0" start="0.042770058374482174"/>
     </ScalarVariable>
     <!-- 63 -->
     <ScalarVariable name="hmpc_q" valueReference="52" description="hmpc weight of the squared height error" causality="parameter" variability="fixed">
@@ -332,15 +332,15 @@
     </ScalarVariable>
     <!-- 68 -->
     <ScalarVariable name="pi_kp" valueReference="55" description="pi: duty per metre of height error" causality="parameter" variability="fixed">
-      <Real unit="1/m" min="0.0" max="1000000.0" start="74.70358434721909"/>
+      <Real unit="1/m" min="0.0" max="1000000.0" start="80.27705654318345"/>
     </ScalarVariable>
     <!-- 69 -->
     <ScalarVariable name="pi_ki" valueReference="56" description="pi: duty per metre-second of integrated error" causality="parameter" variability="fixed">
-      <Real unit="1/(m.s)" min="0.0" max="1000000.0" start="86.0"/>
+      <Real unit="1/(m.s)" min="0.0" max="1000000.0" start="79.78881062212236"/>
     </ScalarVariable>
     <!-- 70 -->
     <ScalarVariable name="pi_dead_band" valueReference="57" description="pi: dead band on |e1| (valves shut, integral held)" causality="parameter" variability="fixed">
-      <Real unit="m" min="0.0" max="1.0" start="0.0015407328331803573"/>
+      <Real unit="m" min="0.0" max="1.0" start="0.000836109724039066"/>
     </ScalarVariable>
     <!-- 71 -->
     <ScalarVariable name="duty_inflate" valueReference="58" description="Duty cycle of the inflating valve (reservoir to spring), 0..1" causality="output" variability="continuous">
@@ -428,7 +428,7 @@
     </ScalarVariable>
     <!-- 92 -->
     <ScalarVariable name="pe_rate" valueReference="76" description="Rate of the prediction-error (composite) term of the mass estimator, w_hat&apos; += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)" causality="parameter" variability="fixed">
-      <Real unit="1/s" min="0.0" max="1000.0" start="80.0"/>
+      <Real unit="1/s" min="0.0" max="1000.0" start="33.735720274286564"/>
     </ScalarVariable>
     <!-- 93 -->
     <ScalarVariable name="pe_accel" valueReference="4" description="Acceleration of the prediction error: a_s_input (the a_s input), rate_derivative (filtered derivative of x2) or auto (a_s; if a_s reads exactly 0 since initialization while x2 moves by more than 0.01 m/s for 0.2 s, the rate derivative at pe_fallback_hz, with one warning)" causality="parameter" variability="fixed">
@@ -452,7 +452,7 @@
     </ScalarVariable>
     <!-- 98 -->
     <ScalarVariable name="e2_dead_zone" valueReference="80" description="Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="100.0" start="0.10278291143755135"/>
+      <Real min="0.0" max="100.0" start="0.533171780377633"/>
     </ScalarVariable>
     <!-- 99 -->
     <ScalarVariable name="nn_weight_bound" valueReference="81" description="Largest change of a network weight from its trained value (0: no bound)" causality="parameter" variability="fixed">
@@ -484,11 +484,11 @@
     </ScalarVariable>
     <!-- 106 -->
     <ScalarVariable name="k2_rough" valueReference="86" description="Roughness scheduling: k2 on a rough road" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="15.0"/>
+      <Real min="0.0" max="1000000.0" start="8.0"/>
     </ScalarVariable>
     <!-- 107 -->
     <ScalarVariable name="k3_rough" valueReference="87" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="4.999999999999999"/>
+      <Real min="0.0" max="1000000.0" start="8.408964152537143"/>
     </ScalarVariable>
     <!-- 108 -->
     <ScalarVariable name="pe_fallback_hz" valueReference="88" description="With pe_accel = auto: the prediction error&apos;s filter corner once it fell back to the rate derivative" causality="parameter" variability="fixed">

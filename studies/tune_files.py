@@ -169,6 +169,126 @@ def tune_file(description, fixed_set, parameters, budget):
     }
 
 
+# The refinement (issue 13, fourth stop): a compass search (`"method": "pattern"`) from each
+# law's shipped tuned preset (ControllerParams::preset(Tuned), copied here exactly), the
+# same budget for every law, over the same box as the swarm tunes above.
+REFINE_EVALUATIONS = 256
+REFINE_STEP = 0.125
+PRESET = {
+    "k1": 3.0,
+    "k2": 29.67224466107989,
+    "k3": 6.559598799561771,
+    "k2_rough": 15.0,
+    "k3_rough": 4.999999999999999,
+    "lambda": 2.464260633566711e-06,
+    "eps_r": 0.0010000000000000002,
+    "pe_rate": 80.0,
+    "e2_dead_zone": 0.10278291143755135,
+    "meas_filter_hz": 0.5,
+    "T_mpc": 0.06,
+    "hmpc_N": 5,
+    "hmpc_q": 100000000.00000018,
+    "hmpc_r": 0.0010000000000000002,
+    "hmpc_s": 0.0037094838449811683,
+    "pi_kp": 74.70358434721909,
+    "pi_ki": 86.0,
+    "pi_dead_band": 0.0015407328331803573,
+}
+
+
+def refine_file(doc, law):
+    """A swarm tune file turned into the pattern refinement from the preset."""
+    doc = json.loads(json.dumps(doc))
+    doc["description"] = (
+        f"Issue 13: refinement of the {law} preset by a compass search from the shipped tuned values "
+        f"({REFINE_EVALUATIONS} evaluations, first step {REFINE_STEP} of each log range; the same budget for "
+        "every law) over the box of the swarm tune. " + doc["description"].split(". ", 1)[1]
+    )
+    # The scenarios pin gains = "paper", and a value equal to the FMU's start value (the
+    # tuned preset's) pins nothing: without gains = "tuned" every parameter a poll leaves
+    # at its start would run at the paper's value (docs/control.md section 9, precedence).
+    doc["set"].append(fixed("gains", "tuned"))
+    t = doc["tune"]
+    del t["population"], t["generations"]
+    t["method"] = "pattern"
+    t["evaluations"] = REFINE_EVALUATIONS
+    t["step"] = REFINE_STEP
+    for prm in t["parameters"]:
+        prm["start"] = PRESET[prm["name"]]
+        assert prm["low"] <= prm["start"] <= prm["high"], prm
+    return doc
+
+
+def refine2_file(stage1, law_file):
+    """Stage 2: the same compass search from stage 1's best (studies/tune_results/
+    refine_<law>_best.json); a bound within one first step of that best (in the searched
+    space) is moved out by a factor of 2, the same rule for every law."""
+    import math
+    doc = json.loads(json.dumps(stage1))
+    with open(os.path.join(HERE, "tune_results", f"refine_{law_file}_best.json")) as f:
+        best = json.load(f)["values"]
+    doc["description"] = doc["description"].replace(
+        "refinement of", "refinement, stage 2 (from stage 1's best, bounds moved out where it came within a step of one), of", 1
+    )
+    for prm in doc["tune"]["parameters"]:
+        x = best[prm["name"]]
+        lo, hi = prm["low"], prm["high"]
+        log = prm.get("scale") == "log"
+        span = (math.log(hi) - math.log(lo)) if log else (hi - lo)
+        near = lambda a, b: ((math.log(a) - math.log(b)) if log else (a - b)) < REFINE_STEP * span
+        if near(x, lo) and prm["name"] != "hmpc_N":
+            prm["low"] = lo / 2 if log else lo - (hi - lo) / 2
+        if near(hi, x) and prm["name"] != "hmpc_N":
+            prm["high"] = hi * 2 if log else hi + (hi - lo) / 2
+        prm["start"] = x
+    return doc
+
+
+# Stage 3, baselines only: their compass searches converged (every step below min_step)
+# after 128 evaluations in two stages where the adaptive law's used its 2 x 256, so the
+# rest of the same budget (512 - 128 = 384) goes to a particle swarm over stage 2's box: a
+# global search, the chance to leave the local optimum the compass search found.
+BASELINE_SWARM = (16, 23)  # 16 x 24 = 384 evaluations
+
+
+def swarm_rest_file(stage2):
+    doc = json.loads(json.dumps(stage2))
+    pop, gens = BASELINE_SWARM
+    doc["description"] = doc["description"].replace(
+        "refinement, stage 2", f"the rest of the budget, stage 3 ({pop * (gens + 1)}-evaluation particle swarm over stage 2's box)", 1
+    )
+    t = doc["tune"]
+    for k in ("method", "evaluations", "step"):
+        t.pop(k, None)
+    t["population"], t["generations"] = pop, gens
+    for prm in t["parameters"]:
+        prm.pop("start", None)
+    return doc
+
+
+# Stage 4, baselines only: every law reads the measurement filter and roughness schedule
+# of the tuned preset (meas_filter_hz, sched_*: shared fields), and the adaptive law's
+# stage 2 moved meas_filter_hz from 0.5 to 0.707 Hz, after the baselines' stages 1-3 ran.
+# So the baselines' compass search runs again from their adopted values, under the preset
+# as shipped; its best is their preset. (Their stages 1-3 ran under the 0.5 Hz filter.)
+ADOPTED_BASELINES = {
+    "T_mpc": 0.042770058374482174,
+    "pi_kp": 80.27705654318345,
+    "pi_ki": 79.78881062212236,
+    "pi_dead_band": 0.000836109724039066,
+}
+
+
+def baseline_again_file(stage1, law):
+    doc = json.loads(json.dumps(stage1))
+    doc["description"] = doc["description"].replace(
+        "refinement of", "refinement, stage 4 (again from the adopted values, under the shipped preset's 0.707 Hz measurement filter), of", 1
+    )
+    for prm in doc["tune"]["parameters"]:
+        prm["start"] = ADOPTED_BASELINES.get(prm["name"], prm["start"])
+    return doc
+
+
 def files():
     pop, gens = ADAPTIVE_BUDGET
     n_eval = pop * (gens + 1)
@@ -231,12 +351,23 @@ def files():
             ],
             HMPC_BUDGET,
         )
-    return {
+    out = {
         "tune_adaptive.json": adaptive,
         "tune_pi.json": pi,
         "tune_hmpc_linear.json": hmpc["linear"],
         "tune_hmpc_tanh.json": hmpc["tanh"],
+        "refine_adaptive.json": refine_file(adaptive, "adaptive"),
+        "refine_pi.json": refine_file(pi, "pi"),
+        # hmpc: the preset's damping model (tanh) gets the whole budget.
+        "refine_hmpc_tanh.json": refine_file(hmpc["tanh"], "hmpc (tanh)"),
     }
+    for law in ("adaptive", "pi", "hmpc_tanh"):
+        if os.path.exists(os.path.join(HERE, "tune_results", f"refine_{law}_best.json")):
+            out[f"refine2_{law}.json"] = refine2_file(out[f"refine_{law}.json"], law)
+            if law != "adaptive":
+                out[f"refine3_{law}.json"] = swarm_rest_file(out[f"refine2_{law}.json"])
+                out[f"refine4_{law}.json"] = baseline_again_file(out[f"refine_{law}.json"], law)
+    return out
 
 
 if __name__ == "__main__":

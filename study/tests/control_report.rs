@@ -532,8 +532,9 @@ fn the_trade_off_figure_reads_the_tune_results() {
         .collect();
     assert_eq!(front, [4, 5]);
 
-    // Later stages (their own indices from 0) join the law; the least cost over all of
-    // them is the choice, and the budget counts the rows of each stage.
+    // Later stages (their own indices from 0) join the law; the least cost of the last
+    // stage is the choice (here also the least overall), and the budget counts the rows
+    // of each stage.
     let refine = format!("{HEADER}\n0,0,5,0,0.3,0.6,1,0.9,ok,\n1,1,5,0,0.1,0.5,1,0.6,ok,\n");
     let refine2 = format!("{HEADER}\n0,0,5,0,0.1,0.5,1,0.6,ok,\n1,1,6,,,,,,failed,x\n");
     let dir3 = tune_dir(
@@ -546,8 +547,16 @@ fn the_trade_off_figure_reads_the_tune_results() {
     );
     let t = tune_results::read(&dir3).unwrap();
     let c = t[0].chosen().unwrap();
-    // A tie (stage 2's start repeats stage 1's best) goes to the first that ran.
-    assert_eq!((c.stage, c.index, c.cost), (1, 1, 0.6));
+    assert_eq!((c.stage, c.index, c.cost), (2, 0, 0.6));
+    // A last stage that found less than an earlier one still holds the choice: it ran
+    // under the preset as shipped.
+    let worse = format!("{HEADER}\n0,0,5,0,0.3,0.8,1,1.1,ok,\n");
+    let dir4 = tune_dir(
+        "last",
+        &[("adaptive.csv", &csv), ("refine_adaptive.csv", &worse)],
+    );
+    let t4 = tune_results::read(&dir4).unwrap();
+    assert_eq!(t4[0].chosen().map(|c| (c.stage, c.cost)), Some((1, 1.1)));
     assert_eq!((t[0].evaluations.len(), t[0].failed), (7, 2));
     assert_eq!(
         t[0].budget(),
@@ -557,8 +566,8 @@ fn the_trade_off_figure_reads_the_tune_results() {
     assert!(fig.panels[0]
         .series
         .iter()
-        .any(|s| s.label.contains("evaluation 1 of stage 1")));
-    for d in [dir, dir2, dir3] {
+        .any(|s| s.label.contains("evaluation 0 of stage 2")));
+    for d in [dir, dir2, dir3, dir4] {
         let _ = std::fs::remove_dir_all(d);
     }
 }

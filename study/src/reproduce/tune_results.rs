@@ -2,8 +2,8 @@
 //! of each `harness tune` stage with its objective terms) as the report's trade-off figure:
 //! the flat-road cost (`J_flat + J_t3flat`) against the road cost (`J_road`) of every
 //! adaptive evaluation, its Pareto front, the chosen one, and the tuned baselines'
-//! evaluations and choices. The chosen evaluation of a law is its least cost over every
-//! stage (each preset is its law's least cost: docs/control.md section 9). Read at each
+//! evaluations and choices. The chosen evaluation of a law is the least cost of its last
+//! stage (each preset is that: docs/control.md section 9). Read at each
 //! reproduction, so a new tune with the same columns shows without a code change; missing
 //! or unreadable results are a message that names the file, never a panic.
 
@@ -28,11 +28,12 @@ pub const LAWS: [(&str, &str); 4] = [
 ];
 /// The stages of a law's tune in the order they ran: the file-name prefix and what it was
 /// (studies/README.md, "Tuning the presets").
-pub const STAGES: [(&str, &str); 4] = [
+pub const STAGES: [(&str, &str); 5] = [
     ("", "particle swarm"),
     ("refine_", "compass search from the previous preset"),
     ("refine2_", "compass search from stage 1's best"),
     ("refine3_", "particle swarm, the rest of the budget"),
+    ("refine4_", "compass search again under the shipped filter"),
 ];
 /// The objective terms (tune_*.json): flat-road ones, then the road one.
 pub const FLAT_TERMS: [&str; 2] = ["J_flat", "J_t3flat"];
@@ -69,10 +70,14 @@ pub struct LawTune {
 }
 
 impl LawTune {
-    /// The least-cost evaluation over every stage (ties: the first that ran).
+    /// The least-cost evaluation of the last stage that ran (ties: the first): each
+    /// stage starts from the best before it, and the last one ran under the preset as it
+    /// ships (the baselines' stage 4 reran under the adaptive law's new filter).
     pub fn chosen(&self) -> Option<&Evaluation> {
+        let last = self.evaluations.iter().map(|e| e.stage).max()?;
         self.evaluations
             .iter()
+            .filter(|e| e.stage == last)
             .min_by(|a, b| a.cost.total_cmp(&b.cost))
     }
 

@@ -523,21 +523,20 @@ impl ControllerParams {
         let mut p = ControllerParams::default();
         if g == GainPreset::Tuned {
             // Issue 13, found by `harness tune` (studies/README.md: the objective, the
-            // cases, the budget; every evaluation in studies/tune_results/). The adaptive
-            // law: the best of the first 40-evaluation tune (road seed 1) with `k1` and
-            // `pe_rate` moved past that tune's bounds (cost 1.61 against 1.86 on the
-            // 3-seed objective of studies/tune_adaptive.json, whose own 32 evaluations
-            // reached 2.74: docs/control.md section 9); fixed by `set`: the switches below.
+            // cases, the budget; every evaluation in studies/tune_results/): two compass
+            // searches of 256 evaluations from the previous preset (studies/refine_adaptive
+            // .json, refine2_adaptive.json), cost 1.614 -> 1.049 -> 0.929 on the 3-seed
+            // objective (docs/control.md section 9); fixed by `set`: the switches below.
             p.k1 = 3.0;
-            p.k2 = 29.67224466107989;
+            p.k2 = 15.0;
             p.k3 = 6.559598799561771;
-            p.k2_rough = 15.0;
-            p.k3_rough = 4.999999999999999;
-            p.lambda = 2.464260633566711e-06;
-            p.eps_r = 0.0010000000000000002;
-            p.pe_rate = 80.0;
-            p.e2_dead_zone = 0.10278291143755135;
-            p.meas_filter_hz = 0.5;
+            p.k2_rough = 8.0;
+            p.k3_rough = 8.408964152537143;
+            p.lambda = 2.015187166394155e-06;
+            p.eps_r = 0.0004272870063962339;
+            p.pe_rate = 33.735720274286564;
+            p.e2_dead_zone = 0.533171780377633;
+            p.meas_filter_hz = 0.7071067811865476;
             // The accelerometer while it is connected, the rate derivative at
             // pe_fallback_hz if it is not (docs/control.md section 2: measured without it).
             p.pe_accel = AccelSource::Auto;
@@ -549,19 +548,21 @@ impl ControllerParams {
             p.sched_r_lo = 0.03;
             p.sched_r_hi = 0.08;
             p.k1_rough = 1.0;
-            // hmpc: the first tune's best (tanh, beat linear) with T_mpc moved down by a
-            // probe (cost 237.9 against 251.0 on the 3-seed objective; the new tunes'
-            // best: 252.1 tanh, 276.5 linear): docs/control.md section 9.
+            // hmpc: the compass search from the previous preset (studies/refine_hmpc_tanh
+            // .json; tanh, which beat linear in the first tune), cost 237.9 -> 220.2; its
+            // second stage and a 384-evaluation swarm found nothing lower (224.6):
+            // docs/control.md section 9.
             p.hmpc_damping = HmpcDamping::Tanh;
-            p.t_mpc = 0.06;
+            p.t_mpc = 0.042770058374482174;
             p.hmpc_q = 100000000.00000018;
             p.hmpc_r = 0.0010000000000000002;
             p.hmpc_s = 0.0037094838449811683;
-            // pi: the first tune's best with pi_ki moved down by a probe (cost 188.8
-            // against 191.6; the new tune's best: 209.5): docs/control.md section 9.
-            p.pi_kp = 74.70358434721909;
-            p.pi_ki = 86.0;
-            p.pi_dead_band = 0.0015407328331803573;
+            // pi: the compass search from the previous preset (studies/refine_pi.json),
+            // cost 188.8 -> 181.1; its second stage and a 384-evaluation swarm found
+            // nothing lower (182.8): docs/control.md section 9.
+            p.pi_kp = 80.27705654318345;
+            p.pi_ki = 79.78881062212236;
+            p.pi_dead_band = 0.000836109724039066;
         }
         p
     }
