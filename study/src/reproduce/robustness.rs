@@ -384,7 +384,7 @@ pub fn versus(tuned: &Table, paper: &Table) -> Result<Value, String> {
     Ok(Value::Object(out))
 }
 
-/// What the tunes ran (studies/tune_*.json: each case's plant road class, seed and
+/// What the tunes ran (studies/tune_*.json and refine*.json: each case's plant road class, seed and
 /// speed), to show that a study's conditions are held out: the road seeds of the cases on
 /// a road (not flat), their speeds, and how many of `t`'s conditions use such a seed.
 pub fn held_out(root: &Path, t: &Table) -> Result<Value, String> {
@@ -393,7 +393,7 @@ pub fn held_out(root: &Path, t: &Table) -> Result<Value, String> {
         .map_err(|e| format!("cannot read {}: {e}", dir.display()))?
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with("tune_") && n.ends_with(".json"))
+        .filter(|n| (n.starts_with("tune_") || n.starts_with("refine")) && n.ends_with(".json"))
         .collect();
     files.sort();
     let (mut seeds, mut speeds) = (Vec::<i64>::new(), Vec::<f64>::new());
@@ -1039,9 +1039,14 @@ mod tests {
         assert_eq!(h["road_seeds"], json!([1, 6, 7]));
         assert_eq!(h["speeds_kmh"], json!([40.0]));
         assert_eq!(h["rows_with_a_tuning_seed"], 1);
-        assert!(h["tune_files"]
-            .as_array()
-            .unwrap()
-            .contains(&json!("studies/tune_adaptive.json")));
+        for f in [
+            "studies/tune_adaptive.json",
+            "studies/refine2_adaptive.json",
+        ] {
+            assert!(
+                h["tune_files"].as_array().unwrap().contains(&json!(f)),
+                "{f}"
+            );
+        }
     }
 }
