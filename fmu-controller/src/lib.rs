@@ -25,6 +25,20 @@ use suspension::control::{
 };
 use suspension::rbf::RbfNetwork;
 
+pub mod network_cache;
+
+/// Frees the parsed networks the instances of this copy of the library share when the
+/// host unloads it (`dlclose` runs `.fini_array`), as the plant's road tables.
+#[cfg(all(target_os = "linux", feature = "export"))]
+#[used]
+#[link_section = ".fini_array"]
+static RELEASE_NETWORKS_ON_UNLOAD: extern "C" fn() = {
+    extern "C" fn release() {
+        network_cache::release_all();
+    }
+    release
+};
+
 /// The preset an instance starts with (docs/control.md section 8).
 pub const DEFAULT_GAINS: GainPreset = GainPreset::Tuned;
 
@@ -88,7 +102,7 @@ impl ControllerFmu {
                 ),
             }
         };
-        match RbfNetwork::load(&path) {
+        match network_cache::load(&path) {
             Ok(net) => {
                 self.network = Some(net);
                 self.network_file = value.to_string();
@@ -358,7 +372,7 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             ModelError::new(format!("no fmuResourceLocation given: the controller reads its network from <resources>/{NETWORK_FILE}"))
         })?;
         let path = dir.join(NETWORK_FILE);
-        let net = RbfNetwork::load(&path).map_err(ModelError::new)?;
+        let net = network_cache::load(&path).map_err(ModelError::new)?;
         let untrained = net.weights().iter().all(|&w| w == 0.0);
         log.info(&format!(
             "network {}: {} neurons{}; {}",

@@ -278,3 +278,113 @@ fn gains_preset_sets_defaults_and_an_explicit_value_wins_in_either_order() {
     let e = set_string(&mut m, "gains", "fast").unwrap_err();
     assert!(e.contains("gains") && e.contains("paper, tuned"), "{e}");
 }
+
+/// Every bit of a network: its data (the rest is derived from it by the parse) and the
+/// derived factor tables (`PartialEq`).
+fn same_network(a: &RbfNetwork, b: &RbfNetwork) -> bool {
+    let bits = |n: &RbfNetwork| {
+        let mut v: Vec<u64> = n.weights().iter().map(|w| w.to_bits()).collect();
+        v.extend(n.widths().iter().map(|w| w.to_bits()));
+        v.extend(n.centres().iter().flatten().map(|c| c.to_bits()));
+        v
+    };
+    bits(a) == bits(b) && a.to_json_string() == b.to_json_string() && a == b
+}
+
+fn resources_with(name: &str, network_text: &str) -> PathBuf {
+    let dir = tmp_dir(name);
+    std::fs::write(dir.join(NETWORK_FILE), network_text).unwrap();
+    dir
+}
+
+fn loaded(dir: &Path) -> ControllerFmu {
+    let mut m = ControllerFmu::new_default();
+    m.load_resources(Some(dir), &mut Collect::default())
+        .unwrap();
+    m
+}
+
+#[test]
+fn instances_with_different_network_files_get_their_own_networks() {
+    let paper = std::fs::read_to_string(shipped_resources().join(NETWORK_FILE)).unwrap();
+    let wide = std::fs::read_to_string(shipped_resources().join("network_wide.json")).unwrap();
+    let (dir_a, dir_b) = (
+        resources_with("own_a", &paper),
+        resources_with("own_b", &wide),
+    );
+    let fresh_a = RbfNetwork::load(&dir_a.join(NETWORK_FILE)).unwrap();
+    let fresh_b = RbfNetwork::load(&dir_b.join(NETWORK_FILE)).unwrap();
+    assert!(!same_network(&fresh_a, &fresh_b));
+    // Interleaved: a, b, a again (the second a is served from the library's cache).
+    let a = loaded(&dir_a);
+    let b = loaded(&dir_b);
+    let a2 = loaded(&dir_a);
+    assert!(same_network(a.network().unwrap(), &fresh_a));
+    assert!(same_network(b.network().unwrap(), &fresh_b));
+    assert!(same_network(a2.network().unwrap(), &fresh_a));
+    // Through the network_file parameter: only that instance changes.
+    let mut c = loaded(&dir_a);
+    // (dir_a holds only rbf_network.json: a relative name of another file is refused.)
+    assert!(set_string(&mut c, "network_file", "network_wide.json").is_err());
+    assert!(same_network(c.network().unwrap(), &fresh_a));
+    let abs_b = dir_b.join(NETWORK_FILE).display().to_string();
+    set_string(&mut c, "network_file", &abs_b).unwrap();
+    assert!(same_network(c.network().unwrap(), &fresh_b));
+    assert!(same_network(a.network().unwrap(), &fresh_a));
+}
+
+#[test]
+fn a_network_from_the_cache_has_the_bits_of_a_fresh_parse() {
+    for file in [NETWORK_FILE, "network_wide.json"] {
+        let path = shipped_resources().join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut first = ready();
+        set_string(&mut first, "network_file", file).unwrap();
+        assert!(
+            mrd_aas_controller::network_cache::NETWORKS.contains(&text),
+            "{file} is kept after a load"
+        );
+        let mut second = ready();
+        set_string(&mut second, "network_file", file).unwrap();
+        let fresh = RbfNetwork::load(&path).unwrap();
+        assert!(same_network(first.network().unwrap(), &fresh), "{file}");
+        assert!(same_network(second.network().unwrap(), &fresh), "{file}");
+        // And the law the two instances run gives the same bits.
+        first
+            .exit_initialization(0.0, &mut Collect::default())
+            .unwrap();
+        second
+            .exit_initialization(0.0, &mut Collect::default())
+            .unwrap();
+        assert!(
+            drive(&mut first, 0, 300) == drive(&mut second, 0, 300),
+            "{file}"
+        );
+    }
+}
+
+#[test]
+fn an_edited_network_file_is_read_again() {
+    let shipped = RbfNetwork::load(&shipped_resources().join(NETWORK_FILE)).unwrap();
+    let dir = resources_with("edited", &shipped.to_json_string());
+    let before = loaded(&dir);
+    assert!(same_network(before.network().unwrap(), &shipped));
+    // Two weights swapped: a file of the same length, written right after the first
+    // (a key of length and modification time could miss it).
+    let mut edited = shipped.clone();
+    edited.weights_mut().swap(0, 1);
+    assert_ne!(
+        edited.weights()[0].to_bits(),
+        shipped.weights()[0].to_bits()
+    );
+    let text = edited.to_json_string();
+    assert_eq!(text.len(), shipped.to_json_string().len());
+    std::fs::write(dir.join(NETWORK_FILE), &text).unwrap();
+    let after = loaded(&dir);
+    assert!(same_network(after.network().unwrap(), &edited));
+    // The instance made before keeps the network it read.
+    assert!(same_network(before.network().unwrap(), &shipped));
+    // Back to the first text: that network again.
+    std::fs::write(dir.join(NETWORK_FILE), shipped.to_json_string()).unwrap();
+    assert!(same_network(loaded(&dir).network().unwrap(), &shipped));
+}

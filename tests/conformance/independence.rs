@@ -288,3 +288,35 @@ fn unloading_the_plant_frees_its_shared_road_tables() {
     assert_eq!(mappings_of(&so), 0, "mrd_aas_plant.so is still mapped");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The controller's parsed networks are shared by the instances of one loaded copy of
+/// the library (`fmu-controller`'s network cache); unloading the library frees them
+/// (`.fini_array` hook in fmu-controller). Without the hook each load/run/unload would
+/// keep that copy's parsed network and its 31 kB text: tens of kB per cycle.
+#[test]
+fn unloading_the_controller_frees_its_parsed_networks() {
+    if !measures_in_a_child(
+        "unloading_the_controller_frees_its_parsed_networks",
+        "controller cycles",
+    ) {
+        return;
+    }
+    let dir = unpack(&fmu_path("mrd_aas_controller"));
+    let so = dir.join("binaries/linux64/mrd_aas_controller.so");
+    let cycle = || load_run_unload(&dir, &so, |_, _| {}, None);
+    for _ in 0..5 {
+        cycle(); // warm up allocator pools
+    }
+    let (heap_before, counter) = heap_in_use();
+    for _ in 0..20 {
+        cycle();
+    }
+    let heap_grown = heap_in_use().0 as i64 - heap_before as i64;
+    println!("controller cycles: heap in use {heap_grown:+} B over 20 ({counter})");
+    assert!(
+        heap_grown < 4096,
+        "the heap in use grew by {heap_grown} B over 20 controller load/run/unload cycles ({counter})"
+    );
+    assert_eq!(mappings_of(&so), 0, "mrd_aas_controller.so is still mapped");
+    let _ = std::fs::remove_dir_all(dir);
+}

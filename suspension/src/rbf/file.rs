@@ -7,13 +7,19 @@ use std::path::Path;
 impl RbfNetwork {
     /// Reads and validates a network JSON file. Errors name the file and the field.
     pub fn load(path: &Path) -> Result<Self, RbfError> {
-        let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| RbfError {
-            source: source.clone(),
+        let text = Self::read_file(path)?;
+        Self::from_json_str(&text, &path.display().to_string())
+    }
+
+    /// The text of a network file, unparsed, with [`RbfNetwork::load`]'s error when it
+    /// cannot be read (for callers that keep parsed networks by their text):
+    /// `from_json_str(&read_file(p)?, &p.display().to_string())` is `load(p)`.
+    pub fn read_file(path: &Path) -> Result<String, RbfError> {
+        std::fs::read_to_string(path).map_err(|e| RbfError {
+            source: path.display().to_string(),
             field: None,
             problem: format!("cannot read the network file: {e}"),
-        })?;
-        Self::from_json_str(&text, &source)
+        })
     }
 
     /// Parses and validates network JSON; `source` names it in errors (a file path).
