@@ -271,22 +271,29 @@ fn unloading_the_plant_frees_its_shared_road_tables() {
         assert_eq!(unsafe { (fmi.fmi2SetString)(c, &road_vr, 1, &value) }, OK);
     };
     // A stop time: the plant builds the table for the whole 1 s run.
-    let cycle = || load_run_unload(&dir, &so, road_b, Some(1.0));
+    twenty_cycles_keep_no_memory("road B", &so, || {
+        load_run_unload(&dir, &so, road_b, Some(1.0))
+    });
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Five warm-up cycles (allocator pools), then 20 measured ones: the heap in use grows by
+/// less than 4 kB and the library is unmapped at the end.
+fn twenty_cycles_keep_no_memory(what: &str, so: &Path, cycle: impl Fn()) {
     for _ in 0..5 {
-        cycle(); // warm up allocator pools
+        cycle();
     }
     let (heap_before, counter) = heap_in_use();
     for _ in 0..20 {
         cycle();
     }
     let heap_grown = heap_in_use().0 as i64 - heap_before as i64;
-    println!("road B cycles: heap in use {heap_grown:+} B over 20 ({counter})");
+    println!("{what} cycles: heap in use {heap_grown:+} B over 20 ({counter})");
     assert!(
         heap_grown < 4096,
-        "the heap in use grew by {heap_grown} B over 20 road-B load/run/unload cycles ({counter})"
+        "the heap in use grew by {heap_grown} B over 20 {what} load/run/unload cycles ({counter})"
     );
-    assert_eq!(mappings_of(&so), 0, "mrd_aas_plant.so is still mapped");
-    let _ = std::fs::remove_dir_all(dir);
+    assert_eq!(mappings_of(so), 0, "{} is still mapped", so.display());
 }
 
 /// The controller's parsed networks are shared by the instances of one loaded copy of
@@ -303,20 +310,8 @@ fn unloading_the_controller_frees_its_parsed_networks() {
     }
     let dir = unpack(&fmu_path("mrd_aas_controller"));
     let so = dir.join("binaries/linux64/mrd_aas_controller.so");
-    let cycle = || load_run_unload(&dir, &so, |_, _| {}, None);
-    for _ in 0..5 {
-        cycle(); // warm up allocator pools
-    }
-    let (heap_before, counter) = heap_in_use();
-    for _ in 0..20 {
-        cycle();
-    }
-    let heap_grown = heap_in_use().0 as i64 - heap_before as i64;
-    println!("controller cycles: heap in use {heap_grown:+} B over 20 ({counter})");
-    assert!(
-        heap_grown < 4096,
-        "the heap in use grew by {heap_grown} B over 20 controller load/run/unload cycles ({counter})"
-    );
-    assert_eq!(mappings_of(&so), 0, "mrd_aas_controller.so is still mapped");
+    twenty_cycles_keep_no_memory("controller", &so, || {
+        load_run_unload(&dir, &so, |_, _| {}, None)
+    });
     let _ = std::fs::remove_dir_all(dir);
 }
