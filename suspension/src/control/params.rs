@@ -536,7 +536,12 @@ impl ControllerParams {
             p.eps_r = 0.0004272870063962339;
             p.pe_rate = 33.735720274286564;
             p.e2_dead_zone = 0.533171780377633;
-            p.meas_filter_hz = 0.7071067811865476;
+            // The tune's value (0.5 Hz times one compass step of sqrt(2)); that it equals
+            // 1/sqrt(2) is a coincidence of the search grid, not a constant.
+            #[allow(clippy::approx_constant)]
+            {
+                p.meas_filter_hz = 0.7071067811865476;
+            }
             // The accelerometer while it is connected, the rate derivative at
             // pe_fallback_hz if it is not (docs/control.md section 2: measured without it).
             p.pe_accel = AccelSource::Auto;
