@@ -6,79 +6,30 @@
 
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use study::reproduce::exec::RunData;
 use study::reproduce::report::{self, TargetVerdict, TargetVerdictRow};
 use study::reproduce::{figures, numbers, plan, traces::Traces, tune_results};
 
-fn read_json(p: &Path) -> Value {
-    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
+mod written;
+
+use written::Written;
 
 fn root() -> PathBuf {
     study::package::workspace_root()
 }
 
-/// The checked-in report folder's runs (summary and derived metrics), bench and summary.
-struct Written {
-    summary: Value,
-    bench: Value,
-    specs: Vec<plan::RunSpec>,
-    runs: BTreeMap<String, RunData>,
-}
-
+/// The checked-in report folder, without its robustness document (the sections under
+/// test here do not read it).
 fn checked_in() -> Written {
-    let dir = root().join("report");
-    let specs = plan::runs();
-    let mut runs = BTreeMap::new();
-    for s in &specs {
-        let p = |f: &str| dir.join("runs").join(format!("{}.{f}.json", s.name));
-        if p("summary").is_file() {
-            runs.insert(
-                s.name.clone(),
-                RunData {
-                    spec: s.clone(),
-                    summary: read_json(&p("summary")),
-                    derived: read_json(&p("derived")),
-                    traces: Traces::default(),
-                    dir: PathBuf::new(),
-                    seconds: 0.0,
-                },
-            );
-        }
-    }
-    Written {
-        summary: read_json(&dir.join("summary.json")),
-        bench: read_json(&dir.join("bench.json")),
-        specs,
-        runs,
-    }
+    let mut w = written::read_written(&root().join("report"));
+    w.robustness = None;
+    w
 }
 
 fn render(w: &Written, quick_stop: Option<f64>) -> report::Report {
-    let sources = numbers::Sources {
-        runs: w
-            .runs
-            .iter()
-            .map(|(k, r)| (k.clone(), (&r.summary, &r.derived)))
-            .collect(),
-        bench: &w.bench,
-        robustness: &Value::Null,
-    };
-    let mut nums = numbers::Numbers::new(sources);
     let figures: Vec<String> = vec!["fig6a_tuned.png".into(), "pareto.png".into()];
-    let ctx = report::Ctx {
-        runs: &w.runs,
-        specs: &w.specs,
-        bench: &w.bench,
-        provenance: &w.summary["provenance"],
-        quick_stop,
-        figures: &figures,
-        threads: 2,
-        robustness: None,
-    };
-    report::render(&ctx, &mut nums, report::TEMPLATE, report::CLAIMS)
+    written::render_written(w, quick_stop, &figures, report::TEMPLATE, report::CLAIMS)
         .unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -7,6 +7,7 @@
 //! packaged FMUs (`cargo run -p harness -- package`).
 
 mod support;
+mod written;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -87,10 +88,7 @@ fn first() -> &'static Path {
     DIR.get_or_init(|| reproduce_into("a"))
 }
 
-fn read_json(p: &Path) -> Value {
-    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
+use written::read_json;
 
 /// Table rows of a markdown text (header and separator rows dropped), as cells.
 fn table_rows(md: &str) -> Vec<Vec<String>> {

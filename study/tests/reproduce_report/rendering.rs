@@ -3,82 +3,22 @@
 
 use super::*;
 
-/// A written report folder read back: its summary, bench results and runs.
-struct Written {
-    summary: Value,
-    bench: Value,
-    /// `robustness.json`, if the folder has one.
-    robustness: Option<Value>,
-    specs: Vec<study::reproduce::plan::RunSpec>,
-    runs: std::collections::BTreeMap<String, study::reproduce::exec::RunData>,
-}
+use super::written::{read_written, Written};
 
-fn read_written(dir: &Path) -> Written {
-    use study::reproduce::{exec::RunData, plan, traces::Traces};
-    let specs = plan::runs();
-    let mut runs = std::collections::BTreeMap::new();
-    for s in &specs {
-        let p = |f: &str| dir.join("runs").join(format!("{}.{f}.json", s.name));
-        if !p("summary").is_file() {
-            continue;
-        }
-        let data = RunData {
-            spec: s.clone(),
-            summary: read_json(&p("summary")),
-            derived: read_json(&p("derived")),
-            traces: Traces::default(),
-            dir: PathBuf::new(),
-            seconds: 0.0,
-        };
-        runs.insert(s.name.clone(), data);
-    }
-    Written {
-        summary: read_json(&dir.join("summary.json")),
-        bench: read_json(&dir.join("bench.json")),
-        robustness: dir
-            .join("robustness.json")
-            .is_file()
-            .then(|| read_json(&dir.join("robustness.json"))),
-        specs,
-        runs,
-    }
-}
-
-/// The report of `w` from a template and a claims table.
+/// The report of `w` from a template and a claims table, with the folder's figures.
 fn render_written(
     w: &Written,
     quick_stop: Option<f64>,
     template: &str,
     claims: &str,
 ) -> Result<study::reproduce::report::Report, String> {
-    use study::reproduce::{numbers, report};
     let figures: Vec<String> = w.summary["figures"]
         .as_array()
         .unwrap()
         .iter()
         .map(|f| f.as_str().unwrap().to_string())
         .collect();
-    let sources = numbers::Sources {
-        runs: w
-            .runs
-            .iter()
-            .map(|(k, r)| (k.clone(), (&r.summary, &r.derived)))
-            .collect(),
-        bench: &w.bench,
-        robustness: w.robustness.as_ref().unwrap_or(&Value::Null),
-    };
-    let mut nums = numbers::Numbers::new(sources);
-    let ctx = report::Ctx {
-        runs: &w.runs,
-        specs: &w.specs,
-        bench: &w.bench,
-        provenance: &w.summary["provenance"],
-        quick_stop,
-        figures: &figures,
-        threads: 2,
-        robustness: w.robustness.as_ref(),
-    };
-    report::render(&ctx, &mut nums, template, claims)
+    super::written::render_written(w, quick_stop, &figures, template, claims)
 }
 
 /// The report rendered again from a written report folder's runs, bench and provenance:
