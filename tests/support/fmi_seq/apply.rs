@@ -191,6 +191,12 @@ impl Session<'_> {
                 if l && (s == OK || s == WARNING) {
                     self.t = t;
                     self.stop = None; // unknown after a restore: not judged
+                    if self.crafted[*slot as usize] {
+                        // The instance is now in whatever state the damaged bytes held
+                        // (a fuzzed finding: the model had assumed the state it was in
+                        // when they were read); fmi2Reset must bring it back to a known one.
+                        self.reset_to_known_state("fmi2Reset after restoring a crafted state");
+                    }
                 }
             }
             Op::SetNullState => {
@@ -274,6 +280,7 @@ impl Session<'_> {
                 );
                 let _ = s;
                 if !pristine && s == OK {
+                    self.crafted[*into as usize] = true;
                     // A damaged state was accepted: it must still leave the instance in a
                     // state of the table, which the next calls check. Here: it can be
                     // set, and afterwards fmi2CancelStep is refused and fmi2Reset works.

@@ -19,6 +19,9 @@ pub(super) struct Session<'r> {
     pub(super) stop: Option<f64>,
     pub(super) states: [Option<(*mut c_void, St, f64)>; MAX_STATES],
     pub(super) bytes: [Option<(Vec<u8>, St, f64)>; MAX_STATES],
+    /// The state in this slot came from damaged bytes the FMU accepted: the instance state
+    /// it restores is the one inside those bytes, which the model cannot know.
+    pub(super) crafted: [bool; MAX_STATES],
     pub(super) bystander: Component,
     pub(super) by_sink: Box<LogSink>,
     pub(super) by_k: usize,
@@ -51,6 +54,7 @@ impl<'r> Session<'r> {
             stop: None,
             states: [None; MAX_STATES],
             bytes: Default::default(),
+            crafted: [false; MAX_STATES],
             bystander,
             by_sink,
             by_k: 0,
@@ -227,6 +231,7 @@ impl<'r> Session<'r> {
     }
 
     pub(super) fn free_state(&mut self, slot: usize) {
+        self.crafted[slot] = false;
         if let Some((mut p, _, _)) = self.states[slot].take() {
             let c = self.c();
             if c.is_null() {
@@ -481,10 +486,16 @@ impl<'r> Session<'r> {
                 ),
             );
         }
-        let s = unsafe { (fmi.fmi2Reset)(c) };
+        self.reset_to_known_state("fmi2Reset after a crafted state");
+    }
+
+    /// fmi2Reset, which must work from any state a restored state can hold; the model is
+    /// then Instantiated at t = 0 (or records that the instance is stuck).
+    pub(super) fn reset_to_known_state(&mut self, call: &str) {
+        let s = unsafe { (self.fmi().fmi2Reset)(self.c()) };
         if s != OK {
             self.find(
-                "fmi2Reset after a crafted state",
+                call,
                 format!("answered {}: the instance is stuck", status_name(s)),
             );
             self.st = if s == FATAL { St::Fatal } else { St::Error };
