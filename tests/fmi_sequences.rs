@@ -69,26 +69,39 @@ fn controller_call_sequences_follow_the_state_table() {
     sequences("mrd_aas_controller", &[], &[]);
 }
 
-/// Inputs the long fuzz campaign found (`fuzz/regressions/fmi_seq_controller/`), decoded
-/// as the fuzz target decodes them and run through the same oracle here, so the normal
-/// suite checks them without the nightly toolchain. The one there now: a damaged FMU
-/// state the FMU accepted, restored a second time after an fmi2Error; the oracle had
-/// assumed the instance state it was in when the bytes were read, while the FMU restores
-/// the one inside them (a false finding of the oracle, fixed: it now resets after
-/// restoring a crafted state).
+/// The sequence targets' regression inputs (`fuzz/regressions/fmi_seq_<model>/`: what
+/// the fuzz campaigns found), decoded as the fuzz targets decode them and run through the
+/// same oracle here, so the normal suite checks them without the nightly toolchain.
+/// Among them, found by this stop's long campaign on the controller (after 510,531
+/// executions) and the plant (900,664): a damaged FMU state the FMU accepted, restored a
+/// second time after an fmi2Error; the oracle had assumed the instance state it was in
+/// when the bytes were read, while the FMU restores the one inside them (a false finding
+/// of the oracle, fixed: it now resets after restoring a crafted state).
 #[test]
-fn controller_sequences_found_by_the_fuzz_campaign_follow_the_state_table() {
-    let dir = mrd_aas::workspace_root().join("fuzz/regressions/fmi_seq_controller");
-    let runner = Runner::new("mrd_aas_controller", &[], &[]);
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        let ops = decode(&std::fs::read(&path).unwrap(), 64);
-        let findings = runner.run(&ops);
-        assert!(findings.is_empty(), "{}: {findings:#?}", path.display());
-        n += 1;
+fn sequences_found_by_the_fuzz_campaigns_follow_the_state_table() {
+    for (target, id, profiles) in [
+        ("fmi_seq_controller", "mrd_aas_controller", &[][..]),
+        (
+            "fmi_seq_plant",
+            "mrd_aas_plant",
+            mrd_aas::fmi_seq::PLANT_PROFILES,
+        ),
+    ] {
+        let dir = mrd_aas::workspace_root()
+            .join("fuzz/regressions")
+            .join(target);
+        let runner = Runner::new(id, &[], profiles);
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            // The fuzz targets' bound on calls per input (fuzz_targets/common.rs).
+            let ops = decode(&std::fs::read(&path).unwrap(), 64);
+            let findings = runner.run(&ops);
+            assert!(findings.is_empty(), "{}: {findings:#?}", path.display());
+            n += 1;
+        }
+        assert!(n >= 1, "no input in {}", dir.display());
     }
-    assert!(n >= 1, "no input in {}", dir.display());
 }
 
 /// Writes the seed corpus of the `fmu_state` fuzz target (serialized states of each FMU
