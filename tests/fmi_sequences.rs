@@ -71,7 +71,8 @@ fn controller_call_sequences_follow_the_state_table() {
 
 /// The sequence targets' regression inputs (`fuzz/regressions/fmi_seq_<model>/`: what
 /// the fuzz campaigns found), decoded as the fuzz targets decode them and run through the
-/// same oracle here, so the normal suite checks them without the nightly toolchain.
+/// same oracle here (the plant with the proptest's start profiles; its fuzz target's differ
+/// in h_int only), so the normal suite checks them without the nightly toolchain.
 /// Among them, found by this stop's long campaign on the controller (after 510,531
 /// executions) and the plant (900,664): a damaged FMU state the FMU accepted, restored a
 /// second time after an fmi2Error; the oracle had assumed the instance state it was in
