@@ -74,10 +74,11 @@ fn controller_call_sequences_follow_the_state_table() {
 /// same oracle here (the plant with the proptest's start profiles; its fuzz target's differ
 /// in h_int only), so the normal suite checks them without the nightly toolchain.
 /// Among them, found by this stop's long campaign on the controller (after 510,531
-/// executions), the plant (900,664) and the oscillator (553,107): a damaged FMU state the FMU accepted, restored a
-/// second time after an fmi2Error; the oracle had assumed the instance state it was in
-/// when the bytes were read, while the FMU restores the one inside them (a false finding
-/// of the oracle, fixed: it now resets after restoring a crafted state).
+/// executions), the plant (900,664) and the oscillator (553,107): a damaged FMU state the
+/// FMU accepted, restored a second time after an fmi2Error; the oracle had assumed the
+/// instance state it was in when the bytes were read, while the FMU restores the one
+/// inside them (a false finding of the oracle, fixed: it now resets after restoring a
+/// crafted state).
 #[test]
 fn sequences_found_by_the_fuzz_campaigns_follow_the_state_table() {
     let plant = mrd_aas::fmi_seq::PLANT_PROFILES;
