@@ -9,6 +9,7 @@ Tuning seeds: road seed 1 (the shipped scenarios') plus 6 and 7. Held out, never
 tune: road seeds 2-5, drift200_tau3, fig6b_tau3_roadC, mass400_tau3_flat (and fig6b).
 """
 import json
+import math
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -219,14 +220,18 @@ def refine_file(doc, law):
     return doc
 
 
-def refine2_file(stage1, law_file):
-    """Stage 2: the same compass search from stage 1's best (studies/tune_results/
-    refine_<law>_best.json); a bound within one first step of that best (in the searched
-    space) is moved out by a factor of 2, the same rule for every law."""
-    import math
-    doc = json.loads(json.dumps(stage1))
+def stage1_best(law_file):
+    """The values of stage 1's best evaluation (studies/tune_results/refine_<law>_best.json)."""
     with open(os.path.join(HERE, "tune_results", f"refine_{law_file}_best.json")) as f:
-        best = json.load(f)["values"]
+        return json.load(f)["values"]
+
+
+def refine2_file(stage1, law_file):
+    """Stage 2: the same compass search from stage 1's best; a bound within one first step
+    of that best (in the searched space) is moved out by a factor of 2, the same rule for
+    every law."""
+    doc = json.loads(json.dumps(stage1))
+    best = stage1_best(law_file)
     doc["description"] = doc["description"].replace(
         "refinement of", "refinement, stage 2 (from stage 1's best, bounds moved out where it came within a step of one), of", 1
     )
@@ -269,23 +274,17 @@ def swarm_rest_file(stage2):
 # Stage 4, baselines only: every law reads the measurement filter and roughness schedule
 # of the tuned preset (meas_filter_hz, sched_*: shared fields), and the adaptive law's
 # stage 2 moved meas_filter_hz from 0.5 to 0.707 Hz, after the baselines' stages 1-3 ran.
-# So the baselines' compass search runs again from their adopted values, under the preset
-# as shipped; its best is their preset. (Their stages 1-3 ran under the 0.5 Hz filter.)
-ADOPTED_BASELINES = {
-    "T_mpc": 0.042770058374482174,
-    "pi_kp": 80.27705654318345,
-    "pi_ki": 79.78881062212236,
-    "pi_dead_band": 0.000836109724039066,
-}
-
-
-def baseline_again_file(stage1, law):
+# So the baselines' compass search runs again from their adopted values (stage 1's best,
+# which stages 2 and 3 did not beat), under the preset as shipped; its best is their
+# preset. (Their stages 1-3 ran under the 0.5 Hz filter.)
+def baseline_again_file(stage1, law_file):
     doc = json.loads(json.dumps(stage1))
+    best = stage1_best(law_file)
     doc["description"] = doc["description"].replace(
         "refinement of", "refinement, stage 4 (again from the adopted values, under the shipped preset's 0.707 Hz measurement filter), of", 1
     )
     for prm in doc["tune"]["parameters"]:
-        prm["start"] = ADOPTED_BASELINES.get(prm["name"], prm["start"])
+        prm["start"] = best[prm["name"]]
     return doc
 
 
