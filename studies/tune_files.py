@@ -220,10 +220,27 @@ def refine_file(doc, law):
     return doc
 
 
-def stage1_best(law_file):
-    """The values of stage 1's best evaluation (studies/tune_results/refine_<law>_best.json)."""
-    with open(os.path.join(HERE, "tune_results", f"refine_{law_file}_best.json")) as f:
+def stage_best(stage_prefix, law_file):
+    """The values of a stage's best evaluation (studies/tune_results/<stage><law>_best.json)."""
+    with open(os.path.join(HERE, "tune_results", f"{stage_prefix}{law_file}_best.json")) as f:
         return json.load(f)["values"]
+
+
+def stage1_best(law_file):
+    return stage_best("refine_", law_file)
+
+
+def move_bounds_out(prm, x):
+    """Stage 2's rule: a bound within one first step of `x` (in the searched space) moves out
+    by a factor of 2 (log) or half the range (linear); hmpc_N's integer box stays."""
+    lo, hi = prm["low"], prm["high"]
+    log = prm.get("scale") == "log"
+    span = (math.log(hi) - math.log(lo)) if log else (hi - lo)
+    near = lambda a, b: ((math.log(a) - math.log(b)) if log else (a - b)) < REFINE_STEP * span
+    if near(x, lo) and prm["name"] != "hmpc_N":
+        prm["low"] = lo / 2 if log else lo - (hi - lo) / 2
+    if near(hi, x) and prm["name"] != "hmpc_N":
+        prm["high"] = hi * 2 if log else hi + (hi - lo) / 2
 
 
 def refine2_file(stage1, law_file):
@@ -237,14 +254,7 @@ def refine2_file(stage1, law_file):
     )
     for prm in doc["tune"]["parameters"]:
         x = best[prm["name"]]
-        lo, hi = prm["low"], prm["high"]
-        log = prm.get("scale") == "log"
-        span = (math.log(hi) - math.log(lo)) if log else (hi - lo)
-        near = lambda a, b: ((math.log(a) - math.log(b)) if log else (a - b)) < REFINE_STEP * span
-        if near(x, lo) and prm["name"] != "hmpc_N":
-            prm["low"] = lo / 2 if log else lo - (hi - lo) / 2
-        if near(hi, x) and prm["name"] != "hmpc_N":
-            prm["high"] = hi * 2 if log else hi + (hi - lo) / 2
+        move_bounds_out(prm, x)
         prm["start"] = x
     return doc
 
@@ -285,6 +295,45 @@ def baseline_again_file(stage1, law_file):
     )
     for prm in doc["tune"]["parameters"]:
         prm["start"] = best[prm["name"]]
+    return doc
+
+
+# Stage 5, every law, the same budget (REFINE_EVALUATIONS more each): the last fairness
+# gap of stages 1-4 was that only the adaptive law searched the measurement filter's corner
+# (meas_filter_hz, a field every law reads), while the baselines ran under the adaptive
+# law's choice. Here the baselines search it too, from their adopted values (stage 4's
+# start) and the adaptive law's box for it; the adaptive law goes on from stage 2's best
+# (both its stages were still improving), its bounds moved out by stage 2's rule.
+STAGE5_FILTER_BOX = (0.2, 1.6)
+
+
+
+def stage5_file(previous, law_file):
+    """Stage 5 from `previous` (the adaptive law's stage 2 file, a baseline's stage 4 file)."""
+    doc = json.loads(json.dumps(previous))
+    if law_file == "adaptive":
+        best, what = stage_best("refine2_", law_file), "from stage 2's best, bounds moved out by stage 2's rule"
+    else:
+        best = stage_best("refine4_", law_file)
+        # The corner as it ships: the adaptive law's stage 2 chose it.
+        best = dict(best, meas_filter_hz=stage_best("refine2_", "adaptive")["meas_filter_hz"])
+        what = (
+            "from the adopted values, the measurement filter's corner meas_filter_hz searched too "
+            f"(box {STAGE5_FILTER_BOX[0]}-{STAGE5_FILTER_BOX[1]} Hz, the adaptive law's; start: the shipped preset's)"
+        )
+        doc["tune"]["parameters"].append(param("meas_filter_hz", *STAGE5_FILTER_BOX))
+    label = "hmpc (tanh)" if law_file == "hmpc_tanh" else law_file
+    # Stage 1's text after its first sentence: the fixed switches, the cases, the objective.
+    rest = previous["description"].split(" over the box of the swarm tune. ", 1)[1]
+    doc["description"] = (
+        f"Issue 13: stage 5 of the {label} preset, a compass search of {REFINE_EVALUATIONS} more "
+        f"evaluations (the same for every law) {what}. " + rest
+    )
+    for prm in doc["tune"]["parameters"]:
+        x = best[prm["name"]]
+        move_bounds_out(prm, x)
+        prm["start"] = x
+        assert prm["low"] <= x <= prm["high"], prm
     return doc
 
 
@@ -366,6 +415,9 @@ def files():
             if law != "adaptive":
                 out[f"refine3_{law}.json"] = swarm_rest_file(out[f"refine2_{law}.json"])
                 out[f"refine4_{law}.json"] = baseline_again_file(out[f"refine_{law}.json"], law)
+    for law, previous in (("adaptive", "refine2"), ("pi", "refine4"), ("hmpc_tanh", "refine4")):
+        if os.path.exists(os.path.join(HERE, "tune_results", f"{previous}_{law}_best.json")):
+            out[f"refine5_{law}.json"] = stage5_file(out[f"{previous}_{law}.json"], law)
     return out
 
 
