@@ -224,11 +224,11 @@
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="k1" valueReference="35" description="Backstepping gain k1 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="3.0"/>
+      <Real min="0.0" max="1000000.0" start="3.548729808036162"/>
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="k2" valueReference="36" description="Backstepping gain k2 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="15.0"/>
+      <Real min="0.0" max="1000000.0" start="10.510136831077276"/>
     </ScalarVariable>
     <!-- 43 -->
     <ScalarVariable name="k3" valueReference="37" description="Backstepping gain k3 (Table 2)" causality="parameter" variability="fixed">
@@ -240,7 +240,7 @@
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="eps_r" valueReference="39" description="Robust term&apos;s epsilon_r (residual bound 0.2785*eps_r)" causality="parameter" variability="fixed">
-      <Real min="1e-9" max="1000.0" start="0.0004272870063962339"/>
+      <Real min="1e-9" max="1000.0" start="0.00022581846505080166"/>
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="d_max" valueReference="40" description="Bound of the pressure disturbance used by the robust term" causality="parameter" variability="fixed">
@@ -428,7 +428,7 @@
     </ScalarVariable>
     <!-- 92 -->
     <ScalarVariable name="pe_rate" valueReference="76" description="Rate of the prediction-error (composite) term of the mass estimator, w_hat&apos; += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)" causality="parameter" variability="fixed">
-      <Real unit="1/s" min="0.0" max="1000.0" start="33.735720274286564"/>
+      <Real unit="1/s" min="0.0" max="1000.0" start="41.86392917451956"/>
     </ScalarVariable>
     <!-- 93 -->
     <ScalarVariable name="pe_accel" valueReference="4" description="Acceleration of the prediction error: a_s_input (the a_s input), rate_derivative (filtered derivative of x2) or auto (a_s; if a_s reads exactly 0 since initialization while x2 moves by more than 0.01 m/s for 0.2 s, the rate derivative at pe_fallback_hz, with one warning)" causality="parameter" variability="fixed">
@@ -452,7 +452,7 @@
     </ScalarVariable>
     <!-- 98 -->
     <ScalarVariable name="e2_dead_zone" valueReference="80" description="Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="100.0" start="0.533171780377633"/>
+      <Real min="0.0" max="100.0" start="0.7540187628846579"/>
     </ScalarVariable>
     <!-- 99 -->
     <ScalarVariable name="nn_weight_bound" valueReference="81" description="Largest change of a network weight from its trained value (0: no bound)" causality="parameter" variability="fixed">
@@ -488,17 +488,29 @@
     </ScalarVariable>
     <!-- 107 -->
     <ScalarVariable name="k3_rough" valueReference="87" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="8.408964152537143"/>
+      <Real min="0.0" max="1000000.0" start="8.973545375015535"/>
     </ScalarVariable>
     <!-- 108 -->
     <ScalarVariable name="pe_fallback_hz" valueReference="88" description="With pe_accel = auto: the prediction error&apos;s filter corner once it fell back to the rate derivative" causality="parameter" variability="fixed">
       <Real unit="Hz" min="0.001" max="100.0" start="0.5"/>
     </ScalarVariable>
     <!-- 109 -->
+    <ScalarVariable name="pe_smooth_hz" valueReference="89" description="While the prediction error&apos;s acceleration is the rate derivative: its filter corner on a smooth road, blended by the roughness schedule toward the rough-road corner (pe_fallback_hz, or pe_filter_hz with pe_accel = rate_derivative); needs sched_r_hi &gt; 0 (0: off)" causality="parameter" variability="fixed">
+      <Real unit="Hz" min="0.0" max="100.0" start="3.0"/>
+    </ScalarVariable>
+    <!-- 110 -->
+    <ScalarVariable name="pi_filter_hz" valueReference="90" description="The pi law&apos;s cut-off of the measurement low-pass (0: meas_filter_hz)" causality="parameter" variability="fixed">
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.4710860447580837"/>
+    </ScalarVariable>
+    <!-- 111 -->
+    <ScalarVariable name="hmpc_filter_hz" valueReference="91" description="The hmpc law&apos;s cut-off of the measurement low-pass (0: meas_filter_hz)" causality="parameter" variability="fixed">
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.32552931525913814"/>
+    </ScalarVariable>
+    <!-- 112 -->
     <ScalarVariable name="hmpc_damping" valueReference="6" description="hmpc body-mode prediction&apos;s damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)" causality="parameter" variability="fixed">
       <String start="tanh"/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 113 -->
     <ScalarVariable name="network_file" valueReference="7" description="RBF network file, relative to the FMU&apos;s resources/ or absolute; read when set (a missing or malformed file is refused). Shipped: rbf_network.json (the paper&apos;s bench strokes, default) and network_wide.json (strokes over -30 .. +80 mm)" causality="parameter" variability="fixed">
       <String start="rbf_network.json"/>
     </ScalarVariable>

@@ -323,6 +323,9 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [parameter Real "k2_rough", "Roughness scheduling: k2 on a rough road", params.k2_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k2_rough")],
             [parameter Real "k3_rough", "Roughness scheduling: k3 on a rough road", params.k3_rough, check = parameter, then = |m: &mut ControllerFmu| m.touched("k3_rough")],
             [parameter Real "pe_fallback_hz" in "Hz", "With pe_accel = auto: the prediction error's filter corner once it fell back to the rate derivative", params.pe_fallback_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("pe_fallback_hz")],
+            [parameter Real "pe_smooth_hz" in "Hz", "While the prediction error's acceleration is the rate derivative: its filter corner on a smooth road, blended by the roughness schedule toward the rough-road corner (pe_fallback_hz, or pe_filter_hz with pe_accel = rate_derivative); needs sched_r_hi > 0 (0: off)", params.pe_smooth_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("pe_smooth_hz")],
+            [parameter Real "pi_filter_hz" in "Hz", "The pi law's cut-off of the measurement low-pass (0: meas_filter_hz)", params.pi_filter_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("pi_filter_hz")],
+            [parameter Real "hmpc_filter_hz" in "Hz", "The hmpc law's cut-off of the measurement low-pass (0: meas_filter_hz)", params.hmpc_filter_hz, check = parameter, then = |m: &mut ControllerFmu| m.touched("hmpc_filter_hz")],
             [parameter String "hmpc_damping", "hmpc body-mode prediction's damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)",
                 params.hmpc_damping, show = HmpcDamping::name, parse = option(HmpcDamping::parse, HmpcDamping::NAMES), then = |m: &mut ControllerFmu| m.touched("hmpc_damping")],
         ];

@@ -421,8 +421,9 @@ impl Controller {
         // Measurement low-pass (exact discretisation of a first-order lag). State changes
         // are committed only after the law succeeded, so a failed step changes nothing.
         let mut filter_coef = None;
-        let meas = if self.params.meas_filter_hz > 0.0 {
-            let a = 1.0 - (-2.0 * std::f64::consts::PI * self.params.meas_filter_hz * h).exp();
+        let corner = self.params.filter_hz();
+        let meas = if corner > 0.0 {
+            let a = 1.0 - (-2.0 * std::f64::consts::PI * corner * h).exp();
             filter_coef = Some(a);
             let mut f = self.meas.unwrap_or(MeasurementFilter {
                 x1: i.x1,

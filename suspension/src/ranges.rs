@@ -502,6 +502,20 @@ pub const CONTROLLER_RANGES: &[Range] = &[
         "Hz",
         "measurement low-pass cut-off (0: off)",
     ),
+    refuse(
+        "pi_filter_hz",
+        0.0,
+        1e5,
+        "Hz",
+        "the pi law's measurement low-pass cut-off (0: meas_filter_hz)",
+    ),
+    refuse(
+        "hmpc_filter_hz",
+        0.0,
+        1e5,
+        "Hz",
+        "the hmpc law's measurement low-pass cut-off (0: meas_filter_hz)",
+    ),
     // --- adaptive law ---
     refuse("k1", 0.0, 1e6, "1", "backstepping gain"),
     refuse("k2", 0.0, 1e6, "1", "backstepping gain"),
@@ -555,6 +569,13 @@ pub const CONTROLLER_RANGES: &[Range] = &[
         100.0,
         "Hz",
         "prediction-error filter corner after pe_accel = auto fell back to the rate derivative",
+    ),
+    refuse(
+        "pe_smooth_hz",
+        0.0,
+        100.0,
+        "Hz",
+        "smooth-road prediction-error filter corner with the rate derivative (0: off)",
     ),
     refuse(
         "sigma_mass",

@@ -140,6 +140,14 @@ pub struct RobustState {
     /// `pe_accel = auto`: steps since `x2` first left `x2_first` by [`AUTO_X2_MOVED`].
     #[serde(default)]
     pub moved_steps: u64,
+    /// `pe_smooth_hz`: the smooth-road filters of `S` and of the rate, and their
+    /// coefficient, beside `phi`, `acc` and `pe_coef` (the rough-road ones).
+    #[serde(default)]
+    pub phi_smooth: [f64; 2],
+    #[serde(default)]
+    pub acc_smooth: [f64; 2],
+    #[serde(default)]
+    pub pe_coef_smooth: (f64, f64),
 }
 
 /// Everything the law computes at one sample.
@@ -249,6 +257,8 @@ impl AdaptiveState {
                 AccelSource::Input | AccelSource::Auto => [m.a_s; 2],
                 AccelSource::RateDerivative => [x2e; 2],
             };
+            rb.phi_smooth = rb.phi;
+            rb.acc_smooth = rb.acc;
             rb.x2_first = x2e;
             rb.s_fb = s_est;
             if let Some(net) = network.as_deref() {
@@ -311,9 +321,12 @@ impl AdaptiveState {
         // through the same low-pass F: F[a] + g = w F[S] for a constant mass.
         let mut acc_next = rb.acc;
         let mut phi_next = rb.phi;
+        let mut acc_smooth_next = rb.acc_smooth;
+        let mut phi_smooth_next = rb.phi_smooth;
         // `auto`: decide (and commit with the other states) whether a_s is connected.
         let mut auto_next = (rb.a_s_seen, rb.accel_fallback, rb.moved_steps);
         let mut acc_prev = rb.acc[1];
+        let mut acc_prev_smooth = rb.acc_smooth[1];
         if p.pe_rate > 0.0 && p.pe_accel == AccelSource::Auto && !rb.a_s_seen && !rb.accel_fallback
         {
             if m.a_s != 0.0 {
@@ -329,6 +342,9 @@ impl AdaptiveState {
                     acc_next = [x2e; 2];
                     acc_prev = x2e;
                     phi_next = [p.g / pw; 2];
+                    acc_smooth_next = acc_next;
+                    acc_prev_smooth = x2e;
+                    phi_smooth_next = phi_next;
                     warnings.push(format!(
                         "pe_accel = auto: input a_s has read exactly 0.0 at every sample since initialization while the measured rate x2 moved by more than {AUTO_X2_MOVED} m/s for {:.3} s ({} steps): a_s is probably not connected. The mass estimator's prediction error now takes the acceleration from the rate derivative (filter corner pe_fallback_hz = {} Hz; it sees the wheel's acceleration too, so the estimate is slower and less accurate on a rough road). Connect a body accelerometer to a_s, or set pe_accel = rate_derivative to silence this",
                         auto_next.2 as f64 * h,
@@ -354,27 +370,40 @@ impl AdaptiveState {
             } else {
                 p.pe_filter_hz
             };
-            let key = corner * h;
-            if rb.pe_coef.0 != key {
-                let b = 1.0 - (-2.0 * std::f64::consts::PI * corner * h).exp();
-                rb.pe_coef = (key, b);
+            let b = pe_coefficient(&mut rb.pe_coef, corner, h);
+            let mut rate = pe_update(
+                p,
+                pw,
+                h,
+                b,
+                s_est,
+                if rate_derivative { x2e } else { m.a_s },
+                rate_derivative,
+                acc_prev,
+                &mut phi_next,
+                &mut acc_next,
+            );
+            // With the rate derivative, a second pair of filters at the smooth-road corner;
+            // the update is the schedule's blend of the two (each pair alone is the term).
+            if let (true, true, Some(sg)) = (rate_derivative, p.pe_smooth_hz > 0.0, m.schedule) {
+                let b = pe_coefficient(&mut rb.pe_coef_smooth, p.pe_smooth_hz, h);
+                let smooth = pe_update(
+                    p,
+                    pw,
+                    h,
+                    b,
+                    s_est,
+                    x2e,
+                    true,
+                    acc_prev_smooth,
+                    &mut phi_smooth_next,
+                    &mut acc_smooth_next,
+                );
+                // Exact at both ends: sg = 0 gives the smooth pair's term, sg = 1 the other's.
+                rate = (1.0 - sg) * smooth + sg * rate;
             }
-            let b = rb.pe_coef.1;
-            phi_next[0] += b * (s_est - phi_next[0]);
-            phi_next[1] += b * (phi_next[0] - phi_next[1]);
-            let source = if rate_derivative { x2e } else { m.a_s };
-            acc_next[0] += b * (source - acc_next[0]);
-            acc_next[1] += b * (acc_next[0] - acc_next[1]);
-            let acc_f = if rate_derivative {
-                // F[x2'] = (F[x2])' : the step's difference of the filtered rate.
-                (acc_next[1] - acc_prev) / h
-            } else {
-                acc_next[1]
-            };
-            let phi = phi_next[1];
-            let eps = acc_f + p.g - pw * phi;
             if !pe_waits {
-                w_hat_dot += p.pe_rate * phi * eps / (phi * phi + PHI_FLOOR * PHI_FLOOR);
+                w_hat_dot += rate;
             }
         }
         if p.sigma_mass > 0.0 {
@@ -456,6 +485,8 @@ impl AdaptiveState {
         let rb = &mut self.robust;
         rb.acc = acc_next;
         rb.phi = phi_next;
+        rb.acc_smooth = acc_smooth_next;
+        rb.phi_smooth = phi_smooth_next;
         (rb.a_s_seen, rb.accel_fallback, rb.moved_steps) = auto_next;
         if let Some(v) = s_fb_next {
             rb.s_fb = v;
@@ -557,4 +588,45 @@ impl AdaptiveState {
             ));
         }
     }
+}
+
+/// The coefficient of the prediction-error low-pass at `corner` for a step `h`, cached by
+/// `corner * h` (the step rarely changes; `exp` is slow).
+fn pe_coefficient(cache: &mut (f64, f64), corner: f64, h: f64) -> f64 {
+    let key = corner * h;
+    if cache.0 != key {
+        *cache = (key, 1.0 - (-2.0 * std::f64::consts::PI * corner * h).exp());
+    }
+    cache.1
+}
+
+/// One step of the prediction-error term's filters (coefficient `b`) on the regressor `S`
+/// and the acceleration `source` (`a_s`, or `x2` whose filtered derivative is taken), and
+/// the term's contribution to `w_hat'`: F[a] + g = w F[S] for a constant mass.
+#[allow(clippy::too_many_arguments)]
+fn pe_update(
+    p: &ControllerParams,
+    pw: f64,
+    h: f64,
+    b: f64,
+    s_est: f64,
+    source: f64,
+    rate_derivative: bool,
+    acc_prev: f64,
+    phi_f: &mut [f64; 2],
+    acc_f: &mut [f64; 2],
+) -> f64 {
+    phi_f[0] += b * (s_est - phi_f[0]);
+    phi_f[1] += b * (phi_f[0] - phi_f[1]);
+    acc_f[0] += b * (source - acc_f[0]);
+    acc_f[1] += b * (acc_f[0] - acc_f[1]);
+    let acc = if rate_derivative {
+        // F[x2'] = (F[x2])' : the step's difference of the filtered rate.
+        (acc_f[1] - acc_prev) / h
+    } else {
+        acc_f[1]
+    };
+    let phi = phi_f[1];
+    let eps = acc + p.g - pw * phi;
+    p.pe_rate * phi * eps / (phi * phi + PHI_FLOOR * PHI_FLOOR)
 }

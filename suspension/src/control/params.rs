@@ -63,6 +63,12 @@ pub struct ControllerParams {
 
     /// First-order low-pass on `x1, x2`, cut-off in Hz (0: off).
     pub meas_filter_hz: f64,
+    /// The baselines' own cut-offs of that low-pass, Hz (0: `meas_filter_hz`): each law
+    /// runs at the corner it was tuned with (studies/refine5_<law>.json).
+    #[serde(default)]
+    pub pi_filter_hz: f64,
+    #[serde(default)]
+    pub hmpc_filter_hz: f64,
     /// What the low-pass feeds (`All`: today's filter).
     pub meas_filter_scope: FilterScope,
 
@@ -105,6 +111,12 @@ pub struct ControllerParams {
     /// (the wheel's acceleration in `x2'` needs a lower one than an accelerometer), Hz.
     #[serde(default = "default_pe_fallback_hz")]
     pub pe_fallback_hz: f64,
+    /// While the acceleration is the rate derivative: the filters' corner on a smooth road,
+    /// blended toward the rough-road one (`pe_fallback_hz`, or `pe_filter_hz` with
+    /// `pe_accel = rate_derivative`) by the roughness schedule, Hz (0: off, one corner).
+    /// On a smooth road `x2'` is nearly the body's acceleration, so it can be fast.
+    #[serde(default)]
+    pub pe_smooth_hz: f64,
     /// Leakage of `w_hat` toward its start value (sigma-modification), 1/s (0: off).
     pub sigma_mass: f64,
     /// Leakage of the network weights toward their trained values, 1/s (0: off).
@@ -190,6 +202,8 @@ impl Default for ControllerParams {
             ref_rate_limit: 0.0,
             ref_start_at_measured: true,
             meas_filter_hz: 0.0,
+            pi_filter_hz: 0.0,
+            hmpc_filter_hz: 0.0,
             meas_filter_scope: FilterScope::All,
             k1: 1.0,
             k2: 5.0,
@@ -210,6 +224,7 @@ impl Default for ControllerParams {
             pe_accel: AccelSource::Input,
             pe_filter_hz: 2.0,
             pe_fallback_hz: default_pe_fallback_hz(),
+            pe_smooth_hz: 0.0,
             sigma_mass: 0.0,
             sigma_nn: 0.0,
             leak_e_mod: false,
@@ -250,7 +265,7 @@ pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
     /// Every Real parameter by its FMU name.
-    pub fn real_fields(&self) -> [(&'static str, f64); 62] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 65] {
         [
             ("A_as", self.a_as),
             ("h0", self.h0),
@@ -278,6 +293,8 @@ impl ControllerParams {
             ("omega_ref", self.omega_ref),
             ("ref_rate_limit", self.ref_rate_limit),
             ("meas_filter_hz", self.meas_filter_hz),
+            ("pi_filter_hz", self.pi_filter_hz),
+            ("hmpc_filter_hz", self.hmpc_filter_hz),
             ("k1", self.k1),
             ("k2", self.k2),
             ("k3", self.k3),
@@ -294,6 +311,7 @@ impl ControllerParams {
             ("pe_rate", self.pe_rate),
             ("pe_filter_hz", self.pe_filter_hz),
             ("pe_fallback_hz", self.pe_fallback_hz),
+            ("pe_smooth_hz", self.pe_smooth_hz),
             ("sigma_mass", self.sigma_mass),
             ("sigma_nn", self.sigma_nn),
             ("e2_dead_zone", self.e2_dead_zone),
@@ -315,6 +333,20 @@ impl ControllerParams {
             ("pi_ki", self.pi_ki),
             ("pi_dead_band", self.pi_dead_band),
         ]
+    }
+
+    /// The measurement low-pass's cut-off for the selected law, Hz (0: off).
+    pub fn filter_hz(&self) -> f64 {
+        let own = match self.law {
+            Law::Adaptive => 0.0,
+            Law::Pi => self.pi_filter_hz,
+            Law::Hmpc => self.hmpc_filter_hz,
+        };
+        if own > 0.0 {
+            own
+        } else {
+            self.meas_filter_hz
+        }
     }
 
     /// Checks every parameter against `crate::ranges::CONTROLLER_RANGES` and against each
@@ -343,9 +375,9 @@ impl ControllerParams {
             ));
         }
         if self.sched_r_hi > 0.0 {
-            if self.meas_filter_hz <= 0.0 {
+            if self.filter_hz() <= 0.0 {
                 return Err(format!(
-                    "parameter sched_r_hi = {} switches roughness scheduling on, which needs the measurement filter (meas_filter_hz > 0, got {})",
+                    "parameter sched_r_hi = {} switches roughness scheduling on, which needs the measurement filter (meas_filter_hz > 0, or the law's own pi_filter_hz / hmpc_filter_hz; got {})",
                     self.sched_r_hi, self.meas_filter_hz
                 ));
             }
@@ -355,6 +387,12 @@ impl ControllerParams {
                     self.sched_r_hi, self.sched_r_lo
                 ));
             }
+        }
+        if self.pe_smooth_hz > 0.0 && self.sched_r_hi <= 0.0 {
+            return Err(format!(
+                "parameter pe_smooth_hz = {} blends the prediction-error corner by the road roughness, which needs roughness scheduling (sched_r_hi > 0, got {})",
+                self.pe_smooth_hz, self.sched_r_hi
+            ));
         }
         if self.rho >= 1.0 / self.m_max {
             return Err(format!(
@@ -483,6 +521,7 @@ pub const PRESET_FIELDS: &[&str] = &[
     "pe_accel",
     "pe_filter_hz",
     "pe_fallback_hz",
+    "pe_smooth_hz",
     "sigma_mass",
     "sigma_nn",
     "leak_e_mod",
@@ -490,6 +529,8 @@ pub const PRESET_FIELDS: &[&str] = &[
     "nn_weight_bound",
     "mass_windup_limit",
     "meas_filter_hz",
+    "pi_filter_hz",
+    "hmpc_filter_hz",
     "meas_filter_scope",
     "sched_r_lo",
     "sched_r_hi",
@@ -523,19 +564,20 @@ impl ControllerParams {
         let mut p = ControllerParams::default();
         if g == GainPreset::Tuned {
             // Issue 13, found by `harness tune` (studies/README.md: the objective, the
-            // cases, the budget; every evaluation in studies/tune_results/): two compass
-            // searches of 256 evaluations from the previous preset (studies/refine_adaptive
-            // .json, refine2_adaptive.json), cost 1.614 -> 1.049 -> 0.929 on the 3-seed
-            // objective (docs/control.md section 9); fixed by `set`: the switches below.
-            p.k1 = 3.0;
-            p.k2 = 15.0;
+            // cases, the budget; every evaluation in studies/tune_results/): compass
+            // searches of 256 evaluations each from the previous preset
+            // (studies/refine_adaptive.json, refine2_, refine5_), cost 1.614 -> 1.049 ->
+            // 0.929 -> 0.890 on the 3-seed objective (docs/control.md section 9); fixed by
+            // `set`: the switches below.
+            p.k1 = 3.548729808036162;
+            p.k2 = 10.510136831077276;
             p.k3 = 6.559598799561771;
             p.k2_rough = 8.0;
-            p.k3_rough = 8.408964152537143;
+            p.k3_rough = 8.973545375015535;
             p.lambda = 2.015187166394155e-06;
-            p.eps_r = 0.0004272870063962339;
-            p.pe_rate = 33.735720274286564;
-            p.e2_dead_zone = 0.533171780377633;
+            p.eps_r = 0.00022581846505080166;
+            p.pe_rate = 41.86392917451956;
+            p.e2_dead_zone = 0.7540187628846579;
             // The tune's value (0.5 Hz times one compass step of sqrt(2)); that it equals
             // 1/sqrt(2) is a coincidence of the search grid, not a constant.
             #[allow(clippy::approx_constant)]
@@ -547,6 +589,9 @@ impl ControllerParams {
             p.pe_accel = AccelSource::Auto;
             p.pe_filter_hz = 5.0;
             p.pe_fallback_hz = 0.5;
+            // Without the accelerometer, on a smooth road: measured on the flat tuning
+            // cases with a_s unconnected (docs/control.md section 9).
+            p.pe_smooth_hz = 3.0;
             p.meas_filter_scope = FilterScope::Feedback;
             p.nn_weight_bound = 50.0;
             p.mass_windup_limit = true;
@@ -558,6 +603,11 @@ impl ControllerParams {
             // second stage and a 384-evaluation swarm found nothing lower (224.6):
             // docs/control.md section 9.
             p.hmpc_damping = HmpcDamping::Tanh;
+            // Each baseline's own measurement-filter corner (stage 5, studies/refine5_hmpc
+            // _tanh.json and refine5_pi.json: 220.65 -> 219.73 and 181.86 -> 181.04; their
+            // gains did not move).
+            p.hmpc_filter_hz = 0.32552931525913814;
+            p.pi_filter_hz = 0.4710860447580837;
             p.t_mpc = 0.042770058374482174;
             p.hmpc_q = 100000000.00000018;
             p.hmpc_r = 0.0010000000000000002;
@@ -629,11 +679,14 @@ impl ControllerParams {
                     "pe_rate" => &mut self.pe_rate,
                     "pe_filter_hz" => &mut self.pe_filter_hz,
                     "pe_fallback_hz" => &mut self.pe_fallback_hz,
+                    "pe_smooth_hz" => &mut self.pe_smooth_hz,
                     "sigma_mass" => &mut self.sigma_mass,
                     "sigma_nn" => &mut self.sigma_nn,
                     "e2_dead_zone" => &mut self.e2_dead_zone,
                     "nn_weight_bound" => &mut self.nn_weight_bound,
                     "meas_filter_hz" => &mut self.meas_filter_hz,
+                    "pi_filter_hz" => &mut self.pi_filter_hz,
+                    "hmpc_filter_hz" => &mut self.hmpc_filter_hz,
                     "sched_r_lo" => &mut self.sched_r_lo,
                     "sched_r_hi" => &mut self.sched_r_hi,
                     "sched_hz" => &mut self.sched_hz,
