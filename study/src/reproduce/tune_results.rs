@@ -28,12 +28,16 @@ pub const LAWS: [(&str, &str); 4] = [
 ];
 /// The stages of a law's tune in the order they ran: the file-name prefix and what it was
 /// (studies/README.md, "Tuning the presets").
-pub const STAGES: [(&str, &str); 5] = [
+pub const STAGES: [(&str, &str); 6] = [
     ("", "particle swarm"),
     ("refine_", "compass search from the previous preset"),
     ("refine2_", "compass search from stage 1's best"),
     ("refine3_", "particle swarm, the rest of the budget"),
     ("refine4_", "compass search again under the shipped filter"),
+    (
+        "refine5_",
+        "compass search, the same 256 more for every law (the baselines' filter corner searched too)",
+    ),
 ];
 /// The objective terms (tune_*.json): flat-road ones, then the road one.
 pub const FLAT_TERMS: [&str; 2] = ["J_flat", "J_t3flat"];
@@ -72,7 +76,7 @@ pub struct LawTune {
 impl LawTune {
     /// The least-cost evaluation of the last stage that ran (ties: the first): each
     /// stage starts from the best before it, and the last one ran under the preset as it
-    /// ships (the baselines' stage 4 reran under the adaptive law's new filter).
+    /// ships (stage 5 for every law).
     pub fn chosen(&self) -> Option<&Evaluation> {
         let last = self.evaluations.iter().map(|e| e.stage).max()?;
         self.evaluations
