@@ -6,12 +6,15 @@ and writes them to OUT/held_out.jsonl.
 
     python3 studies/held_out.py --out /tmp/held_out            # every case
     python3 studies/held_out.py --out /tmp/held_out --only noas  # one group
+    python3 studies/held_out.py --out /tmp/x --only noas --set pe_smooth_hz=0  # one change
 
 Groups: `heldout` (road seeds 2-5, drift200_tau3, fig6b_tau3_roadC, mass400_tau3_flat,
 fig6b_tau3; paper and tuned; the tuned hmpc on seeds 2-5), `baselines` (the tuned hmpc and
 pi on Table 3, flat and road B seed 1), `noas` (the tuned preset on the tuning cases with the a_s
 connection removed: an unconnected accelerometer), `tuning` (the tuned preset on the tuning
-cases, for reference). Needs target/release/harness and target/fmu (scripts/package).
+cases, for reference). `--set NAME=VALUE` (repeatable) sets a controller parameter on every
+selected run on top of its own (a JSON value, else a string), for the scans of
+docs/control.md section 9. Needs target/release/harness and target/fmu (scripts/package).
 """
 import argparse
 import concurrent.futures as cf
@@ -112,8 +115,21 @@ def main():
     ap.add_argument("--only", default=None, help="heldout, baselines, noas or tuning")
     ap.add_argument("--match", default="", help="only runs whose name contains this")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="a controller parameter for every selected run")
     a = ap.parse_args()
+    extra = {}
+    for kv in a.set:
+        name, sep, text = kv.partition("=")
+        if not sep or not name:
+            ap.error(f"--set takes NAME=VALUE, got {kv!r}")
+        try:
+            extra[name] = json.loads(text)
+        except ValueError:
+            extra[name] = text
     todo = [r for r in runs() if a.only in (None, r["group"]) and a.match in r["name"]]
+    for r in todo:
+        r["ctrl"] = dict(r["ctrl"], **extra)
     os.makedirs(a.out, exist_ok=True)
     with cf.ThreadPoolExecutor(a.jobs) as ex, open(os.path.join(a.out, "held_out.jsonl"), "w") as f:
         for rec in ex.map(lambda r: run_one(r, a.out), todo):

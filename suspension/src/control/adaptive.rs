@@ -346,10 +346,15 @@ impl AdaptiveState {
                     acc_prev_smooth = x2e;
                     phi_smooth_next = phi_next;
                     warnings.push(format!(
-                        "pe_accel = auto: input a_s has read exactly 0.0 at every sample since initialization while the measured rate x2 moved by more than {AUTO_X2_MOVED} m/s for {:.3} s ({} steps): a_s is probably not connected. The mass estimator's prediction error now takes the acceleration from the rate derivative (filter corner pe_fallback_hz = {} Hz; it sees the wheel's acceleration too, so the estimate is slower and less accurate on a rough road). Connect a body accelerometer to a_s, or set pe_accel = rate_derivative to silence this",
+                        "pe_accel = auto: input a_s has read exactly 0.0 at every sample since initialization while the measured rate x2 moved by more than {AUTO_X2_MOVED} m/s for {:.3} s ({} steps): a_s is probably not connected. The mass estimator's prediction error now takes the acceleration from the rate derivative (filter corner pe_fallback_hz = {} Hz{}; it sees the wheel's acceleration too, so the estimate is slower and less accurate on a rough road). Connect a body accelerometer to a_s, or set pe_accel = rate_derivative to silence this",
                         auto_next.2 as f64 * h,
                         auto_next.2,
-                        p.pe_fallback_hz
+                        p.pe_fallback_hz,
+                        if p.pe_smooth_hz > 0.0 {
+                            format!(" on a rough road, pe_smooth_hz = {} Hz on a smooth one", p.pe_smooth_hz)
+                        } else {
+                            String::new()
+                        }
                     ));
                 }
             }
