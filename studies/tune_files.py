@@ -300,11 +300,12 @@ def baseline_again_file(stage1, law_file):
 
 # Stage 5, every law, the same budget (REFINE_EVALUATIONS more each): the last fairness
 # gap of stages 1-4 was that only the adaptive law searched the measurement filter's corner
-# (meas_filter_hz, a field every law reads), while the baselines ran under the adaptive
-# law's choice. Here the baselines search it too, from their adopted values (stage 4's
-# start) and the adaptive law's box for it; the adaptive law goes on from stage 2's best
+# (meas_filter_hz), while the baselines ran under the adaptive law's choice. Here each
+# baseline searches its own (pi_filter_hz, hmpc_filter_hz), from its adopted values (stage
+# 4's start) and the adaptive law's box for the corner; the adaptive law goes on from stage 2's best
 # (both its stages were still improving), its bounds moved out by stage 2's rule.
 STAGE5_FILTER_BOX = (0.2, 1.6)
+BASELINE_CORNER = {"pi": "pi_filter_hz", "hmpc_tanh": "hmpc_filter_hz"}
 
 
 
@@ -314,14 +315,17 @@ def stage5_file(previous, law_file):
     if law_file == "adaptive":
         best, what = stage_best("refine2_", law_file), "from stage 2's best, bounds moved out by stage 2's rule"
     else:
-        best = stage_best("refine4_", law_file)
-        # The corner as it ships: the adaptive law's stage 2 chose it.
-        best = dict(best, meas_filter_hz=stage_best("refine2_", "adaptive")["meas_filter_hz"])
+        # The law's own corner field (pi_filter_hz, hmpc_filter_hz: docs/control.md section
+        # 4), started at the corner it ran at before: the adaptive law's stage-2 choice.
+        corner = BASELINE_CORNER[law_file]
+        best = dict(stage_best("refine4_", law_file))
+        best[corner] = stage_best("refine2_", "adaptive")["meas_filter_hz"]
         what = (
-            "from the adopted values, the measurement filter's corner meas_filter_hz searched too "
-            f"(box {STAGE5_FILTER_BOX[0]}-{STAGE5_FILTER_BOX[1]} Hz, the adaptive law's; start: the shipped preset's)"
+            f"from the adopted values, the law's own measurement-filter corner {corner} searched too "
+            f"(box {STAGE5_FILTER_BOX[0]}-{STAGE5_FILTER_BOX[1]} Hz, the adaptive law's box for meas_filter_hz; "
+            "start: the corner it ran at, the adaptive law's)"
         )
-        doc["tune"]["parameters"].append(param("meas_filter_hz", *STAGE5_FILTER_BOX))
+        doc["tune"]["parameters"].append(param(corner, *STAGE5_FILTER_BOX))
     label = "hmpc (tanh)" if law_file == "hmpc_tanh" else law_file
     # Stage 1's text after its first sentence: the fixed switches, the cases, the objective.
     rest = previous["description"].split(" over the box of the swarm tune. ", 1)[1]
