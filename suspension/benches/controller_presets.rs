@@ -13,6 +13,9 @@
 //! `CONTROLLER_PRESET_STEPS=n PRESET=paper|tuned`: only run n steps of one preset (what the
 //! callgrind runs do).
 
+mod common;
+
+use common::inputs;
 use std::hint::black_box;
 use std::process::Command;
 use std::time::Instant;
@@ -23,20 +26,6 @@ const BATCH: usize = 1000;
 const BATCHES: usize = 200;
 /// Step counts of the two callgrind runs.
 const CALLGRIND_STEPS: [usize; 2] = [2_000, 12_000];
-
-/// A body moving around the 50 mm setpoint with a road-like 7 rad/s component, so the
-/// estimators, the filter and the schedule all work (the signals of controller_step.rs).
-fn inputs(k: usize) -> ControllerInputs {
-    let t = k as f64 * 1e-3;
-    ControllerInputs {
-        x1: 0.05 + 0.004 * (7.0 * t).sin(),
-        x2: 0.028 * (7.0 * t).cos(),
-        x3: 5.5 + 0.05 * (7.0 * t).sin(),
-        height_setpoint: 0.05,
-        a_s: -0.196 * (7.0 * t).sin(),
-        ..ControllerInputs::default()
-    }
-}
 
 fn controller(preset: GainPreset) -> Controller {
     Controller::new(

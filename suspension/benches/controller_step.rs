@@ -2,6 +2,9 @@
 //! <= 20 us per solve). Plain main, no harness: `cargo bench -p suspension --bench
 //! controller_step`. Prints the median over batches of the mean time per step.
 
+mod common;
+
+use common::inputs;
 use std::hint::black_box;
 use std::time::Instant;
 use suspension::control::{
@@ -24,19 +27,6 @@ fn selected(label: &str) -> bool {
     match std::env::args().skip(1).find(|a| !a.starts_with('-')) {
         Some(word) => label.contains(&word),
         None => true,
-    }
-}
-
-/// Synthetic measured signals: a body moving around a 50 mm setpoint.
-fn inputs(k: usize) -> ControllerInputs {
-    let t = k as f64 * 1e-3;
-    ControllerInputs {
-        x1: 0.05 + 0.004 * (7.0 * t).sin(),
-        x2: 0.028 * (7.0 * t).cos(),
-        x3: 5.5 + 0.05 * (7.0 * t).sin(),
-        height_setpoint: 0.05,
-        a_s: -0.196 * (7.0 * t).sin(),
-        ..ControllerInputs::default()
     }
 }
 

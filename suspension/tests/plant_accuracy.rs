@@ -96,13 +96,18 @@ fn contract(stop: f64, scale: f64, mass_ramp: bool) -> (f64, f64) {
     max_diff(&a, &b)
 }
 
-#[test]
-fn accuracy_contract_short_scenario() {
+/// The contract with and without the mass ramp: h_int and h_int/16 within 1 um, 1e-5 bar.
+fn assert_contract(stop: f64, scale: f64) {
     for mass_ramp in [false, true] {
-        let (dz, dp) = contract(2.0, 0.1, mass_ramp);
-        println!("2 s Table 3 (mass ramp {mass_ramp}): h_int vs h_int/16: max |dz_s| = {dz:e} m, max |dp| = {dp:e} bar");
+        let (dz, dp) = contract(stop, scale, mass_ramp);
+        println!("{stop} s Table 3 (mass ramp {mass_ramp}): h_int vs h_int/16: max |dz_s| = {dz:e} m, max |dp| = {dp:e} bar");
         assert!(dz < 1e-6 && dp < 1e-5, "dz {dz:e} m, dp {dp:e} bar");
     }
+}
+
+#[test]
+fn accuracy_contract_short_scenario() {
+    assert_contract(2.0, 0.1);
 }
 
 #[test]
@@ -111,11 +116,7 @@ fn accuracy_contract_short_scenario() {
     ignore = "20 s at h_int/16: run with cargo test --release"
 )]
 fn accuracy_contract_table3_full() {
-    for mass_ramp in [false, true] {
-        let (dz, dp) = contract(20.0, 1.0, mass_ramp);
-        println!("20 s Table 3 (mass ramp {mass_ramp}): h_int vs h_int/16: max |dz_s| = {dz:e} m, max |dp| = {dp:e} bar");
-        assert!(dz < 1e-6 && dp < 1e-5, "dz {dz:e} m, dp {dp:e} bar");
-    }
+    assert_contract(20.0, 1.0);
 }
 
 #[test]

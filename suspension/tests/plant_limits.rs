@@ -36,6 +36,13 @@ fn assert_names(msg: &str, name: &str, value: &str, range: &str) {
     );
 }
 
+/// The error of building a 20 s plant with `params`, which must be refused.
+fn refused_at_build(params: PlantParams) -> String {
+    Plant::new(params, &PlantInputs::default(), 0.0, Some(20.0))
+        .unwrap_err()
+        .to_string()
+}
+
 #[test]
 fn d1_huge_n_road_and_speed_are_refused_before_any_allocation() {
     for n in [2_147_483_647i64, 100_000_000, 10_001] {
@@ -47,9 +54,7 @@ fn d1_huge_n_road_and_speed_are_refused_before_any_allocation() {
             n_road: n as u32,
             ..PlantParams::default()
         };
-        let msg = Plant::new(params, &PlantInputs::default(), 0.0, Some(20.0))
-            .unwrap_err()
-            .to_string();
+        let msg = refused_at_build(params);
         assert_names(&msg, "N_road", &n.to_string(), "[2, 10000]");
     }
     check_integer_parameter("N_road", 10_000).unwrap();
@@ -60,9 +65,7 @@ fn d1_huge_n_road_and_speed_are_refused_before_any_allocation() {
             speed_kmh: v,
             ..PlantParams::default()
         };
-        let msg = Plant::new(params, &PlantInputs::default(), 0.0, Some(20.0))
-            .unwrap_err()
-            .to_string();
+        let msg = refused_at_build(params);
         assert_names(&msg, "parameter v", &v.to_string(), "[0, 300] km/h");
     }
     check_real_parameter("v", 300.0).unwrap();

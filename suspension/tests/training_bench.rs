@@ -5,9 +5,14 @@ use suspension::damper_tanh::TanhDamper;
 use suspension::plant::DamperModel;
 use suspension::rbf::RbfNetwork;
 use suspension::training::{
-    bench_damper, errors_by_current, run_bench, run_stroke, BenchConfig, Dataset, NominalModel,
-    Stroke, StrokeSet,
+    bench_damper, errors_by_current, run_bench, run_stroke, BenchConfig, BenchSample, Dataset,
+    NominalModel, Stroke, StrokeSet,
 };
+
+/// The held-out strokes on the rig with `model` and the default bench settings.
+fn held_out(model: DamperModel) -> Vec<BenchSample> {
+    run_bench(model, StrokeSet::HeldOut, &BenchConfig::default()).unwrap()
+}
 
 #[test]
 fn stroke_sets_are_those_of_the_scenarios() {
@@ -61,12 +66,7 @@ fn three_cycles_first_dropped_at_5_khz() {
 #[test]
 fn tanh_damper_on_the_rig_is_the_paper_model_with_sign() {
     // The plant's tanh model uses sign(delta) and the commanded current, no states.
-    let samples = run_bench(
-        DamperModel::Tanh,
-        StrokeSet::HeldOut,
-        &BenchConfig::default(),
-    )
-    .unwrap();
+    let samples = held_out(DamperModel::Tanh);
     let t = TanhDamper::default();
     for s in samples.iter().step_by(13) {
         let hand = t.force(s.displacement, s.velocity, s.current, 0.0);
@@ -170,8 +170,8 @@ fn coil_lag_acts_at_the_start_and_has_decayed_when_recording_starts() {
 #[test]
 fn bench_runs_are_bit_identical_and_ordered_by_stroke() {
     let cfg = BenchConfig::default();
-    let a = run_bench(DamperModel::SmoothHysteretic, StrokeSet::HeldOut, &cfg).unwrap();
-    let b = run_bench(DamperModel::SmoothHysteretic, StrokeSet::HeldOut, &cfg).unwrap();
+    let a = held_out(DamperModel::SmoothHysteretic);
+    let b = held_out(DamperModel::SmoothHysteretic);
     assert_eq!(a, b);
     // Threads or not: the same as running the strokes one after another.
     let d = bench_damper(DamperModel::SmoothHysteretic);
@@ -187,12 +187,7 @@ fn held_out_modelling_error_matches_the_figures_of_the_spec() {
     // controller.md section 5: before training, on the held-out strokes, the tanh model
     // (default sign_width) misses 45 / 23, 104 / 37, 223 / 144 N (max / RMS) at
     // 0 / 1.5 / 3 A.
-    let samples = run_bench(
-        DamperModel::SmoothHysteretic,
-        StrokeSet::HeldOut,
-        &BenchConfig::default(),
-    )
-    .unwrap();
+    let samples = held_out(DamperModel::SmoothHysteretic);
     let net = RbfNetwork::default_grid();
     let data = Dataset::new(&net, &samples, &NominalModel::controller_default());
     let e = errors_by_current(None, &samples, &data);
