@@ -231,85 +231,92 @@ fn unknown_variable_names_the_fmu_and_the_nearest_names() {
     assert!(msg.starts_with("/scenarios/test.json"), "{msg}");
 }
 
+/// `TWO` with `from` replaced by `to` is refused as bad input with a message holding
+/// every one of `needles`.
+fn refused(from: &str, to: &str, needles: &[&str]) {
+    let msg = build_err(&TWO.replace(from, to));
+    assert!(needles.iter().all(|n| msg.contains(n)), "{msg}");
+}
+
 #[test]
 fn unknown_fmu_and_unknown_parameter_are_refused() {
-    let msg = build_err(&TWO.replace(r#""from": "src.y""#, r#""from": "sr.y""#));
-    assert!(
-        msg.contains("no FMU named 'sr'") && msg.contains("src"),
-        "{msg}"
+    refused(
+        r#""from": "src.y""#,
+        r#""from": "sr.y""#,
+        &["no FMU named 'sr'", "src"],
     );
-    let msg = build_err(&TWO.replace(r#"{"k": 2.0}"#, r#"{"kk": 2.0}"#));
-    assert!(
-        msg.contains("fmus[0].parameters.kk") && msg.contains("nearest: k"),
-        "{msg}"
+    refused(
+        r#"{"k": 2.0}"#,
+        r#"{"kk": 2.0}"#,
+        &["fmus[0].parameters.kk", "nearest: k"],
     );
 }
 
 #[test]
 fn connecting_to_a_non_input_or_from_a_non_output_is_refused() {
-    let msg = build_err(&TWO.replace(r#""to": "acc.u""#, r#""to": "acc.y""#));
-    assert!(msg.contains("has causality output; only inputs"), "{msg}");
-    let msg = build_err(&TWO.replace(r#""from": "src.y""#, r#""from": "src.k""#));
-    assert!(
-        msg.contains("has causality parameter; only outputs"),
-        "{msg}"
+    refused(
+        r#""to": "acc.u""#,
+        r#""to": "acc.y""#,
+        &["has causality output; only inputs"],
+    );
+    refused(
+        r#""from": "src.y""#,
+        r#""from": "src.k""#,
+        &["has causality parameter; only outputs"],
     );
 }
 
 #[test]
 fn mismatched_types_are_refused() {
-    let msg = build_err(&TWO.replace(
+    refused(
         r#""from": "src.count", "to": "acc.offset""#,
         r#""from": "src.count", "to": "acc.u2""#,
-    ));
-    assert!(
-        msg.contains("type mismatch") && msg.contains("Integer") && msg.contains("Real"),
-        "{msg}"
+        &["type mismatch", "Integer", "Real"],
     );
-    let msg = build_err(&TWO.replace(
+    refused(
         r#""from": "src.count", "to": "acc.offset""#,
         r#""from": "src.count", "to": "acc.offset", "delay": 0.01"#,
-    ));
-    assert!(msg.contains("a delay needs Real variables"), "{msg}");
+        &["a delay needs Real variables"],
+    );
 }
 
 #[test]
 fn bad_values_name_the_field_and_the_value() {
-    let msg = build_err(&TWO.replace(r#"{"k": 2.0}"#, r#"{"k": "two"}"#));
-    assert!(
-        msg.contains("fmus[0].parameters.k") && msg.contains("\"two\""),
-        "{msg}"
-    );
-    let msg = build_err(&TWO.replace(r#""x": 1.0"#, r#""y": 1.0"#));
-    assert!(
-        msg.contains("fmus[1].start.y") && msg.contains("cannot be given a start value"),
-        "{msg}"
-    );
-    let msg = build_err(&TWO.replace(r#""x": 1.0"#, r#""k": 1.0"#));
-    assert!(
-        msg.contains("is a parameter; put it in \"parameters\""),
-        "{msg}"
-    );
-    let msg = build_err(&TWO.replace(r#""u2": 0.5"#, r#""u": 0.5"#));
-    assert!(msg.contains("driven by connections[0]"), "{msg}");
-    let msg = build_err(&TWO.replace(r#""to": "src.u""#, r#""to": "acc.u""#));
-    assert!(
-        msg.contains("signals[0].to") && msg.contains("already driven"),
-        "{msg}"
-    );
-    let msg = build_err(&TWO.replace(r#""interpolation": "step""#, r#""interpolation": "cubic""#));
-    assert!(
-        msg.contains("signals[0].interpolation") && msg.contains("\"cubic\""),
-        "{msg}"
-    );
-    let msg = build_err(&TWO.replace(
-        r#"{"from": "src.y", "to": "acc.u"}"#,
-        r#"{"from": "src.y", "to": "acc.u", "delay": "tau4"}"#,
-    ));
-    assert!(
-        msg.contains("connections[0].delay") && msg.contains("'tau4'"),
-        "{msg}"
-    );
+    for (from, to, needles) in [
+        (
+            r#"{"k": 2.0}"#,
+            r#"{"k": "two"}"#,
+            &["fmus[0].parameters.k", "\"two\""][..],
+        ),
+        (
+            r#""x": 1.0"#,
+            r#""y": 1.0"#,
+            &["fmus[1].start.y", "cannot be given a start value"],
+        ),
+        (
+            r#""x": 1.0"#,
+            r#""k": 1.0"#,
+            &["is a parameter; put it in \"parameters\""],
+        ),
+        (r#""u2": 0.5"#, r#""u": 0.5"#, &["driven by connections[0]"]),
+        (
+            r#""to": "src.u""#,
+            r#""to": "acc.u""#,
+            &["signals[0].to", "already driven"],
+        ),
+        (
+            r#""interpolation": "step""#,
+            r#""interpolation": "cubic""#,
+            &["signals[0].interpolation", "\"cubic\""],
+        ),
+        (
+            r#"{"from": "src.y", "to": "acc.u"}"#,
+            r#"{"from": "src.y", "to": "acc.u", "delay": "tau4"}"#,
+            &["connections[0].delay", "'tau4'"],
+        ),
+    ] {
+        refused(from, to, needles);
+    }
 }
 
 #[test]

@@ -47,14 +47,9 @@ fn no_violations(probes: &[MockProbe]) {
     }
 }
 
-/// D8: a parameter refused before initialization leaves every instance instantiated;
-/// only fmi2FreeInstance is legal then, never fmi2Terminate.
-#[test]
-fn refused_parameter_terminates_no_instance_in_the_instantiated_state() {
-    let (o, probes) = run_mock(
-        &TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#),
-        &Options::quiet(out_dir("d8-param")),
-    );
+/// `text` fails as bad input (exit 2) with no FMI violation and no instance terminated.
+fn bad_input_terminates_nothing(text: &str, out: &str) {
+    let (o, probes) = run_mock(text, &Options::quiet(out_dir(out)));
     let o = o.unwrap();
     assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
     no_violations(&probes);
@@ -63,19 +58,20 @@ fn refused_parameter_terminates_no_instance_in_the_instantiated_state() {
     }
 }
 
+/// D8: a parameter refused before initialization leaves every instance instantiated;
+/// only fmi2FreeInstance is legal then, never fmi2Terminate.
+#[test]
+fn refused_parameter_terminates_no_instance_in_the_instantiated_state() {
+    bad_input_terminates_nothing(&TWO.replace(r#""k": 2.0"#, r#""k": -5000.0"#), "d8-param");
+}
+
 /// D8: a start input refused in initialization mode: nobody left initialization mode.
 #[test]
 fn refused_start_input_terminates_no_instance_in_initialization_mode() {
-    let (o, probes) = run_mock(
+    bad_input_terminates_nothing(
         &TWO.replace(r#""x": 1.0"#, r#""x": 1.0, "u2": -5000.0"#),
-        &Options::quiet(out_dir("d8-init")),
+        "d8-init",
     );
-    let o = o.unwrap();
-    assert_eq!(o.exit_code(), 2, "{:?}", o.failure);
-    no_violations(&probes);
-    for p in &probes {
-        assert!(!p.lock().unwrap().terminated);
-    }
 }
 
 /// D7: a signal value the FMU refuses when it is set is bad input (exit 2), at t = 0 in
