@@ -215,22 +215,14 @@ mod tests {
     fn default_initial_follows_the_fmi2_table() {
         use Causality as C;
         use Variability as V;
-        assert_eq!(
-            VariableInfo::default_initial(C::Parameter, V::Fixed),
-            Some(Initial::Exact)
-        );
-        assert_eq!(
-            VariableInfo::default_initial(C::Output, V::Continuous),
-            Some(Initial::Calculated)
-        );
-        assert_eq!(VariableInfo::default_initial(C::Input, V::Continuous), None);
-        assert_eq!(
-            VariableInfo::default_initial(C::CalculatedParameter, V::Fixed),
-            Some(Initial::Calculated)
-        );
-        assert_eq!(
-            VariableInfo::default_initial(C::Output, V::Constant),
-            Some(Initial::Exact)
-        );
+        for (c, v, initial) in [
+            (C::Parameter, V::Fixed, Some(Initial::Exact)),
+            (C::Output, V::Continuous, Some(Initial::Calculated)),
+            (C::Input, V::Continuous, None),
+            (C::CalculatedParameter, V::Fixed, Some(Initial::Calculated)),
+            (C::Output, V::Constant, Some(Initial::Exact)),
+        ] {
+            assert_eq!(VariableInfo::default_initial(c, v), initial, "{c:?} {v:?}");
+        }
     }
 }

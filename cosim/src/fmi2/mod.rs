@@ -266,6 +266,20 @@ fn variable_info(sv: &fmi::fmi2::schema::ScalarVariable) -> VariableInfo {
     }
 }
 
+/// A get or set of Real or Integer values the fmi crate takes as they are: nothing for no
+/// variables, else the call and its status checked.
+macro_rules! values_call {
+    ($method:ident, $call:literal, $values:ty) => {
+        fn $method(&mut self, vrs: &[u32], values: $values) -> SlaveResult {
+            if vrs.is_empty() {
+                return Ok(());
+            }
+            let r = self.instance.$method(vrs, values);
+            self.check($call, r)
+        }
+    };
+}
+
 impl Slave for Fmi2Slave {
     fn instance_name(&self) -> &str {
         &self.name
@@ -312,37 +326,10 @@ impl Slave for Fmi2Slave {
         self.check("fmi2Terminate", r)
     }
 
-    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> SlaveResult {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.get_real(vrs, values);
-        self.check("fmi2GetReal", r)
-    }
-
-    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> SlaveResult {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.set_real(vrs, values);
-        self.check("fmi2SetReal", r)
-    }
-
-    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> SlaveResult {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.get_integer(vrs, values);
-        self.check("fmi2GetInteger", r)
-    }
-
-    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> SlaveResult {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.set_integer(vrs, values);
-        self.check("fmi2SetInteger", r)
-    }
+    values_call!(get_real, "fmi2GetReal", &mut [f64]);
+    values_call!(set_real, "fmi2SetReal", &[f64]);
+    values_call!(get_integer, "fmi2GetInteger", &mut [i32]);
+    values_call!(set_integer, "fmi2SetInteger", &[i32]);
 
     fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> SlaveResult {
         if vrs.is_empty() {

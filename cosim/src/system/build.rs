@@ -187,27 +187,30 @@ impl Simulation {
             let ft = format!("connections[{ci}].to");
             let (si, sv) = r.var(&ff, &c.from)?;
             let (di, dv) = r.var(&ft, &c.to)?;
-            if sv.causality != Causality::Output {
-                return Err(sc
-                    .field_error(
-                        &ff,
-                        format!(
-                            "\"{}\" has causality {}; only outputs can be connected from",
-                            c.from, sv.causality
-                        ),
-                    )
-                    .into());
-            }
-            if dv.causality != Causality::Input {
-                return Err(sc
-                    .field_error(
-                        &ft,
-                        format!(
-                            "\"{}\" has causality {}; only inputs can be connected to",
-                            c.to, dv.causality
-                        ),
-                    )
-                    .into());
+            for (field, name, v, wanted, rule) in [
+                (
+                    &ff,
+                    &c.from,
+                    &sv,
+                    Causality::Output,
+                    "only outputs can be connected from",
+                ),
+                (
+                    &ft,
+                    &c.to,
+                    &dv,
+                    Causality::Input,
+                    "only inputs can be connected to",
+                ),
+            ] {
+                if v.causality != wanted {
+                    return Err(sc
+                        .field_error(
+                            field,
+                            format!("\"{name}\" has causality {}; {rule}", v.causality),
+                        )
+                        .into());
+                }
             }
             if si == di {
                 return Err(sc
