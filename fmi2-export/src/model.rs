@@ -177,6 +177,39 @@ pub struct Variable<M> {
     pub depends_on: &'static [&'static str],
 }
 
+/// `Variable::integer` and the like: a variable of that base type, otherwise as
+/// [`Variable::real`] makes it.
+macro_rules! typed_constructors {
+    ($($new:ident($value:ty) => $kind:ident;)*) => {$(
+        #[doc = concat!("A ", stringify!($kind), " variable; chain the builder methods to fill in the rest.")]
+        pub fn $new(
+            name: &'static str,
+            causality: Causality,
+            variability: Variability,
+            get: fn(&M) -> $value,
+        ) -> Self {
+            Variable {
+                access: Access::$kind { get, set: None },
+                ..Self::real(name, causality, variability, |_| 0.0)
+            }
+        }
+    )*};
+}
+
+/// `Variable::set_real` and the like: make a variable of that base type settable (on a
+/// variable of another type they do nothing).
+macro_rules! setters {
+    ($($setter:ident($value:ty) => $kind:ident;)*) => {$(
+        #[doc = concat!("Makes a ", stringify!($kind), " variable settable.")]
+        pub fn $setter(mut self, f: fn(&mut M, $value) -> SetOutcome) -> Self {
+            if let Access::$kind { set, .. } = &mut self.access {
+                *set = Some(f);
+            }
+            self
+        }
+    )*};
+}
+
 impl<M> Variable<M> {
     /// A Real variable; chain the builder methods to fill in the rest.
     pub fn real(
@@ -198,38 +231,10 @@ impl<M> Variable<M> {
             depends_on: &[],
         }
     }
-    pub fn integer(
-        name: &'static str,
-        causality: Causality,
-        variability: Variability,
-        get: fn(&M) -> i32,
-    ) -> Self {
-        Variable {
-            access: Access::Integer { get, set: None },
-            ..Self::real(name, causality, variability, |_| 0.0)
-        }
-    }
-    pub fn boolean(
-        name: &'static str,
-        causality: Causality,
-        variability: Variability,
-        get: fn(&M) -> bool,
-    ) -> Self {
-        Variable {
-            access: Access::Boolean { get, set: None },
-            ..Self::real(name, causality, variability, |_| 0.0)
-        }
-    }
-    pub fn string(
-        name: &'static str,
-        causality: Causality,
-        variability: Variability,
-        get: fn(&M) -> String,
-    ) -> Self {
-        Variable {
-            access: Access::String { get, set: None },
-            ..Self::real(name, causality, variability, |_| 0.0)
-        }
+    typed_constructors! {
+        integer(i32) => Integer;
+        boolean(bool) => Boolean;
+        string(String) => String;
     }
     pub fn describe(mut self, description: &'static str) -> Self {
         self.description = description;
@@ -253,30 +258,11 @@ impl<M> Variable<M> {
         self.depends_on = inputs;
         self
     }
-    /// Makes a Real variable settable.
-    pub fn set_real(mut self, f: fn(&mut M, f64) -> SetOutcome) -> Self {
-        if let Access::Real { set, .. } = &mut self.access {
-            *set = Some(f);
-        }
-        self
-    }
-    pub fn set_integer(mut self, f: fn(&mut M, i32) -> SetOutcome) -> Self {
-        if let Access::Integer { set, .. } = &mut self.access {
-            *set = Some(f);
-        }
-        self
-    }
-    pub fn set_boolean(mut self, f: fn(&mut M, bool) -> SetOutcome) -> Self {
-        if let Access::Boolean { set, .. } = &mut self.access {
-            *set = Some(f);
-        }
-        self
-    }
-    pub fn set_string(mut self, f: fn(&mut M, &str) -> SetOutcome) -> Self {
-        if let Access::String { set, .. } = &mut self.access {
-            *set = Some(f);
-        }
-        self
+    setters! {
+        set_real(f64) => Real;
+        set_integer(i32) => Integer;
+        set_boolean(bool) => Boolean;
+        set_string(&str) => String;
     }
 }
 
