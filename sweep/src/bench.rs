@@ -77,12 +77,9 @@ pub fn load_average() -> String {
 }
 
 pub fn main(args: BenchArgs, runner: &dyn Runner) -> ExitCode {
-    let study = match Study::load(&args.file, runner) {
+    let study = match crate::cli::load_study(&args.file, runner, "sweep-bench") {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("harness sweep-bench: error: {e}");
-            return ExitCode::from(crate::EXIT_BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     let n = study.points.len();
     let cpus = std::thread::available_parallelism().map_or(1, |c| c.get());

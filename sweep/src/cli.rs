@@ -156,14 +156,24 @@ pub fn plan_files(study: &Study) -> Vec<String> {
     files
 }
 
+/// The study in `file`, or its error printed as `harness <command>: error: ...` and the
+/// exit code of bad input.
+pub(crate) fn load_study(
+    file: &Path,
+    runner: &dyn Runner,
+    command: &str,
+) -> Result<Study, ExitCode> {
+    Study::load(file, runner).map_err(|e| {
+        eprintln!("harness {command}: error: {e}");
+        ExitCode::from(EXIT_BAD_INPUT)
+    })
+}
+
 /// Entry point of `harness sweep`.
 pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
-    let study = match Study::load(&args.study.file, runner) {
+    let study = match load_study(&args.study.file, runner, "sweep") {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("harness sweep: error: {e}");
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     if study.is_tune() {
         eprintln!("harness sweep: error: {}: this is a tune file (it has `tune`); run it with `harness tune`", args.study.file.display());
@@ -252,12 +262,9 @@ pub fn sweep_main(args: SweepArgs, runner: &dyn Runner) -> ExitCode {
 
 /// Entry point of `harness tune`.
 pub fn tune_main(args: TuneArgs, runner: &dyn Runner) -> ExitCode {
-    let study = match Study::load(&args.study.file, runner) {
+    let study = match load_study(&args.study.file, runner, "tune") {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("harness tune: error: {e}");
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     let opts = args.study.options();
     match crate::tune::run_tune(&study, runner, &opts) {

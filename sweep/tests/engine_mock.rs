@@ -265,75 +265,74 @@ fn load_err(body: Value) -> sweep::SweepError {
 
 #[test]
 fn bad_input_names_the_field_and_the_value() {
-    let e =
-        load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.aa"}, "values": [1]}]}));
-    assert_eq!(e.field, "axes[0].target");
-    assert!(
-        e.message.contains("\"aa\"") && e.message.contains("nearest parameters: a"),
-        "{e}"
-    );
-
-    let e =
-        load_err(json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": []}]}));
-    assert_eq!(e.field, "axes[0].values");
-
-    let e = load_err(json!({"axes": [
-        {"name": "a", "target": {"parameter": "m.a"}, "values": [1]},
-        {"name": "a2", "target": {"parameter": "m.a"}, "values": [2]}]}));
-    assert_eq!(e.field, "axes[1].target");
-    assert!(e.message.contains("same variable"), "{e}");
-
-    let e = load_err(json!({"axes": [
-        {"name": "u1", "target": {"signal": "m.u"}, "values": [1]},
-        {"name": "u2", "target": {"signal": "m.u", "rows": [0]}, "values": [2]}]}));
-    assert!(e.message.contains("same variable"), "{e}");
-
-    let e = load_err(json!({"axes": [
-        {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]},
-        {"name": "b", "target": {"parameter": "m.b"}, "values": [1, 2, 3]}],
-        "combine": {"zip": ["a", "b"]}}));
-    assert_eq!(e.field, "combine.zip");
-    assert!(e.message.contains("2 and 3"), "{e}");
-
-    let e = load_err(json!({"axes": [
-        {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]},
-        {"name": "b", "target": {"parameter": "m.b"}, "values": [1, 2]}],
-        "combine": {"product": ["a"]}}));
-    assert!(e.message.contains("\"b\" is not used"), "{e}");
-
-    let e = load_err(
-        json!({"axes": [{"name": "s", "target": {"parameter": "m.seed"}, "values": [1, 2.5]}]}),
-    );
-    assert_eq!(e.field, "axes[0].target");
-    assert!(
-        e.message.contains("point 1")
-            && e.message.contains("2.5")
-            && e.message.contains("whole number"),
-        "{e}"
-    );
-
-    let e = load_err(
-        json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
-        "collect": [{"name": "f", "pointer": "/metrics/ff"}]}),
-    );
-    assert_eq!(e.field, "collect[0].pointer");
-    assert!(
-        e.message.contains("/metrics/ff") && e.message.contains("nearest keys there: f"),
-        "{e}"
-    );
-
-    let e = load_err(
-        json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
-        "objectives": [{"name": "o", "expr": "f + gg"}]}),
-    );
-    assert_eq!(e.field, "objectives[0].expr");
-    assert!(
-        e.message.contains("\"gg\"") && e.message.contains("nearest: g"),
-        "{e}"
-    );
-
-    let e = load_err(json!({"axes": []}));
-    assert_eq!(e.field, "axes");
+    // The sweep file, the field the error names (None: not checked), what the message says.
+    let cases: Vec<(Value, Option<&str>, &[&str])> = vec![
+        (
+            json!({"axes": [{"name": "a", "target": {"parameter": "m.aa"}, "values": [1]}]}),
+            Some("axes[0].target"),
+            &["\"aa\"", "nearest parameters: a"],
+        ),
+        (
+            json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": []}]}),
+            Some("axes[0].values"),
+            &[],
+        ),
+        (
+            json!({"axes": [
+            {"name": "a", "target": {"parameter": "m.a"}, "values": [1]},
+            {"name": "a2", "target": {"parameter": "m.a"}, "values": [2]}]}),
+            Some("axes[1].target"),
+            &["same variable"],
+        ),
+        (
+            json!({"axes": [
+            {"name": "u1", "target": {"signal": "m.u"}, "values": [1]},
+            {"name": "u2", "target": {"signal": "m.u", "rows": [0]}, "values": [2]}]}),
+            None,
+            &["same variable"],
+        ),
+        (
+            json!({"axes": [
+            {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]},
+            {"name": "b", "target": {"parameter": "m.b"}, "values": [1, 2, 3]}],
+            "combine": {"zip": ["a", "b"]}}),
+            Some("combine.zip"),
+            &["2 and 3"],
+        ),
+        (
+            json!({"axes": [
+            {"name": "a", "target": {"parameter": "m.a"}, "values": [1, 2]},
+            {"name": "b", "target": {"parameter": "m.b"}, "values": [1, 2]}],
+            "combine": {"product": ["a"]}}),
+            None,
+            &["\"b\" is not used"],
+        ),
+        (
+            json!({"axes": [{"name": "s", "target": {"parameter": "m.seed"}, "values": [1, 2.5]}]}),
+            Some("axes[0].target"),
+            &["point 1", "2.5", "whole number"],
+        ),
+        (
+            json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+            "collect": [{"name": "f", "pointer": "/metrics/ff"}]}),
+            Some("collect[0].pointer"),
+            &["/metrics/ff", "nearest keys there: f"],
+        ),
+        (
+            json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+            "objectives": [{"name": "o", "expr": "f + gg"}]}),
+            Some("objectives[0].expr"),
+            &["\"gg\"", "nearest: g"],
+        ),
+        (json!({"axes": []}), Some("axes"), &[]),
+    ];
+    for (body, field, needles) in cases {
+        let e = load_err(body);
+        if let Some(field) = field {
+            assert_eq!(e.field, field, "{e}");
+        }
+        assert!(needles.iter().all(|n| e.message.contains(n)), "{e}");
+    }
 }
 
 #[test]
