@@ -4,19 +4,14 @@
 //! and controller results, on `fig6a_tau3_flat` and on a delay that jumps 10 -> 40 ->
 //! 10 ms, in both delay modes.
 
+mod common;
+use common::{packaged_fmu, scratch, shipped_scenario, HARNESS};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("harness-delay-fmu-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    scratch("harness-delay-fmu", name)
 }
 
 /// The plant's delayed inputs: recorded too, so the comparison sees what was applied.
@@ -25,14 +20,7 @@ const DELAYED: [&str; 3] = ["duty_inflate", "duty_deflate", "damper_current"];
 /// `fig6a_tau3_flat.json` (FMU paths absolute) with every delayed connection's delay set
 /// to `delay` (`None`: as shipped), recording every output and the delayed inputs.
 fn with_line(delay: Option<Value>) -> Value {
-    let fmu = root().join("target/fmu");
-    assert!(
-        fmu.join("mrd_aas_delay.fmu").is_file(),
-        "run scripts/package first"
-    );
-    let text = std::fs::read_to_string(root().join("scenarios/fig6a_tau3_flat.json"))
-        .unwrap()
-        .replace("../target/fmu", fmu.to_str().unwrap());
+    let text = shipped_scenario("fig6a_tau3_flat", "mrd_aas_delay");
     let mut s: Value = serde_json::from_str(&text).unwrap();
     let mut delayed = 0;
     for c in s["connections"].as_array_mut().unwrap() {
@@ -58,7 +46,7 @@ fn with_line(delay: Option<Value>) -> Value {
 /// `delay.y_i -> plant.x`, stepped controller, delay, plant.
 fn with_fmu(line: &Value, tau_expr: &str, mode: &str) -> Value {
     let mut s = line.clone();
-    let fmu = root().join("target/fmu/mrd_aas_delay.fmu");
+    let fmu = packaged_fmu("mrd_aas_delay");
     s["fmus"].as_array_mut().unwrap().push(json!({
         "name": "delay",
         "path": fmu.to_str().unwrap(),
@@ -85,7 +73,7 @@ fn run(scenario: &Value, dir: &Path, name: &str) -> PathBuf {
     let file = dir.join(format!("{name}.json"));
     std::fs::write(&file, serde_json::to_string_pretty(scenario).unwrap()).unwrap();
     let out_dir = dir.join(name);
-    let out = Command::new(env!("CARGO_BIN_EXE_harness"))
+    let out = Command::new(HARNESS)
         .arg("run")
         .arg(&file)
         .arg("--out")

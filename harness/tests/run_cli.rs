@@ -2,7 +2,7 @@
 //! messages of bad input, and the result folder after a failure.
 
 mod common;
-use common::{harness, root, scratch};
+use common::{harness, root, scratch, shipped_scenario};
 use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
@@ -12,14 +12,7 @@ fn tmp(name: &str) -> PathBuf {
 /// `table3_adaptive_flat.json` with `edit` applied, written into `dir` (FMU paths made
 /// absolute).
 fn scenario(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
-    let fmu = root().join("target/fmu");
-    assert!(
-        fmu.join("mrd_aas_plant.fmu").is_file(),
-        "run scripts/package first"
-    );
-    let text = std::fs::read_to_string(root().join("scenarios/table3_adaptive_flat.json"))
-        .unwrap()
-        .replace("../target/fmu", fmu.to_str().unwrap());
+    let text = shipped_scenario("table3_adaptive_flat", "mrd_aas_plant");
     let p = dir.join("s.json");
     std::fs::write(&p, edit(text)).unwrap();
     p

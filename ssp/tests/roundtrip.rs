@@ -2,6 +2,7 @@
 //! a package cannot equal its scenario, typed parameter values back as the scenario's,
 //! inline parameter values with a prefix.
 
+use cosim::scenario::{FmuSpec, Scenario};
 use cosim::{LoadedScenario, Scheme};
 use serde_json::json;
 use ssp::{ExportOptions, SspPackage};
@@ -16,6 +17,11 @@ fn fmu(id: &str) -> PathBuf {
         p.display()
     );
     p
+}
+
+/// The FMU of `scenario` named `name`.
+fn fmu_named<'a>(scenario: &'a Scenario, name: &str) -> &'a FmuSpec {
+    scenario.fmus.iter().find(|f| f.name == name).unwrap()
 }
 
 fn dir(name: &str) -> PathBuf {
@@ -85,16 +91,16 @@ fn seven_delayed_connections_take_two_delay_fmus_and_warn_against_the_order() {
         ["controller", "delay2", "plant", "delay", "signals"]
     );
     assert_eq!(s.connections.len(), 7 * 2 + 2);
-    let delay = s.fmus.iter().find(|f| f.name == "delay").unwrap();
+    let delay = fmu_named(s, "delay");
     // 30 steps of 1 ms, written as seconds: the delay FMU reads it as exactly 30 steps.
     assert_eq!(delay.parameters["tau_expr"], json!("0.03"));
     assert_eq!(delay.parameters["max_delay"], json!(0.03));
-    let plant = s.fmus.iter().find(|f| f.name == "plant").unwrap();
+    let plant = fmu_named(s, "plant");
     // Typed by the FMU: v is Real (50 -> 50.0), road_seed Integer.
     assert_eq!(plant.parameters["v"].as_f64(), Some(50.0));
     assert!(plant.parameters["v"].is_f64());
     assert_eq!(plant.parameters["road_seed"], json!(7));
-    let signals = s.fmus.iter().find(|f| f.name == "signals").unwrap();
+    let signals = fmu_named(s, "signals");
     assert_eq!(signals.parameters["signal1"], json!("310.0"));
     assert_eq!(
         signals.parameters["signal2"],
@@ -113,12 +119,7 @@ fn a_jacobi_scenario_with_delays_warns_and_a_causal_bound_is_kept() {
     assert_eq!(r.warnings.len(), 7);
     assert!(r.warnings[0].contains("Jacobi"), "{}", r.warnings[0]);
     let back = SspPackage::open(&out).unwrap().scenario().unwrap();
-    let delay = back
-        .scenario
-        .fmus
-        .iter()
-        .find(|f| f.name == "delay")
-        .unwrap();
+    let delay = fmu_named(&back.scenario, "delay");
     assert_eq!(delay.parameters["tau_expr"], json!("tau1"));
     assert_eq!(delay.parameters["max_delay"], json!(0.05));
     assert_eq!(delay.parameters["mode"], json!("causal"));
@@ -161,12 +162,7 @@ fn inline_parameter_values_with_a_prefix_override_the_ssv_file() {
     }
     zout.finish().unwrap();
     let back = SspPackage::open(&edited).unwrap().scenario().unwrap();
-    let plant = back
-        .scenario
-        .fmus
-        .iter()
-        .find(|f| f.name == "plant")
-        .unwrap();
+    let plant = fmu_named(&back.scenario, "plant");
     assert_eq!(plant.parameters["v"], json!(61.5));
     assert_eq!(
         plant.parameters["road_seed"],

@@ -54,6 +54,18 @@ fn set(w: &mut Written, run: &str, file: &str, pointer: &str, v: Value) {
         .unwrap_or_else(|| panic!("{run}.{file}: no {pointer}")) = v;
 }
 
+/// The tuned verdict of target `(id, measure)` (see [`target`]) when the checked-in
+/// summary of `run` holds `v` at `pointer`.
+fn tuned_verdict_with(
+    (run, pointer): (&str, &str),
+    v: Value,
+    (id, measure): (&str, &str),
+) -> Option<TargetVerdict> {
+    let mut w = checked_in();
+    set(&mut w, run, "summary", pointer, v);
+    target(&render(&w, None), id, measure).verdict_tuned
+}
+
 #[test]
 fn every_target_of_the_issue_has_a_computed_verdict_per_preset() {
     let w = checked_in();
@@ -167,33 +179,29 @@ fn a_target_verdict_flips_when_its_number_crosses_the_threshold() {
 
     // Road B bound distance: more than 1 kg.
     let bound = |d: f64| {
-        let mut w = checked_in();
-        set(
-            &mut w,
-            "table3_adaptive__tuned",
-            "summary",
-            "/metrics/mass/bounds/min_distance_kg",
+        tuned_verdict_with(
+            (
+                "table3_adaptive__tuned",
+                "/metrics/mass/bounds/min_distance_kg",
+            ),
             json!(d),
-        );
-        let rep = render(&w, None);
-        target(&rep, "road_bound", "table3_adaptive").verdict_tuned
+            ("road_bound", "table3_adaptive"),
+        )
     };
     assert_eq!(bound(1.01), Some(Met));
     assert_eq!(bound(1.0), Some(NotMet));
 
     // The 0.5 Hz windows: 15-20 s against 3.0 mm, 0-5 s against 1.0 mm.
     let lp = |k: usize, v: f64| {
-        let mut w = checked_in();
-        set(
-            &mut w,
-            "table3_adaptive__tuned",
-            "summary",
-            &format!("/metrics/tracking/0/lowpass/windows/{k}/rmse_mm"),
-            json!(v),
-        );
-        let rep = render(&w, None);
         let window = ["0-5 s", "5-10 s", "10-13 s", "13-15 s", "15-20 s"][k];
-        target(&rep, "road_lowpass", window).verdict_tuned
+        tuned_verdict_with(
+            (
+                "table3_adaptive__tuned",
+                &format!("/metrics/tracking/0/lowpass/windows/{k}/rmse_mm"),
+            ),
+            json!(v),
+            ("road_lowpass", window),
+        )
     };
     assert_eq!(lp(4, 3.0), Some(Met));
     assert_eq!(lp(4, 3.01), Some(NotMet));
@@ -276,15 +284,11 @@ fn a_target_verdict_flips_when_its_number_crosses_the_threshold() {
 
     // 400 kg: exactly one warning.
     let warn = |n: u64| {
-        let mut w = checked_in();
-        set(
-            &mut w,
-            "mass400_tau3_flat__tuned",
-            "summary",
-            "/fmus/1/logged_warnings",
+        tuned_verdict_with(
+            ("mass400_tau3_flat__tuned", "/fmus/1/logged_warnings"),
             json!(n),
-        );
-        target(&render(&w, None), "mass400", "warnings").verdict_tuned
+            ("mass400", "warnings"),
+        )
     };
     assert_eq!(warn(1), Some(Met));
     assert_eq!(warn(0), Some(NotMet));

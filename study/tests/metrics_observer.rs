@@ -2,7 +2,7 @@
 //! the summary's `metrics` section (scenarios.md section 3).
 
 use cosim::run::Options;
-use cosim::LoadedScenario;
+use cosim::{LoadedScenario, RunError};
 use std::path::{Path, PathBuf};
 use study::run::run_loaded;
 
@@ -108,17 +108,27 @@ fn lowpass_view_is_reported_beside_the_raw_one() {
     assert_eq!(t["lowpass"]["windows"][0]["rt_s"], 1.0);
 }
 
+/// The error of a run on a gain FMU whose metrics block is a `tracking` list of `entry`.
+fn tracking_error(entry: &str, out: &str) -> RunError {
+    let text = format!(
+        r#"{{
+  "fmus": [{{"name": "plant", "path": "gain"}}],
+  "stop_time": 1.0, "step": 0.001,
+  "coupling": {{"scheme": "jacobi"}},
+  "metrics": {{"tracking": [{entry}]}}
+}}"#
+    );
+    let sc = load(&text);
+    let (slaves, _) = mocks(&sc);
+    run_loaded(&sc, slaves, &Options::quiet(out_dir(out))).unwrap_err()
+}
+
 #[test]
 fn a_bad_metrics_block_names_its_field() {
-    let text = r#"{
-  "fmus": [{"name": "plant", "path": "gain"}],
-  "stop_time": 1.0, "step": 0.001,
-  "coupling": {"scheme": "jacobi"},
-  "metrics": {"tracking": [{"name": "h", "height": "plant.y", "referenc": "plant.u"}]}
-}"#;
-    let sc = load(text);
-    let (slaves, _) = mocks(&sc);
-    let e = run_loaded(&sc, slaves, &Options::quiet(out_dir("bad"))).unwrap_err();
+    let e = tracking_error(
+        r#"{"name": "h", "height": "plant.y", "referenc": "plant.u"}"#,
+        "bad",
+    );
     assert_eq!(e.exit_code(), 2);
     let msg = e.to_string();
     assert!(
@@ -129,15 +139,10 @@ fn a_bad_metrics_block_names_its_field() {
 
 #[test]
 fn a_metrics_reference_to_a_missing_variable_is_refused() {
-    let text = r#"{
-  "fmus": [{"name": "plant", "path": "gain"}],
-  "stop_time": 1.0, "step": 0.001,
-  "coupling": {"scheme": "jacobi"},
-  "metrics": {"tracking": [{"name": "h", "height": "plant.yy", "reference": "plant.u"}]}
-}"#;
-    let sc = load(text);
-    let (slaves, _) = mocks(&sc);
-    let e = run_loaded(&sc, slaves, &Options::quiet(out_dir("missing"))).unwrap_err();
+    let e = tracking_error(
+        r#"{"name": "h", "height": "plant.yy", "reference": "plant.u"}"#,
+        "missing",
+    );
     let msg = e.to_string();
     assert!(
         msg.contains("metrics.tracking[0].height") && msg.contains("'yy'"),

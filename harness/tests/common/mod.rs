@@ -34,6 +34,15 @@ pub fn packaged_fmu(id: &str) -> PathBuf {
     p
 }
 
+/// The text of `scenarios/<name>.json` with its FMU paths made absolute, after checking
+/// that `fmu` (one FMU it uses) is packaged.
+pub fn shipped_scenario(name: &str, fmu: &str) -> String {
+    packaged_fmu(fmu);
+    std::fs::read_to_string(root().join(format!("scenarios/{name}.json")))
+        .unwrap()
+        .replace("../target/fmu", root().join("target/fmu").to_str().unwrap())
+}
+
 /// `harness <subcommand> <args>`: the exit code (-1 if killed) and stdout then stderr.
 pub fn harness(subcommand: &str, args: &[&str]) -> (i32, String) {
     let out = Command::new(HARNESS)
