@@ -87,21 +87,16 @@ impl Session<'_> {
                 let l = self.settable(&ok_vars);
                 self.judge("fmi2SetReal", l, s, self.st);
             }
-            Op::SetInteger(list) => {
-                let (vrs, ok_vars) = self.resolve(Ty::Integer, list.iter().map(|x| x.0));
+            Op::SetInteger(list) | Op::SetBoolean(list) => {
+                let (ty, call, set) = match op {
+                    Op::SetInteger(_) => (Ty::Integer, "fmi2SetInteger", fmi.fmi2SetInteger),
+                    _ => (Ty::Boolean, "fmi2SetBoolean", fmi.fmi2SetBoolean),
+                };
+                let (vrs, ok_vars) = self.resolve(ty, list.iter().map(|x| x.0));
                 let values: Vec<c_int> = list.iter().map(|x| x.1).collect();
-                let s =
-                    unsafe { (fmi.fmi2SetInteger)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+                let s = unsafe { set(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
                 let l = self.settable(&ok_vars);
-                self.judge("fmi2SetInteger", l, s, self.st);
-            }
-            Op::SetBoolean(list) => {
-                let (vrs, ok_vars) = self.resolve(Ty::Boolean, list.iter().map(|x| x.0));
-                let values: Vec<c_int> = list.iter().map(|x| x.1).collect();
-                let s =
-                    unsafe { (fmi.fmi2SetBoolean)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-                let l = self.settable(&ok_vars);
-                self.judge("fmi2SetBoolean", l, s, self.st);
+                self.judge(call, l, s, self.st);
             }
             Op::SetString(list) => {
                 let (vrs, ok_vars) = self.resolve(Ty::String, list.iter().map(|x| x.0));

@@ -226,6 +226,11 @@ impl Reader<'_> {
     fn count(&mut self) -> usize {
         1 + (self.u8() % 4) as usize
     }
+    /// One to four items (a [`Self::count`]), each made by `item` in turn.
+    fn list<T>(&mut self, mut item: impl FnMut(&mut Self) -> T) -> Vec<T> {
+        let n = self.count();
+        (0..n).map(|_| item(self)).collect()
+    }
     fn op(&mut self) -> Op {
         match self.u8() % 32 {
             0 => Op::Instantiate(match self.u8() % 16 {
@@ -259,56 +264,31 @@ impl Reader<'_> {
             5..=7 => Op::Ready,
             8 => Op::Terminate,
             9 => Op::Reset,
-            10 | 11 => {
-                let n = self.count();
-                Op::SetReal((0..n).map(|_| (self.var(), self.real())).collect())
-            }
-            12 => {
-                let n = self.count();
-                Op::SetInteger(
-                    (0..n)
-                        .map(|_| {
-                            let v = self.var();
-                            let x = self.u8();
-                            let i = if x < 200 {
-                                INTS[x as usize % INTS.len()]
-                            } else {
-                                self.u16() as i16 as i32
-                            };
-                            (v, i)
-                        })
-                        .collect(),
-                )
-            }
-            13 => {
-                let n = self.count();
-                Op::SetBoolean(
-                    (0..n)
-                        .map(|_| (self.var(), [0, 1, 2, -1][(self.u8() % 4) as usize]))
-                        .collect(),
-                )
-            }
-            14 => {
-                let n = self.count();
-                Op::SetString(
-                    (0..n)
-                        .map(|_| {
-                            let v = self.var();
-                            let s = match self.u8() % 8 {
-                                0..=3 => StrV::Start(self.u8()),
-                                4 | 5 => StrV::Table(self.u8()),
-                                6 => StrV::Long,
-                                _ => StrV::Null,
-                            };
-                            (v, s)
-                        })
-                        .collect(),
-                )
-            }
+            10 | 11 => Op::SetReal(self.list(|g| (g.var(), g.real()))),
+            12 => Op::SetInteger(self.list(|g| {
+                let v = g.var();
+                let x = g.u8();
+                let i = if x < 200 {
+                    INTS[x as usize % INTS.len()]
+                } else {
+                    g.u16() as i16 as i32
+                };
+                (v, i)
+            })),
+            13 => Op::SetBoolean(self.list(|g| (g.var(), [0, 1, 2, -1][(g.u8() % 4) as usize]))),
+            14 => Op::SetString(self.list(|g| {
+                let v = g.var();
+                let s = match g.u8() % 8 {
+                    0..=3 => StrV::Start(g.u8()),
+                    4 | 5 => StrV::Table(g.u8()),
+                    6 => StrV::Long,
+                    _ => StrV::Null,
+                };
+                (v, s)
+            })),
             15 | 16 => {
                 let ty = [Ty::Real, Ty::Integer, Ty::Boolean, Ty::String][(self.u8() % 4) as usize];
-                let n = self.count();
-                Op::Get(ty, (0..n).map(|_| self.var()).collect())
+                Op::Get(ty, self.list(Self::var))
             }
             17 => {
                 let t = self.u8();
