@@ -107,6 +107,26 @@ class _Samples:
         return list(values), list(steps), list(times)
 
 
+def observe_outputs(ex, index: dict, names, n: int):
+    """A time-series observer recording every Real and Integer output of the slaves
+    `names` (`index`: name -> slave index) for `n` steps and a last-value observer (for
+    the Booleans): (time series, last value, {name: [(variable, reference, kind)]})."""
+    observer = CosimObserver.create_time_series(buffer_size=n + 10)
+    last = CosimObserver.create_last_value()
+    assert ex.add_observer(observer) and ex.add_observer(last)
+    kinds = {CosimVariableType.REAL.value: "real", CosimVariableType.INTEGER.value: "integer",
+             CosimVariableType.BOOLEAN.value: "boolean"}
+    outputs = {}
+    for name in names:
+        i = index[name]
+        outputs[name] = [(v.name.decode(), v.reference, kinds[v.type]) for v in ex.slave_variables(i)
+                         if v.causality == CosimVariableCausality.OUTPUT.value and v.type in kinds]
+        for _, r, kind in outputs[name]:
+            if kind != "boolean":
+                assert observer.start_time_series(i, r, CosimVariableType[kind.upper()])
+    return observer, last, outputs
+
+
 def run_libcosim(stop: float):
     log_output_level(CosimLogLevel.ERROR)
     n = round(stop / H)
@@ -142,18 +162,7 @@ def run_libcosim(stop: float):
         assert ex.connect_real_variables(index[a], vr(a, x), index[b], vr(b, y)) == 0
     # Real and Integer outputs: a time-series observer (it has step 0, after
     # initialization); Boolean outputs: a last-value observer read after every step.
-    observer = CosimObserver.create_time_series(buffer_size=n + 10)
-    last = CosimObserver.create_last_value()
-    assert ex.add_observer(observer) and ex.add_observer(last)
-    kinds = {CosimVariableType.REAL.value: "real", CosimVariableType.INTEGER.value: "integer",
-             CosimVariableType.BOOLEAN.value: "boolean"}
-    outputs = {}
-    for name, i in index.items():
-        outputs[name] = [(v.name.decode(), v.reference, kinds[v.type]) for v in ex.slave_variables(i)
-                         if v.causality == CosimVariableCausality.OUTPUT.value and v.type in kinds]
-        for _, r, kind in outputs[name]:
-            if kind != "boolean":
-                assert observer.start_time_series(i, r, CosimVariableType[kind.upper()])
+    observer, last, outputs = observe_outputs(ex, index, index, n)
     booleans = {(name, v): [None] for name in index for v, _, kind in outputs[name] if kind == "boolean"}
     manipulator = CosimManipulator.create_override()
     assert ex.add_manipulator(manipulator)

@@ -137,23 +137,9 @@ def compare(harness: dict, series: dict, tool: str, tol: float = TOL) -> float:
 
 def libcosim_series(ex, index: dict) -> dict:
     """Every output of plant and controller after initialization and after each step."""
-    from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
-    from libcosimpy.CosimObserver import CosimObserver
-    from test_libcosim import _Samples
+    from test_libcosim import _Samples, observe_outputs
 
-    observer = CosimObserver.create_time_series(buffer_size=N + 10)
-    last = CosimObserver.create_last_value()
-    assert ex.add_observer(observer) and ex.add_observer(last)
-    kinds = {CosimVariableType.REAL.value: "real", CosimVariableType.INTEGER.value: "integer",
-             CosimVariableType.BOOLEAN.value: "boolean"}
-    outputs = {}
-    for f in COMPARED:
-        i = index[f]
-        outputs[f] = [(v.name.decode(), v.reference, kinds[v.type]) for v in ex.slave_variables(i)
-                      if v.causality == CosimVariableCausality.OUTPUT.value and v.type in kinds]
-        for _, r, kind in outputs[f]:
-            if kind != "boolean":
-                assert observer.start_time_series(i, r, CosimVariableType[kind.upper()])
+    observer, last, outputs = observe_outputs(ex, index, COMPARED, N)
     # Booleans: libcosimc has no call that initializes without stepping, so row 0 is taken
     # from the harness's own CSV (both start from the FMU's start value) and rows 1..N are
     # read after each step.
