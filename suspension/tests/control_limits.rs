@@ -4,7 +4,7 @@
 //! refuses; and no number a step is given makes a law panic.
 
 mod limits_common;
-use limits_common::{assert_ranges_hold, awkward};
+use limits_common::{assert_ranges_hold, awkward, with_measurement};
 use suspension::control::{
     check_input, check_integer_parameter, check_real_parameter, Controller, ControllerInputs,
     ControllerParams, Law, ReferenceMode,
@@ -111,13 +111,7 @@ fn inputs_out_of_range_are_refused_by_the_step_and_leave_the_state() {
     ] {
         let msg = check_input(name, value).unwrap_err();
         assert_names(&msg, name, &value.to_string(), range);
-        let mut i = inputs();
-        match name {
-            "x1" => i.x1 = value,
-            "x2" => i.x2 = value,
-            "x3" => i.x3 = value,
-            _ => i.height_setpoint = value,
-        }
+        let i = with_measurement(inputs(), name, value);
         let msg = c.step(&i, 1e-3).unwrap_err().to_string();
         assert_names(&msg, name, &value.to_string(), range);
         assert_eq!(c, before);

@@ -1,6 +1,9 @@
 //! Controller state: clone and serialise mid-run, continue bit-identically (the network
 //! adapts online, so its weights are part of the state); non-finite inputs are refused
 //! with a message naming the input and the value, and leave the state untouched.
+
+mod limits_common;
+use limits_common::with_measurement;
 use suspension::control::{Controller, ControllerInputs, ControllerOutputs, ControllerParams, Law};
 use suspension::rbf::RbfNetwork;
 
@@ -89,13 +92,7 @@ fn non_finite_inputs_are_refused_by_name() {
         ("x3", f64::NEG_INFINITY),
         ("height_setpoint", f64::NAN),
     ] {
-        let mut i = inputs(50);
-        match name {
-            "x1" => i.x1 = bad,
-            "x2" => i.x2 = bad,
-            "x3" => i.x3 = bad,
-            _ => i.height_setpoint = bad,
-        }
+        let i = with_measurement(inputs(50), name, bad);
         let e = c.step(&i, 1e-3).unwrap_err().to_string();
         assert!(e.contains(name) && e.contains(&format!("{bad}")), "{e}");
         assert_eq!(c, before, "state unchanged after a refused step");

@@ -1,9 +1,22 @@
 //! Shared by the range tests of the plant and the controller (`plant_limits.rs`,
-//! `control_limits.rs`): the awkward numbers thrown at a step, and the check that every
-//! default lies in its range.
+//! `control_limits.rs`; `control_state.rs` too): the awkward numbers thrown at a step, the
+//! check that every default lies in its range, and one measured input set by name.
 #![allow(dead_code)]
 
+use suspension::control::ControllerInputs;
 use suspension::ranges::Range;
+
+/// `i` with the measured input `name` (`x1`, `x2`, `x3` or `height_setpoint`) at `value`.
+pub fn with_measurement(mut i: ControllerInputs, name: &str, value: f64) -> ControllerInputs {
+    match name {
+        "x1" => i.x1 = value,
+        "x2" => i.x2 = value,
+        "x3" => i.x3 = value,
+        "height_setpoint" => i.height_setpoint = value,
+        _ => panic!("{name} is not a measured input"),
+    }
+    i
+}
 
 /// The numbers no step may panic on: non-finite, extreme, subnormal-adjacent, signed
 /// zeros, and a few ordinary ones.
