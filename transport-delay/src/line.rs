@@ -272,49 +272,43 @@ mod tests {
     }
 
     /// A ramp pushed one sample per step and read after each push, the delay jumping from
-    /// 10 to 40 steps at push 100: the read values, by hand.
-    fn jump(mode: DelayMode) -> Vec<f64> {
+    /// 10 to 40 steps at push 100: the read values, checked against the hand values (the
+    /// value 10 steps back, 0 before the start, until the jump; `after(n)` at push `n` from
+    /// there on).
+    fn jump(mode: DelayMode, after: fn(f64) -> f64) -> Vec<f64> {
         let mut l = DelayLine::new(40.0, mode);
         l.reset(0.0);
-        (1..=160u64)
+        let got: Vec<f64> = (1..=160u64)
             .map(|n| {
                 l.push(n as f64);
                 l.read(if n < 100 { 10.0 } else { 40.0 }).unwrap()
             })
-            .collect()
+            .collect();
+        for (i, &v) in got.iter().enumerate() {
+            let n = i as f64 + 1.0;
+            let expected = if n < 100.0 {
+                (n - 10.0).max(0.0)
+            } else {
+                after(n)
+            };
+            assert_eq!(v, expected, "push {n}");
+        }
+        got
     }
 
     #[test]
     fn a_delay_jump_replays_history_in_exact_mode() {
-        let got = jump(DelayMode::Exact);
-        for (i, &v) in got.iter().enumerate() {
-            let n = i as f64 + 1.0;
-            // Before the jump the value 10 steps back (0 before the start), after it
-            // the value 40 steps back: at push 100 the line goes back from 89 to 60.
-            let expected = if n < 100.0 {
-                (n - 10.0).max(0.0)
-            } else {
-                n - 40.0
-            };
-            assert_eq!(v, expected, "push {n}");
-        }
+        // After the jump the value 40 steps back: at push 100 the line goes back from 89
+        // to 60.
+        let got = jump(DelayMode::Exact, |n| n - 40.0);
         assert_eq!(got[98..101], [89.0, 60.0, 61.0]);
     }
 
     #[test]
     fn a_delay_jump_holds_the_newest_delivered_value_in_causal_mode() {
-        let got = jump(DelayMode::Causal);
-        for (i, &v) in got.iter().enumerate() {
-            let n = i as f64 + 1.0;
-            // Until the jump as in exact mode; then 89 (delivered at push 99) is held
-            // until n - 40 passes it at push 129; from there on the value 40 steps back.
-            let expected = if n < 100.0 {
-                (n - 10.0).max(0.0)
-            } else {
-                (n - 40.0).max(89.0)
-            };
-            assert_eq!(v, expected, "push {n}");
-        }
+        // Until the jump as in exact mode; then 89 (delivered at push 99) is held until
+        // n - 40 passes it at push 129; from there on the value 40 steps back.
+        let got = jump(DelayMode::Causal, |n| (n - 40.0).max(89.0));
         assert_eq!(got[98..101], [89.0, 89.0, 89.0]);
         assert_eq!(got[127..131], [89.0, 89.0, 90.0, 91.0]);
     }

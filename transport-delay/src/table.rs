@@ -82,13 +82,13 @@ impl Table {
 mod tests {
     use super::*;
 
+    fn linear(points: &[[f64; 2]]) -> Table {
+        Table::new(points, Interpolation::Linear).unwrap()
+    }
+
     #[test]
     fn linear_table_ramps_and_holds() {
-        let s = Table::new(
-            &[[4.0, 300.0], [4.5, 330.0], [8.0, 330.0], [8.5, 360.0]],
-            Interpolation::Linear,
-        )
-        .unwrap();
+        let s = linear(&[[4.0, 300.0], [4.5, 330.0], [8.0, 330.0], [8.5, 360.0]]);
         assert_eq!(s.eval(0.0), 300.0);
         assert_eq!(s.eval(4.0), 300.0);
         assert_eq!(s.eval(4.25), 315.0);
@@ -110,11 +110,7 @@ mod tests {
 
     #[test]
     fn repeated_time_is_a_jump_in_a_linear_table() {
-        let s = Table::new(
-            &[[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [2.0, 4.0]],
-            Interpolation::Linear,
-        )
-        .unwrap();
+        let s = linear(&[[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [2.0, 4.0]]);
         assert_eq!(s.eval(0.5), 0.0);
         assert_eq!(s.eval(1.0), 2.0);
         assert_eq!(s.eval(1.5), 3.0);
