@@ -405,14 +405,9 @@ impl std::error::Error for PlotError {}
 
 /// Data range with a 5 % margin; a flat or empty range gets a unit span.
 fn auto_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
+    let Some((lo, hi)) = sweep::figures::finite_extent(values) else {
         return (0.0, 1.0);
-    }
+    };
     if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
         let pad = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
         return (lo - pad, hi + pad);

@@ -43,15 +43,21 @@ impl Positions {
     }
 }
 
-fn range(xs: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The smallest and largest finite value (`None`: there is none): the data extent of a
+/// plot axis (here and in the study's figures).
+pub fn finite_extent(xs: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for x in xs.filter(|x| x.is_finite()) {
         lo = lo.min(x);
         hi = hi.max(x);
     }
-    if !lo.is_finite() {
+    lo.is_finite().then_some((lo, hi))
+}
+
+fn range(xs: impl Iterator<Item = f64>) -> (f64, f64) {
+    let Some((lo, hi)) = finite_extent(xs) else {
         return (0.0, 1.0);
-    }
+    };
     let pad = if hi > lo {
         0.06 * (hi - lo)
     } else {
