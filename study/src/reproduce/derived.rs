@@ -35,6 +35,13 @@ fn mean(x: &[f64]) -> Option<f64> {
     (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64)
 }
 
+/// The numbers at `key` in the entries of the array `list` (none if it is not an array).
+fn numbers_at(list: &Value, key: &str) -> Vec<f64> {
+    list.as_array()
+        .map(|a| a.iter().filter_map(|e| e[key].as_f64()).collect())
+        .unwrap_or_default()
+}
+
 pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
     let mut out = json!({});
     let stop = summary["stop_time"].as_f64().unwrap_or(0.0);
@@ -87,10 +94,7 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
 
     // The unmodelled force at rest looks like mass to the estimator:
     // S = F_as - F_model - F_delta_hat = m*g + (F_d - F_model - F_delta_hat).
-    let stage_ends: Vec<f64> = summary["metrics"]["mass"]["stages"]
-        .as_array()
-        .map(|a| a.iter().filter_map(|s| s["to"].as_f64()).collect())
-        .unwrap_or_default();
+    let stage_ends = numbers_at(&summary["metrics"]["mass"]["stages"], "to");
     let stages: Vec<Value> = stage_ends
         .iter()
         .map(|&te| {
@@ -157,10 +161,7 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
             .as_f64()
             .unwrap_or(1.0)
             * 1e-3;
-        let events: Vec<f64> = summary["metrics"]["tracking"][0]["raw"]["events"]
-            .as_array()
-            .map(|a| a.iter().filter_map(|e| e["time"].as_f64()).collect())
-            .unwrap_or_default();
+        let events = numbers_at(&summary["metrics"]["tracking"][0]["raw"]["events"], "time");
         let list: Vec<Value> = events
             .iter()
             .map(|&te| {

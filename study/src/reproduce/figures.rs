@@ -91,6 +91,17 @@ fn diff(r: &RunData, a: &str, b: &[&str], from: f64, to: f64, stride: usize) -> 
         .collect()
 }
 
+/// Fig. 7's two panels, empty: the mass estimate, and its error titled `error_title`.
+fn mass_panels(error_title: &str) -> (Panel, Panel) {
+    let est = Panel::new("time [s]", "sprung mass [kg]")
+        .title("estimate m_s_hat and true m_s")
+        .legend(LegendPosition::UpperRight);
+    let err = Panel::new("time [s]", "m_s_hat - m_s [kg]")
+        .title(error_title)
+        .legend(LegendPosition::UpperRight);
+    (est, err)
+}
+
 /// Queues a figure; [`draw_all`] draws the queue in parallel.
 fn save(
     mut fig: Figure,
@@ -174,12 +185,7 @@ pub fn build_all(
 
     // Fig. 7: mass estimate and its error (fig6a runs).
     {
-        let mut est = Panel::new("time [s]", "sprung mass [kg]")
-            .title("estimate m_s_hat and true m_s")
-            .legend(LegendPosition::UpperRight);
-        let mut err = Panel::new("time [s]", "m_s_hat - m_s [kg]")
-            .title("estimation error")
-            .legend(LegendPosition::UpperRight);
+        let (mut est, mut err) = mass_panels("estimation error");
         for (k, tau) in ["tau1", "tau2", "tau3"].iter().enumerate() {
             if let Some(r) = get(&format!("fig6a_{tau}")) {
                 est = est.series(
@@ -502,12 +508,8 @@ fn tuned(
     // Fig. 7: the mass estimate, road B and flat, with the bounds (5 kg road, 1 kg flat).
     let (road, flat) = (pair("fig6a_tau3"), pair("fig6a_tau3_flat"));
     if road.1.is_some() || flat.1.is_some() {
-        let mut est = Panel::new("time [s]", "sprung mass [kg]")
-            .title("estimate m_s_hat and true m_s")
-            .legend(LegendPosition::UpperRight);
-        let mut err = Panel::new("time [s]", "m_s_hat - m_s [kg]")
-            .title("estimation error; targets: 1 kg flat, 5 kg road B, from 2 s into a stage")
-            .legend(LegendPosition::UpperRight);
+        let (mut est, mut err) =
+            mass_panels("estimation error; targets: 1 kg flat, 5 kg road B, from 2 s into a stage");
         for ((paper, tuned), what, colour) in [(road, "road B", TUNED), (flat, "flat", TUNED_FLAT)]
         {
             for (r, preset, c) in [(paper, "paper", faint(colour)), (tuned, "tuned", colour)] {
