@@ -80,7 +80,6 @@ fn an_unknown_law_is_refused_naming_the_allowed_ones() {
 /// within 1 s, with a log line naming the variable and the value.
 mod issue16 {
     use super::*;
-    use std::time::Instant;
 
     #[test]
     fn an_out_of_range_parameter_is_refused_when_set() {
@@ -88,15 +87,9 @@ mod issue16 {
         for (name, value, text) in [("tau_k", 1e6, "1000000"), ("T_mpc", 1e-300, "0.000")] {
             let sink = LogSink::default();
             let c = f.instantiate("range", &sink);
-            let start = Instant::now();
-            let s = f.set_real(c, &[f.vr(name)], &[value]);
-            assert_refused(
-                name,
-                s,
-                start.elapsed(),
-                &sink,
-                &[name, text, "must lie in"],
-            );
+            assert_call_refused(name, &sink, &[name, text, "must lie in"], || {
+                f.set_real(c, &[f.vr(name)], &[value])
+            });
             f.free(c);
         }
     }
@@ -107,15 +100,9 @@ mod issue16 {
         let sink = LogSink::default();
         let c = f.ready("x3", &sink, None);
         sink.take();
-        let start = Instant::now();
-        let s = f.set_real(c, &[f.vr("x3")], &[1e9]);
-        assert_refused(
-            "x3",
-            s,
-            start.elapsed(),
-            &sink,
-            &["x3", "1000000000", "must lie in"],
-        );
+        assert_call_refused("x3", &sink, &["x3", "1000000000", "must lie in"], || {
+            f.set_real(c, &[f.vr("x3")], &[1e9])
+        });
         f.free(c);
     }
 
@@ -155,15 +142,9 @@ mod issue16 {
         assert_eq!(f.set_real(c, &[f.vr("x3")], &[5.1]), OK);
         assert_eq!(f.do_step(c, 0.0, 1e-3), OK, "{:?}", sink.take());
         sink.take();
-        let start = Instant::now();
-        let s = f.do_step(c, 1e-3, 1e300);
-        assert_refused(
-            "h = 1e300",
-            s,
-            start.elapsed(),
-            &sink,
-            &["step size h = 1", "(0, 1] s"],
-        );
+        assert_call_refused("h = 1e300", &sink, &["step size h = 1", "(0, 1] s"], || {
+            f.do_step(c, 1e-3, 1e300)
+        });
         // After fmi2Error the outputs of the last good step stay readable, and fmi2Reset
         // brings the instance back.
         let (st, m) = f.get_real(c, &[f.vr("m_s_hat")]);

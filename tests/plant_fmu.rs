@@ -140,7 +140,6 @@ fn fmu_state_on_the_real_plant_is_bit_identical() {
 /// value, and the instance still usable (or, for an initialization refused, freeable).
 mod issue16 {
     use super::*;
-    use std::time::Instant;
 
     #[test]
     fn huge_n_road_is_refused_when_set() {
@@ -148,16 +147,10 @@ mod issue16 {
         for n in [2_147_483_647, 100_000_000] {
             let sink = LogSink::default();
             let c = f.instantiate("n_road", &sink);
-            let start = Instant::now();
-            let s = f.set_integer(c, "N_road", n);
             let value = n.to_string();
-            assert_refused(
-                "N_road",
-                s,
-                start.elapsed(),
-                &sink,
-                &["N_road", &value, "[2, 10000]"],
-            );
+            assert_call_refused("N_road", &sink, &["N_road", &value, "[2, 10000]"], || {
+                f.set_integer(c, "N_road", n)
+            });
             f.free(c);
         }
     }
@@ -218,14 +211,11 @@ mod issue16 {
         assert_eq!(f.set_real(c, &[cur], &[-1.0]), WARNING);
         assert_eq!(f.get_real(c, &[cur]), (OK, vec![min]));
         let above = just_outside(max, 1.0);
-        let start = Instant::now();
-        let s = f.set_real(c, &[cur], &[above]);
-        assert_refused(
+        assert_call_refused(
             "damper_current",
-            s,
-            start.elapsed(),
             &sink,
             &["damper_current", &above.to_string()],
+            || f.set_real(c, &[cur], &[above]),
         );
         f.free(c);
     }
@@ -240,9 +230,9 @@ mod issue16 {
         ] {
             let sink = LogSink::default();
             let c = f.instantiate("range", &sink);
-            let start = Instant::now();
-            let s = f.set_real(c, &[f.vr(name)], &[value]);
-            assert_refused(name, s, start.elapsed(), &sink, &[text, "must lie in"]);
+            assert_call_refused(name, &sink, &[text, "must lie in"], || {
+                f.set_real(c, &[f.vr(name)], &[value])
+            });
             f.free(c);
         }
     }
@@ -256,15 +246,9 @@ mod issue16 {
         assert_eq!(f.do_step(c, 0.0, 1e-3), OK);
         sink.take();
         let rss = rss_kb();
-        let start = Instant::now();
-        let s = f.do_step(c, 1e-3, 1e6);
-        assert_refused(
-            "h = 1e6",
-            s,
-            start.elapsed(),
-            &sink,
-            &["h = 1000000 s", "1000000"],
-        );
+        assert_call_refused("h = 1e6", &sink, &["h = 1000000 s", "1000000"], || {
+            f.do_step(c, 1e-3, 1e6)
+        });
         // The 35 GB table would show; 100 MB leaves room for the allocator.
         let grown = rss_kb().saturating_sub(rss);
         assert!(grown < 100_000, "resident memory grew by {grown} kB");
@@ -286,15 +270,9 @@ mod issue16 {
             assert_eq!(f.set_string(c, "road_class", road), OK);
             assert_eq!(f.initialize(c, None), OK, "{:?}", sink.take());
             sink.take();
-            let start = Instant::now();
-            let s = f.do_step(c, 0.0, 1e300);
-            assert_refused(
-                road,
-                s,
-                start.elapsed(),
-                &sink,
-                &["step size h = 1", "RK4 substeps"],
-            );
+            assert_call_refused(road, &sink, &["step size h = 1", "RK4 substeps"], || {
+                f.do_step(c, 0.0, 1e300)
+            });
             let (st, _) = f.get_real(c, &[f.vr("z_s")]);
             assert_eq!(st, OK, "{road}");
             f.free(c);

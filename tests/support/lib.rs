@@ -560,6 +560,18 @@ pub fn assert_refused(
     );
 }
 
+/// [`assert_refused`] of `call`, timed here.
+pub fn assert_call_refused(
+    what: &str,
+    sink: &LogSink,
+    needles: &[&str],
+    call: impl FnOnce() -> Status,
+) {
+    let start = std::time::Instant::now();
+    let status = call();
+    assert_refused(what, status, start.elapsed(), sink, needles);
+}
+
 impl Fmu {
     /// The `min`/`max` a variable declares in the packaged model description.
     pub fn declared_range(&self, name: &str) -> (f64, f64) {
@@ -618,10 +630,8 @@ pub fn assert_refused_just_outside_declared_range(f: &Fmu, name: &str) {
     {
         let sink = LogSink::default();
         let c = f.instantiate("outside", &sink);
-        let start = std::time::Instant::now();
-        let s = set(c, v);
         let value = v.to_string();
-        assert_refused(name, s, start.elapsed(), &sink, &[name, &value, &range]);
+        assert_call_refused(name, &sink, &[name, &value, &range], || set(c, v));
         f.free(c);
     }
 }
