@@ -16,6 +16,7 @@ pub mod model;
 pub mod panic;
 pub mod state;
 pub mod table;
+pub mod testing;
 pub mod uri;
 pub mod xml;
 

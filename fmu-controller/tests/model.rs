@@ -1,6 +1,7 @@
 //! The controller FMU at the Model-trait level: the network file, input checks, the
 //! variable table and bit-identical state save/restore.
-use fmi2_export::{Access, Causality, Model, StepOutcome, Variable};
+use fmi2_export::testing::{get_real, get_string, set_real, set_string};
+use fmi2_export::{Causality, Model, StepOutcome};
 use mrd_aas_controller::{ControllerFmu, NETWORK_FILE};
 use std::path::{Path, PathBuf};
 use suspension::rbf::RbfNetwork;
@@ -15,34 +16,6 @@ fn tmp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fmu_controller_{}_{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn var(name: &str) -> Variable<ControllerFmu> {
-    ControllerFmu::variables()
-        .into_iter()
-        .find(|v| v.name == name)
-        .unwrap_or_else(|| panic!("no variable {name}"))
-}
-
-fn set_real(m: &mut ControllerFmu, name: &str, v: f64) -> Result<Option<String>, String> {
-    match var(name).access {
-        Access::Real { set: Some(s), .. } => s(m, v).into_result().map_err(|e| e.to_string()),
-        _ => panic!("{name} is not a settable Real"),
-    }
-}
-
-fn get_real(m: &ControllerFmu, name: &str) -> f64 {
-    match var(name).access {
-        Access::Real { get, .. } => get(m),
-        _ => panic!("{name} is not a Real"),
-    }
-}
-
-fn set_string(m: &mut ControllerFmu, name: &str, v: &str) -> Result<Option<String>, String> {
-    match var(name).access {
-        Access::String { set: Some(s), .. } => s(m, v).into_result().map_err(|e| e.to_string()),
-        _ => panic!("{name} is not a settable String"),
-    }
 }
 
 fn ready() -> ControllerFmu {
@@ -214,13 +187,6 @@ fn state_save_and_restore_continue_bit_identically() {
         );
     }
     assert!(fmi2_export::state::decode_model::<ControllerFmu>(&[1, 2, 3]).is_err());
-}
-
-fn get_string(m: &ControllerFmu, name: &str) -> String {
-    match var(name).access {
-        Access::String { get, .. } => get(m),
-        _ => panic!("{name} is not a String"),
-    }
 }
 
 #[test]

@@ -1,48 +1,15 @@
 //! The plant FMU at the level of the `Model` trait: variable table, bad-value rules,
 //! initialization, stepping, and state save/restore.
 
+use fmi2_export::testing::{get_real, set_integer, set_real, set_string, variable};
 use fmi2_export::{Access, Causality, Model, StepOutcome, Variable};
-
-/// A setter's outcome as a result, the error as its message.
-type SetResult = Result<Option<String>, String>;
 use mrd_aas_plant::PlantFmu;
 use suspension::plant::{PlantInputs, PlantParams};
 
 use fmi2_export::MemoryLog as TestLog;
 
 fn var(name: &str) -> Variable<PlantFmu> {
-    PlantFmu::variables()
-        .into_iter()
-        .find(|v| v.name == name)
-        .unwrap_or_else(|| panic!("no variable {name}"))
-}
-
-fn set_real(m: &mut PlantFmu, name: &str, x: f64) -> SetResult {
-    match var(name).access {
-        Access::Real { set: Some(f), .. } => f(m, x).into_result().map_err(|e| e.to_string()),
-        _ => panic!("{name} is not a settable Real"),
-    }
-}
-
-fn get_real(m: &PlantFmu, name: &str) -> f64 {
-    match var(name).access {
-        Access::Real { get, .. } => get(m),
-        _ => panic!("{name} is not a Real"),
-    }
-}
-
-fn set_string(m: &mut PlantFmu, name: &str, s: &str) -> SetResult {
-    match var(name).access {
-        Access::String { set: Some(f), .. } => f(m, s).into_result().map_err(|e| e.to_string()),
-        _ => panic!("{name} is not a settable String"),
-    }
-}
-
-fn set_integer(m: &mut PlantFmu, name: &str, x: i32) -> SetResult {
-    match var(name).access {
-        Access::Integer { set: Some(f), .. } => f(m, x).into_result().map_err(|e| e.to_string()),
-        _ => panic!("{name} is not a settable Integer"),
-    }
+    variable(name)
 }
 
 fn initialized(setup: impl FnOnce(&mut PlantFmu)) -> PlantFmu {
