@@ -43,6 +43,18 @@ fn graph() -> BTreeMap<String, Vec<String>> {
         .collect()
 }
 
+/// What neither the master nor the SSP format (the master's) may depend on, besides the
+/// FMU crates: the physics, plotting, the parallel runner, the study, the cross-check and
+/// the command line.
+const NOT_FOR_THE_MASTER: [&str; 6] = [
+    "suspension",
+    "plotters",
+    "rayon",
+    "study",
+    "crosscheck",
+    "harness",
+];
+
 /// Every forbidden edge in `g`, as `"a -> b (why)"`.
 fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
     let workspace: Vec<&String> = g.keys().collect();
@@ -50,25 +62,14 @@ fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
     let mut bad = Vec::new();
     for (krate, deps) in g {
         for d in deps {
+            // `d` is one of `crates` or an FMU crate.
+            let among_or_fmu = |crates: &[&str]| crates.contains(&d.as_str()) || is_fmu(d);
             let why = match krate.as_str() {
-                "cosim"
-                    if [
-                        "suspension",
-                        "plotters",
-                        "rayon",
-                        "study",
-                        "crosscheck",
-                        "harness",
-                    ]
-                    .contains(&d.as_str())
-                        || is_fmu(d) =>
-                {
+                "cosim" if among_or_fmu(&NOT_FOR_THE_MASTER) => {
                     Some("the master knows no physics, no plotting, no study")
                 }
                 "crosscheck"
-                    if ["suspension", "study", "plotters", "rayon", "harness"]
-                        .contains(&d.as_str())
-                        || is_fmu(d) =>
+                    if among_or_fmu(&["suspension", "study", "plotters", "rayon", "harness"]) =>
                 {
                     Some("the cross-check sees FMUs only through cosim")
                 }
@@ -76,9 +77,7 @@ fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
                     Some("the study runs FMUs through cosim, never through the cross-check")
                 }
                 "sweep"
-                    if ["cosim", "suspension", "study", "crosscheck", "harness"]
-                        .contains(&d.as_str())
-                        || is_fmu(d) =>
+                    if among_or_fmu(&["cosim", "suspension", "study", "crosscheck", "harness"]) =>
                 {
                     Some("the sweep engine reaches a master only through its Runner trait")
                 }
@@ -86,18 +85,7 @@ fn violations(g: &BTreeMap<String, Vec<String>>) -> Vec<String> {
                 "suspension" if !["serde", "serde_json", "nalgebra"].contains(&d.as_str()) => {
                     Some("the physics depends on serde and nalgebra only")
                 }
-                "ssp"
-                    if [
-                        "suspension",
-                        "study",
-                        "crosscheck",
-                        "plotters",
-                        "rayon",
-                        "harness",
-                    ]
-                    .contains(&d.as_str())
-                        || is_fmu(d) =>
-                {
+                "ssp" if among_or_fmu(&NOT_FOR_THE_MASTER) => {
                     Some("the SSP format is the master's: no physics, no study, no FMU crate")
                 }
                 "fmi2-export" if workspace.contains(&d) => {
