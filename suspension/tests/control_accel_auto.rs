@@ -6,7 +6,7 @@
 mod control_common;
 use control_common::*;
 use suspension::control::adaptive::{AUTO_ACCEL_WAIT, AUTO_X2_MOVED};
-use suspension::control::{AccelSource, Controller, ControllerInputs, ControllerParams};
+use suspension::control::{AccelSource, Controller, ControllerParams};
 
 const H: f64 = 1e-3;
 
@@ -43,18 +43,7 @@ fn run(p: ControllerParams, mass: fn(f64) -> f64, accelerometer: bool, seconds: 
     };
     for k in 0..steps {
         plant.mass = mass(k as f64 * H);
-        let i = ControllerInputs {
-            x1: plant.x[0],
-            x2: plant.x[1],
-            x3: plant.x[2],
-            height_setpoint: 0.0,
-            a_s: if accelerometer {
-                plant.acceleration()
-            } else {
-                0.0
-            },
-            ..ControllerInputs::default()
-        };
+        let i = plant.sample(0.0, accelerometer);
         r.x2.push(plant.x[1]);
         c.step(&i, H).expect("controller step");
         r.warnings

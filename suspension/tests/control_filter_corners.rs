@@ -4,9 +4,7 @@
 //! (`pe_smooth_hz`, blended by the roughness schedule toward the rough-road corner).
 mod control_common;
 use control_common::*;
-use suspension::control::{
-    AccelSource, Controller, ControllerInputs, ControllerOutputs, ControllerParams, Law,
-};
+use suspension::control::{AccelSource, Controller, ControllerOutputs, ControllerParams, Law};
 
 const H: f64 = 1e-3;
 
@@ -26,18 +24,7 @@ fn run(
     for k in 0..steps {
         let t = k as f64 * H;
         plant.mass = if t >= 1.0 { 330.0 } else { 300.0 };
-        let i = ControllerInputs {
-            x1: plant.x[0],
-            x2: plant.x[1],
-            x3: plant.x[2],
-            height_setpoint: 0.01,
-            a_s: if accelerometer {
-                plant.acceleration()
-            } else {
-                0.0
-            },
-            ..ControllerInputs::default()
-        };
+        let i = plant.sample(0.01, accelerometer);
         c.step(&i, H).expect("controller step");
         let o = *c.outputs();
         log.push(o);

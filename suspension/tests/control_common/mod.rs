@@ -58,6 +58,23 @@ impl MatchedPlant {
         self.rhs(self.t, &self.x, &|_: &[f64; 3]| 0.0)[1]
     }
 
+    /// The controller's inputs sampled from the plant: `x1..x3`, the setpoint, and `a_s`
+    /// from [`Self::acceleration`] with `accelerometer` (else 0.0: an unconnected input).
+    pub fn sample(&self, height_setpoint: f64, accelerometer: bool) -> ControllerInputs {
+        ControllerInputs {
+            x1: self.x[0],
+            x2: self.x[1],
+            x3: self.x[2],
+            height_setpoint,
+            a_s: if accelerometer {
+                self.acceleration()
+            } else {
+                0.0
+            },
+            ..ControllerInputs::default()
+        }
+    }
+
     fn rhs(&self, t: f64, x: &[f64; 3], valve_rate: &dyn Fn(&[f64; 3]) -> f64) -> [f64; 3] {
         let p = &self.p;
         let d = &p.damper;
