@@ -384,6 +384,30 @@ pub fn versus(tuned: &Table, paper: &Table) -> Result<Value, String> {
     Ok(Value::Object(out))
 }
 
+/// The tuned [`PROPOSED`] law against each other law's paper preset (a baseline's
+/// controller.md specification) on the same conditions: per such law of `paper`, the
+/// pairs and in how many the tuned proposed law is the lower (`proposed_lower`). A tuned
+/// baseline can do worse than its specification off its tuning cases; this is the
+/// comparison with the better of the two.
+pub fn versus_spec(tuned: &Table, paper: &Table) -> Result<Value, String> {
+    let mine = by_law(tuned)?;
+    let Some((_, mine)) = mine.iter().find(|(l, _)| l == PROPOSED) else {
+        return Ok(json!({}));
+    };
+    let mut out = serde_json::Map::new();
+    for (law, theirs) in by_law(paper)?.iter().filter(|(l, _)| l != PROPOSED) {
+        check_same_conditions(
+            (tuned, mine, &format!("{}: law `{PROPOSED}`", tuned.file)),
+            (paper, theirs, &format!("{}: law `{law}`", paper.file)),
+        )?;
+        out.insert(
+            law.clone(),
+            lower_counts(tuned, mine, paper, theirs, "proposed_lower")?,
+        );
+    }
+    Ok(Value::Object(out))
+}
+
 /// What the tunes ran (studies/tune_*.json and refine*.json: each case's plant road class, seed and
 /// speed), to show that a study's conditions are held out: the road seeds of the cases on
 /// a road (not flat), their speeds, and how many of `t`'s conditions use such a seed.
@@ -616,7 +640,8 @@ pub fn document(root: &Path, fmus_now: &[Value], study: &Study) -> Value {
 
 /// The report's robustness document: [`PAPER`]'s [`document`] with [`TUNED`]'s under
 /// [`TUNED_KEY`]; where the tuned results are readable, that one also has `versus_paper`
-/// (each law's tuned preset against its paper preset, [`versus`]; `null` with
+/// (each law's tuned preset against its paper preset, [`versus`]), `versus_spec` (the
+/// tuned proposed law against each baseline's paper preset, [`versus_spec`]; both `null` with
 /// `versus_paper_error` where the paper results are missing, unreadable or of other
 /// conditions) and `held_out` (what the tunes ran, [`held_out`]; or `held_out_error`).
 pub fn documents(root: &Path, fmus_now: &[Value]) -> Value {
@@ -629,12 +654,17 @@ pub fn documents(root: &Path, fmus_now: &[Value]) -> Value {
             if !paper.is_file() {
                 return Err(format!("{} is missing", PAPER.results));
             }
-            versus(t, &Table::read(&paper)?)
+            let paper = Table::read(&paper)?;
+            Ok((versus(t, &paper)?, versus_spec(t, &paper)?))
         });
         match vs {
-            Ok(v) => tuned["versus_paper"] = v,
+            Ok((v, s)) => {
+                tuned["versus_paper"] = v;
+                tuned["versus_spec"] = s;
+            }
             Err(e) => {
                 tuned["versus_paper"] = Value::Null;
+                tuned["versus_spec"] = Value::Null;
                 tuned["versus_paper_error"] = json!(e);
             }
         }

@@ -238,6 +238,20 @@ fn the_tuned_study_has_its_own_statistics_and_is_paired_with_the_paper_one() {
     // hmpc tuned (3 mm) against hmpc paper (6 mm): lower in all 7.
     assert_eq!(vs["hmpc"]["rmse_mm"]["tuned_lower"], 7);
     assert_eq!(vs["hmpc"]["air_kg"]["tuned_lower"], 0);
+    // The tuned adaptive law against hmpc's paper preset (6 mm): 4, 1, 0.5, 2 lower, 16
+    // and 8 not; air 1 g < 2 g in all 6 pairs; mass 1 kg > 0: never lower.
+    let spec = versus_spec(&tuned, &paper).unwrap();
+    let h = &spec["hmpc"];
+    assert_eq!(
+        (
+            h["rmse_mm"]["pairs"].clone(),
+            h["rmse_mm"]["proposed_lower"].clone()
+        ),
+        (json!(6), json!(4))
+    );
+    assert_eq!(h["air_kg"]["proposed_lower"], 6);
+    assert_eq!(h["mass_err_max_kg"]["proposed_lower"], 0);
+    assert!(spec.get("adaptive").is_none(), "{spec}");
 
     // Mis-paired: the paper study's adaptive rows in another order, or of another
     // speed, or fewer of them, are refused with the column and the condition.
