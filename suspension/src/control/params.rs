@@ -432,18 +432,23 @@ fn range_violation(kind: &str, name: &str, value: String, range: &Range) -> Stri
     )
 }
 
-/// Checks one Real parameter of the controller on its own (by FMU name): finite and
-/// within its range of `crate::ranges::CONTROLLER_RANGES`.
-pub fn check_real_parameter(name: &str, value: f64) -> Result<(), String> {
+/// Checks one Real `kind` ("parameter" or "input") of the controller by FMU name: finite
+/// and within its range of `crate::ranges::CONTROLLER_RANGES`.
+fn check_real(kind: &str, name: &str, value: f64) -> Result<(), String> {
     let range = controller_range(name)
-        .ok_or_else(|| format!("parameter {name} = {value}: not a controller parameter"))?;
+        .ok_or_else(|| format!("{kind} {name} = {value}: not a controller {kind}"))?;
     if !value.is_finite() {
-        return Err(format!("parameter {name} = {value} is not finite"));
+        return Err(format!("{kind} {name} = {value} is not finite"));
     }
     if !range.contains(value) {
-        return Err(range_violation("parameter", name, value.to_string(), range));
+        return Err(range_violation(kind, name, value.to_string(), range));
     }
     Ok(())
+}
+
+/// Checks one Real parameter of the controller on its own (by FMU name).
+pub fn check_real_parameter(name: &str, value: f64) -> Result<(), String> {
+    check_real("parameter", name, value)
 }
 
 /// Checks one Integer parameter of the controller (`hmpc_N`, `hmpc_substeps`).
@@ -457,18 +462,9 @@ pub fn check_integer_parameter(name: &str, value: i64) -> Result<(), String> {
     Ok(())
 }
 
-/// Checks one input of the controller (by FMU name): finite and within its range of
-/// `crate::ranges::CONTROLLER_RANGES`.
+/// Checks one input of the controller (by FMU name).
 pub fn check_input(name: &str, value: f64) -> Result<(), String> {
-    let range = controller_range(name)
-        .ok_or_else(|| format!("input {name} = {value}: not a controller input"))?;
-    if !value.is_finite() {
-        return Err(format!("input {name} = {value} is not finite"));
-    }
-    if !range.contains(value) {
-        return Err(range_violation("input", name, value.to_string(), range));
-    }
-    Ok(())
+    check_real("input", name, value)
 }
 
 /// Named default sets of the gains and the robust-estimation switches (the `gains`
