@@ -220,11 +220,11 @@
     </ScalarVariable>
     <!-- 40 -->
     <ScalarVariable name="meas_filter_hz" valueReference="34" description="Cut-off of the first-order low-pass on x1 and x2 (0: off)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="0.7071067811865476"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.9170040432046713"/>
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="k1" valueReference="35" description="Backstepping gain k1 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="3.548729808036162"/>
+      <Real min="0.0" max="1000000.0" start="4.439579534672367"/>
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="k2" valueReference="36" description="Backstepping gain k2 (Table 2)" causality="parameter" variability="fixed">
@@ -232,7 +232,7 @@
     </ScalarVariable>
     <!-- 43 -->
     <ScalarVariable name="k3" valueReference="37" description="Backstepping gain k3 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="6.559598799561771"/>
+      <Real min="0.0" max="1000000.0" start="10.540336184886295"/>
     </ScalarVariable>
     <!-- 44 -->
     <ScalarVariable name="alpha_c" valueReference="38" description="Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)" causality="parameter" variability="fixed">
@@ -240,7 +240,7 @@
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="eps_r" valueReference="39" description="Robust term&apos;s epsilon_r (residual bound 0.2785*eps_r)" causality="parameter" variability="fixed">
-      <Real min="1e-9" max="1000.0" start="0.00022581846505080166"/>
+      <Real min="1e-9" max="1000.0" start="0.0001476111943539889"/>
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="d_max" valueReference="40" description="Bound of the pressure disturbance used by the robust term" causality="parameter" variability="fixed">
@@ -252,7 +252,7 @@
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="lambda" valueReference="42" description="Mass estimator gain (SI), w_hat&apos; = lambda*e2*S" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000.0" start="2.015187166394155e-6"/>
+      <Real min="0.0" max="1000.0" start="3.0134076732001463e-6"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="rho" valueReference="43" description="Smoothing of the projection of w_hat = 1/m_s_hat" causality="parameter" variability="fixed">
@@ -308,7 +308,7 @@
     </ScalarVariable>
     <!-- 62 -->
     <ScalarVariable name="T_mpc" valueReference="51" description="hmpc sample time" causality="parameter" variability="fixed">
-      <Real unit="s" min="0.0001" max="10.0" start="0.042770058374482174"/>
+      <Real unit="s" min="0.0001" max="10.0" start="0.02533562207822866"/>
     </ScalarVariable>
     <!-- 63 -->
     <ScalarVariable name="hmpc_q" valueReference="52" description="hmpc weight of the squared height error" causality="parameter" variability="fixed">
@@ -332,7 +332,7 @@
     </ScalarVariable>
     <!-- 68 -->
     <ScalarVariable name="pi_kp" valueReference="55" description="pi: duty per metre of height error" causality="parameter" variability="fixed">
-      <Real unit="1/m" min="0.0" max="1000000.0" start="80.27705654318345"/>
+      <Real unit="1/m" min="0.0" max="1000000.0" start="79.55824423897742"/>
     </ScalarVariable>
     <!-- 69 -->
     <ScalarVariable name="pi_ki" valueReference="56" description="pi: duty per metre-second of integrated error" causality="parameter" variability="fixed">
@@ -428,7 +428,7 @@
     </ScalarVariable>
     <!-- 92 -->
     <ScalarVariable name="pe_rate" valueReference="76" description="Rate of the prediction-error (composite) term of the mass estimator, w_hat&apos; += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)" causality="parameter" variability="fixed">
-      <Real unit="1/s" min="0.0" max="1000.0" start="41.86392917451956"/>
+      <Real unit="1/s" min="0.0" max="1000.0" start="99.27502086013743"/>
     </ScalarVariable>
     <!-- 93 -->
     <ScalarVariable name="pe_accel" valueReference="4" description="Acceleration of the prediction error: a_s_input (the a_s input), rate_derivative (filtered derivative of x2) or auto (a_s; if a_s reads exactly 0 since initialization while x2 moves by more than 0.01 m/s for 0.2 s, the rate derivative at pe_fallback_hz, with one warning)" causality="parameter" variability="fixed">
@@ -452,7 +452,7 @@
     </ScalarVariable>
     <!-- 98 -->
     <ScalarVariable name="e2_dead_zone" valueReference="80" description="Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="100.0" start="0.7540187628846579"/>
+      <Real min="0.0" max="100.0" start="0.533171780377633"/>
     </ScalarVariable>
     <!-- 99 -->
     <ScalarVariable name="nn_weight_bound" valueReference="81" description="Largest change of a network weight from its trained value (0: no bound)" causality="parameter" variability="fixed">
@@ -496,21 +496,33 @@
     </ScalarVariable>
     <!-- 109 -->
     <ScalarVariable name="pe_smooth_hz" valueReference="89" description="While the prediction error&apos;s acceleration is the rate derivative: its filter corner on a smooth road, blended by the roughness schedule toward the rough-road corner (pe_fallback_hz, or pe_filter_hz with pe_accel = rate_derivative); needs sched_r_hi &gt; 0 (0: off)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100.0" start="3.0"/>
+      <Real unit="Hz" min="0.0" max="100.0" start="2.0"/>
     </ScalarVariable>
     <!-- 110 -->
     <ScalarVariable name="pi_filter_hz" valueReference="90" description="The pi law&apos;s cut-off of the measurement low-pass (0: meas_filter_hz)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="0.4710860447580837"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.4730032085410999"/>
     </ScalarVariable>
     <!-- 111 -->
     <ScalarVariable name="hmpc_filter_hz" valueReference="91" description="The hmpc law&apos;s cut-off of the measurement low-pass (0: meas_filter_hz)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="0.32552931525913814"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.32028360944286616"/>
     </ScalarVariable>
     <!-- 112 -->
+    <ScalarVariable name="wrong_way_band" valueReference="92" description="Wrong-way interlock (every law): the deflating valve stays shut while the feedback&apos;s height is more than this below x_d, the inflating one while more than this above (0: off)" causality="parameter" variability="fixed">
+      <Real unit="m" min="0.0" max="0.1" start="0.0031716663502744883"/>
+    </ScalarVariable>
+    <!-- 113 -->
+    <ScalarVariable name="pi_wrong_way_band" valueReference="93" description="The pi law&apos;s wrong-way interlock band (0: wrong_way_band)" causality="parameter" variability="fixed">
+      <Real unit="m" min="0.0" max="0.1" start="0.0020290280107085785"/>
+    </ScalarVariable>
+    <!-- 114 -->
+    <ScalarVariable name="hmpc_wrong_way_band" valueReference="94" description="The hmpc law&apos;s wrong-way interlock band (0: wrong_way_band)" causality="parameter" variability="fixed">
+      <Real unit="m" min="0.0" max="0.1" start="0.0012165427633240569"/>
+    </ScalarVariable>
+    <!-- 115 -->
     <ScalarVariable name="hmpc_damping" valueReference="6" description="hmpc body-mode prediction&apos;s damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)" causality="parameter" variability="fixed">
       <String start="tanh"/>
     </ScalarVariable>
-    <!-- 113 -->
+    <!-- 116 -->
     <ScalarVariable name="network_file" valueReference="7" description="RBF network file, relative to the FMU&apos;s resources/ or absolute; read when set (a missing or malformed file is refused). Shipped: rbf_network.json (the paper&apos;s bench strokes, default) and network_wide.json (strokes over -30 .. +80 mm)" causality="parameter" variability="fixed">
       <String start="rbf_network.json"/>
     </ScalarVariable>

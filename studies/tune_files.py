@@ -341,6 +341,36 @@ def stage5_file(previous, law_file):
     return doc
 
 
+# Stage 6, every law, the same budget again: the wrong-way interlock (`wrong_way_band`,
+# docs/control.md section 4c) is a new switch every law can use, so each law's compass
+# search runs once more from its stage-5 best with the band searched too, from the same
+# start (2 mm) over the same box. A law keeps the interlock only through its stage-6 best
+# (its preset is the least cost of its last stage, as before).
+STAGE6_BAND_BOX = (0.0005, 0.02)
+STAGE6_BAND_START = 0.002
+BASELINE_BAND = {"pi": "pi_wrong_way_band", "hmpc_tanh": "hmpc_wrong_way_band"}
+
+
+def stage6_file(stage5, law_file):
+    doc = json.loads(json.dumps(stage5))
+    best = dict(stage_best("refine5_", law_file))
+    label = "hmpc (tanh)" if law_file == "hmpc_tanh" else law_file
+    doc["description"] = (
+        f"Issue 13: stage 6 of the {label} preset, a compass search of {REFINE_EVALUATIONS} more "
+        "evaluations (the same for every law) from stage 5's best, the law's wrong-way interlock band "
+        f"searched too (box {STAGE6_BAND_BOX[0]}-{STAGE6_BAND_BOX[1]} m, start "
+        f"{STAGE6_BAND_START} m for every law). " + stage5["description"].split("). ", 1)[1]
+    )
+    # The law's own field (the adaptive law's is the shared one), as for the filter corner.
+    band = BASELINE_BAND.get(law_file, "wrong_way_band")
+    best[band] = STAGE6_BAND_START
+    doc["tune"]["parameters"].append(param(band, *STAGE6_BAND_BOX))
+    for prm in doc["tune"]["parameters"]:
+        prm["start"] = best[prm["name"]]
+        assert prm["low"] <= prm["start"] <= prm["high"], prm
+    return doc
+
+
 def files():
     pop, gens = ADAPTIVE_BUDGET
     n_eval = pop * (gens + 1)
@@ -422,6 +452,8 @@ def files():
     for law, previous in (("adaptive", "refine2"), ("pi", "refine4"), ("hmpc_tanh", "refine4")):
         if os.path.exists(os.path.join(HERE, "tune_results", f"{previous}_{law}_best.json")):
             out[f"refine5_{law}.json"] = stage5_file(out[f"{previous}_{law}.json"], law)
+        if os.path.exists(os.path.join(HERE, "tune_results", f"refine5_{law}_best.json")):
+            out[f"refine6_{law}.json"] = stage6_file(out[f"refine5_{law}.json"], law)
     return out
 
 

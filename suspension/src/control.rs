@@ -582,6 +582,18 @@ impl Controller {
                 out.m_s_hat = self.hmpc.mass;
             }
         }
+        // Wrong-way interlock: no deflating while the body is below the band, no inflating
+        // while above (the law's own u and mdot_des are left as it computed them).
+        let band = p.wrong_way_band();
+        if band > 0.0 {
+            let e = x1 - r.x_d;
+            if e < -band {
+                out.duty_deflate = 0.0;
+            }
+            if e > band {
+                out.duty_inflate = 0.0;
+            }
+        }
         if p.law != Law::Adaptive {
             out.u = valves.pressure_rate(out.duty_inflate, out.duty_deflate, x1, i.x3, t_air);
             out.f_damper_model = p.damper.force(x1, x2, p.damper_current, p.sign_width);

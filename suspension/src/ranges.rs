@@ -516,6 +516,27 @@ pub const CONTROLLER_RANGES: &[Range] = &[
         "Hz",
         "the hmpc law's measurement low-pass cut-off (0: meas_filter_hz)",
     ),
+    refuse(
+        "wrong_way_band",
+        0.0,
+        0.1,
+        "m",
+        "wrong-way interlock band on the height error (0: off)",
+    ),
+    refuse(
+        "pi_wrong_way_band",
+        0.0,
+        0.1,
+        "m",
+        "the pi law's wrong-way interlock band (0: wrong_way_band)",
+    ),
+    refuse(
+        "hmpc_wrong_way_band",
+        0.0,
+        0.1,
+        "m",
+        "the hmpc law's wrong-way interlock band (0: wrong_way_band)",
+    ),
     // --- adaptive law ---
     refuse("k1", 0.0, 1e6, "1", "backstepping gain"),
     refuse("k2", 0.0, 1e6, "1", "backstepping gain"),

@@ -69,6 +69,16 @@ pub struct ControllerParams {
     pub pi_filter_hz: f64,
     #[serde(default)]
     pub hmpc_filter_hz: f64,
+    /// Wrong-way interlock, m (0: off): the deflating valve stays shut while the
+    /// feedback's height is more than this below `x_d`, the inflating one while more than
+    /// this above (every law; on a rough road the feedback's height is the filtered one).
+    #[serde(default)]
+    pub wrong_way_band: f64,
+    /// The baselines' own bands, m (0: `wrong_way_band`), as their filter corners.
+    #[serde(default)]
+    pub pi_wrong_way_band: f64,
+    #[serde(default)]
+    pub hmpc_wrong_way_band: f64,
     /// What the low-pass feeds (`All`: today's filter).
     pub meas_filter_scope: FilterScope,
 
@@ -204,6 +214,9 @@ impl Default for ControllerParams {
             meas_filter_hz: 0.0,
             pi_filter_hz: 0.0,
             hmpc_filter_hz: 0.0,
+            wrong_way_band: 0.0,
+            pi_wrong_way_band: 0.0,
+            hmpc_wrong_way_band: 0.0,
             meas_filter_scope: FilterScope::All,
             k1: 1.0,
             k2: 5.0,
@@ -265,7 +278,7 @@ pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
     /// Every Real parameter by its FMU name.
-    pub fn real_fields(&self) -> [(&'static str, f64); 65] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 68] {
         [
             ("A_as", self.a_as),
             ("h0", self.h0),
@@ -295,6 +308,9 @@ impl ControllerParams {
             ("meas_filter_hz", self.meas_filter_hz),
             ("pi_filter_hz", self.pi_filter_hz),
             ("hmpc_filter_hz", self.hmpc_filter_hz),
+            ("wrong_way_band", self.wrong_way_band),
+            ("pi_wrong_way_band", self.pi_wrong_way_band),
+            ("hmpc_wrong_way_band", self.hmpc_wrong_way_band),
             ("k1", self.k1),
             ("k2", self.k2),
             ("k3", self.k3),
@@ -346,6 +362,20 @@ impl ControllerParams {
             own
         } else {
             self.meas_filter_hz
+        }
+    }
+
+    /// The wrong-way interlock's band for the selected law, m (0: off).
+    pub fn wrong_way_band(&self) -> f64 {
+        let own = match self.law {
+            Law::Adaptive => 0.0,
+            Law::Pi => self.pi_wrong_way_band,
+            Law::Hmpc => self.hmpc_wrong_way_band,
+        };
+        if own > 0.0 {
+            own
+        } else {
+            self.wrong_way_band
         }
     }
 
@@ -527,6 +557,9 @@ pub const PRESET_FIELDS: &[&str] = &[
     "meas_filter_hz",
     "pi_filter_hz",
     "hmpc_filter_hz",
+    "wrong_way_band",
+    "pi_wrong_way_band",
+    "hmpc_wrong_way_band",
     "meas_filter_scope",
     "sched_r_lo",
     "sched_r_hi",
@@ -562,58 +595,53 @@ impl ControllerParams {
             // Issue 13, found by `harness tune` (studies/README.md: the objective, the
             // cases, the budget; every evaluation in studies/tune_results/): compass
             // searches of 256 evaluations each from the previous preset
-            // (studies/refine_adaptive.json, refine2_, refine5_), cost 1.614 -> 1.049 ->
-            // 0.929 -> 0.890 on the 3-seed objective (docs/control.md section 9); fixed by
-            // `set`: the switches below.
-            p.k1 = 3.548729808036162;
+            // (studies/refine_adaptive.json, refine2_, refine5_, refine6_), cost 1.614 ->
+            // 1.049 -> 0.929 -> 0.890 -> 0.494 on the 3-seed objective (docs/control.md
+            // section 9); fixed by `set`: the switches below.
+            p.k1 = 4.439579534672367;
             p.k2 = 10.510136831077276;
-            p.k3 = 6.559598799561771;
+            p.k3 = 10.540336184886295;
             p.k2_rough = 8.0;
             p.k3_rough = 8.973545375015535;
-            p.lambda = 2.015187166394155e-06;
-            p.eps_r = 0.00022581846505080166;
-            p.pe_rate = 41.86392917451956;
-            p.e2_dead_zone = 0.7540187628846579;
-            // The tune's value (0.5 Hz times one compass step of sqrt(2)); that it equals
-            // 1/sqrt(2) is a coincidence of the search grid, not a constant.
-            #[allow(clippy::approx_constant)]
-            {
-                p.meas_filter_hz = 0.7071067811865476;
-            }
+            p.lambda = 3.0134076732001463e-06;
+            p.eps_r = 0.0001476111943539889;
+            p.pe_rate = 99.27502086013743;
+            p.e2_dead_zone = 0.533171780377633;
+            p.wrong_way_band = 0.0031716663502744883;
+            p.meas_filter_hz = 0.9170040432046713;
             // The accelerometer while it is connected, the rate derivative at
             // pe_fallback_hz if it is not (docs/control.md section 2: measured without it).
             p.pe_accel = AccelSource::Auto;
             p.pe_filter_hz = 5.0;
             p.pe_fallback_hz = 0.5;
-            // Without the accelerometer, on a smooth road: measured on the flat tuning
-            // cases with a_s unconnected (docs/control.md section 9).
-            p.pe_smooth_hz = 3.0;
+            // Without the accelerometer, on a smooth road: the highest corner of 1.5 / 2 /
+            // 2.5 / 3 / 4 Hz that keeps every mass error of the flat tuning cases with a_s
+            // unconnected within 1 kg (docs/control.md section 9).
+            p.pe_smooth_hz = 2.0;
             p.meas_filter_scope = FilterScope::Feedback;
             p.nn_weight_bound = 50.0;
             p.mass_windup_limit = true;
             p.sched_r_lo = 0.03;
             p.sched_r_hi = 0.08;
             p.k1_rough = 1.0;
-            // hmpc: the compass search from the previous preset (studies/refine_hmpc_tanh
-            // .json; tanh, which beat linear in the first tune), cost 237.9 -> 220.2; its
-            // second stage and a 384-evaluation swarm found nothing lower (224.6):
-            // docs/control.md section 9.
+            // hmpc: compass searches from the previous preset (studies/refine_hmpc_tanh
+            // .json, ..., refine6_; tanh, which beat linear in the first tune), cost 237.9 ->
+            // 220.2 -> 219.7 (its own filter corner, stage 5) -> 165.4 (its own wrong-way
+            // band, stage 6): docs/control.md section 9.
             p.hmpc_damping = HmpcDamping::Tanh;
-            // Each baseline's own measurement-filter corner (stage 5, studies/refine5_hmpc
-            // _tanh.json and refine5_pi.json: 220.65 -> 219.73 and 181.86 -> 181.04; their
-            // gains did not move).
-            p.hmpc_filter_hz = 0.32552931525913814;
-            p.pi_filter_hz = 0.4710860447580837;
-            p.t_mpc = 0.042770058374482174;
+            p.hmpc_filter_hz = 0.32028360944286616;
+            p.hmpc_wrong_way_band = 0.0012165427633240569;
+            p.t_mpc = 0.02533562207822866;
             p.hmpc_q = 100000000.00000018;
             p.hmpc_r = 0.0010000000000000002;
             p.hmpc_s = 0.0037094838449811683;
-            // pi: the compass search from the previous preset (studies/refine_pi.json),
-            // cost 188.8 -> 181.1; its second stage and a 384-evaluation swarm found
-            // nothing lower (182.8): docs/control.md section 9.
-            p.pi_kp = 80.27705654318345;
+            // pi: the same stages (studies/refine_pi.json, ..., refine6_), cost 188.8 ->
+            // 181.1 -> 181.0 -> 179.9: docs/control.md section 9.
+            p.pi_kp = 79.55824423897742;
             p.pi_ki = 79.78881062212236;
             p.pi_dead_band = 0.000836109724039066;
+            p.pi_filter_hz = 0.4730032085410999;
+            p.pi_wrong_way_band = 0.0020290280107085785;
         }
         p
     }
@@ -683,6 +711,9 @@ impl ControllerParams {
                     "meas_filter_hz" => &mut self.meas_filter_hz,
                     "pi_filter_hz" => &mut self.pi_filter_hz,
                     "hmpc_filter_hz" => &mut self.hmpc_filter_hz,
+                    "wrong_way_band" => &mut self.wrong_way_band,
+                    "pi_wrong_way_band" => &mut self.pi_wrong_way_band,
+                    "hmpc_wrong_way_band" => &mut self.hmpc_wrong_way_band,
                     "sched_r_lo" => &mut self.sched_r_lo,
                     "sched_r_hi" => &mut self.sched_r_hi,
                     "sched_hz" => &mut self.sched_hz,
