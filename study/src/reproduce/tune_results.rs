@@ -28,7 +28,7 @@ pub const LAWS: [(&str, &str); 4] = [
 ];
 /// The stages of a law's tune in the order they ran: the file-name prefix and what it was
 /// (studies/README.md, "Tuning the presets").
-pub const STAGES: [(&str, &str); 6] = [
+pub const STAGES: [(&str, &str); 7] = [
     ("", "particle swarm"),
     ("refine_", "compass search from the previous preset"),
     ("refine2_", "compass search from stage 1's best"),
@@ -37,6 +37,10 @@ pub const STAGES: [(&str, &str); 6] = [
     (
         "refine5_",
         "compass search, the same 256 more for every law (the baselines' filter corner searched too)",
+    ),
+    (
+        "refine6_",
+        "compass search, the same 256 more for every law (its wrong-way band searched too)",
     ),
 ];
 /// The objective terms (tune_*.json): flat-road ones, then the road one.
@@ -76,7 +80,7 @@ pub struct LawTune {
 impl LawTune {
     /// The least-cost evaluation of the last stage that ran (ties: the first): each
     /// stage starts from the best before it, and the last one ran under the preset as it
-    /// ships (stage 5 for every law).
+    /// ships (stage 6 for every law).
     pub fn chosen(&self) -> Option<&Evaluation> {
         let last = self.evaluations.iter().map(|e| e.stage).max()?;
         self.evaluations
