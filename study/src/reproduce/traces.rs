@@ -1,8 +1,13 @@
-//! The recorded series of a run, read back from the master's CSV files (one per FMU,
-//! `"time"` first, then the variables), keyed `"fmu.variable"`.
+//! The recorded series of a run, keyed `"fmu.variable"`: read back from the master's CSV
+//! files (one per FMU, `"time"` first, then the variables), or kept in memory as the run
+//! goes by a [`Recorder`] observer (the same values: the CSV writes every real in the
+//! shortest text that reads back to its bits).
 
+use cosim::observer::{Observer, RunInfo};
+use cosim::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 #[derive(Debug, Clone, Default)]
 pub struct Traces {
@@ -112,8 +117,80 @@ impl Traces {
             .collect()
     }
 
+    /// Every series, `"fmu.variable"` -> values.
+    pub fn columns(&self) -> &BTreeMap<String, Vec<f64>> {
+        &self.columns
+    }
+
     /// Drops every series but `keep` (memory: only the figure runs keep their traces).
     pub fn retain(&mut self, keep: &[&str]) {
         self.columns.retain(|k, _| keep.contains(&k.as_str()));
+    }
+}
+
+/// An observer that keeps the CSV columns of a run in memory, as [`Traces::read`] would
+/// read them from the files the master writes: the time, then `"<fmu>.<variable>"` for
+/// every column of every FMU's CSV file (booleans as 1 or 0, integers as their value,
+/// strings as NaN). The series are handed over through [`Recorder::handle`] when the run
+/// finishes (complete or not).
+#[derive(Default)]
+pub struct Recorder {
+    /// Row index and key of each CSV column, in file (FMU) order then row order.
+    cells: Vec<(usize, String)>,
+    time: Vec<f64>,
+    values: Vec<Vec<f64>>,
+    done: Arc<Mutex<Option<Traces>>>,
+}
+
+impl Recorder {
+    /// Where the traces appear once the run has finished.
+    pub fn handle(&self) -> Arc<Mutex<Option<Traces>>> {
+        Arc::clone(&self.done)
+    }
+}
+
+impl Observer for Recorder {
+    fn simulation_started(&mut self, run: &RunInfo) -> Result<(), String> {
+        // The CSV observer's files: one per FMU (in FMU order) with its CSV columns.
+        self.cells.clear();
+        for (i, fmu) in run.slaves.iter().enumerate() {
+            for (k, c) in run.columns.iter().enumerate() {
+                if c.csv && c.slave == i {
+                    self.cells.push((k, format!("{fmu}.{}", c.name)));
+                }
+            }
+        }
+        let rows = usize::try_from(run.steps_planned)
+            .unwrap_or(0)
+            .saturating_add(1)
+            .min(1 << 24);
+        self.time = Vec::with_capacity(rows);
+        self.values = vec![Vec::with_capacity(rows); self.cells.len()];
+        Ok(())
+    }
+
+    fn step_complete(&mut self, t: f64, row: &[Value]) {
+        self.time.push(t);
+        for ((k, _), out) in self.cells.iter().zip(&mut self.values) {
+            out.push(match &row[*k] {
+                Value::Real(x) => *x,
+                Value::Integer(x) => f64::from(*x),
+                Value::Boolean(b) => f64::from(u8::from(*b)),
+                Value::String(_) => f64::NAN,
+            });
+        }
+    }
+
+    fn simulation_finished(
+        &mut self,
+        _run: &RunInfo,
+    ) -> Result<Vec<(String, serde_json::Value)>, String> {
+        let mut columns = BTreeMap::new();
+        for ((_, key), v) in self.cells.drain(..).zip(self.values.drain(..)) {
+            columns.insert(key, v);
+        }
+        let time = std::mem::take(&mut self.time);
+        *self.done.lock().unwrap_or_else(|p| p.into_inner()) = Some(Traces { time, columns });
+        Ok(Vec::new())
     }
 }
