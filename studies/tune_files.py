@@ -309,6 +309,18 @@ BASELINE_CORNER = {"pi": "pi_filter_hz", "hmpc_tanh": "hmpc_filter_hz"}
 
 
 
+def stage_description(stage, law_file, what, source):
+    """A late stage's description: what it does, then the text of stage 1's after its first
+    sentence (the fixed switches, the cases, the objective), taken from `source`, a stage
+    file that still carries it (stages 1-4)."""
+    label = "hmpc (tanh)" if law_file == "hmpc_tanh" else law_file
+    rest = source["description"].split(" over the box of the swarm tune. ", 1)[1]
+    return (
+        f"Issue 13: stage {stage} of the {label} preset, a compass search of {REFINE_EVALUATIONS} more "
+        f"evaluations (the same for every law) {what}. " + rest
+    )
+
+
 def stage5_file(previous, law_file):
     """Stage 5 from `previous` (the adaptive law's stage 2 file, a baseline's stage 4 file)."""
     doc = json.loads(json.dumps(previous))
@@ -326,13 +338,7 @@ def stage5_file(previous, law_file):
             "start: the corner it ran at, the adaptive law's)"
         )
         doc["tune"]["parameters"].append(param(corner, *STAGE5_FILTER_BOX))
-    label = "hmpc (tanh)" if law_file == "hmpc_tanh" else law_file
-    # Stage 1's text after its first sentence: the fixed switches, the cases, the objective.
-    rest = previous["description"].split(" over the box of the swarm tune. ", 1)[1]
-    doc["description"] = (
-        f"Issue 13: stage 5 of the {label} preset, a compass search of {REFINE_EVALUATIONS} more "
-        f"evaluations (the same for every law) {what}. " + rest
-    )
+    doc["description"] = stage_description(5, law_file, what, previous)
     for prm in doc["tune"]["parameters"]:
         x = best[prm["name"]]
         move_bounds_out(prm, x)
@@ -351,15 +357,16 @@ STAGE6_BAND_START = 0.002
 BASELINE_BAND = {"pi": "pi_wrong_way_band", "hmpc_tanh": "hmpc_wrong_way_band"}
 
 
-def stage6_file(stage5, law_file):
+def stage6_file(stage5, law_file, source):
+    """Stage 6 from `stage5`; `source` gives the description's common text (stage 1's file)."""
     doc = json.loads(json.dumps(stage5))
     best = dict(stage_best("refine5_", law_file))
-    label = "hmpc (tanh)" if law_file == "hmpc_tanh" else law_file
-    doc["description"] = (
-        f"Issue 13: stage 6 of the {label} preset, a compass search of {REFINE_EVALUATIONS} more "
-        "evaluations (the same for every law) from stage 5's best, the law's wrong-way interlock band "
-        f"searched too (box {STAGE6_BAND_BOX[0]}-{STAGE6_BAND_BOX[1]} m, start "
-        f"{STAGE6_BAND_START} m for every law). " + stage5["description"].split("). ", 1)[1]
+    doc["description"] = stage_description(
+        6,
+        law_file,
+        "from stage 5's best, the law's wrong-way interlock band searched too (box "
+        f"{STAGE6_BAND_BOX[0]}-{STAGE6_BAND_BOX[1]} m, start {STAGE6_BAND_START} m for every law)",
+        source,
     )
     # The law's own field (the adaptive law's is the shared one), as for the filter corner.
     band = BASELINE_BAND.get(law_file, "wrong_way_band")
@@ -453,7 +460,7 @@ def files():
         if os.path.exists(os.path.join(HERE, "tune_results", f"{previous}_{law}_best.json")):
             out[f"refine5_{law}.json"] = stage5_file(out[f"{previous}_{law}.json"], law)
         if os.path.exists(os.path.join(HERE, "tune_results", f"refine5_{law}_best.json")):
-            out[f"refine6_{law}.json"] = stage6_file(out[f"refine5_{law}.json"], law)
+            out[f"refine6_{law}.json"] = stage6_file(out[f"refine5_{law}.json"], law, out[f"refine_{law}.json"])
     return out
 
 

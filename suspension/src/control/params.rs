@@ -353,29 +353,30 @@ impl ControllerParams {
 
     /// The measurement low-pass's cut-off for the selected law, Hz (0: off).
     pub fn filter_hz(&self) -> f64 {
-        let own = match self.law {
-            Law::Adaptive => 0.0,
-            Law::Pi => self.pi_filter_hz,
-            Law::Hmpc => self.hmpc_filter_hz,
-        };
-        if own > 0.0 {
-            own
-        } else {
-            self.meas_filter_hz
-        }
+        self.law_own(self.pi_filter_hz, self.hmpc_filter_hz, self.meas_filter_hz)
     }
 
     /// The wrong-way interlock's band for the selected law, m (0: off).
     pub fn wrong_way_band(&self) -> f64 {
+        self.law_own(
+            self.pi_wrong_way_band,
+            self.hmpc_wrong_way_band,
+            self.wrong_way_band,
+        )
+    }
+
+    /// A baseline's own value of a per-law field where it is set (> 0), else the shared
+    /// one (the adaptive law always reads the shared one).
+    fn law_own(&self, pi: f64, hmpc: f64, shared: f64) -> f64 {
         let own = match self.law {
             Law::Adaptive => 0.0,
-            Law::Pi => self.pi_wrong_way_band,
-            Law::Hmpc => self.hmpc_wrong_way_band,
+            Law::Pi => pi,
+            Law::Hmpc => hmpc,
         };
         if own > 0.0 {
             own
         } else {
-            self.wrong_way_band
+            shared
         }
     }
 
