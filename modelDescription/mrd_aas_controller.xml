@@ -220,11 +220,11 @@
     </ScalarVariable>
     <!-- 40 -->
     <ScalarVariable name="meas_filter_hz" valueReference="34" description="Cut-off of the first-order low-pass on x1 and x2 (0: off)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="0.9170040432046713"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="1.044273782427414"/>
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="k1" valueReference="35" description="Backstepping gain k1 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="4.439579534672367"/>
+      <Real min="0.0" max="1000000.0" start="4.6952537402198615"/>
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="k2" valueReference="36" description="Backstepping gain k2 (Table 2)" causality="parameter" variability="fixed">
@@ -232,7 +232,7 @@
     </ScalarVariable>
     <!-- 43 -->
     <ScalarVariable name="k3" valueReference="37" description="Backstepping gain k3 (Table 2)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="10.540336184886295"/>
+      <Real min="0.0" max="1000000.0" start="12.044410430641438"/>
     </ScalarVariable>
     <!-- 44 -->
     <ScalarVariable name="alpha_c" valueReference="38" description="Integral-error weight alpha in xi = e_n + alpha*e1 (Table 2)" causality="parameter" variability="fixed">
@@ -240,7 +240,7 @@
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="eps_r" valueReference="39" description="Robust term&apos;s epsilon_r (residual bound 0.2785*eps_r)" causality="parameter" variability="fixed">
-      <Real min="1e-9" max="1000.0" start="0.0001476111943539889"/>
+      <Real min="1e-9" max="1000.0" start="0.00021324314085742905"/>
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="d_max" valueReference="40" description="Bound of the pressure disturbance used by the robust term" causality="parameter" variability="fixed">
@@ -252,7 +252,7 @@
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="lambda" valueReference="42" description="Mass estimator gain (SI), w_hat&apos; = lambda*e2*S" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000.0" start="3.0134076732001463e-6"/>
+      <Real min="0.0" max="1000.0" start="3.3322955647202447e-6"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="rho" valueReference="43" description="Smoothing of the projection of w_hat = 1/m_s_hat" causality="parameter" variability="fixed">
@@ -320,7 +320,7 @@
     </ScalarVariable>
     <!-- 65 -->
     <ScalarVariable name="hmpc_s" valueReference="54" description="hmpc weight of a mode change" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000000000.0" start="0.0037094838449811683"/>
+      <Real min="0.0" max="1000000000000.0" start="0.011730417893739449"/>
     </ScalarVariable>
     <!-- 66 -->
     <ScalarVariable name="hmpc_model" valueReference="2" description="hmpc prediction model: body_mode (nominal mass, adiabatic spring, linear damper) or quasi_static (height from the air mass at the load pressure; no body dynamics)" causality="parameter" variability="fixed">
@@ -428,7 +428,7 @@
     </ScalarVariable>
     <!-- 92 -->
     <ScalarVariable name="pe_rate" valueReference="76" description="Rate of the prediction-error (composite) term of the mass estimator, w_hat&apos; += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)" causality="parameter" variability="fixed">
-      <Real unit="1/s" min="0.0" max="1000.0" start="99.27502086013743"/>
+      <Real unit="1/s" min="0.0" max="1000.0" start="86.74535665897358"/>
     </ScalarVariable>
     <!-- 93 -->
     <ScalarVariable name="pe_accel" valueReference="4" description="Acceleration of the prediction error: a_s_input (the a_s input), rate_derivative (filtered derivative of x2) or auto (a_s; if a_s reads exactly 0 since initialization while x2 moves by more than 0.01 m/s for 0.2 s, the rate derivative at pe_fallback_hz, with one warning)" causality="parameter" variability="fixed">
@@ -484,11 +484,11 @@
     </ScalarVariable>
     <!-- 106 -->
     <ScalarVariable name="k2_rough" valueReference="86" description="Roughness scheduling: k2 on a rough road" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="8.0"/>
+      <Real min="0.0" max="1000000.0" start="6.831768022861247"/>
     </ScalarVariable>
     <!-- 107 -->
     <ScalarVariable name="k3_rough" valueReference="87" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="8.973545375015535"/>
+      <Real min="0.0" max="1000000.0" start="7.879904225539432"/>
     </ScalarVariable>
     <!-- 108 -->
     <ScalarVariable name="pe_fallback_hz" valueReference="88" description="With pe_accel = auto: the prediction error&apos;s filter corner once it fell back to the rate derivative" causality="parameter" variability="fixed">
@@ -504,7 +504,7 @@
     </ScalarVariable>
     <!-- 111 -->
     <ScalarVariable name="hmpc_filter_hz" valueReference="91" description="The hmpc law&apos;s cut-off of the measurement low-pass (0: meas_filter_hz)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="0.32028360944286616"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.3228958099304812"/>
     </ScalarVariable>
     <!-- 112 -->
     <ScalarVariable name="wrong_way_band" valueReference="92" description="Wrong-way interlock (every law): the deflating valve stays shut while the feedback&apos;s height is more than this below x_d, the inflating one while more than this above (0: off)" causality="parameter" variability="fixed">

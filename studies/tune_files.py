@@ -309,14 +309,14 @@ BASELINE_CORNER = {"pi": "pi_filter_hz", "hmpc_tanh": "hmpc_filter_hz"}
 
 
 
-def stage_description(stage, law_file, what, source):
+def stage_description(stage, law_file, what, source, evaluations=REFINE_EVALUATIONS):
     """A late stage's description: what it does, then the text of stage 1's after its first
     sentence (the fixed switches, the cases, the objective), taken from `source`, a stage
     file that still carries it (stages 1-4)."""
     label = "hmpc (tanh)" if law_file == "hmpc_tanh" else law_file
     rest = source["description"].split(" over the box of the swarm tune. ", 1)[1]
     return (
-        f"Issue 13: stage {stage} of the {label} preset, a compass search of {REFINE_EVALUATIONS} more "
+        f"Issue 13: stage {stage} of the {label} preset, a compass search of {evaluations} more "
         f"evaluations (the same for every law) {what}. " + rest
     )
 
@@ -375,6 +375,34 @@ def stage6_file(stage5, law_file, source):
     for prm in doc["tune"]["parameters"]:
         prm["start"] = best[prm["name"]]
         assert prm["low"] <= prm["start"] <= prm["high"], prm
+    return doc
+
+
+# Stage 7, every law, twice stage 6's budget each (STAGE7_EVALUATIONS): the adaptive law's
+# stage 6 was still improving at its last evaluations, and the baselines' searches had
+# converged (every step below min_step), so each law's compass search starts again from its
+# stage-6 best with the first step reset, bounds moved out by stage 2's rule; no new
+# parameter, the same box rule and budget for every law.
+STAGE7_EVALUATIONS = 512
+
+
+def stage7_file(stage6, law_file, source):
+    """Stage 7 from `stage6`; `source` gives the description's common text (stage 1's file)."""
+    doc = json.loads(json.dumps(stage6))
+    best = stage_best("refine6_", law_file)
+    doc["description"] = stage_description(
+        7,
+        law_file,
+        "from stage 6's best with the first step reset, bounds moved out by stage 2's rule",
+        source,
+        STAGE7_EVALUATIONS,
+    )
+    doc["tune"]["evaluations"] = STAGE7_EVALUATIONS
+    for prm in doc["tune"]["parameters"]:
+        x = best[prm["name"]]
+        move_bounds_out(prm, x)
+        prm["start"] = x
+        assert prm["low"] <= x <= prm["high"], prm
     return doc
 
 
@@ -461,6 +489,8 @@ def files():
             out[f"refine5_{law}.json"] = stage5_file(out[f"{previous}_{law}.json"], law)
         if os.path.exists(os.path.join(HERE, "tune_results", f"refine5_{law}_best.json")):
             out[f"refine6_{law}.json"] = stage6_file(out[f"refine5_{law}.json"], law, out[f"refine_{law}.json"])
+        if os.path.exists(os.path.join(HERE, "tune_results", f"refine6_{law}_best.json")):
+            out[f"refine7_{law}.json"] = stage7_file(out[f"refine6_{law}.json"], law, out[f"refine_{law}.json"])
     return out
 
 
