@@ -167,6 +167,60 @@ impl Factorisation {
     }
 }
 
+/// One axis's factors `t = exp(-(chi - phi)^2 / (2 b^2))`, their derivatives
+/// `d = dt/dchi` and `sum t^2` at one input value.
+#[derive(Debug, Clone, Copy)]
+struct AxisFactors {
+    /// Bits of the input the factors were computed at (`None`: not computed yet).
+    at: Option<u64>,
+    t: [f64; MAX_AXIS_FACTORS],
+    d: [f64; MAX_AXIS_FACTORS],
+    sq: f64,
+}
+
+impl Default for AxisFactors {
+    fn default() -> Self {
+        AxisFactors {
+            at: None,
+            t: [0.0; MAX_AXIS_FACTORS],
+            d: [0.0; MAX_AXIS_FACTORS],
+            sq: 0.0,
+        }
+    }
+}
+
+impl AxisFactors {
+    /// The factors of `axis` at `x`, recomputed only when `x` changed (an input that
+    /// holds, such as the damper current, costs no `exp`). Same operations as always.
+    fn at(&mut self, axis: &[(f64, f64)], x: f64) -> &Self {
+        if self.at != Some(x.to_bits()) {
+            let mut sq = 0.0;
+            for (k, &(phi, inv)) in axis.iter().enumerate() {
+                let y = x - phi;
+                let e = (-(y * y) * inv).exp();
+                self.t[k] = e;
+                self.d[k] = -2.0 * inv * y * e;
+                sq += e * e;
+            }
+            self.sq = sq;
+            self.at = Some(x.to_bits());
+        }
+        self
+    }
+}
+
+/// The per-axis factors of the last [`RbfNetwork::evaluate_cached`]: derived from the
+/// centres, widths and inputs only, so not part of the network's value (equal for any
+/// two networks, not serialised, reset when the centres or widths change).
+#[derive(Debug, Clone, Default)]
+struct FactorCache([AxisFactors; 3]);
+
+impl PartialEq for FactorCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
 /// A Gaussian RBF network with three inputs and one output (N).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "NetworkData", into = "NetworkData")]
@@ -181,6 +235,7 @@ pub struct RbfNetwork {
     /// `1/asinh(v_max/v_s)`, derived from the scaling (asinh is slow).
     inv_asinh_vmax: f64,
     factorisation: Option<Factorisation>,
+    cache: FactorCache,
 }
 
 impl TryFrom<NetworkData> for RbfNetwork {
@@ -356,6 +411,7 @@ impl RbfNetwork {
             widths: d.widths,
             weights: d.weights,
             factorisation,
+            cache: FactorCache::default(),
         })
     }
 
@@ -536,70 +592,39 @@ impl RbfNetwork {
         }
     }
 
-    /// [`Self::evaluate`] on a full tensor grid: with per-axis factors `t_i` and their
-    /// derivatives `d_i = dt_i/dchi_i`, `F = sum W t0 t1 t2`, `dF/dchi0 = sum W d0 t1 t2`, ...
-    /// and `sum h^2` is a product of per-axis sums, so each neuron costs two multiply-adds.
-    fn evaluate_tensor(&self, f: &Factorisation, chi: &[f64; 3], h: &mut [f64]) -> Evaluation {
-        let mut t = [[0.0f64; MAX_AXIS_FACTORS]; 3];
-        let mut d = [[0.0f64; MAX_AXIS_FACTORS]; 3];
-        let mut sq = [0.0f64; 3];
-        for i in 0..3 {
-            for (k, &(phi, inv)) in f.axis[i].iter().enumerate() {
-                let x = chi[i] - phi;
-                let e = (-(x * x) * inv).exp();
-                t[i][k] = e;
-                d[i][k] = -2.0 * inv * x * e;
-                sq[i] += e * e;
+    /// [`Self::evaluate`] for a caller that evaluates the same network again and again
+    /// (the controller): the per-axis factors are kept between calls and recomputed only
+    /// for the inputs that changed, and on a full tensor grid `h` is filled only with
+    /// `fill_basis` (the output, `sum h^2` and the gradient need no basis). Returns what
+    /// [`Self::evaluate`] returns, bit for bit; on other networks it is that call.
+    pub fn evaluate_cached(
+        &mut self,
+        chi: &[f64; 3],
+        h: &mut [f64],
+        fill_basis: bool,
+    ) -> Evaluation {
+        match &self.factorisation {
+            Some(f) if f.tensor => {
+                assert_eq!(h.len(), self.len(), "basis buffer length");
+                let [c0, c1, c2] = &mut self.cache.0;
+                let a = [
+                    c0.at(&f.axis[0], chi[0]),
+                    c1.at(&f.axis[1], chi[1]),
+                    c2.at(&f.axis[2], chi[2]),
+                ];
+                tensor_evaluation(&self.weights, f, a, h, fill_basis)
             }
-        }
-        let n = [f.axis[0].len(), f.axis[1].len(), f.axis[2].len()];
-        // The default grid's axis 0 has 6 factors: a fixed length unrolls the inner sums
-        // (same operations in the same order, so the same bits).
-        let (out, g) = match n[0] {
-            6 => self.tensor_sweep::<6>(n, &t, &d, h),
-            _ => self.tensor_sweep::<0>(n, &t, &d, h),
-        };
-        Evaluation {
-            output: out,
-            basis_sq_sum: sq[0] * sq[1] * sq[2],
-            gradient: g,
+            _ => self.evaluate(chi, h),
         }
     }
 
-    /// The neuron loop of [`Self::evaluate_tensor`]: fills `h`, returns the output and its
-    /// gradient. `N` is the axis-0 length when known at compile time (0: `n[0]`).
-    #[inline(always)]
-    fn tensor_sweep<const N: usize>(
-        &self,
-        n: [usize; 3],
-        t: &[[f64; MAX_AXIS_FACTORS]; 3],
-        d: &[[f64; MAX_AXIS_FACTORS]; 3],
-        h: &mut [f64],
-    ) -> (f64, [f64; 3]) {
-        let n0 = if N > 0 { N } else { n[0] };
-        let (n1, n2) = (n[1], n[2]);
-        let (t0, d0) = (&t[0][..n0], &d[0][..n0]);
-        let mut out = 0.0;
-        let mut g = [0.0f64; 3];
-        for c in 0..n2 {
-            for b in 0..n1 {
-                let row = n0 * (b + n1 * c);
-                let w = &self.weights[row..row + n0];
-                let hr = &mut h[row..row + n0];
-                let t12 = t[1][b] * t[2][c];
-                let (mut s, mut sd) = (0.0, 0.0);
-                for a in 0..n0 {
-                    s += w[a] * t0[a];
-                    sd += w[a] * d0[a];
-                    hr[a] = t0[a] * t12;
-                }
-                out += t12 * s;
-                g[0] += t12 * sd;
-                g[1] += d[1][b] * t[2][c] * s;
-                g[2] += t[1][b] * d[2][c] * s;
-            }
+    /// [`Self::evaluate`] on a full tensor grid.
+    fn evaluate_tensor(&self, f: &Factorisation, chi: &[f64; 3], h: &mut [f64]) -> Evaluation {
+        let mut a = [AxisFactors::default(); 3];
+        for i in 0..3 {
+            a[i].at(&f.axis[i], chi[i]);
         }
-        (out, g)
+        tensor_evaluation(&self.weights, f, [&a[0], &a[1], &a[2]], h, true)
     }
 
     /// `W += scale * h` (a step of the online adaptation law).
@@ -682,6 +707,75 @@ impl RbfNetwork {
         ];
         (hj, dphi, wh * sq_dist(chi, c) / (b * b * b))
     }
+}
+
+/// The evaluation on a full tensor grid from the per-axis factors `t_i` and their
+/// derivatives `d_i = dt_i/dchi_i`: `F = sum W t0 t1 t2`, `dF/dchi0 = sum W d0 t1 t2`, ...
+/// and `sum h^2` is a product of per-axis sums, so each neuron costs two multiply-adds.
+fn tensor_evaluation(
+    weights: &[f64],
+    f: &Factorisation,
+    a: [&AxisFactors; 3],
+    h: &mut [f64],
+    fill_basis: bool,
+) -> Evaluation {
+    let n = [f.axis[0].len(), f.axis[1].len(), f.axis[2].len()];
+    // A fixed axis-0 length unrolls the inner sums (the shipped grids have 6 and 7; same
+    // operations in the same order, so the same bits).
+    let (out, g) = match (n[0], fill_basis) {
+        (6, true) => tensor_sweep::<6, true>(weights, n, a, h),
+        (6, false) => tensor_sweep::<6, false>(weights, n, a, h),
+        (7, true) => tensor_sweep::<7, true>(weights, n, a, h),
+        (7, false) => tensor_sweep::<7, false>(weights, n, a, h),
+        (_, true) => tensor_sweep::<0, true>(weights, n, a, h),
+        (_, false) => tensor_sweep::<0, false>(weights, n, a, h),
+    };
+    Evaluation {
+        output: out,
+        basis_sq_sum: a[0].sq * a[1].sq * a[2].sq,
+        gradient: g,
+    }
+}
+
+/// The neuron loop of [`tensor_evaluation`]: returns the output and its gradient, and
+/// fills `h` with `FILL`. `N` is the axis-0 length when known at compile time (0: `n[0]`).
+#[inline(always)]
+fn tensor_sweep<const N: usize, const FILL: bool>(
+    weights: &[f64],
+    n: [usize; 3],
+    a: [&AxisFactors; 3],
+    h: &mut [f64],
+) -> (f64, [f64; 3]) {
+    let n0 = if N > 0 { N } else { n[0] };
+    let (n1, n2) = (n[1], n[2]);
+    let (t0, d0) = (&a[0].t[..n0], &a[0].d[..n0]);
+    let (t1, d1) = (&a[1].t[..n1], &a[1].d[..n1]);
+    let (t2, d2) = (&a[2].t[..n2], &a[2].d[..n2]);
+    let mut out = 0.0;
+    let mut g = [0.0f64; 3];
+    let mut w_rows = weights[..n0 * n1 * n2].chunks_exact(n0);
+    let mut h_rows = h[..n0 * n1 * n2].chunks_exact_mut(n0);
+    for (&t2c, &d2c) in t2.iter().zip(d2) {
+        for (&t1b, &d1b) in t1.iter().zip(d1) {
+            let (Some(w), Some(hr)) = (w_rows.next(), h_rows.next()) else {
+                unreachable!("n0 n1 n2 rows");
+            };
+            let t12 = t1b * t2c;
+            let (mut s, mut sd) = (0.0, 0.0);
+            for k in 0..n0 {
+                s += w[k] * t0[k];
+                sd += w[k] * d0[k];
+                if FILL {
+                    hr[k] = t0[k] * t12;
+                }
+            }
+            out += t12 * s;
+            g[0] += t12 * sd;
+            g[1] += d1b * t2c * s;
+            g[2] += t1b * d2c * s;
+        }
+    }
+    (out, g)
 }
 
 fn sq_dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
