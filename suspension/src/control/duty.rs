@@ -41,6 +41,21 @@ pub struct Duties {
     pub mdot_des: f64,
 }
 
+/// The orifice law's constants at one valve model, computed once: the choked branch of
+/// [`Orifice::mass_flow`] with them does the same operations in the same order, so it
+/// gives the same bits (the controller evaluates a valve every step, and `powf`, `sqrt`
+/// and the division were a twentieth of its step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OpenFlowConstants {
+    critical_ratio: f64,
+    /// `(2/(gamma+1))^((gamma+1)/(2(gamma-1)))`.
+    choked_factor: f64,
+    /// `sqrt(gamma / (R T_s))`: the inflow's temperature factor.
+    supply_root: f64,
+    /// `(T, sqrt(gamma / (R T)))` of the last outflow temperature.
+    spring_root: (f64, f64),
+}
+
 impl ValveModel {
     /// Model volume `A_as (h0 + x1)`, m^3.
     pub fn volume(&self, x1: f64) -> f64 {
@@ -65,15 +80,66 @@ impl ValveModel {
             .mass_flow(&self.gas, x3 * self.s_p, t_air, self.p_atm * self.s_p)
     }
 
+    /// The constants of [`Self::duties_with`] for this model.
+    pub fn open_flow_constants(&self) -> OpenFlowConstants {
+        let g = self.gas.gamma;
+        OpenFlowConstants {
+            critical_ratio: self.gas.critical_ratio(),
+            choked_factor: (2.0 / (g + 1.0)).powf((g + 1.0) / (2.0 * (g - 1.0))),
+            supply_root: (g / (self.gas.r * self.t_supply)).sqrt(),
+            spring_root: (f64::NAN, f64::NAN),
+        }
+    }
+
+    /// [`Orifice::mass_flow`] (with `root = sqrt(gamma / (R t_up))`), the choked branch
+    /// from the constants.
+    fn mass_flow(
+        &self,
+        k: &OpenFlowConstants,
+        p_up: f64,
+        t_up: f64,
+        root: f64,
+        p_down: f64,
+    ) -> f64 {
+        if p_up <= p_down || p_up <= 0.0 {
+            return 0.0;
+        }
+        let r = p_down / p_up;
+        if r <= k.critical_ratio && r <= self.orifice.r_lam {
+            let o = &self.orifice;
+            return o.c_q * o.area * p_up * root * k.choked_factor;
+        }
+        self.orifice.mass_flow(&self.gas, p_up, t_up, p_down)
+    }
+
     /// Duties that realise `u` (bar/s) at height `x1` (m), pressure `x3` (bar) and spring
     /// air temperature `t_air` (K, the controller's nominal value unless measured).
     pub fn duties(&self, u: f64, x1: f64, x3: f64, t_air: f64) -> Duties {
+        self.duties_with(&mut self.open_flow_constants(), u, x1, x3, t_air)
+    }
+
+    /// [`Self::duties`] with the constants of [`Self::open_flow_constants`] (kept by the
+    /// caller between steps; they remember the last outflow temperature).
+    pub fn duties_with(
+        &self,
+        k: &mut OpenFlowConstants,
+        u: f64,
+        x1: f64,
+        x3: f64,
+        t_air: f64,
+    ) -> Duties {
         let v = self.volume(x1);
         let rt = self.gas.gamma * self.gas.r;
         if u > 0.0 {
             // Air enters at the reservoir temperature.
             let mdot_des = self.s_p * v * u / (rt * self.t_supply);
-            let open = self.inflow_open(x3);
+            let open = self.mass_flow(
+                k,
+                self.p_reservoir * self.s_p,
+                self.t_supply,
+                k.supply_root,
+                x3 * self.s_p,
+            );
             let (duty, saturated) = clip(mdot_des, open);
             Duties {
                 inflate: duty,
@@ -83,7 +149,11 @@ impl ValveModel {
             }
         } else if u < 0.0 {
             let mdot_des = self.s_p * v * u / (rt * t_air);
-            let open = self.outflow_open(x3, t_air);
+            if k.spring_root.0.to_bits() != t_air.to_bits() {
+                k.spring_root = (t_air, (self.gas.gamma / (self.gas.r * t_air)).sqrt());
+            }
+            let root = k.spring_root.1;
+            let open = self.mass_flow(k, x3 * self.s_p, t_air, root, self.p_atm * self.s_p);
             let (duty, saturated) = clip(-mdot_des, open);
             Duties {
                 inflate: 0.0,
