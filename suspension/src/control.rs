@@ -19,14 +19,15 @@ pub use params::{
     GainPreset, DEFAULT_GAMMA_W, PRESET_FIELDS,
 };
 
-use crate::ranges::MAX_CONTROLLER_STEP;
+use crate::ranges::{controller_range, Range, MAX_CONTROLLER_STEP};
 use crate::rbf::RbfNetwork;
-use adaptive::{AdaptiveState, Measured};
+use adaptive::{AdaptiveScratch, AdaptiveState, Measured};
 use hmpc::HmpcProblem;
 use pi::{PiGains, PiState};
 use reference::{Reference, ReferenceFilter};
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::sync::OnceLock;
 
 /// Which law drives the valves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -240,6 +241,36 @@ struct MeasurementFilter {
     rough: f64,
 }
 
+/// The per-step coefficients `1 - exp(-2 pi f h)` of the measurement low-pass and of the
+/// roughness filter, kept for the step size they were computed at (the step rarely
+/// changes; `exp` is slow). Derived, not state: any two compare equal.
+#[derive(Debug, Clone, Default)]
+struct FilterCoefficients {
+    /// Bits of `(corner, sched_hz, h)` of `coef`.
+    at: Option<[u64; 3]>,
+    coef: (f64, f64),
+}
+
+impl PartialEq for FilterCoefficients {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl FilterCoefficients {
+    fn at(&mut self, corner: f64, sched_hz: f64, h: f64) -> (f64, f64) {
+        let key = [corner.to_bits(), sched_hz.to_bits(), h.to_bits()];
+        if self.at != Some(key) {
+            self.coef = (
+                1.0 - (-2.0 * std::f64::consts::PI * corner * h).exp(),
+                1.0 - (-2.0 * std::f64::consts::PI * sched_hz * h).exp(),
+            );
+            self.at = Some(key);
+        }
+        self.coef
+    }
+}
+
 /// The controller: parameters, network and every internal state. `Clone` and serde give
 /// bit-identical save and restore (the network's weights adapt online and are part of it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -257,9 +288,33 @@ pub struct Controller {
     pi: PiState,
     outputs: ControllerOutputs,
     warnings: Vec<String>,
-    /// Scratch for the network basis (recomputed every step).
+    /// Scratch of the adaptive law (the network basis; recomputed every step).
     #[serde(skip)]
-    basis: Vec<f64>,
+    scratch: AdaptiveScratch,
+    #[serde(skip)]
+    filter_coefficients: FilterCoefficients,
+}
+
+/// FMU names of the checked inputs, in the order of [`Controller::check_inputs`].
+const INPUT_NAMES: [&str; 10] = [
+    "x1",
+    "x2",
+    "x3",
+    "height_setpoint",
+    "x_d_in",
+    "x_d_dot_in",
+    "x_d_ddot_in",
+    "x_d_dddot_in",
+    "air_temperature",
+    "a_s",
+];
+
+/// The ranges of [`INPUT_NAMES`], looked up once (the step checks its inputs every step).
+fn input_ranges() -> &'static [&'static Range; 10] {
+    static RANGES: OnceLock<[&'static Range; 10]> = OnceLock::new();
+    RANGES.get_or_init(|| {
+        INPUT_NAMES.map(|n| controller_range(n).expect("every controller input has a range"))
+    })
 }
 
 fn checked_params<'de, D: serde::Deserializer<'de>>(d: D) -> Result<ControllerParams, D::Error> {
@@ -294,7 +349,8 @@ impl Controller {
             steps: 0,
             outputs,
             warnings: Vec::new(),
-            basis: Vec::new(),
+            scratch: AdaptiveScratch::default(),
+            filter_coefficients: FilterCoefficients::default(),
             params,
             network,
         })
@@ -325,31 +381,38 @@ impl Controller {
 
     fn check_inputs(&self, i: &ControllerInputs) -> Result<(), ControlError> {
         let direct = self.params.reference_mode == ReferenceMode::Direct;
-        let checked = [
-            ("x1", i.x1, true),
-            ("x2", i.x2, true),
-            ("x3", i.x3, true),
-            ("height_setpoint", i.height_setpoint, true),
-            ("x_d_in", i.x_d, direct),
-            ("x_d_dot_in", i.x_d_dot, direct),
-            ("x_d_ddot_in", i.x_d_ddot, direct),
-            ("x_d_dddot_in", i.x_d_dddot, direct),
-            (
-                "air_temperature",
-                i.air_temperature,
-                self.params.use_air_temperature,
-            ),
-            (
-                "a_s",
-                i.a_s,
-                self.params.law == Law::Adaptive
-                    && self.params.pe_rate > 0.0
-                    && self.params.pe_accel != AccelSource::RateDerivative,
-            ),
+        let used = [
+            true,
+            true,
+            true,
+            true,
+            direct,
+            direct,
+            direct,
+            direct,
+            self.params.use_air_temperature,
+            self.params.law == Law::Adaptive
+                && self.params.pe_rate > 0.0
+                && self.params.pe_accel != AccelSource::RateDerivative,
         ];
-        for (name, v, used) in checked {
-            if used {
-                check_input(name, v).map_err(ControlError::Input)?;
+        let values = [
+            i.x1,
+            i.x2,
+            i.x3,
+            i.height_setpoint,
+            i.x_d,
+            i.x_d_dot,
+            i.x_d_ddot,
+            i.x_d_dddot,
+            i.air_temperature,
+            i.a_s,
+        ];
+        let ranges = input_ranges();
+        for k in 0..INPUT_NAMES.len() {
+            // The bounds are finite, so `contains` also refuses NaN and infinities; the
+            // named check (by FMU name, in the table) gives the message.
+            if used[k] && !ranges[k].contains(values[k]) {
+                check_input(INPUT_NAMES[k], values[k]).map_err(ControlError::Input)?;
             }
         }
         Ok(())
@@ -423,7 +486,7 @@ impl Controller {
         let mut filter_coef = None;
         let corner = self.params.filter_hz();
         let meas = if corner > 0.0 {
-            let a = 1.0 - (-2.0 * std::f64::consts::PI * corner * h).exp();
+            let (a, b) = self.filter_coefficients.at(corner, self.params.sched_hz, h);
             filter_coef = Some(a);
             let mut f = self.meas.unwrap_or(MeasurementFilter {
                 x1: i.x1,
@@ -434,7 +497,6 @@ impl Controller {
             f.x2 += a * (i.x2 - f.x2);
             if self.params.sched_r_hi > 0.0 {
                 // Road roughness: power of the rate above the filter's corner.
-                let b = 1.0 - (-2.0 * std::f64::consts::PI * self.params.sched_hz * h).exp();
                 let d = i.x2 - f.x2;
                 f.rough += b * (d * d - f.rough);
             }
@@ -518,7 +580,7 @@ impl Controller {
                     p,
                     &valves,
                     self.network.as_mut(),
-                    &mut self.basis,
+                    &mut self.scratch,
                     &m,
                     &r,
                     h,

@@ -3,7 +3,7 @@
 //! eq. 23), the online adaptation of the network weights (eq. 29) and the delay
 //! compensator `z_a` (eq. 25).
 
-use super::duty::{Duties, ValveModel};
+use super::duty::{Duties, OpenFlowConstants, ValveModel};
 use super::projection::Projection;
 use super::reference::Reference;
 use super::{AccelSource, ControlError, ControllerParams};
@@ -91,6 +91,24 @@ pub const AUTO_X2_MOVED: f64 = 0.01;
 /// `pe_accel = auto`: `a_s` reading exactly 0.0 this long after the rate moved means it
 /// is not connected, s (longer than any sensor or connection delay it could sit behind).
 pub const AUTO_ACCEL_WAIT: f64 = 0.2;
+
+/// Per-controller scratch of [`AdaptiveState::step`]: nothing in it is state (a restored
+/// controller starts with an empty one and computes the same), so any two compare equal.
+#[derive(Debug, Clone, Default)]
+pub struct AdaptiveScratch {
+    /// The network basis of the step (filled when the weight update needs it).
+    basis: Vec<f64>,
+    /// No network weight is `-0.0` (checked once; see [`AdaptiveState::step`]).
+    no_negative_zero_weight: Option<bool>,
+    /// The valve model's orifice constants.
+    open_flow: Option<OpenFlowConstants>,
+}
+
+impl PartialEq for AdaptiveScratch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
 
 /// Integrator and estimator states of the adaptive law.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -217,8 +235,8 @@ impl AdaptiveState {
         &mut self,
         p: &ControllerParams,
         valves: &ValveModel,
-        network: Option<&mut RbfNetwork>,
-        basis: &mut Vec<f64>,
+        mut network: Option<&mut RbfNetwork>,
+        scratch: &mut AdaptiveScratch,
         m: &Measured,
         r: &Reference,
         h: f64,
@@ -237,12 +255,66 @@ impl AdaptiveState {
         let f_d = k.f * th + k.c * x2e;
         let f_as = abar * (x3 - p.p_atm);
 
+        // Backstepping errors (eq. 16-31) that do not depend on the network.
+        let [k1, k2, k3] = m.k;
+        let ac = p.alpha_c;
+        let e1 = x1 - r.x_d;
+        let e1_dot = x2 - r.x_d_dot;
+        let xi = self.e_n + ac * e1;
+        let xi_dot = e1 + ac * e1_dot;
+        let eta = ac * xi + e1;
+        let eta_dot = ac * xi_dot + e1_dot;
+        let e2 = e1_dot + k1 * eta + xi;
+
+        // The estimators' e2: from the raw signals when the filter feeds the feedback only.
+        let e2_est = if m.feedback_filter.is_some() {
+            let e1r = x1e - r.x_d;
+            let xir = self.e_n + ac * e1r;
+            (x2e - r.x_d_dot) + k1 * (ac * xir + e1r) + xir
+        } else {
+            e2
+        };
+        // Dead zone: no tracking-driven adaptation while |e2| is inside it (continuous).
+        let e2_adapt = if p.e2_dead_zone > 0.0 {
+            let excess = e2_est.abs() - p.e2_dead_zone;
+            if excess > 0.0 {
+                excess.copysign(e2_est)
+            } else {
+                0.0
+            }
+        } else {
+            e2_est
+        };
+        // Leakage factor (sigma-, or with e-modification sigma*|e2|).
+        let leak_scale = if p.leak_e_mod { e2_est.abs() } else { 1.0 };
+        let adapt = p.adaptation && network.is_some();
+        let w_rate = if adapt {
+            -p.gamma_w * e2_adapt / p.m_min
+        } else {
+            0.0
+        };
+        // The weight update of this step leaves every weight as it is when its rate is
+        // zero (the dead zone) without leakage: `w + 0 h` is `w` and the bound holds it
+        // where it is, except that `-0.0 + 0.0` is `+0.0`, and a weight can only become
+        // `-0.0` from `-0.0`. Then neither the basis nor the update is computed.
+        let weights_hold = adapt && p.sigma_nn <= 0.0 && h * w_rate == 0.0 && {
+            let net = network.as_deref();
+            *scratch.no_negative_zero_weight.get_or_insert_with(|| {
+                net.is_some_and(|n| {
+                    n.weights()
+                        .iter()
+                        .all(|w| w.to_bits() != (-0.0f64).to_bits())
+                })
+            })
+        };
+
         // Network term.
         let mut eval = Evaluation::default();
-        if let Some(net) = network.as_deref() {
+        let basis = &mut scratch.basis;
+        if let Some(net) = network.as_deref_mut() {
             basis.resize(net.len(), 0.0);
             let chi = net.scale(x1e, x2e, p.damper_current);
-            eval = net.evaluate(&chi, basis);
+            eval = net.evaluate_cached(&chi, basis, !weights_hold);
         }
         let f_delta_hat = eval.output;
         // `S` as measured (the estimators' regressor).
@@ -273,17 +345,8 @@ impl AdaptiveState {
             (Some(f), Some(sigma)) => s_est + sigma * (f - s_est),
             (f, _) => f.unwrap_or(s_est),
         };
-        let [k1, k2, k3] = m.k;
 
-        // Backstepping errors (eq. 16-31).
-        let ac = p.alpha_c;
-        let e1 = x1 - r.x_d;
-        let e1_dot = x2 - r.x_d_dot;
-        let xi = self.e_n + ac * e1;
-        let xi_dot = e1 + ac * e1_dot;
-        let eta = ac * xi + e1;
-        let eta_dot = ac * xi_dot + e1_dot;
-        let e2 = e1_dot + k1 * eta + xi;
+        // Backstepping errors (eq. 16-31) with the network term.
         let pw = proj.p(self.w_hat);
         let a_hat = pw * s - p.g;
         let e1_ddot = a_hat - r.x_d_ddot;
@@ -292,28 +355,6 @@ impl AdaptiveState {
         let e2_dot = e1_ddot + k1 * eta_dot + xi_dot;
         let z_a = self.delay.integral(p.tau_k);
         let e3 = k2 * e2 + eta + e2_dot + z_a;
-
-        // The estimators' e2: from the raw signals when the filter feeds the feedback only.
-        let e2_est = if m.feedback_filter.is_some() {
-            let e1r = x1e - r.x_d;
-            let xir = self.e_n + ac * e1r;
-            (x2e - r.x_d_dot) + k1 * (ac * xir + e1r) + xir
-        } else {
-            e2
-        };
-        // Dead zone: no tracking-driven adaptation while |e2| is inside it (continuous).
-        let e2_adapt = if p.e2_dead_zone > 0.0 {
-            let excess = e2_est.abs() - p.e2_dead_zone;
-            if excess > 0.0 {
-                excess.copysign(e2_est)
-            } else {
-                0.0
-            }
-        } else {
-            e2_est
-        };
-        // Leakage factor (sigma-, or with e-modification sigma*|e2|).
-        let leak_scale = if p.leak_e_mod { e2_est.abs() } else { 1.0 };
 
         // Estimation laws (eq. 28, 29), with the additions.
         let mut w_hat_dot = p.lambda * e2_adapt * s_est;
@@ -415,12 +456,6 @@ impl AdaptiveState {
             w_hat_dot -= p.sigma_mass * leak_scale * (self.w_hat - rb.w0);
         }
         let p_dot = proj.dp(self.w_hat) * w_hat_dot;
-        let adapt = p.adaptation && network.is_some();
-        let w_rate = if adapt {
-            -p.gamma_w * e2_adapt / p.m_min
-        } else {
-            0.0
-        };
         let sigma_nn = if adapt && p.sigma_nn > 0.0 && !rb.w_trained.is_empty() {
             p.sigma_nn * leak_scale
         } else {
@@ -442,7 +477,7 @@ impl AdaptiveState {
                 let trained: f64 = rb
                     .w_trained
                     .iter()
-                    .zip(basis.iter())
+                    .zip(scratch.basis.iter())
                     .map(|(a, b)| a * b)
                     .sum();
                 f_delta_hat_dot -= sigma_nn * (f_delta_hat - trained);
@@ -483,7 +518,10 @@ impl AdaptiveState {
         }
 
         self.delay.check_capacity(h, p.tau_k)?;
-        let duties = valves.duties(u, x1, x3, m.t_air);
+        let open_flow = scratch
+            .open_flow
+            .get_or_insert_with(|| valves.open_flow_constants());
+        let duties = valves.duties_with(open_flow, u, x1, x3, m.t_air);
         let e_n_frozen = p.anti_windup && duties.saturated;
 
         // Advance the integrals once by h.
@@ -504,7 +542,7 @@ impl AdaptiveState {
             let margin = MASS_WINDUP_RHOS * p.rho;
             self.w_hat = self.w_hat.clamp(proj.w_min - margin, proj.w_max + margin);
         }
-        if adapt {
+        if adapt && !weights_hold {
             if let Some(net) = network {
                 let bound = if p.nn_weight_bound > 0.0 && !rb.w_trained.is_empty() {
                     p.nn_weight_bound
@@ -518,22 +556,19 @@ impl AdaptiveState {
                         .weights_mut()
                         .iter_mut()
                         .zip(&rb.w_trained)
-                        .zip(basis.iter())
+                        .zip(scratch.basis.iter())
                     {
                         let next = *w + rate * hj - sig * (*w - w0);
                         // `clamp`'s result without its per-call `lo <= hi` assert, which
-                        // kept this loop scalar (bound > 0 is checked once, above).
+                        // kept this loop scalar (bound > 0 is checked once, above), in
+                        // the two comparisons of `minpd` and `maxpd`: `next` above `hi`
+                        // gives `hi`, below `lo` gives `lo`, ties and NaN give `next`.
                         let (lo, hi) = (w0 - bound, w0 + bound);
-                        *w = if next < lo {
-                            lo
-                        } else if next > hi {
-                            hi
-                        } else {
-                            next
-                        };
+                        let below_hi = if hi < next { hi } else { next };
+                        *w = if lo > below_hi { lo } else { below_hi };
                     }
                 } else {
-                    net.add_scaled_basis(basis, h * w_rate);
+                    net.add_scaled_basis(&scratch.basis, h * w_rate);
                 }
             }
         }
