@@ -725,3 +725,117 @@ impl Controller {
         self.hmpc_problem(x3, self.params.t_nominal)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped() -> RbfNetwork {
+        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../fmu-controller/resources/rbf_network.json");
+        RbfNetwork::load(&path).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn output_bits(o: &ControllerOutputs) -> String {
+        // Debug prints the shortest round-trip form: equal text is equal bits (and the
+        // sign of a zero shows).
+        format!("{o:?}")
+    }
+
+    /// Steps the tuned preset with the shipped network twice, once as it runs and once
+    /// with the weight update forced on every step (as if some weight were -0.0), over a
+    /// body motion that takes `e2` in and out of the dead zone; outputs and weights must
+    /// agree bit for bit. Returns the number of steps inside and outside the zone.
+    fn held_weights_match_the_full_update(network: RbfNetwork) -> (usize, usize) {
+        let params = ControllerParams::preset(GainPreset::Tuned);
+        let dead_zone = params.e2_dead_zone;
+        let mut fast = Controller::new(params.clone(), Some(network.clone())).unwrap();
+        let mut full = Controller::new(params, Some(network)).unwrap();
+        let (mut inside, mut outside) = (0, 0);
+        for k in 0..6000 {
+            let t = k as f64 * 1e-3;
+            // Quiet, then a large slow swing, then quiet again.
+            let amp = if (1500..4500).contains(&k) {
+                0.09
+            } else {
+                0.002
+            };
+            let i = ControllerInputs {
+                x1: 0.05 + amp * (3.0 * t).sin(),
+                x2: 3.0 * amp * (3.0 * t).cos(),
+                x3: 5.5 + 0.05 * (7.0 * t).sin(),
+                height_setpoint: 0.05,
+                a_s: -9.0 * amp * (3.0 * t).sin(),
+                ..ControllerInputs::default()
+            };
+            full.scratch.no_negative_zero_weight = Some(false);
+            fast.step(&i, 1e-3).unwrap();
+            full.step(&i, 1e-3).unwrap();
+            assert_eq!(
+                output_bits(fast.outputs()),
+                output_bits(full.outputs()),
+                "step {k}"
+            );
+            let (wf, wu) = (fast.network().unwrap(), full.network().unwrap());
+            assert!(
+                wf.weights()
+                    .iter()
+                    .zip(wu.weights())
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "step {k}: weights"
+            );
+            if fast.outputs().e2.abs() > dead_zone {
+                outside += 1;
+            } else {
+                inside += 1;
+            }
+        }
+        (inside, outside)
+    }
+
+    #[test]
+    fn weights_held_in_the_dead_zone_are_the_full_update_bit_for_bit() {
+        let (inside, outside) = held_weights_match_the_full_update(shipped());
+        assert!(inside > 1000 && outside > 500, "{inside} in, {outside} out");
+    }
+
+    #[test]
+    fn a_negative_zero_weight_takes_the_full_update() {
+        // -0.0 + 0.0 is +0.0: with such a weight a zero-rate update need not be a no-op,
+        // so it runs (and the comparison above holds with it too).
+        let mut net = shipped();
+        net.weights_mut()[7] = -0.0;
+        net.weights_mut()[100] = -0.0;
+        let mut c = Controller::new(
+            ControllerParams::preset(GainPreset::Tuned),
+            Some(net.clone()),
+        )
+        .unwrap();
+        c.step(
+            &ControllerInputs {
+                x1: 0.05,
+                x3: 5.5,
+                height_setpoint: 0.05,
+                ..ControllerInputs::default()
+            },
+            1e-3,
+        )
+        .unwrap();
+        assert_eq!(c.scratch.no_negative_zero_weight, Some(false));
+        held_weights_match_the_full_update(net);
+        // Without one the weights hold (the check passes and is kept).
+        let mut c =
+            Controller::new(ControllerParams::preset(GainPreset::Tuned), Some(shipped())).unwrap();
+        c.step(
+            &ControllerInputs {
+                x1: 0.05,
+                x3: 5.5,
+                height_setpoint: 0.05,
+                ..ControllerInputs::default()
+            },
+            1e-3,
+        )
+        .unwrap();
+        assert_eq!(c.scratch.no_negative_zero_weight, Some(true));
+    }
+}

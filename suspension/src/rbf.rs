@@ -748,7 +748,10 @@ fn tensor_sweep<const N: usize, const FILL: bool>(
 ) -> (f64, [f64; 3]) {
     let n0 = if N > 0 { N } else { n[0] };
     let (n1, n2) = (n[1], n[2]);
-    let (t0, d0) = (&a[0].t[..n0], &a[0].d[..n0]);
+    // Local copies: the compiler then keeps axis 0 in registers across the rows (through
+    // the references it reloads them after every store to `h`).
+    let (t0, d0) = (a[0].t, a[0].d);
+    let (t0, d0) = (&t0[..n0], &d0[..n0]);
     let (t1, d1) = (&a[1].t[..n1], &a[1].d[..n1]);
     let (t2, d2) = (&a[2].t[..n2], &a[2].d[..n2]);
     let mut out = 0.0;

@@ -108,3 +108,90 @@ fn anti_windup_freezes_e_n_while_saturated() {
         "e_n = {last}"
     );
 }
+
+/// `duties` written out from `Orifice::mass_flow` (the law itself, every branch), as the
+/// controller computed it before the orifice constants were kept.
+fn duties_by_the_orifice_law(
+    v: &suspension::control::duty::ValveModel,
+    u: f64,
+    x1: f64,
+    x3: f64,
+    t_air: f64,
+) -> (f64, f64, bool, f64) {
+    let vol = v.volume(x1);
+    let rt = v.gas.gamma * v.gas.r;
+    let clip = |demand: f64, open: f64| {
+        if open <= 0.0 {
+            (1.0, true)
+        } else if demand / open >= 1.0 {
+            (1.0, demand / open > 1.0)
+        } else {
+            (demand / open, false)
+        }
+    };
+    if u > 0.0 {
+        let mdot = v.s_p * vol * u / (rt * v.t_supply);
+        let open = v
+            .orifice
+            .mass_flow(&v.gas, v.p_reservoir * v.s_p, v.t_supply, x3 * v.s_p);
+        let (d, s) = clip(mdot, open);
+        (d, 0.0, s, mdot)
+    } else if u < 0.0 {
+        let mdot = v.s_p * vol * u / (rt * t_air);
+        let open = v
+            .orifice
+            .mass_flow(&v.gas, x3 * v.s_p, t_air, v.p_atm * v.s_p);
+        let (d, s) = clip(-mdot, open);
+        (0.0, d, s, mdot)
+    } else {
+        (0.0, 0.0, false, 0.0)
+    }
+}
+
+#[test]
+fn kept_orifice_constants_give_the_orifice_law_bit_for_bit() {
+    let v = ControllerParams::default().valve_model();
+    // One set of constants over the whole run, as the controller keeps it: pressures
+    // through the choked, unchoked and near-equal (linear blend) ranges of both valves
+    // (the reservoir is at 16 bar, the atmosphere at 1.0133), the spring temperature
+    // changing now and then.
+    let mut k = v.open_flow_constants();
+    let mut branches = [0usize; 3];
+    for i in 0..4000 {
+        let x3 = match i % 4 {
+            0 => 1.0 + 17.0 * (i as f64 / 4000.0),
+            1 => 16.0 * (1.0 - 1e-4 * (i % 13) as f64),
+            2 => 1.0133 * (1.0 + 1e-4 * (i % 13) as f64),
+            _ => 0.5 + 40.0 * (i as f64 / 4000.0),
+        };
+        let t_air = [293.15, 250.0, 340.5][(i / 100) % 3];
+        let u = [0.7, -0.4, 1e-3, -25.0, 0.0][i % 5];
+        let x1 = 0.05 * ((i % 7) as f64 - 3.0) / 3.0;
+        let got = v.duties_with(&mut k, u, x1, x3, t_air);
+        let want = duties_by_the_orifice_law(&v, u, x1, x3, t_air);
+        assert_eq!(
+            (
+                got.inflate.to_bits(),
+                got.deflate.to_bits(),
+                got.saturated,
+                got.mdot_des.to_bits()
+            ),
+            (want.0.to_bits(), want.1.to_bits(), want.2, want.3.to_bits()),
+            "u {u}, x1 {x1}, x3 {x3}, t_air {t_air}"
+        );
+        let plain = v.duties(u, x1, x3, t_air);
+        assert_eq!(plain, got);
+        // Which branch of the law the upstream/downstream ratio took.
+        let r = if u > 0.0 { x3 / 16.0 } else { 1.0133 / x3 };
+        if u != 0.0 && r < 1.0 {
+            branches[if r <= v.gas.critical_ratio() {
+                0
+            } else if r <= v.orifice.r_lam {
+                1
+            } else {
+                2
+            }] += 1;
+        }
+    }
+    assert!(branches.iter().all(|&n| n > 20), "{branches:?}");
+}

@@ -230,3 +230,140 @@ fn tensor_factorised_and_direct_evaluations_agree() {
         }
     }
 }
+
+fn shipped(name: &str) -> RbfNetwork {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../fmu-controller/resources")
+        .join(name);
+    RbfNetwork::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn bits(e: &suspension::rbf::Evaluation) -> [u64; 5] {
+    [
+        e.output.to_bits(),
+        e.basis_sq_sum.to_bits(),
+        e.gradient[0].to_bits(),
+        e.gradient[1].to_bits(),
+        e.gradient[2].to_bits(),
+    ]
+}
+
+/// Networks of every evaluation path: tensor grids with 6 and 7 factors on axis 0 (the
+/// shipped ones), another tensor grid, and centres off any grid.
+fn networks() -> Vec<(&'static str, RbfNetwork)> {
+    let weighted = |mut n: RbfNetwork| {
+        for (j, w) in n.weights_mut().iter_mut().enumerate() {
+            *w = ((j * 37 % 11) as f64 - 5.0) * 3.0 + 0.1 * j as f64;
+        }
+        n
+    };
+    let mut off_grid = weighted(RbfNetwork::default_grid());
+    let mut c = off_grid.centres().to_vec();
+    for (j, cj) in c.iter_mut().enumerate() {
+        cj[0] += 1e-3 * j as f64;
+    }
+    let w = off_grid.widths().to_vec();
+    off_grid.set_centres_and_widths(c, w).unwrap();
+    vec![
+        ("shipped", shipped("rbf_network.json")),
+        ("wide", shipped("network_wide.json")),
+        ("grid 5x3x2", weighted(RbfNetwork::grid([5, 3, 2]).unwrap())),
+        ("default grid", weighted(RbfNetwork::default_grid())),
+        ("off grid", off_grid),
+    ]
+}
+
+#[test]
+fn cached_evaluation_is_the_evaluation_bit_for_bit() {
+    for (name, mut net) in networks() {
+        let n = net.len();
+        let (mut h, mut hc) = (vec![0.0; n], vec![0.0; n]);
+        // Inputs that change on every axis, on some, on none, and come back.
+        let mut hits = 0;
+        for k in 0..200 {
+            let chi = [
+                if k % 3 == 0 {
+                    0.3
+                } else {
+                    -1.2 + 0.013 * k as f64
+                },
+                if k % 5 < 2 {
+                    -0.25
+                } else {
+                    (0.07 * k as f64).sin()
+                },
+                [0.0, 1.0 / 3.0, 0.9][k / 70],
+            ];
+            let want = net.evaluate(&chi, &mut h);
+            let fill = k % 2 == 0;
+            let got = net.evaluate_cached(&chi, &mut hc, fill);
+            assert_eq!(bits(&got), bits(&want), "{name}, step {k}, chi {chi:?}");
+            if fill || !net.is_factorised() {
+                assert!(
+                    h.iter().zip(&hc).all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "{name}, step {k}: basis"
+                );
+                hits += 1;
+            }
+        }
+        assert!(hits >= 100, "{name}");
+    }
+}
+
+#[test]
+fn tensor_evaluation_keeps_its_order_of_operations() {
+    // The sums of the factorised evaluation, written out in the order the controller's
+    // results were produced with (axis-0 sums per grid line, lines in neuron order): a
+    // change of that order changes bits of every controller run.
+    let net = shipped("rbf_network.json");
+    let n = [6, 9, 4];
+    let axis = |i: usize, k: usize| {
+        let j = [k, 6 * k, 54 * k][i];
+        let b = net.widths()[j];
+        (net.centres()[j][i], 1.0 / (2.0 * b * b))
+    };
+    let mut h = vec![0.0; net.len()];
+    for chi in [[0.1, -0.3, 0.0], [-1.2, 0.77, 0.5], [0.95, 0.02, 1.0]] {
+        let mut t = [[0.0; 9]; 3];
+        let mut d = [[0.0; 9]; 3];
+        let mut sq = [0.0; 3];
+        for i in 0..3 {
+            for k in 0..n[i] {
+                let (phi, inv) = axis(i, k);
+                let x = chi[i] - phi;
+                let e = (-(x * x) * inv).exp();
+                t[i][k] = e;
+                d[i][k] = -2.0 * inv * x * e;
+                sq[i] += e * e;
+            }
+        }
+        let (mut out, mut g) = (0.0, [0.0; 3]);
+        for c in 0..n[2] {
+            for b in 0..n[1] {
+                let row = 6 * (b + 9 * c);
+                let t12 = t[1][b] * t[2][c];
+                let (mut s, mut sd) = (0.0, 0.0);
+                for a in 0..6 {
+                    s += net.weights()[row + a] * t[0][a];
+                    sd += net.weights()[row + a] * d[0][a];
+                }
+                out += t12 * s;
+                g[0] += t12 * sd;
+                g[1] += d[1][b] * t[2][c] * s;
+                g[2] += t[1][b] * d[2][c] * s;
+            }
+        }
+        let e = net.evaluate(&chi, &mut h);
+        assert_eq!(
+            bits(&e),
+            [
+                out.to_bits(),
+                (sq[0] * sq[1] * sq[2]).to_bits(),
+                g[0].to_bits(),
+                g[1].to_bits(),
+                g[2].to_bits()
+            ],
+            "{chi:?}"
+        );
+    }
+}

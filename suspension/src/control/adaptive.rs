@@ -99,7 +99,7 @@ pub struct AdaptiveScratch {
     /// The network basis of the step (filled when the weight update needs it).
     basis: Vec<f64>,
     /// No network weight is `-0.0` (checked once; see [`AdaptiveState::step`]).
-    no_negative_zero_weight: Option<bool>,
+    pub(super) no_negative_zero_weight: Option<bool>,
     /// The valve model's orifice constants.
     open_flow: Option<OpenFlowConstants>,
 }
