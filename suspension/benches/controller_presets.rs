@@ -5,13 +5,18 @@
 //! with the shipped 216-neuron grid adapting. Targets: issue 13 <= 1 us, issue 15 <= 0.5 us
 //! per step with every addition on. Prints figures; asserts nothing about time.
 //!
+//! In the tuned preset the weights hold while `|e2|` is inside the dead zone (every step
+//! of these inputs, and of every shipped scenario), and the step then skips the basis and
+//! the weight pass (provably the same bits). `tuned_adapting` is the tuned preset with
+//! `e2_dead_zone = 0`: the bounded weight update runs every step, the step's worst case.
+//!
 //!     cargo bench -p suspension --bench controller_presets
 //!
 //! The instruction count does not depend on the machine's load: the bench runs itself under
 //! `valgrind --tool=callgrind` for two step counts and prints the difference per step (the
 //! set-up cancels). Without valgrind that part says so and is skipped.
-//! `CONTROLLER_PRESET_STEPS=n PRESET=paper|tuned`: only run n steps of one preset (what the
-//! callgrind runs do).
+//! `CONTROLLER_PRESET_STEPS=n PRESET=paper|tuned|tuned_adapting`: only run n steps of one
+//! preset (what the callgrind runs do).
 
 mod common;
 
@@ -27,12 +32,12 @@ const BATCHES: usize = 200;
 /// Step counts of the two callgrind runs.
 const CALLGRIND_STEPS: [usize; 2] = [2_000, 12_000];
 
-fn controller(preset: GainPreset) -> Controller {
-    Controller::new(
-        ControllerParams::preset(preset),
-        Some(RbfNetwork::default_grid()),
-    )
-    .expect("the presets are valid")
+fn controller(name: &str) -> Controller {
+    let mut params = ControllerParams::preset(preset_of(name));
+    if name == "tuned_adapting" {
+        params.e2_dead_zone = 0.0;
+    }
+    Controller::new(params, Some(RbfNetwork::default_grid())).expect("the presets are valid")
 }
 
 fn run_steps(c: &mut Controller, ins: &[ControllerInputs], from: usize, n: usize) {
@@ -44,8 +49,8 @@ fn run_steps(c: &mut Controller, ins: &[ControllerInputs], from: usize, n: usize
 }
 
 /// (median, fastest) batch mean in ns per step.
-fn time_ns(preset: GainPreset) -> (f64, f64) {
-    let mut c = controller(preset);
+fn time_ns(name: &str) -> (f64, f64) {
+    let mut c = controller(name);
     let ins: Vec<ControllerInputs> = (0..BATCH).map(inputs).collect();
     run_steps(&mut c, &ins, 0, BATCH);
     let mut per_step: Vec<f64> = (0..BATCHES)
@@ -99,8 +104,8 @@ fn instructions(preset: &str) -> Result<f64, String> {
 fn preset_of(name: &str) -> GainPreset {
     match name {
         "paper" => GainPreset::Paper,
-        "tuned" => GainPreset::Tuned,
-        other => panic!("PRESET must be paper or tuned, got {other:?}"),
+        "tuned" | "tuned_adapting" => GainPreset::Tuned,
+        other => panic!("PRESET must be paper, tuned or tuned_adapting, got {other:?}"),
     }
 }
 
@@ -111,7 +116,7 @@ fn main() {
         .and_then(|v| v.parse::<usize>().ok())
     {
         let preset = std::env::var("PRESET").unwrap_or_else(|_| "tuned".into());
-        let mut c = controller(preset_of(&preset));
+        let mut c = controller(&preset);
         let ins: Vec<ControllerInputs> = (0..BATCH).map(inputs).collect();
         run_steps(&mut c, &ins, 0, n);
         return;
@@ -120,15 +125,15 @@ fn main() {
         "controller step, adaptive law, shipped 216-neuron grid adapting, 1 ms \
          ({BATCHES} batches of {BATCH} steps; targets: issue 13 <= 1000 ns, issue 15 <= 500 ns with every addition on)"
     );
-    for name in ["paper", "tuned"] {
-        let (median, fastest) = time_ns(preset_of(name));
+    for name in ["paper", "tuned", "tuned_adapting"] {
+        let (median, fastest) = time_ns(name);
         let ir = match instructions(name) {
             Ok(ir) => format!("{ir:.0} instructions per step (callgrind)"),
             Err(e) => format!("no instruction count: {e}"),
         };
         let verdict = |limit: f64| if median <= limit { "met" } else { "missed" };
         println!(
-            "gains = {name:<5}: median {median:.0} ns per step (fastest batch {fastest:.0} ns), {ir}; \
+            "gains = {name:<14}: median {median:.0} ns per step (fastest batch {fastest:.0} ns), {ir}; \
              <= 1000 ns {}, <= 500 ns {}",
             verdict(1000.0),
             verdict(500.0)

@@ -768,8 +768,11 @@ fn tensor_sweep<const N: usize, const FILL: bool>(
             for k in 0..n0 {
                 s += w[k] * t0[k];
                 sd += w[k] * d0[k];
-                if FILL {
-                    hr[k] = t0[k] * t12;
+            }
+            if FILL {
+                // Its own loop: the products vectorise, the sums above stay in order.
+                for (hk, &t0k) in hr.iter_mut().zip(t0) {
+                    *hk = t0k * t12;
                 }
             }
             out += t12 * s;
