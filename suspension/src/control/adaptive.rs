@@ -559,13 +559,7 @@ impl AdaptiveState {
                         .zip(scratch.basis.iter())
                     {
                         let next = *w + rate * hj - sig * (*w - w0);
-                        // `clamp`'s result without its per-call `lo <= hi` assert, which
-                        // kept this loop scalar (bound > 0 is checked once, above), in
-                        // the two comparisons of `minpd` and `maxpd`: `next` above `hi`
-                        // gives `hi`, below `lo` gives `lo`, ties and NaN give `next`.
-                        let (lo, hi) = (w0 - bound, w0 + bound);
-                        let below_hi = if hi < next { hi } else { next };
-                        *w = if lo > below_hi { lo } else { below_hi };
+                        *w = bounded(next, w0 - bound, w0 + bound);
                     }
                 } else {
                     net.add_scaled_basis(&scratch.basis, h * w_rate);
@@ -630,6 +624,20 @@ impl AdaptiveState {
     }
 }
 
+/// `next.clamp(lo, hi)` for `lo <= hi` without `clamp`'s per-call `lo <= hi` assert, which
+/// kept the weight loop scalar, in the two comparisons of `minpd` and `maxpd`: above `hi`
+/// gives `hi`, below `lo` gives `lo`, ties and NaN give `next` (what `if next < lo { lo }
+/// else if next > hi { hi } else { next }` gives, with one instruction fewer per pair).
+#[inline(always)]
+fn bounded(next: f64, lo: f64, hi: f64) -> f64 {
+    let below_hi = if hi < next { hi } else { next };
+    if lo > below_hi {
+        lo
+    } else {
+        below_hi
+    }
+}
+
 /// The coefficient of the prediction-error low-pass at `corner` for a step `h`, cached by
 /// `corner * h` (the step rarely changes; `exp` is slow).
 fn pe_coefficient(cache: &mut (f64, f64), corner: f64, h: f64) -> f64 {
@@ -669,4 +677,47 @@ fn pe_update(
     let phi = phi_f[1];
     let eps = acc + p.g - pw * phi;
     p.pe_rate * phi * eps / (phi * phi + PHI_FLOOR * PHI_FLOOR)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bounded;
+
+    #[test]
+    fn bounded_is_the_written_out_clamp_bit_for_bit() {
+        let specials = [
+            f64::NEG_INFINITY,
+            -50.0,
+            -1.5,
+            -f64::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            5e-324,
+            1.5,
+            50.0,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let mut checked = 0;
+        for &lo in &specials[..10] {
+            for &hi in &specials[..10] {
+                if lo > hi {
+                    continue;
+                }
+                for &next in &specials {
+                    let want = if next < lo {
+                        lo
+                    } else if next > hi {
+                        hi
+                    } else {
+                        next
+                    };
+                    let got = bounded(next, lo, hi);
+                    assert_eq!(got.to_bits(), want.to_bits(), "{next} in [{lo}, {hi}]");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 500);
+    }
 }
