@@ -3,7 +3,7 @@
 //! eq. 23), the online adaptation of the network weights (eq. 29) and the delay
 //! compensator `z_a` (eq. 25).
 
-use super::duty::{Duties, ValveModel};
+use super::duty::{Duties, OpenFlowConstants, ValveModel};
 use super::projection::Projection;
 use super::reference::Reference;
 use super::{AccelSource, ControlError, ControllerParams};
@@ -25,6 +25,28 @@ pub const MAX_DELAY_ENTRIES: usize = 1 << 16;
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct DelayLine {
     entries: VecDeque<(f64, f64)>,
+    #[serde(skip)]
+    run: UniformRun,
+}
+
+/// How many of the newest entries share one duration, and the sums `d, d + d, ...` of
+/// that duration as [`DelayLine::push`] adds them: with a constant step its sum over the
+/// entries is a lookup, the same bits. Derived, not state (a restored line rebuilds it as
+/// it goes): any two compare equal.
+#[derive(Debug, Clone, Default)]
+struct UniformRun {
+    /// Bits of the shared duration.
+    dur: u64,
+    /// The newest `len` entries have that duration (a lower bound).
+    len: usize,
+    /// `sums[m - 1]`: `m` copies of the duration summed one by one.
+    sums: Vec<f64>,
+}
+
+impl PartialEq for UniformRun {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl DelayLine {
@@ -47,12 +69,34 @@ impl DelayLine {
     /// Records `u` held for `dur` and forgets what lies wholly before `t - tau`.
     pub fn push(&mut self, dur: f64, u: f64, tau: f64) {
         self.entries.push_back((dur, u));
+        let run = &mut self.run;
+        if run.dur == dur.to_bits() && run.len > 0 {
+            run.len += 1;
+        } else {
+            *run = UniformRun {
+                dur: dur.to_bits(),
+                len: 1,
+                sums: Vec::new(),
+            };
+        }
         // Drop the oldest entry while the newer ones still cover tau.
-        let mut newer: f64 = self.entries.iter().skip(1).map(|e| e.0).sum();
+        let newer_count = self.entries.len() - 1;
+        let mut newer: f64 = if newer_count > 0 && run.len >= newer_count {
+            // All the newer entries have this duration: their sum (the same additions in
+            // the same order as the sum below; its first, to the empty sum's zero, is exact).
+            while run.sums.len() < newer_count {
+                let next = run.sums.last().map_or(dur, |s| s + dur);
+                run.sums.push(next);
+            }
+            run.sums[newer_count - 1]
+        } else {
+            self.entries.iter().skip(1).map(|e| e.0).sum()
+        };
         while self.entries.len() > 1 && newer >= tau {
             self.entries.pop_front();
             newer -= self.entries[0].0;
         }
+        self.run.len = self.run.len.min(self.entries.len());
     }
 
     /// Refuses a step size that would need more than [`MAX_DELAY_ENTRIES`] records.
@@ -91,6 +135,24 @@ pub const AUTO_X2_MOVED: f64 = 0.01;
 /// `pe_accel = auto`: `a_s` reading exactly 0.0 this long after the rate moved means it
 /// is not connected, s (longer than any sensor or connection delay it could sit behind).
 pub const AUTO_ACCEL_WAIT: f64 = 0.2;
+
+/// Per-controller scratch of [`AdaptiveState::step`]: nothing in it is state (a restored
+/// controller starts with an empty one and computes the same), so any two compare equal.
+#[derive(Debug, Clone, Default)]
+pub struct AdaptiveScratch {
+    /// The network basis of the step (filled when the weight update needs it).
+    basis: Vec<f64>,
+    /// No network weight is `-0.0` (checked once; see [`AdaptiveState::step`]).
+    pub(super) no_negative_zero_weight: Option<bool>,
+    /// The valve model's orifice constants.
+    open_flow: Option<OpenFlowConstants>,
+}
+
+impl PartialEq for AdaptiveScratch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
 
 /// Integrator and estimator states of the adaptive law.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -217,8 +279,8 @@ impl AdaptiveState {
         &mut self,
         p: &ControllerParams,
         valves: &ValveModel,
-        network: Option<&mut RbfNetwork>,
-        basis: &mut Vec<f64>,
+        mut network: Option<&mut RbfNetwork>,
+        scratch: &mut AdaptiveScratch,
         m: &Measured,
         r: &Reference,
         h: f64,
@@ -237,12 +299,66 @@ impl AdaptiveState {
         let f_d = k.f * th + k.c * x2e;
         let f_as = abar * (x3 - p.p_atm);
 
+        // Backstepping errors (eq. 16-31) that do not depend on the network.
+        let [k1, k2, k3] = m.k;
+        let ac = p.alpha_c;
+        let e1 = x1 - r.x_d;
+        let e1_dot = x2 - r.x_d_dot;
+        let xi = self.e_n + ac * e1;
+        let xi_dot = e1 + ac * e1_dot;
+        let eta = ac * xi + e1;
+        let eta_dot = ac * xi_dot + e1_dot;
+        let e2 = e1_dot + k1 * eta + xi;
+
+        // The estimators' e2: from the raw signals when the filter feeds the feedback only.
+        let e2_est = if m.feedback_filter.is_some() {
+            let e1r = x1e - r.x_d;
+            let xir = self.e_n + ac * e1r;
+            (x2e - r.x_d_dot) + k1 * (ac * xir + e1r) + xir
+        } else {
+            e2
+        };
+        // Dead zone: no tracking-driven adaptation while |e2| is inside it (continuous).
+        let e2_adapt = if p.e2_dead_zone > 0.0 {
+            let excess = e2_est.abs() - p.e2_dead_zone;
+            if excess > 0.0 {
+                excess.copysign(e2_est)
+            } else {
+                0.0
+            }
+        } else {
+            e2_est
+        };
+        // Leakage factor (sigma-, or with e-modification sigma*|e2|).
+        let leak_scale = if p.leak_e_mod { e2_est.abs() } else { 1.0 };
+        let adapt = p.adaptation && network.is_some();
+        let w_rate = if adapt {
+            -p.gamma_w * e2_adapt / p.m_min
+        } else {
+            0.0
+        };
+        // The weight update of this step leaves every weight as it is when its rate is
+        // zero (the dead zone) without leakage: `w + 0 h` is `w` and the bound holds it
+        // where it is, except that `-0.0 + 0.0` is `+0.0`, and a weight can only become
+        // `-0.0` from `-0.0`. Then neither the basis nor the update is computed.
+        let weights_hold = adapt && p.sigma_nn <= 0.0 && h * w_rate == 0.0 && {
+            let net = network.as_deref();
+            *scratch.no_negative_zero_weight.get_or_insert_with(|| {
+                net.is_some_and(|n| {
+                    n.weights()
+                        .iter()
+                        .all(|w| w.to_bits() != (-0.0f64).to_bits())
+                })
+            })
+        };
+
         // Network term.
         let mut eval = Evaluation::default();
-        if let Some(net) = network.as_deref() {
+        let basis = &mut scratch.basis;
+        if let Some(net) = network.as_deref_mut() {
             basis.resize(net.len(), 0.0);
             let chi = net.scale(x1e, x2e, p.damper_current);
-            eval = net.evaluate(&chi, basis);
+            eval = net.evaluate_cached(&chi, basis, !weights_hold);
         }
         let f_delta_hat = eval.output;
         // `S` as measured (the estimators' regressor).
@@ -273,17 +389,8 @@ impl AdaptiveState {
             (Some(f), Some(sigma)) => s_est + sigma * (f - s_est),
             (f, _) => f.unwrap_or(s_est),
         };
-        let [k1, k2, k3] = m.k;
 
-        // Backstepping errors (eq. 16-31).
-        let ac = p.alpha_c;
-        let e1 = x1 - r.x_d;
-        let e1_dot = x2 - r.x_d_dot;
-        let xi = self.e_n + ac * e1;
-        let xi_dot = e1 + ac * e1_dot;
-        let eta = ac * xi + e1;
-        let eta_dot = ac * xi_dot + e1_dot;
-        let e2 = e1_dot + k1 * eta + xi;
+        // Backstepping errors (eq. 16-31) with the network term.
         let pw = proj.p(self.w_hat);
         let a_hat = pw * s - p.g;
         let e1_ddot = a_hat - r.x_d_ddot;
@@ -292,28 +399,6 @@ impl AdaptiveState {
         let e2_dot = e1_ddot + k1 * eta_dot + xi_dot;
         let z_a = self.delay.integral(p.tau_k);
         let e3 = k2 * e2 + eta + e2_dot + z_a;
-
-        // The estimators' e2: from the raw signals when the filter feeds the feedback only.
-        let e2_est = if m.feedback_filter.is_some() {
-            let e1r = x1e - r.x_d;
-            let xir = self.e_n + ac * e1r;
-            (x2e - r.x_d_dot) + k1 * (ac * xir + e1r) + xir
-        } else {
-            e2
-        };
-        // Dead zone: no tracking-driven adaptation while |e2| is inside it (continuous).
-        let e2_adapt = if p.e2_dead_zone > 0.0 {
-            let excess = e2_est.abs() - p.e2_dead_zone;
-            if excess > 0.0 {
-                excess.copysign(e2_est)
-            } else {
-                0.0
-            }
-        } else {
-            e2_est
-        };
-        // Leakage factor (sigma-, or with e-modification sigma*|e2|).
-        let leak_scale = if p.leak_e_mod { e2_est.abs() } else { 1.0 };
 
         // Estimation laws (eq. 28, 29), with the additions.
         let mut w_hat_dot = p.lambda * e2_adapt * s_est;
@@ -415,12 +500,6 @@ impl AdaptiveState {
             w_hat_dot -= p.sigma_mass * leak_scale * (self.w_hat - rb.w0);
         }
         let p_dot = proj.dp(self.w_hat) * w_hat_dot;
-        let adapt = p.adaptation && network.is_some();
-        let w_rate = if adapt {
-            -p.gamma_w * e2_adapt / p.m_min
-        } else {
-            0.0
-        };
         let sigma_nn = if adapt && p.sigma_nn > 0.0 && !rb.w_trained.is_empty() {
             p.sigma_nn * leak_scale
         } else {
@@ -442,7 +521,7 @@ impl AdaptiveState {
                 let trained: f64 = rb
                     .w_trained
                     .iter()
-                    .zip(basis.iter())
+                    .zip(scratch.basis.iter())
                     .map(|(a, b)| a * b)
                     .sum();
                 f_delta_hat_dot -= sigma_nn * (f_delta_hat - trained);
@@ -483,7 +562,10 @@ impl AdaptiveState {
         }
 
         self.delay.check_capacity(h, p.tau_k)?;
-        let duties = valves.duties(u, x1, x3, m.t_air);
+        let open_flow = scratch
+            .open_flow
+            .get_or_insert_with(|| valves.open_flow_constants());
+        let duties = valves.duties_with(open_flow, u, x1, x3, m.t_air);
         let e_n_frozen = p.anti_windup && duties.saturated;
 
         // Advance the integrals once by h.
@@ -504,7 +586,7 @@ impl AdaptiveState {
             let margin = MASS_WINDUP_RHOS * p.rho;
             self.w_hat = self.w_hat.clamp(proj.w_min - margin, proj.w_max + margin);
         }
-        if adapt {
+        if adapt && !weights_hold {
             if let Some(net) = network {
                 let bound = if p.nn_weight_bound > 0.0 && !rb.w_trained.is_empty() {
                     p.nn_weight_bound
@@ -518,22 +600,13 @@ impl AdaptiveState {
                         .weights_mut()
                         .iter_mut()
                         .zip(&rb.w_trained)
-                        .zip(basis.iter())
+                        .zip(scratch.basis.iter())
                     {
                         let next = *w + rate * hj - sig * (*w - w0);
-                        // `clamp`'s result without its per-call `lo <= hi` assert, which
-                        // kept this loop scalar (bound > 0 is checked once, above).
-                        let (lo, hi) = (w0 - bound, w0 + bound);
-                        *w = if next < lo {
-                            lo
-                        } else if next > hi {
-                            hi
-                        } else {
-                            next
-                        };
+                        *w = bounded(next, w0 - bound, w0 + bound);
                     }
                 } else {
-                    net.add_scaled_basis(basis, h * w_rate);
+                    net.add_scaled_basis(&scratch.basis, h * w_rate);
                 }
             }
         }
@@ -595,6 +668,20 @@ impl AdaptiveState {
     }
 }
 
+/// `next.clamp(lo, hi)` for `lo <= hi` without `clamp`'s per-call `lo <= hi` assert, which
+/// kept the weight loop scalar, in the two comparisons of `minpd` and `maxpd`: above `hi`
+/// gives `hi`, below `lo` gives `lo`, ties and NaN give `next` (what `if next < lo { lo }
+/// else if next > hi { hi } else { next }` gives, with one instruction fewer per pair).
+#[inline(always)]
+fn bounded(next: f64, lo: f64, hi: f64) -> f64 {
+    let below_hi = if hi < next { hi } else { next };
+    if lo > below_hi {
+        lo
+    } else {
+        below_hi
+    }
+}
+
 /// The coefficient of the prediction-error low-pass at `corner` for a step `h`, cached by
 /// `corner * h` (the step rarely changes; `exp` is slow).
 fn pe_coefficient(cache: &mut (f64, f64), corner: f64, h: f64) -> f64 {
@@ -634,4 +721,106 @@ fn pe_update(
     let phi = phi_f[1];
     let eps = acc + p.g - pw * phi;
     p.pe_rate * phi * eps / (phi * phi + PHI_FLOOR * PHI_FLOOR)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{bounded, DelayLine};
+    use std::collections::VecDeque;
+
+    #[test]
+    fn delay_line_keeps_the_entries_of_the_plain_sum() {
+        // The line as it was: the newer entries summed at every push.
+        let mut plain: VecDeque<(f64, f64)> = VecDeque::new();
+        let mut line = DelayLine::default();
+        let tau = 0.02;
+        let mut fast = 0;
+        for k in 0..3000usize {
+            // Runs of one step size, changes, a step size that does not divide tau, and a
+            // line restored from its serialised entries (no run known).
+            let dur = match k / 400 {
+                0 | 2 | 5 => 1e-3,
+                1 => 7e-4,
+                3 => [1e-3, 5e-4, 2e-3][k % 3],
+                _ => 3.3e-4,
+            };
+            let u = (k as f64 * 0.37).sin();
+            if k == 1900 {
+                let text = serde_json::to_string(&line).unwrap();
+                line = serde_json::from_str(&text).unwrap();
+            }
+            plain.push_back((dur, u));
+            let mut newer: f64 = plain.iter().skip(1).map(|e| e.0).sum();
+            while plain.len() > 1 && newer >= tau {
+                plain.pop_front();
+                newer -= plain[0].0;
+            }
+            let before = line.run.len;
+            line.push(dur, u, tau);
+            if before + 1 >= line.len() {
+                fast += 1;
+            }
+            let got: Vec<_> = line
+                .entries
+                .iter()
+                .map(|e| (e.0.to_bits(), e.1.to_bits()))
+                .collect();
+            let want: Vec<_> = plain
+                .iter()
+                .map(|e| (e.0.to_bits(), e.1.to_bits()))
+                .collect();
+            assert_eq!(got, want, "push {k}");
+            assert_eq!(line.integral(tau).to_bits(), {
+                let mut remaining = tau;
+                let mut sum = 0.0;
+                for &(d, u) in plain.iter().rev() {
+                    if remaining <= 0.0 {
+                        break;
+                    }
+                    sum += u * d.min(remaining);
+                    remaining -= d;
+                }
+                sum.to_bits()
+            });
+        }
+        assert!(fast > 1500, "{fast}");
+    }
+
+    #[test]
+    fn bounded_is_the_written_out_clamp_bit_for_bit() {
+        let specials = [
+            f64::NEG_INFINITY,
+            -50.0,
+            -1.5,
+            -f64::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            5e-324,
+            1.5,
+            50.0,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let mut checked = 0;
+        for &lo in &specials[..10] {
+            for &hi in &specials[..10] {
+                if lo > hi {
+                    continue;
+                }
+                for &next in &specials {
+                    let want = if next < lo {
+                        lo
+                    } else if next > hi {
+                        hi
+                    } else {
+                        next
+                    };
+                    let got = bounded(next, lo, hi);
+                    assert_eq!(got.to_bits(), want.to_bits(), "{next} in [{lo}, {hi}]");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 500);
+    }
 }
