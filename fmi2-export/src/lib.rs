@@ -41,7 +41,8 @@ macro_rules! export_fmi2 {
 /// each (`#[no_mangle]` there). Without one they are ordinary Rust items exporting no
 /// symbol, so one Rust program can link several models and call each model's C ABI in
 /// process (the fuzz targets: instrumented code, which a dlopened FMU is not);
-/// `$module::lookup` gives each function by its FMI name.
+/// `$module::lookup` gives each function by its FMI name. One table below lists every
+/// shim (name, C signature, the `api` call), and `lookup` is made from the same table.
 #[doc(hidden)]
 #[macro_export]
 macro_rules! fmi2_functions {
@@ -62,306 +63,110 @@ macro_rules! fmi2_functions {
             pub extern "C" fn fmi2GetVersion() -> *const c_char {
                 api::get_version()
             }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: fmi2Component,
-                on: fmi2Boolean,
-                n: usize,
-                cats: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { api::set_debug_logging::<M>(c, on, n, cats) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2Instantiate(
-                name: fmi2String,
-                ty: fmi2Type,
-                guid: fmi2String,
-                res: fmi2String,
-                f: *const fmi2CallbackFunctions,
-                visible: fmi2Boolean,
-                logging: fmi2Boolean,
-            ) -> fmi2Component {
-                unsafe { api::instantiate::<M>(name, ty, guid, res, f, visible, logging) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { api::free_instance::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: fmi2Component,
-                tol_defined: fmi2Boolean,
-                tol: fmi2Real,
-                start: fmi2Real,
-                stop_defined: fmi2Boolean,
-                stop: fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    api::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
-                }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { api::enter_initialization_mode::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { api::exit_initialization_mode::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { api::terminate::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { api::reset::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { api::get::<M, f64>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { api::get::<M, i32>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { api::get::<M, bool>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { api::get_string::<M>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { api::set::<M, f64>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { api::set::<M, i32>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { api::set::<M, bool>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { api::set_string::<M>(c, vr, n, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { api::get_fmu_state::<M>(c, s) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { api::set_fmu_state::<M>(c, s) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2FreeFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { api::free_fmu_state::<M>(c, s) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                size: *mut usize,
-            ) -> fmi2Status {
-                unsafe { api::serialized_fmu_state_size::<M>(c, s, size) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                b: *mut fmi2Byte,
-                size: usize,
-            ) -> fmi2Status {
-                unsafe { api::serialize_fmu_state::<M>(c, s, b, size) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: fmi2Component,
-                b: *const fmi2Byte,
-                size: usize,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { api::deserialize_fmu_state::<M>(c, b, size, s) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: fmi2Component,
-                _u: *const fmi2ValueReference,
-                _nu: usize,
-                _z: *const fmi2ValueReference,
-                _nz: usize,
-                _dz: *const fmi2Real,
-                _du: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { api::get_directional_derivative::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _o: *const fmi2Integer,
-                _v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { api::set_real_input_derivatives::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _o: *const fmi2Integer,
-                _v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { api::get_real_output_derivatives::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: fmi2Component,
-                t: fmi2Real,
-                h: fmi2Real,
-                no_prior: fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { api::do_step::<M>(c, t, h, no_prior) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { api::cancel_step::<M>(c) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Status,
-            ) -> fmi2Status {
-                unsafe { api::get_status::<M>(c, k, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { api::get_real_status::<M>(c, k, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { api::get_integer_status::<M>(c, k, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { api::get_boolean_status::<M>(c, k, v) }
-            }
-            $(#[$attr])?
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { api::get_string_status::<M>(c, k, v) }
-            }
 
-            /// The function named `name` (an FMI 2.0 function name), if it is one.
-            pub fn lookup(name: &str) -> Option<*const std::ffi::c_void> {
-                let f: *const std::ffi::c_void = match name {
-                    "fmi2GetTypesPlatform" => fmi2GetTypesPlatform as *const _,
-                    "fmi2GetVersion" => fmi2GetVersion as *const _,
-                    "fmi2SetDebugLogging" => fmi2SetDebugLogging as *const _,
-                    "fmi2Instantiate" => fmi2Instantiate as *const _,
-                    "fmi2FreeInstance" => fmi2FreeInstance as *const _,
-                    "fmi2SetupExperiment" => fmi2SetupExperiment as *const _,
-                    "fmi2EnterInitializationMode" => fmi2EnterInitializationMode as *const _,
-                    "fmi2ExitInitializationMode" => fmi2ExitInitializationMode as *const _,
-                    "fmi2Terminate" => fmi2Terminate as *const _,
-                    "fmi2Reset" => fmi2Reset as *const _,
-                    "fmi2GetReal" => fmi2GetReal as *const _,
-                    "fmi2GetInteger" => fmi2GetInteger as *const _,
-                    "fmi2GetBoolean" => fmi2GetBoolean as *const _,
-                    "fmi2GetString" => fmi2GetString as *const _,
-                    "fmi2SetReal" => fmi2SetReal as *const _,
-                    "fmi2SetInteger" => fmi2SetInteger as *const _,
-                    "fmi2SetBoolean" => fmi2SetBoolean as *const _,
-                    "fmi2SetString" => fmi2SetString as *const _,
-                    "fmi2GetFMUstate" => fmi2GetFMUstate as *const _,
-                    "fmi2SetFMUstate" => fmi2SetFMUstate as *const _,
-                    "fmi2FreeFMUstate" => fmi2FreeFMUstate as *const _,
-                    "fmi2SerializedFMUstateSize" => fmi2SerializedFMUstateSize as *const _,
-                    "fmi2SerializeFMUstate" => fmi2SerializeFMUstate as *const _,
-                    "fmi2DeSerializeFMUstate" => fmi2DeSerializeFMUstate as *const _,
-                    "fmi2GetDirectionalDerivative" => fmi2GetDirectionalDerivative as *const _,
-                    "fmi2SetRealInputDerivatives" => fmi2SetRealInputDerivatives as *const _,
-                    "fmi2GetRealOutputDerivatives" => fmi2GetRealOutputDerivatives as *const _,
-                    "fmi2DoStep" => fmi2DoStep as *const _,
-                    "fmi2CancelStep" => fmi2CancelStep as *const _,
-                    "fmi2GetStatus" => fmi2GetStatus as *const _,
-                    "fmi2GetRealStatus" => fmi2GetRealStatus as *const _,
-                    "fmi2GetIntegerStatus" => fmi2GetIntegerStatus as *const _,
-                    "fmi2GetBooleanStatus" => fmi2GetBooleanStatus as *const _,
-                    "fmi2GetStringStatus" => fmi2GetStringStatus as *const _,
-                    _ => return None,
-                };
-                Some(f)
+            $crate::fmi2_functions! { @table [$(#[$attr])?] [fmi2GetTypesPlatform fmi2GetVersion]
+                fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize,
+                    cats: *const fmi2String) -> fmi2Status
+                    = api::set_debug_logging::<M>(c, on, n, cats);
+                fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String,
+                    res: fmi2String, f: *const fmi2CallbackFunctions, visible: fmi2Boolean,
+                    logging: fmi2Boolean) -> fmi2Component
+                    = api::instantiate::<M>(name, ty, guid, res, f, visible, logging);
+                fmi2FreeInstance(c: fmi2Component) = api::free_instance::<M>(c);
+                fmi2SetupExperiment(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real,
+                    start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status
+                    = api::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop);
+                fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status
+                    = api::enter_initialization_mode::<M>(c);
+                fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status
+                    = api::exit_initialization_mode::<M>(c);
+                fmi2Terminate(c: fmi2Component) -> fmi2Status = api::terminate::<M>(c);
+                fmi2Reset(c: fmi2Component) -> fmi2Status = api::reset::<M>(c);
+                // Values: one generic path per direction (`api::get`, `api::set`) for the
+                // numeric types, Strings apart (their memory).
+                fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *mut fmi2Real) -> fmi2Status = api::get::<M, f64>(c, vr, n, v);
+                fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *mut fmi2Integer) -> fmi2Status = api::get::<M, i32>(c, vr, n, v);
+                fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *mut fmi2Boolean) -> fmi2Status = api::get::<M, bool>(c, vr, n, v);
+                fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *mut fmi2String) -> fmi2Status = api::get_string::<M>(c, vr, n, v);
+                fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *const fmi2Real) -> fmi2Status = api::set::<M, f64>(c, vr, n, v);
+                fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *const fmi2Integer) -> fmi2Status = api::set::<M, i32>(c, vr, n, v);
+                fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *const fmi2Boolean) -> fmi2Status = api::set::<M, bool>(c, vr, n, v);
+                fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
+                    v: *const fmi2String) -> fmi2Status = api::set_string::<M>(c, vr, n, v);
+                // FMU state.
+                fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status
+                    = api::get_fmu_state::<M>(c, s);
+                fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status
+                    = api::set_fmu_state::<M>(c, s);
+                fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status
+                    = api::free_fmu_state::<M>(c, s);
+                fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate,
+                    size: *mut usize) -> fmi2Status
+                    = api::serialized_fmu_state_size::<M>(c, s, size);
+                fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte,
+                    size: usize) -> fmi2Status = api::serialize_fmu_state::<M>(c, s, b, size);
+                fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize,
+                    s: *mut fmi2FMUstate) -> fmi2Status
+                    = api::deserialize_fmu_state::<M>(c, b, size, s);
+                // Derivatives: not supported (the capability flags say so).
+                fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference,
+                    _nu: usize, _z: *const fmi2ValueReference, _nz: usize,
+                    _dz: *const fmi2Real, _du: *mut fmi2Real) -> fmi2Status
+                    = api::get_directional_derivative::<M>(c);
+                fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference,
+                    _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status
+                    = api::set_real_input_derivatives::<M>(c);
+                fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference,
+                    _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status
+                    = api::get_real_output_derivatives::<M>(c);
+                // Stepping and its status.
+                fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real,
+                    no_prior: fmi2Boolean) -> fmi2Status = api::do_step::<M>(c, t, h, no_prior);
+                fmi2CancelStep(c: fmi2Component) -> fmi2Status = api::cancel_step::<M>(c);
+                fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind,
+                    v: *mut fmi2Status) -> fmi2Status = api::get_status::<M>(c, k, v);
+                fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind,
+                    v: *mut fmi2Real) -> fmi2Status = api::get_real_status::<M>(c, k, v);
+                fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind,
+                    v: *mut fmi2Integer) -> fmi2Status = api::get_integer_status::<M>(c, k, v);
+                fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind,
+                    v: *mut fmi2Boolean) -> fmi2Status = api::get_boolean_status::<M>(c, k, v);
+                fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind,
+                    v: *mut fmi2String) -> fmi2Status = api::get_string_status::<M>(c, k, v);
             }
+        }
+    };
+    // The table: every shim, then `lookup` over them and the `safe` ones named first.
+    (@table [$($attr:tt)*] [$($safe:ident)*] $($shims:tt)*) => {
+        $crate::fmi2_functions!(@shims [$($attr)*] $($shims)*);
+        $crate::fmi2_functions!(@lookup [$($safe)*] $($shims)*);
+    };
+    (@shims [$($attr:tt)*]) => {};
+    (@shims [$($attr:tt)*] $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? = $call:expr;
+        $($rest:tt)*) => {
+        $($attr)*
+        pub unsafe extern "C" fn $name($($arg: $ty),*) $(-> $ret)? {
+            unsafe { $call }
+        }
+        $crate::fmi2_functions!(@shims [$($attr)*] $($rest)*);
+    };
+    (@lookup [$($safe:ident)*]
+        $($name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? = $call:expr;)*) => {
+        /// The function named `name` (an FMI 2.0 function name), if it is one.
+        pub fn lookup(name: &str) -> Option<*const std::ffi::c_void> {
+            let f: *const std::ffi::c_void = match name {
+                $(stringify!($safe) => $safe as *const _,)*
+                $(stringify!($name) => $name as *const _,)*
+                _ => return None,
+            };
+            Some(f)
         }
     };
 }

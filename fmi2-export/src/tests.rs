@@ -517,3 +517,64 @@ fn a_crafted_state_is_refused_naming_the_field_and_the_instance_must_be_reset() 
         assert_eq!(t.state(), State::Instantiated, "{reason}");
     }
 }
+
+/// As a program linking models names them (`use super::*` sees only the model).
+mod linked {
+    use super::Toy;
+    crate::fmi2_functions!(toy_shims, Toy);
+}
+use linked::toy_shims;
+
+/// The shims without `#[no_mangle]` (as the fuzz targets link them): `lookup` knows every
+/// FMI 2.0 co-simulation function, each a different function, and nothing else.
+#[test]
+fn the_shim_table_gives_each_co_simulation_function_by_name() {
+    let names = [
+        "fmi2GetTypesPlatform",
+        "fmi2GetVersion",
+        "fmi2SetDebugLogging",
+        "fmi2Instantiate",
+        "fmi2FreeInstance",
+        "fmi2SetupExperiment",
+        "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode",
+        "fmi2Terminate",
+        "fmi2Reset",
+        "fmi2GetReal",
+        "fmi2GetInteger",
+        "fmi2GetBoolean",
+        "fmi2GetString",
+        "fmi2SetReal",
+        "fmi2SetInteger",
+        "fmi2SetBoolean",
+        "fmi2SetString",
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2FreeFMUstate",
+        "fmi2SerializedFMUstateSize",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate",
+        "fmi2GetDirectionalDerivative",
+        "fmi2SetRealInputDerivatives",
+        "fmi2GetRealOutputDerivatives",
+        "fmi2DoStep",
+        "fmi2CancelStep",
+        "fmi2GetStatus",
+        "fmi2GetRealStatus",
+        "fmi2GetIntegerStatus",
+        "fmi2GetBooleanStatus",
+        "fmi2GetStringStatus",
+    ];
+    let mut seen = std::collections::HashSet::new();
+    for n in names {
+        let f = toy_shims::lookup(n).unwrap_or_else(|| panic!("lookup lacks {n}"));
+        assert!(seen.insert(f as usize), "{n} is another name's function");
+    }
+    assert_eq!(seen.len(), 34);
+    // Model-exchange functions are not co-simulation ones.
+    assert!(toy_shims::lookup("fmi2GetDerivatives").is_none());
+    let version = unsafe { CStr::from_ptr(toy_shims::fmi2GetVersion()) };
+    assert_eq!(version.to_str(), Ok("2.0"));
+    let toy = crate::instance::Slots::new(&Toy::variables());
+    assert_eq!(toy.real.len(), 3);
+}
