@@ -317,22 +317,32 @@ impl Clock {
 
 /// One variable of one base type, as the hot path reads it: the accessors and the states
 /// it may be set in, in a dense array indexed by value reference.
-pub struct Slot<M, T> {
-    pub get: fn(&M) -> T,
-    pub set: Option<fn(&mut M, T) -> SetOutcome>,
+pub struct SlotOf<G, S> {
+    pub get: G,
+    pub set: Option<S>,
     /// States (bits) in which the variable may be set.
     pub settable_in: u16,
     /// Row in the variable table (for names in messages).
     pub row: u32,
 }
 
-/// String variables (their getters return owned strings, their setters borrow).
-pub struct StringSlot<M> {
-    pub get: fn(&M) -> String,
-    pub set: Option<fn(&mut M, &str) -> SetOutcome>,
-    pub settable_in: u16,
-    pub row: u32,
+impl<G, S> SlotOf<G, S> {
+    /// `at`: the states it may be set in and its row.
+    fn new(get: G, set: Option<S>, (settable_in, row): (u16, u32)) -> Self {
+        SlotOf {
+            get,
+            set,
+            settable_in,
+            row,
+        }
+    }
 }
+
+/// A Real, Integer or Boolean variable.
+pub type Slot<M, T> = SlotOf<fn(&M) -> T, fn(&mut M, T) -> SetOutcome>;
+
+/// String variables (their getters return owned strings, their setters borrow).
+pub type StringSlot<M> = SlotOf<fn(&M) -> String, fn(&mut M, &str) -> SetOutcome>;
 
 /// The variable table per base type, value reference -> slot.
 pub struct Slots<M> {
@@ -351,33 +361,12 @@ impl<M> Slots<M> {
             string: vec![],
         };
         for (i, v) in vars.iter().enumerate() {
-            let settable_in = settable_states(v);
-            let row = i as u32;
+            let at = (settable_states(v), i as u32);
             match v.access {
-                Access::Real { get, set } => s.real.push(Slot {
-                    get,
-                    set,
-                    settable_in,
-                    row,
-                }),
-                Access::Integer { get, set } => s.integer.push(Slot {
-                    get,
-                    set,
-                    settable_in,
-                    row,
-                }),
-                Access::Boolean { get, set } => s.boolean.push(Slot {
-                    get,
-                    set,
-                    settable_in,
-                    row,
-                }),
-                Access::String { get, set } => s.string.push(StringSlot {
-                    get,
-                    set,
-                    settable_in,
-                    row,
-                }),
+                Access::Real { get, set } => s.real.push(SlotOf::new(get, set, at)),
+                Access::Integer { get, set } => s.integer.push(SlotOf::new(get, set, at)),
+                Access::Boolean { get, set } => s.boolean.push(SlotOf::new(get, set, at)),
+                Access::String { get, set } => s.string.push(SlotOf::new(get, set, at)),
             }
         }
         s
