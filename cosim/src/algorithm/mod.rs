@@ -236,6 +236,37 @@ pub(crate) fn set_value(s: &mut dyn Slave, vr: u32, v: &Value) -> Result<(), Sla
     }
 }
 
+/// Sets each start value on its slave. A refusal is a load error naming the value, where
+/// it came from and the FMU's reason; fmi2Error or fmi2Fatal also marks the slave broken.
+fn apply_start_values(
+    slaves: &mut [Box<dyn Slave>],
+    broken: &mut [bool],
+    values: &[StartValue],
+    what: &str,
+) -> Result<(), RunError> {
+    for sv in values {
+        set_value(slaves[sv.slave].as_mut(), sv.vr, &sv.value).map_err(|e| {
+            if matches!(e.status, FailStatus::Error | FailStatus::Fatal) {
+                broken[sv.slave] = true;
+            }
+            RunError::Load(format!(
+                "FMU '{}' refused {what}{} = {} ({}; from {}){}",
+                slaves[sv.slave].instance_name(),
+                sv.name,
+                sv.value,
+                e.call,
+                sv.field,
+                if e.detail.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {}", e.detail)
+                }
+            ))
+        })?;
+    }
+    Ok(())
+}
+
 impl Simulation {
     /// Switch recording off (benchmarks): `row()` is then not filled.
     pub fn set_recording(&mut self, on: bool) {
@@ -309,26 +340,7 @@ impl Simulation {
 
     fn initialize_inner(&mut self) -> Result<(), RunError> {
         let t0 = self.t0;
-        for sv in &self.before_init {
-            set_value(self.slaves[sv.slave].as_mut(), sv.vr, &sv.value).map_err(|e| {
-                if matches!(e.status, FailStatus::Error | FailStatus::Fatal) {
-                    self.broken[sv.slave] = true;
-                }
-                RunError::Load(format!(
-                    "FMU '{}' refused {} = {} ({}; from {}){}",
-                    self.slaves[sv.slave].instance_name(),
-                    sv.name,
-                    sv.value,
-                    e.call,
-                    sv.field,
-                    if e.detail.is_empty() {
-                        String::new()
-                    } else {
-                        format!(": {}", e.detail)
-                    }
-                ))
-            })?;
-        }
+        apply_start_values(&mut self.slaves, &mut self.broken, &self.before_init, "")?;
         let stop = Some(self.stop_time);
         for i in 0..self.slaves.len() {
             self.slaves[i]
@@ -340,21 +352,12 @@ impl Simulation {
                 .enter_initialization_mode()
                 .map_err(|e| sim_err(&self.slaves, i, t0, e))?;
         }
-        for sv in &self.init_inputs {
-            set_value(self.slaves[sv.slave].as_mut(), sv.vr, &sv.value).map_err(|e| {
-                if matches!(e.status, FailStatus::Error | FailStatus::Fatal) {
-                    self.broken[sv.slave] = true;
-                }
-                RunError::Load(format!(
-                    "FMU '{}' refused start value {} = {} ({}; from {})",
-                    self.slaves[sv.slave].instance_name(),
-                    sv.name,
-                    sv.value,
-                    e.call,
-                    sv.field
-                ))
-            })?;
-        }
+        apply_start_values(
+            &mut self.slaves,
+            &mut self.broken,
+            &self.init_inputs,
+            "start value ",
+        )?;
         // Driven inputs in coupling order, from the senders' values in initialization
         // mode; delayed connections start from the same value (the history before t0).
         for oi in 0..self.order.len() {
