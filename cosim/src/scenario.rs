@@ -78,11 +78,9 @@ pub struct Scenario {
     pub signals: Vec<SignalSpec>,
     /// Variables to write (`"fmu.var"`, or `"fmu.*"` for all outputs of one FMU);
     /// absent: every output of every FMU.
-    #[serde(default)]
     pub record: Option<Vec<String>>,
     /// Read by the caller's observers (the study's metrics); the master passes it on
     /// unread, so a scenario can carry what its observers need.
-    #[serde(default)]
     pub metrics: Option<serde_json::Value>,
 }
 

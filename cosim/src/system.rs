@@ -21,7 +21,6 @@ pub struct Coupling {
     pub scheme: Scheme,
     /// Stepping order: every slave once. Required for Gauss-Seidel; for Jacobi it only
     /// orders the calls (results do not depend on it).
-    #[serde(default)]
     pub order: Option<Vec<String>>,
 }
 
@@ -31,7 +30,6 @@ pub struct Coupling {
 pub struct Connection {
     pub from: String,
     pub to: String,
-    #[serde(default)]
     pub delay: Option<Delay>,
 }
 
@@ -41,15 +39,11 @@ pub struct Connection {
 pub struct SignalSpec {
     /// `"slave.input"` (Real).
     pub to: String,
-    #[serde(default)]
     pub value: Option<f64>,
-    #[serde(default)]
     pub expr: Option<String>,
     /// `[[t, v], ...]`, times non-decreasing.
-    #[serde(default)]
     pub table: Option<Vec<[f64; 2]>>,
     /// `"linear"` (default) or `"step"`, for tables.
-    #[serde(default)]
     pub interpolation: Option<String>,
     /// Computed by code (an `Execution` built in code; never in a scenario file).
     #[serde(skip)]

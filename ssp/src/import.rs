@@ -500,16 +500,11 @@ impl SspPackage {
 #[serde(deny_unknown_fields)]
 struct RunAnnotation {
     scheme: String,
-    #[serde(default)]
     order: Option<Vec<String>>,
-    #[serde(default)]
     step: Option<f64>,
-    #[serde(default)]
     record: Option<Vec<String>>,
-    #[serde(default)]
     metrics: Option<serde_json::Value>,
     /// The scenario file it was exported from (for people; not read).
-    #[serde(default)]
     #[allow(dead_code)]
     scenario: Option<String>,
 }

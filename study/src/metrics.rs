@@ -34,7 +34,6 @@ pub struct MetricsSpec {
     #[serde(default)]
     pub tracking: Vec<TrackingSpec>,
     /// Settle band for RT and convergence times (m); default 1 mm.
-    #[serde(default)]
     pub settle_band: Option<f64>,
     /// `[from, to]` windows (s).
     #[serde(default)]
@@ -42,27 +41,20 @@ pub struct MetricsSpec {
     /// Times of transients (setpoint steps, mass changes) for convergence times.
     #[serde(default)]
     pub events: Vec<f64>,
-    #[serde(default)]
     pub mass: Option<MassSpec>,
     /// Body acceleration (m/s^2), for its RMS.
-    #[serde(default)]
     pub body_acceleration: Option<String>,
     /// Air mass flow into / out of the spring (kg/s), integrated.
-    #[serde(default)]
     pub air_in: Option<String>,
-    #[serde(default)]
     pub air_out: Option<String>,
     /// Cut-off of the second view of the tracking metrics (Hz); default 0.5, 0 = off.
-    #[serde(default)]
     pub lowpass_hz: Option<f64>,
     /// Height error beyond which a valve moving air the other way counts as wrong-way (m);
     /// default 2 mm.
-    #[serde(default)]
     pub wrong_way_band: Option<f64>,
     /// Convergence target after an event (s): the summary gives max |e1| from this long
     /// after each event to the next one (within the band: settled in time and stayed);
     /// default 2.
-    #[serde(default)]
     pub settle_within: Option<f64>,
 }
 
@@ -84,14 +76,11 @@ pub struct MassSpec {
     /// End time of each mass stage (s); stages run from the previous end (or the start).
     pub stage_ends: Vec<f64>,
     /// The error bound is taken from this long after each stage start (s); default 2.
-    #[serde(default)]
     pub bound_after: Option<f64>,
     /// `[lower, upper]`: the variables holding the estimate's projection bounds (e.g.
     /// `controller.m_min`, `controller.m_max`), for the bound distance.
-    #[serde(default)]
     pub bounds: Option<[String; 2]>,
     /// Within this distance of a bound (kg) the estimate counts as pinned; default 1.
-    #[serde(default)]
     pub pinned_band: Option<f64>,
 }
 

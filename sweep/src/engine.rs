@@ -54,13 +54,11 @@ impl From<SweepError> for EngineError {
 pub struct Record {
     pub fingerprint: String,
     pub index: usize,
-    #[serde(default)]
     pub generation: Option<usize>,
     pub ok: bool,
     /// The full results.csv row (strings as written).
     pub row: Vec<String>,
     /// The tuned objective (tune only); failed or missing: null.
-    #[serde(default)]
     pub objective: Option<f64>,
     /// Exact bits of the candidate (tune only), so a resumed tune recognises its points.
     #[serde(default)]

@@ -60,7 +60,6 @@ pub struct SweepSpec {
     #[serde(default)]
     pub axes: Vec<AxisSpec>,
     /// How the axes combine; absent: the product of all axes in file order.
-    #[serde(default)]
     pub combine: Option<Combine>,
     /// Metrics read from each run's summary by JSON pointer.
     #[serde(default)]
@@ -69,7 +68,6 @@ pub struct SweepSpec {
     #[serde(default)]
     pub objectives: Vec<ObjectiveSpec>,
     /// For `harness tune`.
-    #[serde(default)]
     pub tune: Option<TuneSpec>,
     /// Several scenarios per point: each point (or tune candidate) runs every case with
     /// the same values, and each `collect` entry names the case it reads. The targets
@@ -92,36 +90,26 @@ pub struct CaseSpec {
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
     /// `"fmu.variable"` with causality parameter: `fmus[].parameters`.
-    #[serde(default)]
     pub parameter: Option<String>,
     /// `"fmu.variable"`: `fmus[].start`.
-    #[serde(default)]
     pub start: Option<String>,
     /// `"fmu.input"` of a signal of the base scenario.
-    #[serde(default)]
     pub signal: Option<String>,
     /// The delay of the connection(s) into `"fmu.input"` (one name or a list).
-    #[serde(default)]
     pub delay: Option<OneOrMany>,
     /// The scenario's stop time (s).
-    #[serde(default)]
     pub stop_time: Option<bool>,
     /// Any place in the scenario, by JSON pointer (RFC 6901).
-    #[serde(default)]
     pub pointer: Option<String>,
     /// For signals: `set` (default; the signal becomes this constant, or with `rows` those
     /// table rows get this value), `scale` (every value times x) or `offset` (plus x).
-    #[serde(default)]
     pub op: Option<SignalOp>,
     /// For `signal` with `op` `set`: the table rows (0-based) whose value is set.
-    #[serde(default)]
     pub rows: Option<Vec<usize>>,
     /// The written number as an expression of the axis value `x` (e.g. `"x - 300"`).
-    #[serde(default)]
     pub expr: Option<String>,
     /// The written value as a string with `{x}` replaced by the axis value (delay or signal
     /// expressions, e.g. `"0.03 + {x}*0.005*math::cos(pi*t)*math::sin(0.5*pi*t)"`).
-    #[serde(default)]
     pub format: Option<String>,
 }
 
@@ -163,21 +151,13 @@ pub struct AxisSpec {
     /// Column name in results.csv, and the name `combine` uses.
     pub name: String,
     /// Absent only for `latin_hypercube` (its dimensions have targets).
-    #[serde(default)]
     pub target: Option<TargetSpec>,
-    #[serde(default)]
     pub values: Option<Vec<Value>>,
-    #[serde(default)]
     pub range: Option<RangeSpec>,
-    #[serde(default)]
     pub uniform: Option<UniformSpec>,
-    #[serde(default)]
     pub normal: Option<NormalSpec>,
-    #[serde(default)]
     pub lognormal: Option<LogNormalSpec>,
-    #[serde(default)]
     pub seeds: Option<CountSpec>,
-    #[serde(default)]
     pub latin_hypercube: Option<LhsSpec>,
 }
 
@@ -260,9 +240,7 @@ pub enum Combine {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CombineNode {
-    #[serde(default)]
     pub product: Option<Vec<Combine>>,
-    #[serde(default)]
     pub zip: Option<Vec<Combine>>,
 }
 
@@ -274,7 +252,6 @@ pub struct CollectSpec {
     /// JSON pointer into the run's summary.json, e.g. `/metrics/tracking/0/windows/1/rmse_mm`.
     pub pointer: String,
     /// With `cases`: the case whose summary this reads (required then).
-    #[serde(default)]
     pub case: Option<String>,
 }
 
@@ -297,20 +274,15 @@ pub struct TuneSpec {
     #[serde(default)]
     pub method: TuneMethod,
     /// particle_swarm: candidates per generation (particles); default 8.
-    #[serde(default)]
     pub population: Option<usize>,
     /// particle_swarm: generations after the initial one; default 10.
-    #[serde(default)]
     pub generations: Option<usize>,
     /// pattern: evaluations in all, the start included; default 100.
-    #[serde(default)]
     pub evaluations: Option<usize>,
     /// pattern: the first poll step, a fraction of each parameter's searched range
     /// (log space for `scale: "log"`); default 0.25.
-    #[serde(default)]
     pub step: Option<f64>,
     /// pattern: stop once every step is below this fraction of its range; default 0.001.
-    #[serde(default)]
     pub min_step: Option<f64>,
 }
 
@@ -333,7 +305,6 @@ pub struct TuneParam {
     #[serde(default)]
     pub scale: Scale,
     /// pattern: where the search starts (default: the middle of the searched range).
-    #[serde(default)]
     pub start: Option<f64>,
 }
 
