@@ -4,7 +4,7 @@
 //! axis is a function of the sweep seed, the axis' name and `k` only.
 
 use crate::rng;
-use crate::spec::{AxisSpec, Combine, Scale};
+use crate::spec::{self, AxisSpec, Combine, Scale};
 use serde_json::Value;
 
 /// Columns (names) and rows (one value per column) of one axis or of a combination.
@@ -66,24 +66,8 @@ pub type AxisValues = (Vec<Vec<Value>>, Vec<(String, ColumnKind)>);
 /// The values of one axis (`field`: its path, for errors) and their kind. Errors are
 /// `(field path, message)`.
 pub fn axis_values(a: &AxisSpec, seed: u64, field: &str) -> Result<AxisValues, (String, String)> {
-    let kinds = [
-        a.values.is_some(),
-        a.range.is_some(),
-        a.uniform.is_some(),
-        a.normal.is_some(),
-        a.lognormal.is_some(),
-        a.seeds.is_some(),
-        a.latin_hypercube.is_some(),
-    ];
-    if kinds.iter().filter(|k| **k).count() != 1 {
-        return Err((
-            field.into(),
-            format!(
-                "axis \"{}\" needs exactly one of `values`, `range`, `uniform`, `normal`, `lognormal`, `seeds`, `latin_hypercube`",
-                a.name
-            ),
-        ));
-    }
+    spec::exactly_one!(a; values, range, uniform, normal, lognormal, seeds, latin_hypercube)
+        .map_err(|m| (field.to_string(), format!("axis \"{}\" {m}", a.name)))?;
     let stream = rng::stream_id(&a.name);
     let one = |v: Vec<Value>, kind| {
         (

@@ -44,6 +44,24 @@ impl fmt::Display for SweepError {
 
 impl std::error::Error for SweepError {}
 
+/// `exactly_one!(spec; a, b, c)`: of the `Option` fields `a`, `b`, `c` of `spec`, which
+/// exclude each other, exactly one is given; the message names the keys in this order.
+macro_rules! exactly_one {
+    ($spec:expr; $($field:ident),+ $(,)?) => {
+        $crate::spec::exactly_one_of(&[$((stringify!($field), $spec.$field.is_some())),+])
+    };
+}
+pub(crate) use exactly_one;
+
+/// Exactly one of the keys is given: `(key, given)` for each.
+pub(crate) fn exactly_one_of(keys: &[(&str, bool)]) -> Result<(), String> {
+    if keys.iter().filter(|(_, given)| *given).count() == 1 {
+        return Ok(());
+    }
+    let names: Vec<String> = keys.iter().map(|(k, _)| format!("`{k}`")).collect();
+    Err(format!("needs exactly one of {}", names.join(", ")))
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {

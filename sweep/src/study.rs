@@ -106,6 +106,17 @@ impl Study {
         runner: &dyn Runner,
     ) -> Result<Study, SweepError> {
         let err = |field: &str, m: String| SweepError::new(file, field, m);
+        // `{f}.name` must be a name and, where `taken` says whether it is, a new one.
+        let check_name = |f: &str, name: &str, taken: Option<bool>| {
+            if is_ident(name) && taken != Some(true) {
+                return Ok(());
+            }
+            let new = if taken.is_some() { "new " } else { "" };
+            Err(err(
+                &format!("{f}.name"),
+                format!("\"{name}\" is not a {new}name (letters, digits, '_')"),
+            ))
+        };
         let dir = file.parent().unwrap_or(Path::new("."));
         let (base, base_file) = load_base(&spec.base, dir, file).map_err(|m| err("base", m))?;
         let catalog = runner
@@ -131,12 +142,7 @@ impl Study {
         let tune_mode = spec.tune.is_some();
         for (i, a) in spec.axes.iter().enumerate() {
             let f = format!("axes[{i}]");
-            if !is_ident(&a.name) {
-                return Err(err(
-                    &format!("{f}.name"),
-                    format!("\"{}\" is not a name (letters, digits, '_')", a.name),
-                ));
-            }
+            check_name(&f, &a.name, None)?;
             let (rows, cols) = plan::axis_values(a, spec.seed, &f).map_err(|(p, m)| err(&p, m))?;
             let first = columns.len();
             for (j, (name, kind)) in cols.into_iter().enumerate() {
@@ -181,12 +187,7 @@ impl Study {
             }
             for (i, p) in t.parameters.iter().enumerate() {
                 let f = format!("tune.parameters[{i}]");
-                if !is_ident(&p.name) {
-                    return Err(err(
-                        &format!("{f}.name"),
-                        format!("\"{}\" is not a name", p.name),
-                    ));
-                }
+                check_name(&f, &p.name, None)?;
                 if !(p.low.is_finite() && p.high.is_finite() && p.high > p.low)
                     || (p.scale == spec::Scale::Log && p.low <= 0.0)
                 {
@@ -319,12 +320,7 @@ impl Study {
         let mut cases: Vec<Case> = Vec::new();
         for (i, c) in spec.cases.iter().enumerate() {
             let f = format!("cases[{i}]");
-            if !is_ident(&c.name) || cases.iter().any(|k| k.name == c.name) {
-                return Err(err(
-                    &format!("{f}.name"),
-                    format!("\"{}\" is not a new name (letters, digits, '_')", c.name),
-                ));
-            }
+            check_name(&f, &c.name, Some(cases.iter().any(|k| k.name == c.name)))?;
             let (cb, cf) =
                 load_base(&c.base, dir, file).map_err(|m| err(&format!("{f}.base"), m))?;
             let cat = runner
@@ -358,12 +354,7 @@ impl Study {
         let mut metrics: Vec<Metric> = Vec::new();
         for (i, m) in spec.collect.iter().enumerate() {
             let f = format!("collect[{i}]");
-            if !is_ident(&m.name) {
-                return Err(err(
-                    &format!("{f}.name"),
-                    format!("\"{}\" is not a name (letters, digits, '_')", m.name),
-                ));
-            }
+            check_name(&f, &m.name, None)?;
             if names.contains(&m.name) {
                 return Err(err(
                     &format!("{f}.name"),
@@ -402,28 +393,22 @@ impl Study {
                 Some(c) => &cases[c].catalog.summary_shape,
                 None => &catalog.summary_shape,
             };
-            match shape.pointer(&m.pointer) {
-                None => {
-                    return Err(err(
-                        &format!("{f}.pointer"),
-                        format!(
-                            "\"{}\" matches nothing in a run's summary.json ({})",
-                            m.pointer,
-                            pointer_hint(shape, &m.pointer)
-                        ),
-                    ))
-                }
+            let wrong = match shape.pointer(&m.pointer) {
+                None => Some("matches nothing in a run's summary.json"),
                 Some(Value::Object(_)) | Some(Value::Array(_)) => {
-                    return Err(err(
-                        &format!("{f}.pointer"),
-                        format!(
-                            "\"{}\" is an object or a list in summary.json, not a value ({})",
-                            m.pointer,
-                            pointer_hint(shape, &m.pointer)
-                        ),
-                    ))
+                    Some("is an object or a list in summary.json, not a value")
                 }
-                Some(_) => {}
+                Some(_) => None,
+            };
+            if let Some(wrong) = wrong {
+                return Err(err(
+                    &format!("{f}.pointer"),
+                    format!(
+                        "\"{}\" {wrong} ({})",
+                        m.pointer,
+                        pointer_hint(shape, &m.pointer)
+                    ),
+                ));
             }
             metrics.push(Metric {
                 name: m.name.clone(),
@@ -434,12 +419,7 @@ impl Study {
         let mut objectives: Vec<Objective> = Vec::new();
         for (i, o) in spec.objectives.iter().enumerate() {
             let f = format!("objectives[{i}]");
-            if !is_ident(&o.name) || names.contains(&o.name) {
-                return Err(err(
-                    &format!("{f}.name"),
-                    format!("\"{}\" is not a new name", o.name),
-                ));
-            }
+            check_name(&f, &o.name, Some(names.contains(&o.name)))?;
             let node = evalexpr::build_operator_tree::<DefaultNumericTypes>(&o.expr)
                 .map_err(|e| err(&format!("{f}.expr"), format!("\"{}\": {e}", o.expr)))?;
             let known: Vec<String> = metrics

@@ -3,7 +3,7 @@
 //! axes writing the same place are found by comparing pointers) and a value type.
 
 use crate::runner::{Catalog, VarType};
-use crate::spec::{SignalOp, TargetSpec};
+use crate::spec::{self, SignalOp, TargetSpec};
 use serde_json::Value;
 
 /// A resolved target.
@@ -97,22 +97,32 @@ fn fmu_index(base: &Value, cat: &Catalog, fmu: &str) -> Result<usize, String> {
     })
 }
 
+/// The entries of the base scenario's list `key` (`signals`, `connections`).
+fn entries(base: &Value, key: &str) -> Vec<Value> {
+    base.get(key)
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default()
+}
+
+/// The index of the entry (a `kind`) into input `to`.
+fn position_into(entries: &[Value], to: &str, kind: &str) -> Result<usize, String> {
+    let to_of = |e: &Value| e.get("to").and_then(Value::as_str).map(String::from);
+    entries
+        .iter()
+        .position(|e| to_of(e).as_deref() == Some(to))
+        .ok_or_else(|| {
+            let tos: Vec<String> = entries.iter().filter_map(to_of).collect();
+            format!(
+                "the base scenario has no {kind} into \"{to}\" ({kind}s into: {})",
+                nearest(to, &tos)
+            )
+        })
+}
+
 /// Resolve `t` against the base scenario. Errors are messages for the target's field.
 pub fn resolve(t: &TargetSpec, base: &Value, cat: &Catalog) -> Result<Write, String> {
-    let kinds = [
-        t.parameter.is_some(),
-        t.start.is_some(),
-        t.signal.is_some(),
-        t.delay.is_some(),
-        t.stop_time.is_some(),
-        t.pointer.is_some(),
-    ];
-    if kinds.iter().filter(|k| **k).count() != 1 {
-        return Err(
-            "needs exactly one of `parameter`, `start`, `signal`, `delay`, `stop_time`, `pointer`"
-                .into(),
-        );
-    }
+    spec::exactly_one!(t; parameter, start, signal, delay, stop_time, pointer)?;
     if t.expr.is_some() && t.format.is_some() {
         return Err("give `expr` or `format`, not both".into());
     }
@@ -187,21 +197,8 @@ pub fn resolve(t: &TargetSpec, base: &Value, cat: &Catalog) -> Result<Write, Str
             v.var_type,
         )
     } else if let Some(r) = &t.signal {
-        let signals = base
-            .get("signals")
-            .and_then(Value::as_array)
-            .cloned()
-            .unwrap_or_default();
-        let tos: Vec<String> = signals
-            .iter()
-            .filter_map(|s| s.get("to").and_then(Value::as_str).map(String::from))
-            .collect();
-        let j = tos.iter().position(|s| s == r).ok_or_else(|| {
-            format!(
-                "the base scenario has no signal into \"{r}\" (signals into: {})",
-                nearest(r, &tos)
-            )
-        })?;
+        let signals = entries(base, "signals");
+        let j = position_into(&signals, r, "signal")?;
         let s = &signals[j];
         let op = t.op.unwrap_or(SignalOp::Set);
         let base_ptr = format!("/signals/{j}");
@@ -278,23 +275,10 @@ pub fn resolve(t: &TargetSpec, base: &Value, cat: &Catalog) -> Result<Write, Str
         if names.is_empty() {
             return Err("`delay` lists no connection".into());
         }
-        let conns = base
-            .get("connections")
-            .and_then(Value::as_array)
-            .cloned()
-            .unwrap_or_default();
-        let tos: Vec<String> = conns
-            .iter()
-            .filter_map(|c| c.get("to").and_then(Value::as_str).map(String::from))
-            .collect();
+        let conns = entries(base, "connections");
         let mut leaves = Vec::new();
         for n in &names {
-            let c = tos.iter().position(|s| s == n).ok_or_else(|| {
-                format!(
-                    "the base scenario has no connection into \"{n}\" (connections into: {})",
-                    nearest(n, &tos)
-                )
-            })?;
+            let c = position_into(&conns, n, "connection")?;
             leaves.push(Leaf {
                 pointer: format!("/connections/{c}/delay"),
                 op: LeafOp::Set,
@@ -505,41 +489,32 @@ fn apply_leaf(scn: &mut Value, leaf: &Leaf, v: &Value) -> Result<(), String> {
             s.insert(key.into(), v.clone());
             Ok(())
         }
-        LeafOp::Scale | LeafOp::Offset => {
+        LeafOp::Scale | LeafOp::Offset | LeafOp::ScaleExpr | LeafOp::OffsetExpr => {
             let slot = scn
                 .pointer_mut(p)
                 .ok_or_else(|| format!("{p} is not in the scenario"))?;
-            let a = slot
-                .as_f64()
-                .ok_or_else(|| format!("{p} is {slot}, not a number"))?;
-            let b = v.as_f64().ok_or_else(|| format!("{v} is not a number"))?;
-            *slot = json_f64(if leaf.op == LeafOp::Scale {
-                a * b
+            let by = |v: &Value| v.as_f64().ok_or_else(|| format!("{v} is not a number"));
+            let scale = matches!(leaf.op, LeafOp::Scale | LeafOp::ScaleExpr);
+            if let LeafOp::Scale | LeafOp::Offset = leaf.op {
+                let a = slot
+                    .as_f64()
+                    .ok_or_else(|| format!("{p} is {slot}, not a number"))?;
+                let b = by(v)?;
+                *slot = json_f64(if scale { a * b } else { a + b })?;
             } else {
-                a + b
-            })?;
-            Ok(())
-        }
-        LeafOp::ScaleExpr | LeafOp::OffsetExpr => {
-            let slot = scn
-                .pointer_mut(p)
-                .ok_or_else(|| format!("{p} is not in the scenario"))?;
-            let e = slot
-                .as_str()
-                .ok_or_else(|| format!("{p} is {slot}, not an expression"))?;
-            let b = v.as_f64().ok_or_else(|| format!("{v} is not a number"))?;
-            let sym = if leaf.op == LeafOp::ScaleExpr {
-                '*'
-            } else {
-                '+'
-            };
-            // A float literal, so evalexpr never divides or multiplies as integers.
-            let lit = if b.fract() == 0.0 && b.abs() < 1e15 {
-                format!("{b:.1}")
-            } else {
-                fmt_f64(b)
-            };
-            *slot = Value::String(format!("({e}){sym}({lit})"));
+                let e = slot
+                    .as_str()
+                    .ok_or_else(|| format!("{p} is {slot}, not an expression"))?;
+                let b = by(v)?;
+                let sym = if scale { '*' } else { '+' };
+                // A float literal, so evalexpr never divides or multiplies as integers.
+                let lit = if b.fract() == 0.0 && b.abs() < 1e15 {
+                    format!("{b:.1}")
+                } else {
+                    fmt_f64(b)
+                };
+                *slot = Value::String(format!("({e}){sym}({lit})"));
+            }
             Ok(())
         }
     }
@@ -585,44 +560,39 @@ mod tests {
         serde_json::from_value(j).unwrap()
     }
 
+    /// The target `j` resolved against `base()`.
+    fn resolved(j: Value) -> Result<Write, String> {
+        resolve(&target(j), &base(), &cat())
+    }
+
     #[test]
     fn parameter_target_writes_the_fmu_parameter() {
-        let w = resolve(&target(json!({"parameter": "plant.v"})), &base(), &cat()).unwrap();
+        let w = resolved(json!({"parameter": "plant.v"})).unwrap();
         let mut s = base();
         w.apply(&mut s, &json!(90)).unwrap();
         assert_eq!(s["fmus"][0]["parameters"]["v"], json!(90));
         // An FMU without a `parameters` object gets one.
-        let w = resolve(&target(json!({"start": "plant.m_s"})), &base(), &cat()).unwrap();
+        let w = resolved(json!({"start": "plant.m_s"})).unwrap();
         w.apply(&mut s, &json!(300)).unwrap();
         assert_eq!(s["fmus"][0]["start"], json!({"m_s": 300}));
     }
 
     #[test]
     fn unknown_parameter_offers_the_nearest_names() {
-        let e = resolve(
-            &target(json!({"parameter": "plant.road_sed"})),
-            &base(),
-            &cat(),
-        )
-        .unwrap_err();
+        let e = resolved(json!({"parameter": "plant.road_sed"})).unwrap_err();
         assert!(
             e.contains("\"road_sed\"") && e.contains("nearest parameters: road_seed"),
             "{e}"
         );
-        let e = resolve(&target(json!({"parameter": "plnt.v"})), &base(), &cat()).unwrap_err();
+        let e = resolved(json!({"parameter": "plnt.v"})).unwrap_err();
         assert!(e.contains("nearest: plant"), "{e}");
-        let e = resolve(&target(json!({"parameter": "plant.m_s"})), &base(), &cat()).unwrap_err();
+        let e = resolved(json!({"parameter": "plant.m_s"})).unwrap_err();
         assert!(e.contains("causality input"), "{e}");
     }
 
     #[test]
     fn integer_target_refuses_a_fraction() {
-        let w = resolve(
-            &target(json!({"parameter": "plant.road_seed"})),
-            &base(),
-            &cat(),
-        )
-        .unwrap();
+        let w = resolved(json!({"parameter": "plant.road_seed"})).unwrap();
         assert_eq!(w.value_for(&json!(3.0)).unwrap(), json!(3));
         assert!(w
             .value_for(&json!(3.5))
@@ -675,7 +645,7 @@ mod tests {
             s["connections"][0]["delay"],
             json!("0.03 + 1.5*0.005*math::cos(pi*t)")
         );
-        let e = resolve(&target(json!({"delay": "plant.w"})), &base(), &cat()).unwrap_err();
+        let e = resolved(json!({"delay": "plant.w"})).unwrap_err();
         assert!(e.contains("plant.u"), "{e}");
     }
 
@@ -689,12 +659,7 @@ mod tests {
 
     #[test]
     fn exactly_one_kind_is_required() {
-        let e = resolve(
-            &target(json!({"parameter": "plant.v", "stop_time": true})),
-            &base(),
-            &cat(),
-        )
-        .unwrap_err();
+        let e = resolved(json!({"parameter": "plant.v", "stop_time": true})).unwrap_err();
         assert!(e.contains("exactly one"), "{e}");
     }
 }

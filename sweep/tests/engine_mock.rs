@@ -118,12 +118,18 @@ fn product_sweep(dir: &Path) -> PathBuf {
     )
 }
 
-#[test]
-fn product_sweep_writes_one_row_per_point_with_metrics_and_failures() {
-    let d = tmp("product");
+/// The product sweep loaded in a fresh folder: (folder, sweep file, runner, study).
+fn product_study(name: &str) -> (PathBuf, PathBuf, Mock, Study) {
+    let d = tmp(name);
     let f = product_sweep(&d);
     let m = Mock::default();
     let study = Study::load(&f, &m).unwrap();
+    (d, f, m, study)
+}
+
+#[test]
+fn product_sweep_writes_one_row_per_point_with_metrics_and_failures() {
+    let (d, _, m, study) = product_study("product");
     assert_eq!(study.points.len(), 18);
     let o = engine::run_sweep(&study, &m, &opts(&d.join("out"), 2), None).unwrap();
     assert_eq!((o.total, o.ran, o.resumed, o.failed), (18, 18, 0, 6));
@@ -158,10 +164,7 @@ fn product_sweep_writes_one_row_per_point_with_metrics_and_failures() {
 
 #[test]
 fn results_do_not_depend_on_jobs() {
-    let d = tmp("jobs");
-    let f = product_sweep(&d);
-    let m = Mock::default();
-    let study = Study::load(&f, &m).unwrap();
+    let (d, f, m, study) = product_study("jobs");
     engine::run_sweep(&study, &m, &opts(&d.join("j1"), 1), None).unwrap();
     engine::run_sweep(&study, &m, &opts(&d.join("j4"), 4), None).unwrap();
     let a = std::fs::read(d.join("j1/results.csv")).unwrap();
@@ -175,10 +178,7 @@ fn results_do_not_depend_on_jobs() {
 
 #[test]
 fn a_resumed_sweep_runs_only_the_missing_points() {
-    let d = tmp("resume");
-    let f = product_sweep(&d);
-    let m = Mock::default();
-    let study = Study::load(&f, &m).unwrap();
+    let (d, _, m, study) = product_study("resume");
     let out = d.join("out");
     // First part: points 0..5 only (as a worker would), plus a stale temporary file.
     engine::run_sweep(&study, &m, &opts(&out, 2), Some(&[0, 1, 2, 3, 4])).unwrap();
@@ -212,10 +212,7 @@ fn a_resumed_sweep_runs_only_the_missing_points() {
 
 #[test]
 fn records_of_another_plan_are_refused() {
-    let d = tmp("foreign");
-    let f = product_sweep(&d);
-    let m = Mock::default();
-    let study = Study::load(&f, &m).unwrap();
+    let (d, _, m, study) = product_study("foreign");
     engine::run_sweep(&study, &m, &opts(&d.join("out"), 2), Some(&[0])).unwrap();
     let f2 = write_sweep(
         &d,
@@ -325,6 +322,31 @@ fn bad_input_names_the_field_and_the_value() {
             &["\"gg\"", "nearest: g"],
         ),
         (json!({"axes": []}), Some("axes"), &[]),
+        (
+            json!({"axes": [{"name": "a", "target": {"parameter": "m.a", "start": "m.a"},
+            "values": [1]}]}),
+            Some("axes[0].target"),
+            &["needs exactly one of `parameter`, `start`, `signal`, `delay`, `stop_time`, `pointer`"],
+        ),
+        (
+            json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1],
+            "range": {"from": 0, "to": 1, "count": 2}}]}),
+            Some("axes[0]"),
+            &["axis \"a\" needs exactly one of `values`, `range`, `uniform`, `normal`, \
+               `lognormal`, `seeds`, `latin_hypercube`"],
+        ),
+        (
+            json!({"axes": [{"name": "1a", "target": {"parameter": "m.a"}, "values": [1]}]}),
+            Some("axes[0].name"),
+            &["\"1a\" is not a name (letters, digits, '_')"],
+        ),
+        (
+            json!({"axes": [{"name": "a", "target": {"parameter": "m.a"}, "values": [1]}],
+            "collect": [{"name": "f", "pointer": "/metrics/f"}],
+            "objectives": [{"name": "f", "expr": "2 * f"}]}),
+            Some("objectives[0].name"),
+            &["\"f\" is not a new name (letters, digits, '_')"],
+        ),
     ];
     for (body, field, needles) in cases {
         let e = load_err(body);
@@ -337,10 +359,7 @@ fn bad_input_names_the_field_and_the_value() {
 
 #[test]
 fn an_unwritable_output_folder_is_bad_input() {
-    let d = tmp("unwritable");
-    let f = product_sweep(&d);
-    let m = Mock::default();
-    let study = Study::load(&f, &m).unwrap();
+    let (d, _, m, study) = product_study("unwritable");
     let blocker = d.join("file");
     std::fs::write(&blocker, "not a folder").unwrap();
     let e = engine::run_sweep(&study, &m, &opts(&blocker.join("out"), 1), None).unwrap_err();
@@ -376,6 +395,15 @@ fn tune_file(d: &Path) -> PathBuf {
     )
 }
 
+/// The tuned objective is f = (a-3)^2 + (b+1)^2 over b >= 0.01: the minimum is f = 1.0201
+/// at a = 3, b = 0.01. `best` is within `da` of that a, below `b_max` and `f_max`.
+fn assert_near_the_minimum(best: &sweep::engine::Record, da: f64, b_max: f64, f_max: f64) {
+    let v = sweep::tune::record_values(best);
+    assert!((v[0] - 3.0).abs() < da, "{v:?}");
+    assert!(v[1] < b_max, "{v:?}");
+    assert!(best.objective.unwrap() < f_max, "{best:?}");
+}
+
 #[test]
 fn tune_finds_the_minimum_deterministically_and_resumes() {
     let d = tmp("tune");
@@ -385,11 +413,7 @@ fn tune_finds_the_minimum_deterministically_and_resumes() {
     let o1 = sweep::tune::run_tune(&study, &m, &opts(&d.join("t1"), 1)).unwrap();
     assert_eq!(o1.evaluations, 130);
     let best = o1.best.clone().unwrap();
-    let v = sweep::tune::record_values(&best);
-    // f = (a-3)^2 + (b+1)^2 with b >= 0.01: the minimum is a = 3, b = 0.01, f = 1.0201.
-    assert!((v[0] - 3.0).abs() < 0.3, "{v:?}");
-    assert!(v[1] < 0.2, "{v:?}");
-    assert!(best.objective.unwrap() < 1.2, "{best:?}");
+    assert_near_the_minimum(&best, 0.3, 0.2, 1.2);
     let m3 = Mock::default();
     let o3 = sweep::tune::run_tune(&study, &m3, &opts(&d.join("t3"), 3)).unwrap();
     assert_eq!(o3.best.unwrap().params_bits, best.params_bits);
@@ -406,7 +430,7 @@ fn tune_finds_the_minimum_deterministically_and_resumes() {
             .as_f64()
             .unwrap()
             .to_bits(),
-        v[0].to_bits()
+        sweep::tune::record_values(&best)[0].to_bits()
     );
     assert!(frag["scenario_fragment"].get("signals").is_none());
     // Resume: delete the last 40 records; only those run again.
@@ -574,12 +598,8 @@ fn pattern_tune_starts_at_start_polls_each_parameter_and_converges() {
         .min(100.0);
     assert_eq!(num(3, "b"), up);
     assert!((num(4, "b") - 50.0 * (-0.25 * 1e4f64.ln()).exp()).abs() < 1e-9);
-    // f = (a-3)^2 + (b+1)^2 over b >= 0.01: minimum 1.0201 at a = 3, b = 0.01.
     let best = o1.best.clone().unwrap();
-    let v = sweep::tune::record_values(&best);
-    assert!((v[0] - 3.0).abs() < 0.05, "{v:?}");
-    assert!(v[1] < 0.02, "{v:?}");
-    assert!(best.objective.unwrap() < 1.03, "{best:?}");
+    assert_near_the_minimum(&best, 0.05, 0.02, 1.03);
     // Same bits for any --jobs, and a resumed tune runs only what is missing.
     let m3 = Mock::default();
     sweep::tune::run_tune(&study, &m3, &opts(&d.join("t3"), 3)).unwrap();
