@@ -84,20 +84,11 @@ macro_rules! fmi2_functions {
                 fmi2Reset(c: fmi2Component) -> fmi2Status = api::reset::<M>(c);
                 // Values: one generic path per direction (`api::get`, `api::set`) for the
                 // numeric types, Strings apart (their memory).
-                fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
-                    v: *mut fmi2Real) -> fmi2Status = api::get::<M, f64>(c, vr, n, v);
-                fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
-                    v: *mut fmi2Integer) -> fmi2Status = api::get::<M, i32>(c, vr, n, v);
-                fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
-                    v: *mut fmi2Boolean) -> fmi2Status = api::get::<M, bool>(c, vr, n, v);
+                values fmi2GetReal fmi2SetReal: fmi2Real = f64;
+                values fmi2GetInteger fmi2SetInteger: fmi2Integer = i32;
+                values fmi2GetBoolean fmi2SetBoolean: fmi2Boolean = bool;
                 fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
                     v: *mut fmi2String) -> fmi2Status = api::get_string::<M>(c, vr, n, v);
-                fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
-                    v: *const fmi2Real) -> fmi2Status = api::set::<M, f64>(c, vr, n, v);
-                fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
-                    v: *const fmi2Integer) -> fmi2Status = api::set::<M, i32>(c, vr, n, v);
-                fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
-                    v: *const fmi2Boolean) -> fmi2Status = api::set::<M, bool>(c, vr, n, v);
                 fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize,
                     v: *const fmi2String) -> fmi2Status = api::set_string::<M>(c, vr, n, v);
                 // FMU state.
@@ -148,7 +139,15 @@ macro_rules! fmi2_functions {
         $crate::fmi2_functions!(@shims [$($attr)*] $($shims)*);
         $crate::fmi2_functions!(@lookup [$($safe)*] $($shims)*);
     };
-    (@shims [$($attr:tt)*]) => {};
+    // `values GET SET: FFI = T`: the getter and setter of a numeric type.
+    (@shims [$($attr:tt)*] values $get:ident $set:ident: $ffi:ty = $t:ty; $($rest:tt)*) => {
+        $crate::fmi2_functions!(@shims [$($attr)*]
+            $get(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut $ffi)
+                -> fmi2Status = api::get::<M, $t>(c, vr, n, v);
+            $set(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const $ffi)
+                -> fmi2Status = api::set::<M, $t>(c, vr, n, v);
+            $($rest)*);
+    };
     (@shims [$($attr:tt)*] $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? = $call:expr;
         $($rest:tt)*) => {
         $($attr)*
@@ -157,13 +156,20 @@ macro_rules! fmi2_functions {
         }
         $crate::fmi2_functions!(@shims [$($attr)*] $($rest)*);
     };
-    (@lookup [$($safe:ident)*]
-        $($name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? = $call:expr;)*) => {
+    (@shims [$($attr:tt)*]) => {};
+    // `lookup`: the names collected from the table.
+    (@lookup [$($names:ident)*] values $get:ident $set:ident: $ffi:ty = $t:ty; $($rest:tt)*) => {
+        $crate::fmi2_functions!(@lookup [$($names)* $get $set] $($rest)*);
+    };
+    (@lookup [$($names:ident)*] $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? = $call:expr;
+        $($rest:tt)*) => {
+        $crate::fmi2_functions!(@lookup [$($names)* $name] $($rest)*);
+    };
+    (@lookup [$($names:ident)*]) => {
         /// The function named `name` (an FMI 2.0 function name), if it is one.
         pub fn lookup(name: &str) -> Option<*const std::ffi::c_void> {
             let f: *const std::ffi::c_void = match name {
-                $(stringify!($safe) => $safe as *const _,)*
-                $(stringify!($name) => $name as *const _,)*
+                $(stringify!($names) => $names as *const _,)*
                 _ => return None,
             };
             Some(f)

@@ -222,21 +222,22 @@ macro_rules! variable {
             $(.unit($unit))?
             $(.depends_on(&[$($input),*]))?
     }};
-    ($M:ty [$($ranges:expr)?]; $kind:ident Integer $name:literal, $desc:literal, |$s:ident| $get:expr
+    // Integer and Boolean: discrete, without a unit.
+    ($M:ty [$($ranges:expr)?]; $kind:ident $ty:ident $name:literal, $desc:literal, |$s:ident| $get:expr
         $(, depends [$($input:literal),* $(,)?])?) => {{
         let (causality, _) = $crate::variable!(@kind $kind);
-        $crate::Variable::integer($name, causality, $crate::Variability::Discrete, |$s: &$M| $get)
-            .describe($desc)
-            $(.depends_on(&[$($input),*]))?
-    }};
-    ($M:ty [$($ranges:expr)?]; $kind:ident Boolean $name:literal, $desc:literal, |$s:ident| $get:expr
-        $(, depends [$($input:literal),* $(,)?])?) => {{
-        let (causality, _) = $crate::variable!(@kind $kind);
-        $crate::Variable::boolean($name, causality, $crate::Variability::Discrete, |$s: &$M| $get)
+        let discrete = $crate::variable!(@discrete $ty);
+        discrete($name, causality, $crate::Variability::Discrete, |$s: &$M| $get)
             .describe($desc)
             $(.depends_on(&[$($input),*]))?
     }};
     // ------------------------------------------------------------------ helpers
+    (@discrete Integer) => {
+        $crate::Variable::integer
+    };
+    (@discrete Boolean) => {
+        $crate::Variable::boolean
+    };
     (@kind parameter) => {
         ($crate::Causality::Parameter, $crate::Variability::Fixed)
     };
