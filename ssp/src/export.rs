@@ -257,17 +257,9 @@ pub fn export(
             } => {
                 let max = match max_delay {
                     Some(m) => *m,
-                    None => {
-                        let mut max = 0.0f64;
-                        for k in 0..=n_steps {
-                            let t = s.start_time + k as f64 * h;
-                            let tau = expr
-                                .eval(t)
-                                .map_err(|m| SspError::new(file, format!("field `{field}`"), m))?;
-                            max = max.max(tau);
-                        }
-                        max
-                    }
+                    None => expr
+                        .max_delay(s.start_time, h, n_steps)
+                        .map_err(|m| SspError::new(file, format!("field `{field}`"), m))?,
                 };
                 (expr.text().to_string(), max, mode.name().to_string())
             }

@@ -276,6 +276,25 @@ impl TimeExpr {
         }
     }
 
+    /// The largest delay the expression gives at the communication points `t0 + k*h`,
+    /// `k = 0..=n`: how much history a delay line needs. A value that is no delay (not
+    /// finite, or negative) is an error naming it and its time.
+    pub fn max_delay(&self, t0: f64, h: f64, n: u64) -> Result<f64, String> {
+        let mut max = 0.0f64;
+        for k in 0..=n {
+            let t = t0 + k as f64 * h;
+            let tau = self.eval(t)?;
+            if !crate::is_valid_delay(tau) {
+                return Err(format!(
+                    "\"{}\" gives {tau} s at t = {t}; a delay must be finite and >= 0",
+                    self.text
+                ));
+            }
+            max = max.max(tau);
+        }
+        Ok(max)
+    }
+
     /// Value at time `t` through evalexpr's interpreter.
     fn eval_interpreted(&self, t: f64) -> Result<f64, String> {
         let ctx = if self.uses_tau {
@@ -320,6 +339,23 @@ impl<'de> serde::Deserialize<'de> for TimeExpr {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn max_delay_is_the_largest_value_at_the_communication_points() {
+        // 0.01 + 0.001 t on t = 1, 1.5, ..., 3: largest at t = 3.
+        let e = TimeExpr::parse("0.01 + 0.001*t").unwrap();
+        assert_eq!(e.max_delay(1.0, 0.5, 4).unwrap(), 0.01 + 0.001 * 3.0);
+        // A value between the points does not count: sin(pi t)^2 is 0 at whole t.
+        let e = TimeExpr::parse("0.1*math::sin(pi*t)*math::sin(pi*t)").unwrap();
+        assert!(e.max_delay(0.0, 1.0, 3).unwrap() < 1e-15);
+        let e = TimeExpr::parse("0.5 - t").unwrap();
+        let err = e.max_delay(0.0, 0.25, 4).unwrap_err();
+        assert!(
+            err.contains("\"0.5 - t\" gives -0.25 s at t = 0.75")
+                && err.contains("finite and >= 0"),
+            "{err}"
+        );
+    }
 
     #[test]
     fn named_profiles_match_the_paper() {

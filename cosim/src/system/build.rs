@@ -274,7 +274,9 @@ impl Simulation {
                                 } => {
                                     let max_s = match max_delay {
                                         Some(m) => *m,
-                                        None => sample_max(sc, &field, expr, t0, h, n_steps)?,
+                                        None => expr
+                                            .max_delay(t0, h, n_steps)
+                                            .map_err(|m| sc.field_error(&field, m))?,
                                     };
                                     let p = match profiles
                                         .iter()
@@ -612,34 +614,6 @@ impl Simulation {
 
 /// Largest value of a delay expression at the communication points of the run (the
 /// points where it is evaluated), refusing negative or non-finite values.
-fn sample_max(
-    sc: &SystemStructure,
-    field: &str,
-    e: &TimeExpr,
-    t0: f64,
-    h: f64,
-    n: u64,
-) -> Result<f64, RunError> {
-    let mut max = 0.0f64;
-    for k in 0..=n {
-        let t = t0 + k as f64 * h;
-        let tau = e.eval(t).map_err(|m| sc.field_error(field, m))?;
-        if !transport_delay::is_valid_delay(tau) {
-            return Err(sc
-                .field_error(
-                    field,
-                    format!(
-                        "\"{}\" gives {tau} s at t = {t}; a delay must be finite and >= 0",
-                        e.text()
-                    ),
-                )
-                .into());
-        }
-        max = max.max(tau);
-    }
-    Ok(max)
-}
-
 fn parse_signal(sc: &SystemStructure, gi: usize, g: &SignalSpec) -> Result<Signal, RunError> {
     let field = format!("signals[{gi}]");
     let n = usize::from(g.value.is_some())
