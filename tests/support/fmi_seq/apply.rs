@@ -37,15 +37,31 @@ impl Session<'_> {
                 }
                 self.judge("fmi2SetupExperiment", legal, s, St::Instantiated);
             }
-            Op::EnterInit => {
-                let s = unsafe { (fmi.fmi2EnterInitializationMode)(c) };
-                let l = self.legal_now(Function::EnterInitializationMode);
-                self.judge("fmi2EnterInitializationMode", l, s, St::Init);
-            }
-            Op::ExitInit => {
-                let s = unsafe { (fmi.fmi2ExitInitializationMode)(c) };
-                let l = self.legal_now(Function::ExitInitializationMode);
-                self.judge("fmi2ExitInitializationMode", l, s, St::StepComplete);
+            // The calls of the instance alone: the call, its function, the state it leads to.
+            Op::EnterInit | Op::ExitInit | Op::Terminate => {
+                let (call, f, name, next) = match op {
+                    Op::EnterInit => (
+                        fmi.fmi2EnterInitializationMode,
+                        Function::EnterInitializationMode,
+                        "fmi2EnterInitializationMode",
+                        St::Init,
+                    ),
+                    Op::ExitInit => (
+                        fmi.fmi2ExitInitializationMode,
+                        Function::ExitInitializationMode,
+                        "fmi2ExitInitializationMode",
+                        St::StepComplete,
+                    ),
+                    _ => (
+                        fmi.fmi2Terminate,
+                        Function::Terminate,
+                        "fmi2Terminate",
+                        St::Terminated,
+                    ),
+                };
+                let s = unsafe { call(c) };
+                let l = self.legal_now(f);
+                self.judge(name, l, s, next);
             }
             Op::Ready => {
                 self.apply(&Op::SetupExperiment {
@@ -55,11 +71,6 @@ impl Session<'_> {
                 });
                 self.apply(&Op::EnterInit);
                 self.apply(&Op::ExitInit);
-            }
-            Op::Terminate => {
-                let s = unsafe { (fmi.fmi2Terminate)(c) };
-                let l = self.legal_now(Function::Terminate);
-                self.judge("fmi2Terminate", l, s, St::Terminated);
             }
             Op::Reset => {
                 let s = unsafe { (fmi.fmi2Reset)(c) };
