@@ -299,11 +299,15 @@ mod attack_class {
         Step { h: f64, stop: Option<f64> },
     }
 
+    type Strings = &'static [(&'static str, &'static str)];
+    type Integers = &'static [(&'static str, i32)];
+    type Reals = &'static [(&'static str, f64)];
+
     struct Attack {
         class: &'static str,
-        strings: &'static [(&'static str, &'static str)],
-        integers: &'static [(&'static str, i32)],
-        reals: &'static [(&'static str, f64)],
+        strings: Strings,
+        integers: Integers,
+        reals: Reals,
         at: At,
         /// Text the log line must hold besides the refused variable and value (or the
         /// step size `h = ... s`).
@@ -312,8 +316,8 @@ mod attack_class {
 
     const fn set(
         class: &'static str,
-        integers: &'static [(&'static str, i32)],
-        reals: &'static [(&'static str, f64)],
+        integers: Integers,
+        reals: Reals,
         at: At,
         needles: &'static [&'static str],
     ) -> Attack {
@@ -329,25 +333,29 @@ mod attack_class {
 
     const fn step(
         class: &'static str,
-        strings: &'static [(&'static str, &'static str)],
-        integers: &'static [(&'static str, i32)],
-        reals: &'static [(&'static str, f64)],
+        strings: Strings,
+        integers: Integers,
+        reals: Reals,
         h: f64,
         needles: &'static [&'static str],
     ) -> Attack {
         Attack {
-            class,
             strings,
-            integers,
-            reals,
             at: At::Step { h, stop: None },
-            needles,
+            ..set(class, integers, reals, At::Init, needles)
         }
     }
 
     use At::{Init, Instantiated};
-    const FLAT: &[(&str, &str)] = &[("road_class", "flat")];
-    const ROAD_B: &[(&str, &str)] = &[("road_class", "B")];
+    const FLAT: Strings = &[("road_class", "flat")];
+    const ROAD_B: Strings = &[("road_class", "B")];
+    const ROAD_A: Strings = &[("road_class", "A")];
+    const N_ROAD_10K: Integers = &[("N_road", 10_000)];
+    /// 300 km/h over road knots 0.1 mm apart: the table ends after a short distance.
+    const FINE_H_INT: Reals = &[("h_int", 1e-7)];
+    /// The plant's refusal of a step that needs too many internal RK4 steps.
+    const RK4: &[&str] = &["RK4 substeps"];
+    const FAST_FINE: Reals = &[("v", 300.0), ("road_knot_spacing", 1e-4)];
     const ATTACKS: &[Attack] = &[
         // Crash: tens of GB allocated (an OOM kill) or a panic in the road table.
         set(
@@ -400,56 +408,42 @@ mod attack_class {
         set("hang", &[], &[("h_int", 1e-300)], Init, &[]),
         set("hang", &[], &[("h_int", 5e-324)], Instantiated, &[]),
         set("hang", &[], &[("h_int", 1e-12)], Init, &[]),
-        step("hang", FLAT, &[], &[], 1e300, &["RK4 substeps"]),
-        step("hang", FLAT, &[], &[], f64::MAX, &["RK4 substeps"]),
-        step("hang", FLAT, &[], &[], 1e6, &["RK4 substeps"]),
-        step("hang", FLAT, &[], &[], 1e20, &["RK4 substeps"]),
-        step("hang", FLAT, &[], &[], 100.0001, &["RK4 substeps"]),
-        step(
-            "hang",
-            FLAT,
-            &[],
-            &[("h_int", 1e-7)],
-            1.0,
-            &["RK4 substeps"],
-        ),
-        step(
-            "hang",
-            ROAD_B,
-            &[],
-            &[("h_int", 1e-7)],
-            1.0,
-            &["RK4 substeps"],
-        ),
+        step("hang", FLAT, &[], &[], 1e300, RK4),
+        step("hang", FLAT, &[], &[], f64::MAX, RK4),
+        step("hang", FLAT, &[], &[], 1e6, RK4),
+        step("hang", FLAT, &[], &[], 1e20, RK4),
+        step("hang", FLAT, &[], &[], 100.0001, RK4),
+        step("hang", FLAT, &[], FINE_H_INT, 1.0, RK4),
+        step("hang", ROAD_B, &[], FINE_H_INT, 1.0, RK4),
         step(
             "hang",
             &[("road_class", "flat"), ("valve_mode", "switching")],
             &[],
             &[("T_pwm", 1e-4), ("h_int", 1e-2), ("duty_inflate", 0.5)],
             1000.0,
-            &["RK4 substeps"],
+            RK4,
         ),
         step(
             "hang",
-            &[("road_class", "A")],
-            &[("N_road", 10_000)],
-            &[("v", 300.0), ("road_knot_spacing", 1e-4)],
+            ROAD_A,
+            N_ROAD_10K,
+            FAST_FINE,
             100.0,
             &["N_road = 10000"],
         ),
         step(
             "hang",
-            &[("road_class", "A")],
-            &[("N_road", 10_000)],
-            &[("v", 300.0), ("road_knot_spacing", 1e-4)],
+            ROAD_A,
+            N_ROAD_10K,
+            FAST_FINE,
             10.0,
             &["N_road = 10000"],
         ),
         step(
             "hang",
-            &[("road_class", "A")],
+            ROAD_A,
             &[("N_road", 5_000)],
-            &[("v", 300.0), ("road_knot_spacing", 1e-4)],
+            FAST_FINE,
             1.0,
             &["N_road = 5000"],
         ),
