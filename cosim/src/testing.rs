@@ -130,21 +130,20 @@ const VR_LABEL: u32 = 8;
 const VR_LABEL_OUT: u32 = 9;
 const VR_U2: u32 = 10;
 
-fn var(
-    name: &str,
-    vr: u32,
-    t: VarType,
-    c: Causality,
-    v: Variability,
-    i: Option<Initial>,
-) -> VariableInfo {
+/// What `set_each` stores of a value the mock takes as it is.
+fn as_given<T: Clone>(_: &mut MockSlave, v: &T) -> SlaveResult<T> {
+    Ok(v.clone())
+}
+
+/// A variable with the FMI 2.0 default `initial` of its causality and variability.
+fn var(name: &str, vr: u32, t: VarType, c: Causality, v: Variability) -> VariableInfo {
     VariableInfo {
         name: name.into(),
         value_reference: vr,
         var_type: t,
         causality: c,
         variability: v,
-        initial: i,
+        initial: VariableInfo::default_initial(c, v),
     }
 }
 
@@ -154,66 +153,20 @@ impl MockSlave {
         use VarType as T;
         use Variability as V;
         let variables = vec![
-            var("u", VR_U, T::Real, C::Input, V::Continuous, None),
-            var(
-                "y",
-                VR_Y,
-                T::Real,
-                C::Output,
-                V::Continuous,
-                Some(Initial::Calculated),
-            ),
-            var(
-                "k",
-                VR_K,
-                T::Real,
-                C::Parameter,
-                V::Fixed,
-                Some(Initial::Exact),
-            ),
-            var(
-                "x",
-                VR_X,
-                T::Real,
-                C::Local,
-                V::Continuous,
-                Some(Initial::Approx),
-            ),
-            var(
-                "count",
-                VR_COUNT,
-                T::Integer,
-                C::Output,
-                V::Discrete,
-                Some(Initial::Calculated),
-            ),
-            var("offset", VR_OFFSET, T::Integer, C::Input, V::Discrete, None),
-            var("enable", VR_ENABLE, T::Boolean, C::Input, V::Discrete, None),
-            var(
-                "positive",
-                VR_POSITIVE,
-                T::Boolean,
-                C::Output,
-                V::Discrete,
-                Some(Initial::Calculated),
-            ),
-            var(
-                "label",
-                VR_LABEL,
-                T::String,
-                C::Parameter,
-                V::Fixed,
-                Some(Initial::Exact),
-            ),
-            var(
-                "label_out",
-                VR_LABEL_OUT,
-                T::String,
-                C::Output,
-                V::Discrete,
-                Some(Initial::Calculated),
-            ),
-            var("u2", VR_U2, T::Real, C::Input, V::Continuous, None),
+            var("u", VR_U, T::Real, C::Input, V::Continuous),
+            var("y", VR_Y, T::Real, C::Output, V::Continuous),
+            var("k", VR_K, T::Real, C::Parameter, V::Fixed),
+            VariableInfo {
+                initial: Some(Initial::Approx),
+                ..var("x", VR_X, T::Real, C::Local, V::Continuous)
+            },
+            var("count", VR_COUNT, T::Integer, C::Output, V::Discrete),
+            var("offset", VR_OFFSET, T::Integer, C::Input, V::Discrete),
+            var("enable", VR_ENABLE, T::Boolean, C::Input, V::Discrete),
+            var("positive", VR_POSITIVE, T::Boolean, C::Output, V::Discrete),
+            var("label", VR_LABEL, T::String, C::Parameter, V::Fixed),
+            var("label_out", VR_LABEL_OUT, T::String, C::Output, V::Discrete),
+            var("u2", VR_U2, T::Real, C::Input, V::Continuous),
         ];
         MockSlave {
             name: name.into(),
@@ -306,6 +259,53 @@ impl MockSlave {
         }
     }
 
+    /// `call`, legal in phase `from` only (a violation otherwise), leads to phase `to`;
+    /// the output follows the inputs there.
+    fn advance(&mut self, call: &str, from: Phase, to: Phase) {
+        if self.phase != from {
+            self.violation(format!("{call} in {:?}", self.phase));
+        }
+        self.phase = to;
+        self.refresh();
+    }
+
+    /// A getter's loop: each value from `value`; an unknown value reference is fmi2Error.
+    fn get_each<T>(
+        &mut self,
+        call: &'static str,
+        vrs: &[u32],
+        out: &mut [T],
+        value: impl Fn(&Self, u32) -> Option<T>,
+    ) -> SlaveResult {
+        self.before_get(call);
+        for (vr, o) in vrs.iter().zip(out) {
+            *o = value(self, *vr).ok_or_else(|| SlaveError::new(call, FailStatus::Error))?;
+        }
+        Ok(())
+    }
+
+    /// A setter's loop: each value checked by the calling rules, then by `accept` (which
+    /// may refuse or change it), stored in `slot`; an unknown value reference is
+    /// fmi2Error. In initialization mode the output follows at once.
+    fn set_each<T>(
+        &mut self,
+        call: &'static str,
+        vrs: &[u32],
+        values: &[T],
+        accept: impl Fn(&mut Self, &T) -> SlaveResult<T>,
+        slot: impl Fn(&mut Self, u32) -> Option<&mut T>,
+    ) -> SlaveResult {
+        for (vr, v) in vrs.iter().zip(values) {
+            self.before_set(*vr, call)?;
+            let v = accept(self, v)?;
+            *slot(self, *vr).ok_or_else(|| SlaveError::new(call, FailStatus::Error))? = v;
+        }
+        if self.phase == Phase::Initialization {
+            self.refresh();
+        }
+        Ok(())
+    }
+
     fn before_set(&mut self, vr: u32, call: &'static str) -> SlaveResult {
         let phase = self.phase;
         let v = self.info(vr, call)?;
@@ -372,20 +372,20 @@ impl Slave for MockSlave {
     }
 
     fn enter_initialization_mode(&mut self) -> SlaveResult {
-        if self.phase != Phase::Setup {
-            self.violation(format!("fmi2EnterInitializationMode in {:?}", self.phase));
-        }
-        self.phase = Phase::Initialization;
-        self.refresh();
+        self.advance(
+            "fmi2EnterInitializationMode",
+            Phase::Setup,
+            Phase::Initialization,
+        );
         Ok(())
     }
 
     fn exit_initialization_mode(&mut self) -> SlaveResult {
-        if self.phase != Phase::Initialization {
-            self.violation(format!("fmi2ExitInitializationMode in {:?}", self.phase));
-        }
-        self.phase = Phase::StepComplete;
-        self.refresh();
+        self.advance(
+            "fmi2ExitInitializationMode",
+            Phase::Initialization,
+            Phase::StepComplete,
+        );
         Ok(())
     }
 
@@ -432,23 +432,18 @@ impl Slave for MockSlave {
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> SlaveResult {
-        self.before_get("fmi2GetReal");
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            *out = match *vr {
-                VR_U => self.u,
-                VR_Y => self.y,
-                VR_K => self.k,
-                VR_X => self.x,
-                VR_U2 => self.u2,
-                _ => return Err(SlaveError::new("fmi2GetReal", FailStatus::Error)),
-            };
-        }
-        Ok(())
+        self.get_each("fmi2GetReal", vrs, values, |m, vr| match vr {
+            VR_U => Some(m.u),
+            VR_Y => Some(m.y),
+            VR_K => Some(m.k),
+            VR_X => Some(m.x),
+            VR_U2 => Some(m.u2),
+            _ => None,
+        })
     }
 
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> SlaveResult {
-        for (vr, v) in vrs.iter().zip(values) {
-            self.before_set(*vr, "fmi2SetReal")?;
+        let accept = |m: &mut Self, v: &f64| {
             if *v <= REFUSED_AT_OR_BELOW {
                 return Err(SlaveError {
                     call: "fmi2SetReal",
@@ -456,94 +451,63 @@ impl Slave for MockSlave {
                     detail: format!("mock refuses {v} (<= {REFUSED_AT_OR_BELOW})"),
                 });
             }
-            let v = &if *v >= CLAMPED_AT_OR_ABOVE {
+            Ok(if *v >= CLAMPED_AT_OR_ABOVE {
                 // Stored changed: fmi2Warning, which the master takes as success.
-                self.warnings += 1;
+                m.warnings += 1;
                 CLAMPED_AT_OR_ABOVE
             } else {
                 *v
-            };
-            match *vr {
-                VR_U => self.u = *v,
-                VR_U2 => self.u2 = *v,
-                VR_K => self.k = *v,
-                VR_X => self.x = *v,
-                _ => return Err(SlaveError::new("fmi2SetReal", FailStatus::Error)),
-            }
-        }
-        if self.phase == Phase::Initialization {
-            self.refresh();
-        }
-        Ok(())
+            })
+        };
+        self.set_each("fmi2SetReal", vrs, values, accept, |m, vr| match vr {
+            VR_U => Some(&mut m.u),
+            VR_U2 => Some(&mut m.u2),
+            VR_K => Some(&mut m.k),
+            VR_X => Some(&mut m.x),
+            _ => None,
+        })
     }
 
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> SlaveResult {
-        self.before_get("fmi2GetInteger");
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            *out = match *vr {
-                VR_COUNT => self.count,
-                VR_OFFSET => self.offset,
-                _ => return Err(SlaveError::new("fmi2GetInteger", FailStatus::Error)),
-            };
-        }
-        Ok(())
+        self.get_each("fmi2GetInteger", vrs, values, |m, vr| match vr {
+            VR_COUNT => Some(m.count),
+            VR_OFFSET => Some(m.offset),
+            _ => None,
+        })
     }
 
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> SlaveResult {
-        for (vr, v) in vrs.iter().zip(values) {
-            self.before_set(*vr, "fmi2SetInteger")?;
-            match *vr {
-                VR_OFFSET => self.offset = *v,
-                _ => return Err(SlaveError::new("fmi2SetInteger", FailStatus::Error)),
-            }
-        }
-        if self.phase == Phase::Initialization {
-            self.refresh();
-        }
-        Ok(())
+        self.set_each("fmi2SetInteger", vrs, values, as_given, |m, vr| {
+            (vr == VR_OFFSET).then_some(&mut m.offset)
+        })
     }
 
     fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> SlaveResult {
-        self.before_get("fmi2GetBoolean");
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            *out = match *vr {
-                VR_ENABLE => self.enable,
-                VR_POSITIVE => self.y > 0.0,
-                _ => return Err(SlaveError::new("fmi2GetBoolean", FailStatus::Error)),
-            };
-        }
-        Ok(())
+        self.get_each("fmi2GetBoolean", vrs, values, |m, vr| match vr {
+            VR_ENABLE => Some(m.enable),
+            VR_POSITIVE => Some(m.y > 0.0),
+            _ => None,
+        })
     }
 
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> SlaveResult {
-        for (vr, v) in vrs.iter().zip(values) {
-            self.before_set(*vr, "fmi2SetBoolean")?;
-            match *vr {
-                VR_ENABLE => self.enable = *v,
-                _ => return Err(SlaveError::new("fmi2SetBoolean", FailStatus::Error)),
-            }
-        }
-        Ok(())
+        self.set_each("fmi2SetBoolean", vrs, values, as_given, |m, vr| {
+            (vr == VR_ENABLE).then_some(&mut m.enable)
+        })
     }
 
     fn get_string(&mut self, vrs: &[u32]) -> SlaveResult<Vec<String>> {
-        self.before_get("fmi2GetString");
-        vrs.iter()
-            .map(|vr| match *vr {
-                VR_LABEL | VR_LABEL_OUT => Ok(self.label.clone()),
-                _ => Err(SlaveError::new("fmi2GetString", FailStatus::Error)),
-            })
-            .collect()
+        let mut values = vec![String::new(); vrs.len()];
+        self.get_each("fmi2GetString", vrs, &mut values, |m, vr| match vr {
+            VR_LABEL | VR_LABEL_OUT => Some(m.label.clone()),
+            _ => None,
+        })?;
+        Ok(values)
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[String]) -> SlaveResult {
-        for (vr, v) in vrs.iter().zip(values) {
-            self.before_set(*vr, "fmi2SetString")?;
-            match *vr {
-                VR_LABEL => self.label = v.clone(),
-                _ => return Err(SlaveError::new("fmi2SetString", FailStatus::Error)),
-            }
-        }
-        Ok(())
+        self.set_each("fmi2SetString", vrs, values, as_given, |m, vr| {
+            (vr == VR_LABEL).then_some(&mut m.label)
+        })
     }
 }
