@@ -245,22 +245,12 @@ pub fn export(
         let spec = d
             .resolve()
             .map_err(|m| SspError::new(file, format!("field `{field}`"), m))?;
+        let max = spec
+            .max_seconds(s.start_time, h, n_steps)
+            .map_err(|m| SspError::new(file, format!("field `{field}`"), m))?;
         let key = match &spec {
-            DelaySpec::Steps(n) => {
-                let tau = *n as f64 * h;
-                (constant_text(tau), tau, "exact".to_string())
-            }
-            DelaySpec::Expr {
-                expr,
-                max_delay,
-                mode,
-            } => {
-                let max = match max_delay {
-                    Some(m) => *m,
-                    None => expr
-                        .max_delay(s.start_time, h, n_steps)
-                        .map_err(|m| SspError::new(file, format!("field `{field}`"), m))?,
-                };
+            DelaySpec::Steps(_) => (constant_text(max), max, "exact".to_string()),
+            DelaySpec::Expr { expr, mode, .. } => {
                 (expr.text().to_string(), max, mode.name().to_string())
             }
         };

@@ -145,6 +145,18 @@ pub enum DelaySpec {
 }
 
 impl DelaySpec {
+    /// The largest delay (s) over a run of `n` steps of `h` from `t0`: for an expression
+    /// its declared `max_delay`, else its largest value at the communication points.
+    pub fn max_seconds(&self, t0: f64, h: f64, n: u64) -> Result<f64, String> {
+        match self {
+            DelaySpec::Steps(k) => Ok(*k as f64 * h),
+            DelaySpec::Expr {
+                max_delay: Some(m), ..
+            } => Ok(*m),
+            DelaySpec::Expr { expr, .. } => expr.max_delay(t0, h, n),
+        }
+    }
+
     pub fn describe(&self) -> String {
         match self {
             DelaySpec::Steps(n) => format!("{n} steps"),

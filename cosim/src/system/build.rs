@@ -267,17 +267,10 @@ impl Simulation {
                                 DelaySpec::Steps(n) => {
                                     (LineKind::Steps(*n), *n as f64, DelayMode::Exact)
                                 }
-                                DelaySpec::Expr {
-                                    expr,
-                                    max_delay,
-                                    mode,
-                                } => {
-                                    let max_s = match max_delay {
-                                        Some(m) => *m,
-                                        None => expr
-                                            .max_delay(t0, h, n_steps)
-                                            .map_err(|m| sc.field_error(&field, m))?,
-                                    };
+                                DelaySpec::Expr { expr, mode, .. } => {
+                                    let max_s = spec
+                                        .max_seconds(t0, h, n_steps)
+                                        .map_err(|m| sc.field_error(&field, m))?;
                                     let p = match profiles
                                         .iter()
                                         .position(|p| p.expr.text() == expr.text())
