@@ -124,10 +124,6 @@ impl InProcessModel for ControllerModel {
         "m_s_hat",
     ];
 
-    fn start(&mut self, _: f64, _: Option<f64>) -> Result<(), String> {
-        Ok(())
-    }
-
     fn step(&mut self, _t: f64, h: f64, u: &[f64]) -> Result<(), String> {
         let inputs = ControllerInputs {
             x1: u[0],

@@ -13,8 +13,11 @@ pub trait InProcessModel {
     const INPUTS: &'static [&'static str];
     const OUTPUTS: &'static [&'static str];
     /// Called by `enter_initialization_mode` with the start and stop times, before any
-    /// input is set: the model starts from the inputs it was built with.
-    fn start(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), String>;
+    /// input is set: the model starts from the inputs it was built with. By default it
+    /// needs nothing there.
+    fn start(&mut self, _start_time: f64, _stop_time: Option<f64>) -> Result<(), String> {
+        Ok(())
+    }
     /// Advance from `t` by `h` with `inputs` (in `INPUTS` order) held over the step.
     fn step(&mut self, t: f64, h: f64, inputs: &[f64]) -> Result<(), String>;
     /// The outputs now, in `OUTPUTS` order.

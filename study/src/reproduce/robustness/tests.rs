@@ -225,13 +225,8 @@ fn the_tuned_study_has_its_own_statistics_and_is_paired_with_the_paper_one() {
     let a = &vs["adaptive"];
     assert_eq!(a["conditions"], 7);
     // Tuned 4 < 5, 1 = 1 (not lower), 16 > 10, 0.5 < 0.7, 8 < 9, (failed), 2 > 1.
-    assert_eq!(
-        (
-            a["rmse_mm"]["pairs"].clone(),
-            a["rmse_mm"]["tuned_lower"].clone()
-        ),
-        (json!(6), json!(3))
-    );
+    let r = &a["rmse_mm"];
+    assert_eq!((&r["pairs"], &r["tuned_lower"]), (&json!(6), &json!(3)));
     // Equal mass errors are never lower; air 1 g < 4 g in every pair.
     assert_eq!(a["mass_err_max_kg"]["tuned_lower"], 0);
     assert_eq!(a["air_kg"]["tuned_lower"], 6);
@@ -242,13 +237,8 @@ fn the_tuned_study_has_its_own_statistics_and_is_paired_with_the_paper_one() {
     // and 8 not; air 1 g < 2 g in all 6 pairs; mass 1 kg > 0: never lower.
     let spec = versus_spec(&tuned, &paper).unwrap();
     let h = &spec["hmpc"];
-    assert_eq!(
-        (
-            h["rmse_mm"]["pairs"].clone(),
-            h["rmse_mm"]["proposed_lower"].clone()
-        ),
-        (json!(6), json!(4))
-    );
+    let r = &h["rmse_mm"];
+    assert_eq!((&r["pairs"], &r["proposed_lower"]), (&json!(6), &json!(4)));
     assert_eq!(h["air_kg"]["proposed_lower"], 6);
     assert_eq!(h["mass_err_max_kg"]["proposed_lower"], 0);
     assert!(spec.get("adaptive").is_none(), "{spec}");
