@@ -220,14 +220,19 @@ mod tests {
         l
     }
 
+    /// `l.read(steps)` is `v`, to the bit, for each `(steps, v)`, in this order.
+    fn assert_reads(l: &mut DelayLine, cases: &[(f64, f64)]) {
+        for &(steps, v) in cases {
+            assert_eq!(l.read(steps).unwrap(), v, "{steps} steps back");
+        }
+    }
+
     #[test]
     fn whole_and_fractional_reads_of_a_ramp() {
         let mut l = ramp_line(10.0, 100, DelayMode::Exact);
-        assert_eq!(l.read(0.0).unwrap(), 100.0);
-        assert_eq!(l.read(3.0).unwrap(), 97.0);
-        assert_eq!(l.read(2.25).unwrap(), 97.75);
+        assert_reads(&mut l, &[(0.0, 100.0), (3.0, 97.0), (2.25, 97.75)]);
         assert_eq!(l.read_steps(10).unwrap(), 90.0);
-        assert_eq!(l.read(10.0).unwrap(), 90.0);
+        assert_reads(&mut l, &[(10.0, 90.0)]);
     }
 
     #[test]
@@ -236,10 +241,9 @@ mod tests {
         l.reset(5.0);
         l.push(6.0);
         l.push(7.0);
-        assert_eq!(l.read(2.0).unwrap(), 5.0);
-        assert_eq!(l.read(7.5).unwrap(), 5.0);
+        assert_reads(&mut l, &[(2.0, 5.0), (7.5, 5.0)]);
         assert_eq!(l.read_steps(15).unwrap(), 5.0);
-        assert_eq!(l.read(1.5).unwrap(), 5.5);
+        assert_reads(&mut l, &[(1.5, 5.5)]);
     }
 
     #[test]

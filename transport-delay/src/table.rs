@@ -86,34 +86,45 @@ mod tests {
         Table::new(points, Interpolation::Linear).unwrap()
     }
 
+    /// `s.eval(t)` is `v`, to the bit, for each `(t, v)`.
+    fn assert_evals(s: &Table, cases: &[(f64, f64)]) {
+        for &(t, v) in cases {
+            assert_eq!(s.eval(t), v, "t = {t}");
+        }
+    }
+
     #[test]
     fn linear_table_ramps_and_holds() {
         let s = linear(&[[4.0, 300.0], [4.5, 330.0], [8.0, 330.0], [8.5, 360.0]]);
-        assert_eq!(s.eval(0.0), 300.0);
-        assert_eq!(s.eval(4.0), 300.0);
-        assert_eq!(s.eval(4.25), 315.0);
-        assert_eq!(s.eval(4.5), 330.0);
-        assert_eq!(s.eval(6.0), 330.0);
-        assert_eq!(s.eval(100.0), 360.0);
+        let cases = [
+            (0.0, 300.0),
+            (4.0, 300.0),
+            (4.25, 315.0),
+            (4.5, 330.0),
+            (6.0, 330.0),
+            (100.0, 360.0),
+        ];
+        assert_evals(&s, &cases);
     }
 
     #[test]
     fn step_table_switches_at_the_point() {
         let s = Table::new(&[[0.0, 0.0], [5.0, 0.05], [13.0, 0.0]], Interpolation::Step).unwrap();
-        assert_eq!(s.eval(4.999), 0.0);
-        assert_eq!(s.eval(5.0), 0.05);
-        // 5000 steps of 1 ms computed as a product still switches at step 5000.
-        assert_eq!(s.eval(5000.0 * 0.001), 0.05);
-        assert_eq!(s.eval(12.999), 0.05);
-        assert_eq!(s.eval(13.0), 0.0);
+        let cases = [
+            (4.999, 0.0),
+            (5.0, 0.05),
+            // 5000 steps of 1 ms computed as a product still switches at step 5000.
+            (5000.0 * 0.001, 0.05),
+            (12.999, 0.05),
+            (13.0, 0.0),
+        ];
+        assert_evals(&s, &cases);
     }
 
     #[test]
     fn repeated_time_is_a_jump_in_a_linear_table() {
         let s = linear(&[[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [2.0, 4.0]]);
-        assert_eq!(s.eval(0.5), 0.0);
-        assert_eq!(s.eval(1.0), 2.0);
-        assert_eq!(s.eval(1.5), 3.0);
+        assert_evals(&s, &[(0.5, 0.0), (1.0, 2.0), (1.5, 3.0)]);
     }
 
     #[test]
