@@ -22,6 +22,21 @@ fn run(args: &[&str]) -> (i32, String) {
     harness("run", args)
 }
 
+/// `harness run` on the scenario edited by `edit`, then `args`: exit 2 (bad input) with a
+/// message holding every needle; the message.
+fn bad_input(
+    dir: &Path,
+    edit: impl Fn(String) -> String,
+    args: &[&str],
+    needles: &[&str],
+) -> String {
+    let s = scenario(dir, edit);
+    let (code, msg) = run(&[&[s.to_str().unwrap()], args].concat());
+    assert_eq!(code, 2, "{msg}");
+    assert!(needles.iter().all(|n| msg.contains(n)), "{msg}");
+    msg
+}
+
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
         .unwrap()
@@ -40,13 +55,8 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 #[test]
 fn negative_stop_time_reaches_the_range_check() {
     let d = tmp("neg");
-    let s = scenario(&d, |t| t);
-    let (code, msg) = run(&[s.to_str().unwrap(), "--stop-time", "-1", "-q"]);
-    assert_eq!(code, 2, "{msg}");
-    assert!(
-        msg.contains("--stop-time") && msg.contains("-1 is not within"),
-        "{msg}"
-    );
+    let needles = ["--stop-time", "-1 is not within"];
+    bad_input(&d, |t| t, &["--stop-time", "-1", "-q"], &needles);
 }
 
 #[test]
@@ -54,54 +64,39 @@ fn a_directory_as_the_fmu_is_called_a_directory() {
     let d = tmp("dir");
     let fmu_dir = d.join("plant.fmu");
     std::fs::create_dir_all(&fmu_dir).unwrap();
-    let s = scenario(&d, |t| {
-        t.replacen(
-            &root()
-                .join("target/fmu/mrd_aas_plant.fmu")
-                .display()
-                .to_string(),
-            fmu_dir.to_str().unwrap(),
-            1,
-        )
-    });
-    let (code, msg) = run(&[
-        s.to_str().unwrap(),
-        "-q",
-        "--out",
-        d.join("o").to_str().unwrap(),
-    ]);
-    assert_eq!(code, 2, "{msg}");
-    assert!(msg.contains("is a directory"), "{msg}");
+    let plant = root().join("target/fmu/mrd_aas_plant.fmu");
+    let msg = bad_input(
+        &d,
+        |t| t.replacen(&plant.display().to_string(), fmu_dir.to_str().unwrap(), 1),
+        &["-q", "--out", d.join("o").to_str().unwrap()],
+        &["is a directory"],
+    );
     assert!(!msg.contains("does not exist"), "{msg}");
 }
 
 #[test]
 fn nan_in_a_table_is_named() {
     let d = tmp("nan");
-    let s = scenario(&d, |t| t.replace("[5, 0.05]", "[5, NaN]"));
-    let (code, msg) = run(&[s.to_str().unwrap(), "-q"]);
-    assert_eq!(code, 2, "{msg}");
-    assert!(
-        msg.contains("`NaN`") && msg.contains("signals[1].table"),
-        "{msg}"
-    );
+    let nan = |t: String| t.replace("[5, 0.05]", "[5, NaN]");
+    bad_input(&d, nan, &["-q"], &["`NaN`", "signals[1].table"]);
 }
 
 /// D7: a mass signal the plant refuses at t = 0 is bad input.
 #[test]
 fn a_refused_mass_signal_is_exit_2() {
     let d = tmp("mass");
-    let s = scenario(&d, |t| t.replace("\"value\": 300.0", "\"value\": -300.0"));
-    let out = d.join("o");
-    let (code, msg) = run(&[
-        s.to_str().unwrap(),
-        "-q",
-        "--stop-time",
-        "0.05",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 2, "{msg}");
+    let msg = bad_input(
+        &d,
+        |t| t.replace("\"value\": 300.0", "\"value\": -300.0"),
+        &[
+            "-q",
+            "--stop-time",
+            "0.05",
+            "--out",
+            d.join("o").to_str().unwrap(),
+        ],
+        &[],
+    );
     assert!(msg.contains("m_s") || msg.contains("fmi2SetReal"), "{msg}");
 }
 
@@ -111,14 +106,8 @@ fn a_refused_parameter_keeps_the_earlier_results() {
     let d = tmp("keep");
     let out = d.join("o");
     let good = scenario(&d, |t| t);
-    let (code, msg) = run(&[
-        good.to_str().unwrap(),
-        "-q",
-        "--stop-time",
-        "0.05",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let args = ["-q", "--stop-time", "0.05", "--out", out.to_str().unwrap()];
+    let (code, msg) = run(&[&[good.to_str().unwrap()][..], &args].concat());
     assert_eq!(code, 0, "{msg}");
     let before = files(&out);
     assert!(before.iter().any(|(f, _)| f == "controller.csv"));
@@ -128,14 +117,7 @@ fn a_refused_parameter_keeps_the_earlier_results() {
         ("\"v\": 40.0", "\"v\": 40.0, \"m_u\": -30.0"),
     ] {
         let bad = scenario(&d, |t| t.replace(from, to));
-        let (code, msg) = run(&[
-            bad.to_str().unwrap(),
-            "-q",
-            "--stop-time",
-            "0.05",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let (code, msg) = run(&[&[bad.to_str().unwrap()][..], &args].concat());
         assert_eq!(code, 2, "{to}: {msg}");
         assert_eq!(files(&out), before, "{to}");
         let mut names: Vec<String> = std::fs::read_dir(&d)

@@ -2,7 +2,7 @@
 //! determinism across --jobs, kill and resume, failed points, bad input.
 
 mod common;
-use common::{packaged_fmu, root, scratch, HARNESS};
+use common::{harness, packaged_fmu, root, scratch, HARNESS};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -301,18 +301,9 @@ fn tune_writes_a_best_scenario_that_reproduces_its_objective() {
     let f = d.join("tune.json");
     std::fs::write(&f, text).unwrap();
     let out = d.join("out");
-    let r = Command::new(HARNESS)
-        .args([
-            "tune",
-            f.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--jobs",
-            "2",
-        ])
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", stderr(&r));
+    let (f, o) = (f.to_str().unwrap(), out.to_str().unwrap());
+    let (code, text) = harness("tune", &[f, "--out", o, "--jobs", "2"]);
+    assert_eq!(code, 0, "{text}");
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows[0], "index,generation,k1,rmse_mm,status,reason");
@@ -332,17 +323,10 @@ fn tune_writes_a_best_scenario_that_reproduces_its_objective() {
     // The best scenario, run on its own where it was written, gives the same objective
     // to the bit.
     let best_scn = out.join("best_scenario.json");
-    let run = Command::new(HARNESS)
-        .args([
-            "run",
-            best_scn.to_str().unwrap(),
-            "--out",
-            d.join("run").to_str().unwrap(),
-            "-q",
-        ])
-        .output()
-        .unwrap();
-    assert!(run.status.success(), "{}", stderr(&run));
+    let run_out = d.join("run");
+    let (b, o) = (best_scn.to_str().unwrap(), run_out.to_str().unwrap());
+    let (code, text) = harness("run", &[b, "--out", o, "-q"]);
+    assert_eq!(code, 0, "{text}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("run/summary.json")).unwrap())
             .unwrap();
