@@ -71,3 +71,9 @@ pub fn set_string<M: Model>(m: &mut M, name: &str, v: &str) -> SetResult {
         _ => panic!("{name} is not a settable String"),
     }
 }
+
+/// `exit_initialization` at t = 0 with a log of its own: the refusal's message, if any.
+pub fn initialize<M: Model>(m: &mut M) -> Result<(), String> {
+    m.exit_initialization(0.0, &mut crate::MemoryLog::default())
+        .map_err(|e| e.to_string())
+}

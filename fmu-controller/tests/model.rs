@@ -1,6 +1,6 @@
 //! The controller FMU at the Model-trait level: the network file, input checks, the
 //! variable table and bit-identical state save/restore.
-use fmi2_export::testing::{get_real, get_string, set_real, set_string};
+use fmi2_export::testing::{get_real, get_string, initialize, set_real, set_string};
 use fmi2_export::{Causality, Model, StepOutcome};
 use mrd_aas_controller::{ControllerFmu, NETWORK_FILE};
 use std::path::{Path, PathBuf};
@@ -94,7 +94,7 @@ fn non_finite_input_is_refused_naming_the_input() {
     }
     // A pressure that is finite but impossible is refused when set, naming the input,
     // the value and the range; the step runs on the last valid one.
-    m.exit_initialization(0.0, &mut Collect::default()).unwrap();
+    initialize(&mut m).unwrap();
     let e = set_real(&mut m, "x3", -2.0).unwrap_err().to_string();
     assert!(
         e.contains("x3")
@@ -119,10 +119,7 @@ fn unknown_law_and_bad_parameters_are_named() {
     assert!(e.contains("lqr") && e.contains("adaptive, hmpc, pi"), "{e}");
     set_string(&mut m, "law", "hmpc").unwrap();
     set_real(&mut m, "m_min", 400.0).unwrap();
-    let e = m
-        .exit_initialization(0.0, &mut Collect::default())
-        .unwrap_err()
-        .to_string();
+    let e = initialize(&mut m).unwrap_err();
     assert!(e.contains("m_max") && e.contains("m_min"), "{e}");
 }
 
@@ -173,7 +170,7 @@ fn state_save_and_restore_continue_bit_identically() {
     for law in ["adaptive", "hmpc", "pi"] {
         let mut m = ready();
         set_string(&mut m, "law", law).unwrap();
-        m.exit_initialization(0.0, &mut Collect::default()).unwrap();
+        initialize(&mut m).unwrap();
         drive(&mut m, 0, 400);
         let copy = m.clone();
         let bytes = fmi2_export::state::encode_model(&m).unwrap();
@@ -316,12 +313,8 @@ fn a_network_from_the_cache_has_the_bits_of_a_fresh_parse() {
         assert!(same_network(first.network().unwrap(), &fresh), "{file}");
         assert!(same_network(second.network().unwrap(), &fresh), "{file}");
         // And the law the two instances run gives the same bits.
-        first
-            .exit_initialization(0.0, &mut Collect::default())
-            .unwrap();
-        second
-            .exit_initialization(0.0, &mut Collect::default())
-            .unwrap();
+        initialize(&mut first).unwrap();
+        initialize(&mut second).unwrap();
         assert!(
             drive(&mut first, 0, 300) == drive(&mut second, 0, 300),
             "{file}"

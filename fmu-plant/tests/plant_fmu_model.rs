@@ -1,7 +1,7 @@
 //! The plant FMU at the level of the `Model` trait: variable table, bad-value rules,
 //! initialization, stepping, and state save/restore.
 
-use fmi2_export::testing::{get_real, set_integer, set_real, set_string, variable};
+use fmi2_export::testing::{get_real, initialize, set_integer, set_real, set_string, variable};
 use fmi2_export::{Access, Causality, Model, StepOutcome, Variable};
 use mrd_aas_plant::PlantFmu;
 use suspension::plant::{PlantInputs, PlantParams};
@@ -16,7 +16,7 @@ fn initialized(setup: impl FnOnce(&mut PlantFmu)) -> PlantFmu {
     let mut m = PlantFmu::new_default();
     setup(&mut m);
     m.setup_experiment(0.0, Some(1.0), None).unwrap();
-    m.exit_initialization(0.0, &mut TestLog::default()).unwrap();
+    initialize(&mut m).unwrap();
     m
 }
 
@@ -99,7 +99,7 @@ fn outputs_in_initialization_mode_are_the_initial_state() {
     // Static equilibrium: p = p_atm + m_s g / A_as.
     let expect = 1.0133 + 330.0 * 9.807 / 0.0072 / 1e5;
     assert!((p_before - expect).abs() < 1e-12, "{p_before} vs {expect}");
-    m.exit_initialization(0.0, &mut TestLog::default()).unwrap();
+    initialize(&mut m).unwrap();
     assert_eq!(get_real(&m, "p").to_bits(), p_before.to_bits());
 }
 
@@ -174,10 +174,7 @@ fn bad_parameters_are_refused_by_name_and_value() {
     assert!(err.contains("N_road") && err.contains("= 1"), "{err}");
     // A combination that is only wrong as a whole is refused at initialization.
     set_real(&mut m, "h_min_spring", 0.3).unwrap();
-    let err = m
-        .exit_initialization(0.0, &mut TestLog::default())
-        .unwrap_err()
-        .to_string();
+    let err = initialize(&mut m).unwrap_err();
     assert!(err.contains("h_min_spring") && err.contains("0.3"), "{err}");
     assert!(m.plant.is_none());
 }
