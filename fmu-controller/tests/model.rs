@@ -128,7 +128,7 @@ fn variable_table_is_valid_and_outputs_have_no_direct_feedthrough() {
     let vars = ControllerFmu::variables();
     fmi2_export::xml::check_table(&vars).unwrap();
     for v in &vars {
-        assert!(!v.description.is_empty(), "{} has a description", v.name);
+        assert!(!v.description.is_empty(), "{} has no description", v.name);
         if v.causality == Causality::Output {
             assert!(
                 v.depends_on.is_empty(),
