@@ -307,14 +307,17 @@ impl Plant {
         let mut dopri5 = self.dopri5;
         // Start of the last segment: the outputs show the valves as they were over it.
         let mut last_segment_start = t;
+        // RK4 returns the road at the segment's end, which the outputs at `t_end` reuse.
         let mut segment = |a: f64, b: f64, x: &mut X| match self.params.solver {
-            Solver::Rk4 => self.integrate_segment(a, b, t, &u, x),
-            Solver::Dopri5 => self.integrate_segment_dopri5((a, b), t, &u, x, &mut dopri5),
+            Solver::Rk4 => self.integrate_segment(a, b, t, &u, x).map(Some),
+            Solver::Dopri5 => self
+                .integrate_segment_dopri5((a, b), t, &u, x, &mut dopri5)
+                .map(|()| None),
         };
         let result = match self.params.valve_mode {
             ValveMode::Averaged => segment(t, t_end, &mut x),
             ValveMode::Switching => {
-                let mut r = Ok(());
+                let mut r = Ok(None);
                 let mut a = t;
                 for b in self.pwm_edges(t, h, &u).into_iter().chain([t_end]) {
                     r = segment(a, b, &mut x);
@@ -327,7 +330,7 @@ impl Plant {
                 r
             }
         };
-        result?;
+        let road_end = result?;
         self.x = x;
         self.dopri5 = dopri5;
         self.lift_off_time = x[LIFT];
@@ -337,7 +340,7 @@ impl Plant {
         // `open_fraction(t_end)`, which at a PWM edge depends on the rounding of
         // (t_end - t_start) / T_pwm.
         let valve_time = 0.5 * (last_segment_start + t_end);
-        self.outputs = self.compute_outputs(t_end, valve_time, &x, &u);
+        self.outputs = self.compute_outputs_on(t_end, valve_time, &x, &u, road_end);
         Ok(warnings)
     }
 
@@ -465,7 +468,7 @@ impl Plant {
     }
 
     /// RK4 over `[a, b]` in equal substeps with the valves fixed (their state at the
-    /// midpoint of the segment).
+    /// midpoint of the segment). Returns the road at `b` (`road_at(b)`).
     fn integrate_segment(
         &self,
         a: f64,
@@ -473,7 +476,7 @@ impl Plant {
         t_step: f64,
         u: &PlantInputs,
         x: &mut X,
-    ) -> Result<(), PlantError> {
+    ) -> Result<(f64, f64), PlantError> {
         let mut drive = self.drive(u, 0.5 * (a + b));
         // A settled coil has a zero rate, so every stage sees the same i_eff bits.
         if x[I_EFF] == u.damper_current {
@@ -482,6 +485,7 @@ impl Plant {
         let n = substep_count(b - a, self.derived.h_int);
         let hs = (b - a) / n as f64;
         let mut road_next = None;
+        let mut road_end = (0.0, 0.0);
         for j in 0..n {
             let t0 = a + j as f64 * hs;
             let t1 = if j + 1 == n {
@@ -500,6 +504,7 @@ impl Plant {
             let road_m = self.road_at(tm);
             let road1 = self.road_at(t1);
             road_next = (j + 1 < n).then_some(road1);
+            road_end = road1;
             let (k1, _) = self.rhs_on(x, &drive, road0);
             let (k2, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k1), &drive, road_m);
             let (k3, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k2), &drive, road_m);
@@ -508,16 +513,28 @@ impl Plant {
             for i in 0..N {
                 next[i] += hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
             }
-            if let Err(what) = self.check_domain(&next) {
-                return Err(PlantError::LeftDomain {
-                    time: t1,
-                    last_good_time: t_step,
-                    what,
-                });
+            if !self.in_domain(&next) {
+                if let Err(what) = self.check_domain(&next) {
+                    return Err(PlantError::LeftDomain {
+                        time: t1,
+                        last_good_time: t_step,
+                        what,
+                    });
+                }
             }
             *x = next;
         }
-        Ok(())
+        Ok(road_end)
+    }
+
+    /// `check_domain(x).is_ok()`, without the messages: the substeps' test. Branch-free:
+    /// `v * 0.0` is 0 for a finite `v` and NaN otherwise, so the sum is 0 exactly when
+    /// every state is finite; the other tests are `check_domain`'s, negated alike.
+    #[inline(always)]
+    fn in_domain(&self, x: &X) -> bool {
+        let finite = x.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0;
+        let height = self.params.h0 + x[Z_S] - x[Z_U];
+        finite & !(x[M_A] <= 0.0) & !(x[TEMP] < 1.0) & !(height < self.params.h_min_spring)
     }
 
     fn check_domain(&self, x: &X) -> Result<(), String> {
@@ -654,8 +671,21 @@ impl Plant {
     /// Outputs at `t` with the valves as they are at `valve_time` (the midpoint of the
     /// step's last segment; `t` itself at the start).
     fn compute_outputs(&self, t: f64, valve_time: f64, x: &X, u: &PlantInputs) -> PlantOutputs {
+        self.compute_outputs_on(t, valve_time, x, u, None)
+    }
+
+    /// As `compute_outputs`, with `road_at(t)` given when the caller has it.
+    fn compute_outputs_on(
+        &self,
+        t: f64,
+        valve_time: f64,
+        x: &X,
+        u: &PlantInputs,
+        road: Option<(f64, f64)>,
+    ) -> PlantOutputs {
         let drive = self.drive(u, valve_time);
-        let (dx, aux) = self.rhs(t, x, &drive);
+        let road = road.unwrap_or_else(|| self.road_at(t));
+        let (dx, aux) = self.rhs_on(x, &drive, road);
         let delta = x[Z_S] - x[Z_U];
         let delta_dot = x[V_S] - x[V_U];
         PlantOutputs {

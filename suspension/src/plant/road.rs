@@ -42,6 +42,9 @@ pub struct Road {
     amplitude: Vec<f64>,
     /// `2 pi n_i`, rad/m.
     wavenumber: Vec<f64>,
+    /// `amplitude * wavenumber`, the slope's factor (the product `exact` used to form at
+    /// every term, `a * k * s` being `(a * k) * s`: the same bits).
+    slope_amplitude: Vec<f64>,
     phase: Vec<f64>,
     /// Sum at x = 0, subtracted so that `z_r(0) = 0`.
     offset: f64,
@@ -49,6 +52,9 @@ pub struct Road {
     inv_dx: f64,
     /// `[z_r, dz_r/dx]` at `x_k = k dx`.
     knots: Vec<[f64; 2]>,
+    /// `knots.len() - 1` as a float (0 without knots): `eval` interpolates for
+    /// `x / dx` in `[0, last_knot)`. Kept with `knots` by `set_knot_span`.
+    last_knot: f64,
     /// Knots the run is known to need (from its stop time), at most the capacity: growth
     /// stops there first instead of overshooting geometrically.
     planned: usize,
@@ -77,6 +83,12 @@ impl Road {
             road.wavenumber.push(2.0 * PI * ni);
             road.phase.push(rng.next_phase());
         }
+        road.slope_amplitude = road
+            .amplitude
+            .iter()
+            .zip(&road.wavenumber)
+            .map(|(a, k)| a * k)
+            .collect();
         // Same operations as `exact(0)`, so that the profile starts at exactly 0.
         road.offset = road
             .amplitude
@@ -101,10 +113,11 @@ impl Road {
     pub fn exact(&self, x: f64) -> (f64, f64) {
         let mut z = 0.0;
         let mut dz = 0.0;
-        for ((a, k), p) in self.amplitude.iter().zip(&self.wavenumber).zip(&self.phase) {
+        let terms = self.amplitude.iter().zip(&self.slope_amplitude);
+        for ((a, ak), (k, p)) in terms.zip(self.wavenumber.iter().zip(&self.phase)) {
             let (s, c) = (k * x + p).sin_cos();
             z += a * c;
-            dz -= a * k * s;
+            dz -= ak * s;
         }
         (z - self.offset, dz)
     }
@@ -170,6 +183,12 @@ impl Road {
             }
             table_cache::offer(&key, &self.knots);
         }
+        self.set_knot_span();
+    }
+
+    /// Updates `last_knot` after the table changed.
+    fn set_knot_span(&mut self) {
+        self.last_knot = self.knots.len().saturating_sub(1) as f64;
     }
 
     /// Everything a knot's value depends on besides its index.
@@ -240,7 +259,7 @@ impl Road {
 
     /// Table height and slope at `x` (cubic Hermite between knots). Beyond the table
     /// (not extended yet, or past its capacity) it falls back to the exact sum.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, x: f64) -> (f64, f64) {
         if self.is_flat() {
             return (0.0, 0.0);
@@ -248,14 +267,17 @@ impl Road {
         let u = x * self.inv_dx;
         // Compared as floats before the cast, so no distance (huge, NaN) can index past
         // the table: u in [0, len - 1) gives i + 1 < len.
-        if !(u >= 0.0 && u < self.knots.len().saturating_sub(1) as f64) {
-            return self.exact(x);
+        if !(u >= 0.0 && u < self.last_knot) {
+            return self.beyond_table(x);
         }
-        // Truncation is floor for u >= 0 (and cheaper than a libm call).
-        let i = u as usize;
+        // Truncation is floor for u >= 0 (and cheaper than a libm call); u < 2^22 here,
+        // so the signed cast is exact and cheaper than the unsigned one.
+        let i = u as i64 as usize;
         let s = u - i as f64;
-        let [z0, d0] = self.knots[i];
-        let [z1, d1] = self.knots[i + 1];
+        let [[z0, d0], [z1, d1]] = match self.knots.get(i..i + 2) {
+            Some(&[a, b]) => [a, b],
+            _ => return self.beyond_table(x),
+        };
         let dx = self.dx;
         let s2 = s * s;
         let s3 = s2 * s;
@@ -269,6 +291,14 @@ impl Road {
         let g11 = 3.0 * s2 - 2.0 * s;
         let slope = g00 * (z0 - z1) * self.inv_dx + g10 * d0 + g11 * d1;
         (z, slope)
+    }
+
+    /// `eval` outside the table: the exact sum (out of line, so that the table lookup
+    /// inlined into the integrator stays small).
+    #[cold]
+    #[inline(never)]
+    fn beyond_table(&self, x: f64) -> (f64, f64) {
+        self.exact(x)
     }
 }
 
