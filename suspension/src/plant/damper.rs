@@ -124,13 +124,33 @@ impl Damper {
         zeta_f: f64,
         coil: &CoilTerms,
     ) -> (f64, f64) {
+        let position = self.position_term(delta);
+        self.smooth_hysteretic_at(delta, delta_dot, zeta_f, coil, position)
+    }
+
+    /// The smooth model's soft pre-yield term `tanh(delta / x_w)`: it depends on the
+    /// deflection only, so an integrator can compute it ahead (the deflection of an RK
+    /// stage is known one stage before its velocity).
+    #[inline(always)]
+    pub fn position_term(&self, delta: f64) -> f64 {
+        fast_tanh(delta * self.inv_x_w)
+    }
+
+    /// As `smooth_hysteretic_with`, with `position = position_term(delta)` given.
+    #[inline(always)]
+    pub fn smooth_hysteretic_at(
+        &self,
+        delta: f64,
+        delta_dot: f64,
+        zeta_f: f64,
+        coil: &CoilTerms,
+        position: f64,
+    ) -> (f64, f64) {
         let (k, f_s) = (&coil.k, coil.f_s);
-        let force =
-            f_s * fast_tanh(
-                self.r_alpha * k.alpha * delta_dot + k.beta * fast_tanh(delta * self.inv_x_w),
-            ) + k.c * delta_dot
-                + self.k_acc * delta
-                + self.f_friction * zeta_f;
+        let force = f_s * fast_tanh(self.r_alpha * k.alpha * delta_dot + k.beta * position)
+            + k.c * delta_dot
+            + self.k_acc * delta
+            + self.f_friction * zeta_f;
         // sign(delta_dot) * zeta|zeta|; at delta_dot = 0 the rate is 0 whatever the sign.
         let dzeta = (delta_dot * self.inv_x_f) * (1.0 - delta_dot.signum() * zeta_f * zeta_f.abs());
         (force, dzeta)
@@ -173,15 +193,46 @@ impl Damper {
         i_cmd: f64,
         steady: Option<&CoilTerms>,
     ) -> DamperRates {
+        let position = self.position_term_of_model(delta);
+        self.rates_at(delta, delta_dot, zeta, i_eff, i_cmd, steady, position)
+    }
+
+    /// `position_term(delta)` for the smooth model, 0 (unused) for the others.
+    #[inline(always)]
+    pub fn position_term_of_model(&self, delta: f64) -> f64 {
+        match self.model {
+            DamperModel::SmoothHysteretic => self.position_term(delta),
+            DamperModel::Tanh | DamperModel::BoucWen => 0.0,
+        }
+    }
+
+    /// As `rates_cached`, with `position = position_term_of_model(delta)` given.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn rates_at(
+        &self,
+        delta: f64,
+        delta_dot: f64,
+        zeta: f64,
+        i_eff: f64,
+        i_cmd: f64,
+        steady: Option<&CoilTerms>,
+        position: f64,
+    ) -> DamperRates {
         let di_eff = self.coil_lag_rate(i_eff, i_cmd);
         let (force, dzeta) = match self.model {
             DamperModel::Tanh => (self.tanh.force(delta, delta_dot, i_cmd, 0.0), 0.0),
-            DamperModel::SmoothHysteretic => match steady {
-                Some(c) if c.i_eff == i_eff => {
-                    self.smooth_hysteretic_with(delta, delta_dot, zeta, c)
-                }
-                _ => self.smooth_hysteretic(delta, delta_dot, zeta, i_eff),
-            },
+            DamperModel::SmoothHysteretic => {
+                let computed;
+                let coil = match steady {
+                    Some(c) if c.i_eff == i_eff => c,
+                    _ => {
+                        computed = self.coil_terms(i_eff);
+                        &computed
+                    }
+                };
+                self.smooth_hysteretic_at(delta, delta_dot, zeta, coil, position)
+            }
             DamperModel::BoucWen => self.bouc_wen(delta_dot, zeta, i_eff),
         };
         DamperRates {

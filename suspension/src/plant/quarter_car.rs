@@ -486,6 +486,15 @@ impl Plant {
         let hs = (b - a) / n as f64;
         let mut road_next = None;
         let mut road_end = (0.0, 0.0);
+        // The damper's position term (a tanh of the deflection) of each stage is computed
+        // one stage ahead, before the tanh of the stage being evaluated: a stage's
+        // deflection needs only the previous stage's velocities (dz/dt = v, copied into
+        // the rates), so the two exp calls are independent and overlap. The deflections
+        // are formed with the operations of `axpy` and of the final combination, so the
+        // terms have the bits `rhs_on` would compute; only the order of work changes.
+        let damper = &self.derived.damper;
+        let position = |z_s: f64, z_u: f64| damper.position_term_of_model(z_s - z_u);
+        let mut position_1 = position(x[Z_S], x[Z_U]);
         for j in 0..n {
             let t0 = a + j as f64 * hs;
             let t1 = if j + 1 == n {
@@ -505,13 +514,25 @@ impl Plant {
             let road1 = self.road_at(t1);
             road_next = (j + 1 < n).then_some(road1);
             road_end = road1;
-            let (k1, _) = self.rhs_on(x, &drive, road0);
-            let (k2, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k1), &drive, road_m);
-            let (k3, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k2), &drive, road_m);
-            let (k4, _) = self.rhs_on(&axpy(x, hs, &k3), &drive, road1);
+            let half = 0.5 * hs;
+            // k1[Z_S] = x[V_S], k1[Z_U] = x[V_U]: stage 2's deflection.
+            let position_2 = position(x[Z_S] + half * x[V_S], x[Z_U] + half * x[V_U]);
+            let (k1, _) = self.rhs_at(x, &drive, road0, position_1);
+            let x2 = axpy(x, half, &k1);
+            let position_3 = position(x[Z_S] + half * x2[V_S], x[Z_U] + half * x2[V_U]);
+            let (k2, _) = self.rhs_at(&x2, &drive, road_m, position_2);
+            let x3 = axpy(x, half, &k2);
+            let position_4 = position(x[Z_S] + hs * x3[V_S], x[Z_U] + hs * x3[V_U]);
+            let (k3, _) = self.rhs_at(&x3, &drive, road_m, position_3);
+            let x4 = axpy(x, hs, &k3);
+            // k4[Z_S] = x4[V_S], k4[Z_U] = x4[V_U]: the next substep's deflection.
+            let w = hs / 6.0;
+            let next_z = |i: usize, v: usize| x[i] + w * (k1[i] + 2.0 * (k2[i] + k3[i]) + x4[v]);
+            let position_next = position(next_z(Z_S, V_S), next_z(Z_U, V_U));
+            let (k4, _) = self.rhs_at(&x4, &drive, road1, position_4);
             let mut next = *x;
             for i in 0..N {
-                next[i] += hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+                next[i] += w * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
             }
             if !self.in_domain(&next) {
                 if let Err(what) = self.check_domain(&next) {
@@ -523,6 +544,7 @@ impl Plant {
                 }
             }
             *x = next;
+            position_1 = position_next;
         }
         Ok(road_end)
     }
@@ -585,7 +607,21 @@ impl Plant {
 
     /// The right-hand side with the road under the wheel given (`road_at` of the time).
     #[inline(always)]
-    fn rhs_on(&self, x: &X, u: &Drive, (z_road, slope): (f64, f64)) -> (X, RateReport) {
+    fn rhs_on(&self, x: &X, u: &Drive, road: (f64, f64)) -> (X, RateReport) {
+        let position = self.derived.damper.position_term_of_model(x[Z_S] - x[Z_U]);
+        self.rhs_at(x, u, road, position)
+    }
+
+    /// As `rhs_on`, with the damper's position term of this state given
+    /// (`Damper::position_term_of_model` of `z_s - z_u`).
+    #[inline(always)]
+    fn rhs_at(
+        &self,
+        x: &X,
+        u: &Drive,
+        (z_road, slope): (f64, f64),
+        position: f64,
+    ) -> (X, RateReport) {
         let p = &self.params;
         let d = &self.derived;
         let gas = &p.gas;
@@ -603,13 +639,14 @@ impl Plant {
         let zr_dot = d.speed * slope;
         let (f_tire, lifted) = tire::force(d.f_t0, p.k_t, p.c_t, x[Z_U], x[V_U], z_r, zr_dot);
 
-        let dmp = d.damper.rates_cached(
+        let dmp = d.damper.rates_at(
             delta,
             delta_dot,
             x[ZETA],
             x[I_EFF],
             u.i_cmd,
             u.steady_coil.as_ref(),
+            position,
         );
 
         let flows = AirFlows {
