@@ -6,6 +6,9 @@ use super::params::{DamperModel, PlantParams};
 use crate::damper_tanh::{TanhCoefficients, TanhDamper};
 use serde::{Deserialize, Serialize};
 
+/// The sign bit of an `f64`.
+const SIGN_BIT: u64 = 1 << 63;
+
 /// Force of the damper and the rates of its two internal states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DamperRates {
@@ -152,7 +155,12 @@ impl Damper {
             + self.k_acc * delta
             + self.f_friction * zeta_f;
         // sign(delta_dot) * zeta|zeta|; at delta_dot = 0 the rate is 0 whatever the sign.
-        let dzeta = (delta_dot * self.inv_x_f) * (1.0 - delta_dot.signum() * zeta_f * zeta_f.abs());
+        // `delta_dot.signum() * zeta_f` is zeta_f with its sign flipped when delta_dot's
+        // sign bit is set (signum is +-1, also at +-0, and a product with -1 is an exact
+        // negation), formed here without signum's NaN select; a NaN delta_dot makes the
+        // rate NaN through its first factor either way.
+        let signed_zeta = f64::from_bits(zeta_f.to_bits() ^ (delta_dot.to_bits() & SIGN_BIT));
+        let dzeta = (delta_dot * self.inv_x_f) * (1.0 - signed_zeta * zeta_f.abs());
         (force, dzeta)
     }
 
@@ -197,6 +205,36 @@ impl Damper {
         self.rates_at(delta, delta_dot, zeta, i_eff, i_cmd, steady, position)
     }
 
+    /// `rates_at` of the smooth hysteretic model (for a caller that knows the model).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn smooth_rates_at(
+        &self,
+        delta: f64,
+        delta_dot: f64,
+        zeta: f64,
+        i_eff: f64,
+        i_cmd: f64,
+        steady: Option<&CoilTerms>,
+        position: f64,
+    ) -> DamperRates {
+        let di_eff = self.coil_lag_rate(i_eff, i_cmd);
+        let computed;
+        let coil = match steady {
+            Some(c) if c.i_eff == i_eff => c,
+            _ => {
+                computed = self.coil_terms(i_eff);
+                &computed
+            }
+        };
+        let (force, dzeta) = self.smooth_hysteretic_at(delta, delta_dot, zeta, coil, position);
+        DamperRates {
+            force,
+            dzeta,
+            di_eff,
+        }
+    }
+
     /// `position_term(delta)` for the smooth model, 0 (unused) for the others.
     #[inline(always)]
     pub fn position_term_of_model(&self, delta: f64) -> f64 {
@@ -223,15 +261,7 @@ impl Damper {
         let (force, dzeta) = match self.model {
             DamperModel::Tanh => (self.tanh.force(delta, delta_dot, i_cmd, 0.0), 0.0),
             DamperModel::SmoothHysteretic => {
-                let computed;
-                let coil = match steady {
-                    Some(c) if c.i_eff == i_eff => c,
-                    _ => {
-                        computed = self.coil_terms(i_eff);
-                        &computed
-                    }
-                };
-                self.smooth_hysteretic_at(delta, delta_dot, zeta, coil, position)
+                return self.smooth_rates_at(delta, delta_dot, zeta, i_eff, i_cmd, steady, position)
             }
             DamperModel::BoucWen => self.bouc_wen(delta_dot, zeta, i_eff),
         };

@@ -4,7 +4,7 @@
 use super::air_spring::{self, AirFlows};
 use super::damper::{CoilTerms, Damper};
 use super::error::PlantError;
-use super::params::{InitMode, PlantInputs, PlantParams, Solver, ValveMode};
+use super::params::{DamperModel, InitMode, PlantInputs, PlantParams, Solver, ValveMode};
 use super::road::Road;
 use super::tire;
 use super::valves::{self, ValveOrifice};
@@ -482,6 +482,24 @@ impl Plant {
         if x[I_EFF] == u.damper_current {
             drive.steady_coil = Some(self.derived.damper.coil_terms(x[I_EFF]));
         }
+        if self.derived.damper.model == DamperModel::SmoothHysteretic {
+            self.substeps::<true>(a, b, t_step, &drive, x)
+        } else {
+            self.substeps::<false>(a, b, t_step, &drive, x)
+        }
+    }
+
+    /// The substeps of `integrate_segment`. `SMOOTH`: the damper model is the smooth
+    /// hysteretic one (whose position term is computed a stage ahead, see below).
+    #[inline(always)]
+    fn substeps<const SMOOTH: bool>(
+        &self,
+        a: f64,
+        b: f64,
+        t_step: f64,
+        drive: &Drive,
+        x: &mut X,
+    ) -> Result<(f64, f64), PlantError> {
         let n = substep_count(b - a, self.derived.h_int);
         let hs = (b - a) / n as f64;
         let mut road_next = None;
@@ -492,8 +510,15 @@ impl Plant {
         // the rates), so the two exp calls are independent and overlap. The deflections
         // are formed with the operations of `axpy` and of the final combination, so the
         // terms have the bits `rhs_on` would compute; only the order of work changes.
+        // (Other models have no such term: 0, unused.)
         let damper = &self.derived.damper;
-        let position = |z_s: f64, z_u: f64| damper.position_term_of_model(z_s - z_u);
+        let position = |z_s: f64, z_u: f64| {
+            if SMOOTH {
+                damper.position_term(z_s - z_u)
+            } else {
+                0.0
+            }
+        };
         let mut position_1 = position(x[Z_S], x[Z_U]);
         for j in 0..n {
             let t0 = a + j as f64 * hs;
@@ -517,19 +542,19 @@ impl Plant {
             let half = 0.5 * hs;
             // k1[Z_S] = x[V_S], k1[Z_U] = x[V_U]: stage 2's deflection.
             let position_2 = position(x[Z_S] + half * x[V_S], x[Z_U] + half * x[V_U]);
-            let (k1, _) = self.rhs_at(x, &drive, road0, position_1);
+            let (k1, _) = self.rhs_at::<SMOOTH>(x, drive, road0, position_1);
             let x2 = axpy(x, half, &k1);
             let position_3 = position(x[Z_S] + half * x2[V_S], x[Z_U] + half * x2[V_U]);
-            let (k2, _) = self.rhs_at(&x2, &drive, road_m, position_2);
+            let (k2, _) = self.rhs_at::<SMOOTH>(&x2, drive, road_m, position_2);
             let x3 = axpy(x, half, &k2);
             let position_4 = position(x[Z_S] + hs * x3[V_S], x[Z_U] + hs * x3[V_U]);
-            let (k3, _) = self.rhs_at(&x3, &drive, road_m, position_3);
+            let (k3, _) = self.rhs_at::<SMOOTH>(&x3, drive, road_m, position_3);
             let x4 = axpy(x, hs, &k3);
             // k4[Z_S] = x4[V_S], k4[Z_U] = x4[V_U]: the next substep's deflection.
             let w = hs / 6.0;
             let next_z = |i: usize, v: usize| x[i] + w * (k1[i] + 2.0 * (k2[i] + k3[i]) + x4[v]);
             let position_next = position(next_z(Z_S, V_S), next_z(Z_U, V_U));
-            let (k4, _) = self.rhs_at(&x4, &drive, road1, position_4);
+            let (k4, _) = self.rhs_at::<SMOOTH>(&x4, drive, road1, position_4);
             let mut next = *x;
             for i in 0..N {
                 next[i] += w * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
@@ -609,13 +634,14 @@ impl Plant {
     #[inline(always)]
     fn rhs_on(&self, x: &X, u: &Drive, road: (f64, f64)) -> (X, RateReport) {
         let position = self.derived.damper.position_term_of_model(x[Z_S] - x[Z_U]);
-        self.rhs_at(x, u, road, position)
+        self.rhs_at::<false>(x, u, road, position)
     }
 
     /// As `rhs_on`, with the damper's position term of this state given
-    /// (`Damper::position_term_of_model` of `z_s - z_u`).
+    /// (`Damper::position_term_of_model` of `z_s - z_u`). `SMOOTH`: the caller knows
+    /// that the damper model is the smooth hysteretic one.
     #[inline(always)]
-    fn rhs_at(
+    fn rhs_at<const SMOOTH: bool>(
         &self,
         x: &X,
         u: &Drive,
@@ -639,15 +665,27 @@ impl Plant {
         let zr_dot = d.speed * slope;
         let (f_tire, lifted) = tire::force(d.f_t0, p.k_t, p.c_t, x[Z_U], x[V_U], z_r, zr_dot);
 
-        let dmp = d.damper.rates_at(
-            delta,
-            delta_dot,
-            x[ZETA],
-            x[I_EFF],
-            u.i_cmd,
-            u.steady_coil.as_ref(),
-            position,
-        );
+        let dmp = if SMOOTH {
+            d.damper.smooth_rates_at(
+                delta,
+                delta_dot,
+                x[ZETA],
+                x[I_EFF],
+                u.i_cmd,
+                u.steady_coil.as_ref(),
+                position,
+            )
+        } else {
+            d.damper.rates_at(
+                delta,
+                delta_dot,
+                x[ZETA],
+                x[I_EFF],
+                u.i_cmd,
+                u.steady_coil.as_ref(),
+                position,
+            )
+        };
 
         let flows = AirFlows {
             mdot_in: if u.open_in > 0.0 {
