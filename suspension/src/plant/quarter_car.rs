@@ -579,7 +579,13 @@ impl Plant {
     /// every state is finite; the other tests are `check_domain`'s, negated alike.
     #[inline(always)]
     fn in_domain(&self, x: &X) -> bool {
-        let finite = x.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0;
+        // Summed in two lanes (the order does not matter: any NaN gives NaN, zeros 0).
+        let mut lanes = [0.0; 2];
+        for pair in x.chunks_exact(2) {
+            lanes[0] += pair[0] * 0.0;
+            lanes[1] += pair[1] * 0.0;
+        }
+        let finite = lanes[0] + lanes[1] == 0.0;
         let height = self.params.h0 + x[Z_S] - x[Z_U];
         finite & !(x[M_A] <= 0.0) & !(x[TEMP] < 1.0) & !(height < self.params.h_min_spring)
     }

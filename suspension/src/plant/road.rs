@@ -272,8 +272,9 @@ impl Road {
         }
         // Truncation is floor for u >= 0 (and cheaper than a libm call); u < 2^22 here,
         // so the signed cast is exact and cheaper than the unsigned one.
-        let i = u as i64 as usize;
-        let s = u - i as f64;
+        let k = u as i64;
+        let s = u - k as f64;
+        let i = k as usize;
         let [[z0, d0], [z1, d1]] = match self.knots.get(i..i + 2) {
             Some(&[a, b]) => [a, b],
             _ => return self.beyond_table(x),
