@@ -319,7 +319,17 @@ impl Plant {
             ValveMode::Switching => {
                 let mut r = Ok(None);
                 let mut a = t;
-                for b in self.pwm_edges(t, h, &u).into_iter().chain([t_end]) {
+                // The edges in a stack buffer (a heap one only for a step of many periods).
+                let heap;
+                let inline = self.pwm_edges_inline(t, h, &u);
+                let edges: &[f64] = match &inline {
+                    Some((buffer, n)) => &buffer[..*n],
+                    None => {
+                        heap = self.pwm_edges(t, h, &u);
+                        &heap
+                    }
+                };
+                for &b in edges.iter().chain([&t_end]) {
                     r = segment(a, b, &mut x);
                     if r.is_err() {
                         break;
@@ -442,14 +452,30 @@ impl Plant {
     }
 
     fn pwm_edges(&self, t: f64, h: f64, u: &PlantInputs) -> Vec<f64> {
-        let tol = TIME_RTOL * h.max(t.abs() * 1e-3);
         valves::pwm_edges(
             t,
             h,
             self.t_start,
             self.params.t_pwm,
             &[u.duty_inflate, u.duty_deflate],
-            tol,
+            pwm_tolerance(t, h),
+        )
+    }
+
+    /// `pwm_edges` without allocating, when the step has few candidate instants.
+    fn pwm_edges_inline(
+        &self,
+        t: f64,
+        h: f64,
+        u: &PlantInputs,
+    ) -> Option<([f64; valves::INLINE_EDGES], usize)> {
+        valves::pwm_edges_inline(
+            t,
+            h,
+            self.t_start,
+            self.params.t_pwm,
+            &[u.duty_inflate, u.duty_deflate],
+            pwm_tolerance(t, h),
         )
     }
 
@@ -805,6 +831,11 @@ impl Plant {
             distance: self.derived.speed * (t - self.t_start),
         }
     }
+}
+
+/// Tolerance for merging PWM edges of the step `(t, t + h)`.
+fn pwm_tolerance(t: f64, h: f64) -> f64 {
+    TIME_RTOL * h.max(t.abs() * 1e-3)
 }
 
 #[inline]

@@ -73,35 +73,133 @@ pub fn open_fraction(mode: ValveMode, duty: f64, t: f64, t_start: f64, t_pwm: f6
     }
 }
 
-/// Switching instants strictly inside `(t, t + h)` of valves with these duties, sorted,
-/// without duplicates; instants within `tol` of each other or of the ends are merged.
+/// Switching instants strictly inside `(t, t + h)` of valves with these duties (at most
+/// two), sorted, without duplicates; instants within `tol` of each other or of the ends
+/// are merged.
 pub fn pwm_edges(t: f64, h: f64, t_start: f64, t_pwm: f64, duties: &[f64], tol: f64) -> Vec<f64> {
-    let mut edges = Vec::new();
-    let active: Vec<f64> = duties
-        .iter()
-        .copied()
-        .filter(|d| *d > 0.0 && *d < 1.0)
-        .collect();
-    if active.is_empty() {
-        return edges;
+    let plan = EdgePlan::new(t, h, t_start, t_pwm, duties);
+    let mut edges = vec![0.0; plan.candidates()];
+    let n = plan.edges_into(t, h, t_start, t_pwm, tol, &mut edges);
+    edges.truncate(n);
+    edges
+}
+
+/// Most candidate instants `pwm_edges_inline` handles without allocating.
+pub const INLINE_EDGES: usize = 24;
+
+/// `pwm_edges` into a stack buffer: `Some((buffer, count))` with the edges in
+/// `buffer[..count]`, or `None` when the step has more than [`INLINE_EDGES`] candidate
+/// instants (then call `pwm_edges`). The same instants, by the same operations.
+pub fn pwm_edges_inline(
+    t: f64,
+    h: f64,
+    t_start: f64,
+    t_pwm: f64,
+    duties: &[f64],
+    tol: f64,
+) -> Option<([f64; INLINE_EDGES], usize)> {
+    let plan = EdgePlan::new(t, h, t_start, t_pwm, duties);
+    if plan.candidates() > INLINE_EDGES {
+        return None;
     }
-    // Saturating: a period index beyond i64 (a time of 1e15 s at T_pwm = 1e-4 s) must not
-    // overflow. The caller bounds h / T_pwm, so the loop below is short.
-    let k0 = (((t - t_start) / t_pwm).floor() as i64).saturating_sub(1);
-    let k1 = (((t + h - t_start) / t_pwm).floor() as i64).saturating_add(1);
-    for k in k0..=k1 {
-        let base = k as f64;
-        let mut candidates = vec![t_start + base * t_pwm];
-        candidates.extend(active.iter().map(|d| t_start + (base + d) * t_pwm));
-        for e in candidates {
-            if e > t + tol && e < t + h - tol {
-                edges.push(e);
-            }
+    let mut edges = [0.0; INLINE_EDGES];
+    let n = plan.edges_into(t, h, t_start, t_pwm, tol, &mut edges);
+    Some((edges, n))
+}
+
+/// The periods and switching duties a step's edges come from.
+struct EdgePlan {
+    /// Duties strictly between 0 and 1 (the valves that switch), in order.
+    active: [f64; 2],
+    n_active: usize,
+    k0: i64,
+    k1: i64,
+}
+
+impl EdgePlan {
+    /// `duties`: at most two (the plant's inflation and deflation valves).
+    fn new(t: f64, h: f64, t_start: f64, t_pwm: f64, duties: &[f64]) -> EdgePlan {
+        assert!(
+            duties.len() <= 2,
+            "pwm_edges: {} duties, at most 2",
+            duties.len()
+        );
+        let mut active = [0.0; 2];
+        let mut n_active = 0;
+        for d in duties.iter().copied().filter(|d| *d > 0.0 && *d < 1.0) {
+            active[n_active] = d;
+            n_active += 1;
+        }
+        if n_active == 0 {
+            return EdgePlan {
+                active,
+                n_active,
+                k0: 0,
+                k1: -1,
+            };
+        }
+        // Saturating: a period index beyond i64 (a time of 1e15 s at T_pwm = 1e-4 s) must
+        // not overflow. The caller bounds h / T_pwm, so the periods are few.
+        let k0 = (((t - t_start) / t_pwm).floor() as i64).saturating_sub(1);
+        let k1 = (((t + h - t_start) / t_pwm).floor() as i64).saturating_add(1);
+        EdgePlan {
+            active,
+            n_active,
+            k0,
+            k1,
         }
     }
-    edges.sort_by(f64::total_cmp);
-    edges.dedup_by(|a, b| (*a - *b).abs() <= tol);
-    edges
+
+    /// Candidate instants (an upper bound of the edges): each period's start and each
+    /// switching valve's closing instant in it; none when no valve switches.
+    fn candidates(&self) -> usize {
+        if self.n_active == 0 {
+            return 0;
+        }
+        let periods = (self.k1 as i128 - self.k0 as i128 + 1).max(0);
+        usize::try_from(periods * (1 + self.n_active as i128)).unwrap_or(usize::MAX)
+    }
+
+    /// Writes the edges, sorted and merged, to `out[..n]` (`out` holds `candidates()`)
+    /// and returns `n`.
+    fn edges_into(
+        &self,
+        t: f64,
+        h: f64,
+        t_start: f64,
+        t_pwm: f64,
+        tol: f64,
+        out: &mut [f64],
+    ) -> usize {
+        if self.n_active == 0 {
+            return 0;
+        }
+        let mut n = 0;
+        let mut keep = |e: f64| {
+            if e > t + tol && e < t + h - tol {
+                out[n] = e;
+                n += 1;
+            }
+        };
+        for k in self.k0..=self.k1 {
+            let base = k as f64;
+            keep(t_start + base * t_pwm);
+            for d in &self.active[..self.n_active] {
+                keep(t_start + (base + d) * t_pwm);
+            }
+        }
+        let edges = &mut out[..n];
+        edges.sort_unstable_by(f64::total_cmp);
+        // `Vec::dedup_by`: an instant within `tol` of the last one kept is dropped.
+        let mut kept = 0;
+        for i in 0..edges.len() {
+            if kept == 0 || !((edges[i] - edges[kept - 1]).abs() <= tol) {
+                edges[kept] = edges[i];
+                kept += 1;
+            }
+        }
+        kept
+    }
 }
 
 #[cfg(test)]
@@ -124,6 +222,78 @@ mod tests {
             }
         }
         assert!(n > 10_000);
+    }
+
+    /// The allocating implementation `pwm_edges` had before it went through `EdgePlan`.
+    fn edges_before(
+        t: f64,
+        h: f64,
+        t_start: f64,
+        t_pwm: f64,
+        duties: &[f64],
+        tol: f64,
+    ) -> Vec<f64> {
+        let mut edges = Vec::new();
+        let active: Vec<f64> = duties
+            .iter()
+            .copied()
+            .filter(|d| *d > 0.0 && *d < 1.0)
+            .collect();
+        if active.is_empty() {
+            return edges;
+        }
+        let k0 = (((t - t_start) / t_pwm).floor() as i64).saturating_sub(1);
+        let k1 = (((t + h - t_start) / t_pwm).floor() as i64).saturating_add(1);
+        for k in k0..=k1 {
+            let base = k as f64;
+            let mut candidates = vec![t_start + base * t_pwm];
+            candidates.extend(active.iter().map(|d| t_start + (base + d) * t_pwm));
+            for e in candidates {
+                if e > t + tol && e < t + h - tol {
+                    edges.push(e);
+                }
+            }
+        }
+        edges.sort_by(f64::total_cmp);
+        edges.dedup_by(|a, b| (*a - *b).abs() <= tol);
+        edges
+    }
+
+    #[test]
+    fn inline_and_heap_edges_have_the_bits_of_the_allocating_version() {
+        let mut rng = crate::plant::road::SplitMix64::new(0x0ed9e5);
+        let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let (mut inline_used, mut edges_seen) = (0, 0);
+        for case in 0..20_000 {
+            let t_pwm = [0.02, 1e-3, 1e-4, 0.0137][case % 4];
+            let t_start = [0.0, 0.25, -3.0][case % 3];
+            let t = t_start + unit() * 50.0;
+            let h = [1e-3, 5e-3, 0.02, 0.1 * unit() + 1e-6][case % 4];
+            // Duties on a coarse grid too, so that edges of both valves coincide.
+            let duty = |u: f64| {
+                if case % 5 == 0 {
+                    (u * 4.0).round() / 4.0
+                } else {
+                    u * 1.2 - 0.1
+                }
+            };
+            let duties = [duty(unit()), duty(unit())];
+            let tol = 1e-9 * h.max(t.abs() * 1e-3);
+            let want = edges_before(t, h, t_start, t_pwm, &duties, tol);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&pwm_edges(t, h, t_start, t_pwm, &duties, tol)),
+                bits(&want)
+            );
+            if let Some((buffer, n)) = pwm_edges_inline(t, h, t_start, t_pwm, &duties, tol) {
+                assert_eq!(bits(&buffer[..n]), bits(&want), "case {case}");
+                inline_used += 1;
+            }
+            edges_seen += want.len();
+        }
+        // Both paths were exercised, on steps that do switch.
+        assert!(inline_used > 5_000 && inline_used < 20_000, "{inline_used}");
+        assert!(edges_seen > 20_000, "{edges_seen}");
     }
 
     #[test]
