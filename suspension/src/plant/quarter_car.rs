@@ -37,6 +37,14 @@ const N: usize = 12;
 
 type X = [f64; N];
 
+/// What an RK4 segment leaves for the outputs at its end `b`: `road_at(b)`, and the
+/// smooth damper's position term of the end state (`None` for the other models).
+#[derive(Debug, Clone, Copy)]
+struct SegmentEnd {
+    road: (f64, f64),
+    position: Option<f64>,
+}
+
 /// Relative tolerance for rounding `h / h_int` and for comparing times.
 const TIME_RTOL: f64 = 1e-9;
 
@@ -307,7 +315,8 @@ impl Plant {
         let mut dopri5 = self.dopri5;
         // Start of the last segment: the outputs show the valves as they were over it.
         let mut last_segment_start = t;
-        // RK4 returns the road at the segment's end, which the outputs at `t_end` reuse.
+        // RK4 returns the road (and the damper's position term) at the segment's end,
+        // which the outputs at `t_end` reuse.
         let mut segment = |a: f64, b: f64, x: &mut X| match self.params.solver {
             Solver::Rk4 => self.integrate_segment(a, b, t, &u, x).map(Some),
             Solver::Dopri5 => self
@@ -340,7 +349,7 @@ impl Plant {
                 r
             }
         };
-        let road_end = result?;
+        let segment_end = result?;
         self.x = x;
         self.dopri5 = dopri5;
         self.lift_off_time = x[LIFT];
@@ -350,7 +359,7 @@ impl Plant {
         // `open_fraction(t_end)`, which at a PWM edge depends on the rounding of
         // (t_end - t_start) / T_pwm.
         let valve_time = 0.5 * (last_segment_start + t_end);
-        self.outputs = self.compute_outputs_on(t_end, valve_time, &x, &u, road_end);
+        self.outputs = self.compute_outputs_on(t_end, valve_time, &x, &u, segment_end);
         Ok(warnings)
     }
 
@@ -494,7 +503,7 @@ impl Plant {
     }
 
     /// RK4 over `[a, b]` in equal substeps with the valves fixed (their state at the
-    /// midpoint of the segment). Returns the road at `b` (`road_at(b)`).
+    /// midpoint of the segment). Returns what the outputs at `b` can reuse.
     fn integrate_segment(
         &self,
         a: f64,
@@ -502,7 +511,7 @@ impl Plant {
         t_step: f64,
         u: &PlantInputs,
         x: &mut X,
-    ) -> Result<(f64, f64), PlantError> {
+    ) -> Result<SegmentEnd, PlantError> {
         let mut drive = self.drive(u, 0.5 * (a + b));
         // A settled coil has a zero rate, so every stage sees the same i_eff bits.
         if x[I_EFF] == u.damper_current {
@@ -525,7 +534,7 @@ impl Plant {
         t_step: f64,
         drive: &Drive,
         x: &mut X,
-    ) -> Result<(f64, f64), PlantError> {
+    ) -> Result<SegmentEnd, PlantError> {
         let n = substep_count(b - a, self.derived.h_int);
         let hs = (b - a) / n as f64;
         let mut road_next = None;
@@ -597,7 +606,10 @@ impl Plant {
             *x = next;
             position_1 = position_next;
         }
-        Ok(road_end)
+        Ok(SegmentEnd {
+            road: road_end,
+            position: SMOOTH.then_some(position_1),
+        })
     }
 
     /// `check_domain(x).is_ok()`, without the messages: the substeps' test. Branch-free:
@@ -781,18 +793,22 @@ impl Plant {
         self.compute_outputs_on(t, valve_time, x, u, None)
     }
 
-    /// As `compute_outputs`, with `road_at(t)` given when the caller has it.
+    /// As `compute_outputs`, with what the last segment left at `t` when the caller has it.
     fn compute_outputs_on(
         &self,
         t: f64,
         valve_time: f64,
         x: &X,
         u: &PlantInputs,
-        road: Option<(f64, f64)>,
+        end: Option<SegmentEnd>,
     ) -> PlantOutputs {
         let drive = self.drive(u, valve_time);
-        let road = road.unwrap_or_else(|| self.road_at(t));
-        let (dx, aux) = self.rhs_on(x, &drive, road);
+        let road = end.map_or_else(|| self.road_at(t), |e| e.road);
+        let position = match end.and_then(|e| e.position) {
+            Some(p) => p,
+            None => self.derived.damper.position_term_of_model(x[Z_S] - x[Z_U]),
+        };
+        let (dx, aux) = self.rhs_at::<false>(x, &drive, road, position);
         let delta = x[Z_S] - x[Z_U];
         let delta_dot = x[V_S] - x[V_U];
         PlantOutputs {
