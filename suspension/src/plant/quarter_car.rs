@@ -614,7 +614,8 @@ impl Plant {
 
     /// `check_domain(x).is_ok()`, without the messages: the substeps' test. Branch-free:
     /// `v * 0.0` is 0 for a finite `v` and NaN otherwise, so the sum is 0 exactly when
-    /// every state is finite; the other tests are `check_domain`'s, negated alike.
+    /// every state is finite; the other tests are `check_domain`'s, negated (with every
+    /// state finite no operand is NaN, and `h0 + z_s - z_u` cannot become NaN).
     #[inline(always)]
     fn in_domain(&self, x: &X) -> bool {
         // Summed in two lanes (the order does not matter: any NaN gives NaN, zeros 0).
@@ -625,7 +626,7 @@ impl Plant {
         }
         let finite = lanes[0] + lanes[1] == 0.0;
         let height = self.params.h0 + x[Z_S] - x[Z_U];
-        finite & !(x[M_A] <= 0.0) & !(x[TEMP] < 1.0) & !(height < self.params.h_min_spring)
+        finite & (x[M_A] > 0.0) & (x[TEMP] >= 1.0) & (height >= self.params.h_min_spring)
     }
 
     fn check_domain(&self, x: &X) -> Result<(), String> {

@@ -193,7 +193,8 @@ impl EdgePlan {
         // `Vec::dedup_by`: an instant within `tol` of the last one kept is dropped.
         let mut kept = 0;
         for i in 0..edges.len() {
-            if kept == 0 || !((edges[i] - edges[kept - 1]).abs() <= tol) {
+            let merged = kept > 0 && (edges[i] - edges[kept - 1]).abs() <= tol;
+            if !merged {
                 edges[kept] = edges[i];
                 kept += 1;
             }
