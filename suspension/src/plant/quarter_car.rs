@@ -678,8 +678,13 @@ impl Plant {
     /// The right-hand side with the road under the wheel given (`road_at` of the time).
     #[inline(always)]
     fn rhs_on(&self, x: &X, u: &Drive, road: (f64, f64)) -> (X, RateReport) {
-        let position = self.derived.damper.position_term_of_model(x[Z_S] - x[Z_U]);
-        self.rhs_at::<false>(x, u, road, position)
+        let damper = &self.derived.damper;
+        if damper.model == DamperModel::SmoothHysteretic {
+            let position = damper.position_term(x[Z_S] - x[Z_U]);
+            self.rhs_at::<true>(x, u, road, position)
+        } else {
+            self.rhs_at::<false>(x, u, road, 0.0)
+        }
     }
 
     /// As `rhs_on`, with the damper's position term of this state given
