@@ -881,4 +881,80 @@ mod tests {
         assert_eq!(substep_count(1e-9, 1e-4), 1);
         assert_eq!(substep_count(0.0005, 1e-4), 5);
     }
+
+    /// The RK4 step as it was written before its work was reordered (the damper's position
+    /// term a stage ahead, the outputs reusing the last substep's road): every right-hand
+    /// side through `rhs_on`, four road lookups per substep.
+    fn plain_rk4(plant: &Plant, t: f64, h: f64, u: &PlantInputs, x: &mut X) {
+        let (a, b) = (t, t + h);
+        let mut drive = plant.drive(u, 0.5 * (a + b));
+        if x[I_EFF] == u.damper_current {
+            drive.steady_coil = Some(plant.derived.damper.coil_terms(x[I_EFF]));
+        }
+        let n = substep_count(b - a, plant.derived.h_int);
+        let hs = (b - a) / n as f64;
+        for j in 0..n {
+            let t0 = a + j as f64 * hs;
+            let t1 = if j + 1 == n {
+                b
+            } else {
+                a + (j + 1) as f64 * hs
+            };
+            let tm = t0 + 0.5 * hs;
+            let (k1, _) = plant.rhs(t0, x, &drive);
+            let (k2, _) = plant.rhs(tm, &axpy(x, 0.5 * hs, &k1), &drive);
+            let (k3, _) = plant.rhs(tm, &axpy(x, 0.5 * hs, &k2), &drive);
+            let (k4, _) = plant.rhs(t1, &axpy(x, hs, &k3), &drive);
+            for i in 0..N {
+                x[i] += hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn reordered_rk4_steps_have_the_bits_of_the_plain_rk4() {
+        let models = [
+            DamperModel::SmoothHysteretic,
+            DamperModel::BoucWen,
+            DamperModel::Tanh,
+        ];
+        for model in models {
+            let params = PlantParams {
+                damper_model: model,
+                ..PlantParams::default()
+            };
+            let u0 = PlantInputs::default();
+            let h = 1e-3;
+            let mut plant = Plant::new(params, &u0, 0.0, Some(600.0 * h)).unwrap();
+            let mut fastest = 0.0f64;
+            for k in 0..600 {
+                // Valves in turn, a current held (settled coil) or changing, a disturbance.
+                let phase = k / 100;
+                let u = PlantInputs {
+                    duty_inflate: [0.0, 0.6, 0.0, 1.0, 0.0, 0.2][phase],
+                    duty_deflate: [0.0, 0.0, 0.5, 0.0, 0.0, 0.2][phase],
+                    damper_current: [0.0, 1.0, 1.0, 2.0 + 0.001 * k as f64, 0.5, 0.0][phase],
+                    d_n: [0.0, 0.0, 0.0, 0.0, 0.02, 0.0][phase],
+                    ..u0
+                };
+                let t = plant.time();
+                let mut stepped = plant.clone();
+                stepped.step(t, h, &u).unwrap();
+                // The reference runs on the stepped plant's road (the step extends the table).
+                let mut x = plant.x;
+                plain_rk4(&stepped, t, h, &u, &mut x);
+                assert_eq!(
+                    stepped.x.map(f64::to_bits),
+                    x.map(f64::to_bits),
+                    "{model:?}, step {k}"
+                );
+                let outputs = stepped.compute_outputs(t + h, 0.5 * (t + (t + h)), &x, &u);
+                assert_eq!(format!("{:?}", stepped.outputs()), format!("{outputs:?}"));
+                fastest = fastest.max(stepped.outputs().delta_dot.abs());
+                plant = stepped;
+            }
+            // The road moved the suspension: the damper terms were exercised.
+            assert!(fastest > 1e-3, "{model:?}: {fastest}");
+        }
+    }
 }
