@@ -4,7 +4,7 @@
 use super::air_spring::{self, AirFlows};
 use super::damper::{CoilTerms, Damper};
 use super::error::PlantError;
-use super::params::{InitMode, PlantInputs, PlantParams, Solver, ValveMode};
+use super::params::{DamperModel, InitMode, PlantInputs, PlantParams, Solver, ValveMode};
 use super::road::Road;
 use super::tire;
 use super::valves::{self, ValveOrifice};
@@ -36,6 +36,14 @@ const LIFT: usize = 11;
 const N: usize = 12;
 
 type X = [f64; N];
+
+/// What an RK4 segment leaves for the outputs at its end `b`: `road_at(b)`, and the
+/// smooth damper's position term of the end state (`None` for the other models).
+#[derive(Debug, Clone, Copy)]
+struct SegmentEnd {
+    road: (f64, f64),
+    position: Option<f64>,
+}
 
 /// Relative tolerance for rounding `h / h_int` and for comparing times.
 const TIME_RTOL: f64 = 1e-9;
@@ -307,16 +315,30 @@ impl Plant {
         let mut dopri5 = self.dopri5;
         // Start of the last segment: the outputs show the valves as they were over it.
         let mut last_segment_start = t;
+        // RK4 returns the road (and the damper's position term) at the segment's end,
+        // which the outputs at `t_end` reuse.
         let mut segment = |a: f64, b: f64, x: &mut X| match self.params.solver {
-            Solver::Rk4 => self.integrate_segment(a, b, t, &u, x),
-            Solver::Dopri5 => self.integrate_segment_dopri5((a, b), t, &u, x, &mut dopri5),
+            Solver::Rk4 => self.integrate_segment(a, b, t, &u, x).map(Some),
+            Solver::Dopri5 => self
+                .integrate_segment_dopri5((a, b), t, &u, x, &mut dopri5)
+                .map(|()| None),
         };
         let result = match self.params.valve_mode {
             ValveMode::Averaged => segment(t, t_end, &mut x),
             ValveMode::Switching => {
-                let mut r = Ok(());
+                let mut r = Ok(None);
                 let mut a = t;
-                for b in self.pwm_edges(t, h, &u).into_iter().chain([t_end]) {
+                // The edges in a stack buffer (a heap one only for a step of many periods).
+                let heap;
+                let inline = self.pwm_edges_inline(t, h, &u);
+                let edges: &[f64] = match &inline {
+                    Some((buffer, n)) => &buffer[..*n],
+                    None => {
+                        heap = self.pwm_edges(t, h, &u);
+                        &heap
+                    }
+                };
+                for &b in edges.iter().chain([&t_end]) {
                     r = segment(a, b, &mut x);
                     if r.is_err() {
                         break;
@@ -327,7 +349,7 @@ impl Plant {
                 r
             }
         };
-        result?;
+        let segment_end = result?;
         self.x = x;
         self.dopri5 = dopri5;
         self.lift_off_time = x[LIFT];
@@ -337,7 +359,7 @@ impl Plant {
         // `open_fraction(t_end)`, which at a PWM edge depends on the rounding of
         // (t_end - t_start) / T_pwm.
         let valve_time = 0.5 * (last_segment_start + t_end);
-        self.outputs = self.compute_outputs(t_end, valve_time, &x, &u);
+        self.outputs = self.compute_outputs_on(t_end, valve_time, &x, &u, segment_end);
         Ok(warnings)
     }
 
@@ -439,14 +461,30 @@ impl Plant {
     }
 
     fn pwm_edges(&self, t: f64, h: f64, u: &PlantInputs) -> Vec<f64> {
-        let tol = TIME_RTOL * h.max(t.abs() * 1e-3);
         valves::pwm_edges(
             t,
             h,
             self.t_start,
             self.params.t_pwm,
             &[u.duty_inflate, u.duty_deflate],
-            tol,
+            pwm_tolerance(t, h),
+        )
+    }
+
+    /// `pwm_edges` without allocating, when the step has few candidate instants.
+    fn pwm_edges_inline(
+        &self,
+        t: f64,
+        h: f64,
+        u: &PlantInputs,
+    ) -> Option<([f64; valves::INLINE_EDGES], usize)> {
+        valves::pwm_edges_inline(
+            t,
+            h,
+            self.t_start,
+            self.params.t_pwm,
+            &[u.duty_inflate, u.duty_deflate],
+            pwm_tolerance(t, h),
         )
     }
 
@@ -465,7 +503,7 @@ impl Plant {
     }
 
     /// RK4 over `[a, b]` in equal substeps with the valves fixed (their state at the
-    /// midpoint of the segment).
+    /// midpoint of the segment). Returns what the outputs at `b` can reuse.
     fn integrate_segment(
         &self,
         a: f64,
@@ -473,15 +511,50 @@ impl Plant {
         t_step: f64,
         u: &PlantInputs,
         x: &mut X,
-    ) -> Result<(), PlantError> {
+    ) -> Result<SegmentEnd, PlantError> {
         let mut drive = self.drive(u, 0.5 * (a + b));
         // A settled coil has a zero rate, so every stage sees the same i_eff bits.
         if x[I_EFF] == u.damper_current {
             drive.steady_coil = Some(self.derived.damper.coil_terms(x[I_EFF]));
         }
+        if self.derived.damper.model == DamperModel::SmoothHysteretic {
+            self.substeps::<true>(a, b, t_step, &drive, x)
+        } else {
+            self.substeps::<false>(a, b, t_step, &drive, x)
+        }
+    }
+
+    /// The substeps of `integrate_segment`. `SMOOTH`: the damper model is the smooth
+    /// hysteretic one (whose position term is computed a stage ahead, see below).
+    #[inline(always)]
+    fn substeps<const SMOOTH: bool>(
+        &self,
+        a: f64,
+        b: f64,
+        t_step: f64,
+        drive: &Drive,
+        x: &mut X,
+    ) -> Result<SegmentEnd, PlantError> {
         let n = substep_count(b - a, self.derived.h_int);
         let hs = (b - a) / n as f64;
         let mut road_next = None;
+        let mut road_end = (0.0, 0.0);
+        // The damper's position term (a tanh of the deflection) of each stage is computed
+        // one stage ahead, before the tanh of the stage being evaluated: a stage's
+        // deflection needs only the previous stage's velocities (dz/dt = v, copied into
+        // the rates), so the two exp calls are independent and overlap. The deflections
+        // are formed with the operations of `axpy` and of the final combination, so the
+        // terms have the bits `rhs_on` would compute; only the order of work changes.
+        // (Other models have no such term: 0, unused.)
+        let damper = &self.derived.damper;
+        let position = |z_s: f64, z_u: f64| {
+            if SMOOTH {
+                damper.position_term(z_s - z_u)
+            } else {
+                0.0
+            }
+        };
+        let mut position_1 = position(x[Z_S], x[Z_U]);
         for j in 0..n {
             let t0 = a + j as f64 * hs;
             let t1 = if j + 1 == n {
@@ -500,24 +573,60 @@ impl Plant {
             let road_m = self.road_at(tm);
             let road1 = self.road_at(t1);
             road_next = (j + 1 < n).then_some(road1);
-            let (k1, _) = self.rhs_on(x, &drive, road0);
-            let (k2, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k1), &drive, road_m);
-            let (k3, _) = self.rhs_on(&axpy(x, 0.5 * hs, &k2), &drive, road_m);
-            let (k4, _) = self.rhs_on(&axpy(x, hs, &k3), &drive, road1);
+            road_end = road1;
+            let half = 0.5 * hs;
+            // k1[Z_S] = x[V_S], k1[Z_U] = x[V_U]: stage 2's deflection.
+            let position_2 = position(x[Z_S] + half * x[V_S], x[Z_U] + half * x[V_U]);
+            let (k1, _) = self.rhs_at::<SMOOTH>(x, drive, road0, position_1);
+            let x2 = axpy(x, half, &k1);
+            let position_3 = position(x[Z_S] + half * x2[V_S], x[Z_U] + half * x2[V_U]);
+            let (k2, _) = self.rhs_at::<SMOOTH>(&x2, drive, road_m, position_2);
+            let x3 = axpy(x, half, &k2);
+            let position_4 = position(x[Z_S] + hs * x3[V_S], x[Z_U] + hs * x3[V_U]);
+            let (k3, _) = self.rhs_at::<SMOOTH>(&x3, drive, road_m, position_3);
+            let x4 = axpy(x, hs, &k3);
+            // k4[Z_S] = x4[V_S], k4[Z_U] = x4[V_U]: the next substep's deflection.
+            let w = hs / 6.0;
+            let next_z = |i: usize, v: usize| x[i] + w * (k1[i] + 2.0 * (k2[i] + k3[i]) + x4[v]);
+            let position_next = position(next_z(Z_S, V_S), next_z(Z_U, V_U));
+            let (k4, _) = self.rhs_at::<SMOOTH>(&x4, drive, road1, position_4);
             let mut next = *x;
             for i in 0..N {
-                next[i] += hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+                next[i] += w * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
             }
-            if let Err(what) = self.check_domain(&next) {
-                return Err(PlantError::LeftDomain {
-                    time: t1,
-                    last_good_time: t_step,
-                    what,
-                });
+            if !self.in_domain(&next) {
+                if let Err(what) = self.check_domain(&next) {
+                    return Err(PlantError::LeftDomain {
+                        time: t1,
+                        last_good_time: t_step,
+                        what,
+                    });
+                }
             }
             *x = next;
+            position_1 = position_next;
         }
-        Ok(())
+        Ok(SegmentEnd {
+            road: road_end,
+            position: SMOOTH.then_some(position_1),
+        })
+    }
+
+    /// `check_domain(x).is_ok()`, without the messages: the substeps' test. Branch-free:
+    /// `v * 0.0` is 0 for a finite `v` and NaN otherwise, so the sum is 0 exactly when
+    /// every state is finite; the other tests are `check_domain`'s, negated (with every
+    /// state finite no operand is NaN, and `h0 + z_s - z_u` cannot become NaN).
+    #[inline(always)]
+    fn in_domain(&self, x: &X) -> bool {
+        // Summed in two lanes (the order does not matter: any NaN gives NaN, zeros 0).
+        let mut lanes = [0.0; 2];
+        for pair in x.chunks_exact(2) {
+            lanes[0] += pair[0] * 0.0;
+            lanes[1] += pair[1] * 0.0;
+        }
+        let finite = lanes[0] + lanes[1] == 0.0;
+        let height = self.params.h0 + x[Z_S] - x[Z_U];
+        finite & (x[M_A] > 0.0) & (x[TEMP] >= 1.0) & (height >= self.params.h_min_spring)
     }
 
     fn check_domain(&self, x: &X) -> Result<(), String> {
@@ -568,7 +677,27 @@ impl Plant {
 
     /// The right-hand side with the road under the wheel given (`road_at` of the time).
     #[inline(always)]
-    fn rhs_on(&self, x: &X, u: &Drive, (z_road, slope): (f64, f64)) -> (X, RateReport) {
+    fn rhs_on(&self, x: &X, u: &Drive, road: (f64, f64)) -> (X, RateReport) {
+        let damper = &self.derived.damper;
+        if damper.model == DamperModel::SmoothHysteretic {
+            let position = damper.position_term(x[Z_S] - x[Z_U]);
+            self.rhs_at::<true>(x, u, road, position)
+        } else {
+            self.rhs_at::<false>(x, u, road, 0.0)
+        }
+    }
+
+    /// As `rhs_on`, with the damper's position term of this state given
+    /// (`Damper::position_term_of_model` of `z_s - z_u`). `SMOOTH`: the caller knows
+    /// that the damper model is the smooth hysteretic one.
+    #[inline(always)]
+    fn rhs_at<const SMOOTH: bool>(
+        &self,
+        x: &X,
+        u: &Drive,
+        (z_road, slope): (f64, f64),
+        position: f64,
+    ) -> (X, RateReport) {
         let p = &self.params;
         let d = &self.derived;
         let gas = &p.gas;
@@ -586,14 +715,27 @@ impl Plant {
         let zr_dot = d.speed * slope;
         let (f_tire, lifted) = tire::force(d.f_t0, p.k_t, p.c_t, x[Z_U], x[V_U], z_r, zr_dot);
 
-        let dmp = d.damper.rates_cached(
-            delta,
-            delta_dot,
-            x[ZETA],
-            x[I_EFF],
-            u.i_cmd,
-            u.steady_coil.as_ref(),
-        );
+        let dmp = if SMOOTH {
+            d.damper.smooth_rates_at(
+                delta,
+                delta_dot,
+                x[ZETA],
+                x[I_EFF],
+                u.i_cmd,
+                u.steady_coil.as_ref(),
+                position,
+            )
+        } else {
+            d.damper.rates_at(
+                delta,
+                delta_dot,
+                x[ZETA],
+                x[I_EFF],
+                u.i_cmd,
+                u.steady_coil.as_ref(),
+                position,
+            )
+        };
 
         let flows = AirFlows {
             mdot_in: if u.open_in > 0.0 {
@@ -654,8 +796,25 @@ impl Plant {
     /// Outputs at `t` with the valves as they are at `valve_time` (the midpoint of the
     /// step's last segment; `t` itself at the start).
     fn compute_outputs(&self, t: f64, valve_time: f64, x: &X, u: &PlantInputs) -> PlantOutputs {
+        self.compute_outputs_on(t, valve_time, x, u, None)
+    }
+
+    /// As `compute_outputs`, with what the last segment left at `t` when the caller has it.
+    fn compute_outputs_on(
+        &self,
+        t: f64,
+        valve_time: f64,
+        x: &X,
+        u: &PlantInputs,
+        end: Option<SegmentEnd>,
+    ) -> PlantOutputs {
         let drive = self.drive(u, valve_time);
-        let (dx, aux) = self.rhs(t, x, &drive);
+        let road = end.map_or_else(|| self.road_at(t), |e| e.road);
+        let position = match end.and_then(|e| e.position) {
+            Some(p) => p,
+            None => self.derived.damper.position_term_of_model(x[Z_S] - x[Z_U]),
+        };
+        let (dx, aux) = self.rhs_at::<false>(x, &drive, road, position);
         let delta = x[Z_S] - x[Z_U];
         let delta_dot = x[V_S] - x[V_U];
         PlantOutputs {
@@ -696,6 +855,11 @@ impl Plant {
     }
 }
 
+/// Tolerance for merging PWM edges of the step `(t, t + h)`.
+fn pwm_tolerance(t: f64, h: f64) -> f64 {
+    TIME_RTOL * h.max(t.abs() * 1e-3)
+}
+
 #[inline]
 fn axpy(x: &X, a: f64, k: &X) -> X {
     let mut y = *x;
@@ -716,5 +880,81 @@ mod tests {
         assert_eq!(substep_count(0.00105, 1e-4), 11);
         assert_eq!(substep_count(1e-9, 1e-4), 1);
         assert_eq!(substep_count(0.0005, 1e-4), 5);
+    }
+
+    /// The RK4 step as it was written before its work was reordered (the damper's position
+    /// term a stage ahead, the outputs reusing the last substep's road): every right-hand
+    /// side through `rhs_on`, four road lookups per substep.
+    fn plain_rk4(plant: &Plant, t: f64, h: f64, u: &PlantInputs, x: &mut X) {
+        let (a, b) = (t, t + h);
+        let mut drive = plant.drive(u, 0.5 * (a + b));
+        if x[I_EFF] == u.damper_current {
+            drive.steady_coil = Some(plant.derived.damper.coil_terms(x[I_EFF]));
+        }
+        let n = substep_count(b - a, plant.derived.h_int);
+        let hs = (b - a) / n as f64;
+        for j in 0..n {
+            let t0 = a + j as f64 * hs;
+            let t1 = if j + 1 == n {
+                b
+            } else {
+                a + (j + 1) as f64 * hs
+            };
+            let tm = t0 + 0.5 * hs;
+            let (k1, _) = plant.rhs(t0, x, &drive);
+            let (k2, _) = plant.rhs(tm, &axpy(x, 0.5 * hs, &k1), &drive);
+            let (k3, _) = plant.rhs(tm, &axpy(x, 0.5 * hs, &k2), &drive);
+            let (k4, _) = plant.rhs(t1, &axpy(x, hs, &k3), &drive);
+            for i in 0..N {
+                x[i] += hs / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn reordered_rk4_steps_have_the_bits_of_the_plain_rk4() {
+        let models = [
+            DamperModel::SmoothHysteretic,
+            DamperModel::BoucWen,
+            DamperModel::Tanh,
+        ];
+        for model in models {
+            let params = PlantParams {
+                damper_model: model,
+                ..PlantParams::default()
+            };
+            let u0 = PlantInputs::default();
+            let h = 1e-3;
+            let mut plant = Plant::new(params, &u0, 0.0, Some(600.0 * h)).unwrap();
+            let mut fastest = 0.0f64;
+            for k in 0..600 {
+                // Valves in turn, a current held (settled coil) or changing, a disturbance.
+                let phase = k / 100;
+                let u = PlantInputs {
+                    duty_inflate: [0.0, 0.6, 0.0, 1.0, 0.0, 0.2][phase],
+                    duty_deflate: [0.0, 0.0, 0.5, 0.0, 0.0, 0.2][phase],
+                    damper_current: [0.0, 1.0, 1.0, 2.0 + 0.001 * k as f64, 0.5, 0.0][phase],
+                    d_n: [0.0, 0.0, 0.0, 0.0, 0.02, 0.0][phase],
+                    ..u0
+                };
+                let t = plant.time();
+                let mut stepped = plant.clone();
+                stepped.step(t, h, &u).unwrap();
+                // The reference runs on the stepped plant's road (the step extends the table).
+                let mut x = plant.x;
+                plain_rk4(&stepped, t, h, &u, &mut x);
+                assert_eq!(
+                    stepped.x.map(f64::to_bits),
+                    x.map(f64::to_bits),
+                    "{model:?}, step {k}"
+                );
+                let outputs = stepped.compute_outputs(t + h, 0.5 * (t + (t + h)), &x, &u);
+                assert_eq!(format!("{:?}", stepped.outputs()), format!("{outputs:?}"));
+                fastest = fastest.max(stepped.outputs().delta_dot.abs());
+                plant = stepped;
+            }
+            // The road moved the suspension: the damper terms were exercised.
+            assert!(fastest > 1e-3, "{model:?}: {fastest}");
+        }
     }
 }
