@@ -243,6 +243,17 @@ def move_bounds_out(prm, x):
         prm["high"] = hi * 2 if log else hi + (hi - lo) / 2
 
 
+def restart_from(doc, best):
+    """`doc`'s search restarted at `best` (its values by parameter name), stage 2's bound
+    rule applied to each parameter first."""
+    for prm in doc["tune"]["parameters"]:
+        x = best[prm["name"]]
+        move_bounds_out(prm, x)
+        prm["start"] = x
+        assert prm["low"] <= x <= prm["high"], prm
+    return doc
+
+
 def refine2_file(stage1, law_file):
     """Stage 2: the same compass search from stage 1's best; a bound within one first step
     of that best (in the searched space) is moved out by a factor of 2, the same rule for
@@ -252,11 +263,7 @@ def refine2_file(stage1, law_file):
     doc["description"] = doc["description"].replace(
         "refinement of", "refinement, stage 2 (from stage 1's best, bounds moved out where it came within a step of one), of", 1
     )
-    for prm in doc["tune"]["parameters"]:
-        x = best[prm["name"]]
-        move_bounds_out(prm, x)
-        prm["start"] = x
-    return doc
+    return restart_from(doc, best)
 
 
 # Stage 3, baselines only: their compass searches converged (every step below min_step)
@@ -339,12 +346,7 @@ def stage5_file(previous, law_file):
         )
         doc["tune"]["parameters"].append(param(corner, *STAGE5_FILTER_BOX))
     doc["description"] = stage_description(5, law_file, what, previous)
-    for prm in doc["tune"]["parameters"]:
-        x = best[prm["name"]]
-        move_bounds_out(prm, x)
-        prm["start"] = x
-        assert prm["low"] <= x <= prm["high"], prm
-    return doc
+    return restart_from(doc, best)
 
 
 # Stage 6, every law, the same budget again: the wrong-way interlock (`wrong_way_band`,
@@ -398,12 +400,7 @@ def stage7_file(stage6, law_file, source):
         STAGE7_EVALUATIONS,
     )
     doc["tune"]["evaluations"] = STAGE7_EVALUATIONS
-    for prm in doc["tune"]["parameters"]:
-        x = best[prm["name"]]
-        move_bounds_out(prm, x)
-        prm["start"] = x
-        assert prm["low"] <= x <= prm["high"], prm
-    return doc
+    return restart_from(doc, best)
 
 
 def files():

@@ -688,6 +688,23 @@ mod tests {
         assert!(inside > 1000 && outside > 500, "{inside} in, {outside} out");
     }
 
+    /// The tuned preset's controller on `net` after one step at rest at +50 mm.
+    fn tuned_after_one_step(net: RbfNetwork) -> Controller {
+        let mut c =
+            Controller::new(ControllerParams::preset(GainPreset::Tuned), Some(net)).unwrap();
+        c.step(
+            &ControllerInputs {
+                x1: 0.05,
+                x3: 5.5,
+                height_setpoint: 0.05,
+                ..ControllerInputs::default()
+            },
+            1e-3,
+        )
+        .unwrap();
+        c
+    }
+
     #[test]
     fn a_negative_zero_weight_takes_the_full_update() {
         // -0.0 + 0.0 is +0.0: with such a weight a zero-rate update need not be a no-op,
@@ -695,36 +712,11 @@ mod tests {
         let mut net = shipped();
         net.weights_mut()[7] = -0.0;
         net.weights_mut()[100] = -0.0;
-        let mut c = Controller::new(
-            ControllerParams::preset(GainPreset::Tuned),
-            Some(net.clone()),
-        )
-        .unwrap();
-        c.step(
-            &ControllerInputs {
-                x1: 0.05,
-                x3: 5.5,
-                height_setpoint: 0.05,
-                ..ControllerInputs::default()
-            },
-            1e-3,
-        )
-        .unwrap();
+        let c = tuned_after_one_step(net.clone());
         assert_eq!(c.scratch.no_negative_zero_weight, Some(false));
         held_weights_match_the_full_update(net);
         // Without one the weights hold (the check passes and is kept).
-        let mut c =
-            Controller::new(ControllerParams::preset(GainPreset::Tuned), Some(shipped())).unwrap();
-        c.step(
-            &ControllerInputs {
-                x1: 0.05,
-                x3: 5.5,
-                height_setpoint: 0.05,
-                ..ControllerInputs::default()
-            },
-            1e-3,
-        )
-        .unwrap();
+        let c = tuned_after_one_step(shipped());
         assert_eq!(c.scratch.no_negative_zero_weight, Some(true));
     }
 }

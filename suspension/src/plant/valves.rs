@@ -73,9 +73,8 @@ pub fn open_fraction(mode: ValveMode, duty: f64, t: f64, t_start: f64, t_pwm: f6
     }
 }
 
-/// Switching instants strictly inside `(t, t + h)` of valves with these duties (at most
-/// two), sorted, without duplicates; instants within `tol` of each other or of the ends
-/// are merged.
+/// Switching instants strictly inside `(t, t + h)` of valves with these duties, sorted,
+/// without duplicates; instants within `tol` of each other or of the ends are merged.
 pub fn pwm_edges(t: f64, h: f64, t_start: f64, t_pwm: f64, duties: &[f64], tol: f64) -> Vec<f64> {
     let plan = EdgePlan::new(t, h, t_start, t_pwm, duties);
     let mut edges = vec![0.0; plan.candidates()];
@@ -108,46 +107,36 @@ pub fn pwm_edges_inline(
 }
 
 /// The periods and switching duties a step's edges come from.
-struct EdgePlan {
-    /// Duties strictly between 0 and 1 (the valves that switch), in order.
-    active: [f64; 2],
+struct EdgePlan<'a> {
+    duties: &'a [f64],
+    /// How many of `duties` switch (strictly between 0 and 1).
     n_active: usize,
     k0: i64,
     k1: i64,
 }
 
-impl EdgePlan {
-    /// `duties`: at most two (the plant's inflation and deflation valves).
-    fn new(t: f64, h: f64, t_start: f64, t_pwm: f64, duties: &[f64]) -> EdgePlan {
-        assert!(
-            duties.len() <= 2,
-            "pwm_edges: {} duties, at most 2",
-            duties.len()
-        );
-        let mut active = [0.0; 2];
-        let mut n_active = 0;
-        for d in duties.iter().copied().filter(|d| *d > 0.0 && *d < 1.0) {
-            active[n_active] = d;
-            n_active += 1;
-        }
-        if n_active == 0 {
-            return EdgePlan {
-                active,
-                n_active,
-                k0: 0,
-                k1: -1,
-            };
+impl<'a> EdgePlan<'a> {
+    fn new(t: f64, h: f64, t_start: f64, t_pwm: f64, duties: &'a [f64]) -> EdgePlan<'a> {
+        let mut plan = EdgePlan {
+            duties,
+            n_active: 0,
+            k0: 0,
+            k1: -1,
+        };
+        plan.n_active = plan.active().count();
+        if plan.n_active == 0 {
+            return plan;
         }
         // Saturating: a period index beyond i64 (a time of 1e15 s at T_pwm = 1e-4 s) must
         // not overflow. The caller bounds h / T_pwm, so the periods are few.
         let k0 = (((t - t_start) / t_pwm).floor() as i64).saturating_sub(1);
         let k1 = (((t + h - t_start) / t_pwm).floor() as i64).saturating_add(1);
-        EdgePlan {
-            active,
-            n_active,
-            k0,
-            k1,
-        }
+        EdgePlan { k0, k1, ..plan }
+    }
+
+    /// The duties of the valves that switch, in order.
+    fn active(&self) -> impl Iterator<Item = f64> + '_ {
+        self.duties.iter().copied().filter(|d| *d > 0.0 && *d < 1.0)
     }
 
     /// Candidate instants (an upper bound of the edges): each period's start and each
@@ -184,7 +173,7 @@ impl EdgePlan {
         for k in self.k0..=self.k1 {
             let base = k as f64;
             keep(t_start + base * t_pwm);
-            for d in &self.active[..self.n_active] {
+            for d in self.active() {
                 keep(t_start + (base + d) * t_pwm);
             }
         }
@@ -278,15 +267,17 @@ mod tests {
                     u * 1.2 - 0.1
                 }
             };
-            let duties = [duty(unit()), duty(unit())];
+            // One to three valves: any number of duties gives the old instants.
+            let duties = [duty(unit()), duty(unit()), duty(unit())];
+            let duties = &duties[..1 + case % 3];
             let tol = 1e-9 * h.max(t.abs() * 1e-3);
-            let want = edges_before(t, h, t_start, t_pwm, &duties, tol);
+            let want = edges_before(t, h, t_start, t_pwm, duties, tol);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(
-                bits(&pwm_edges(t, h, t_start, t_pwm, &duties, tol)),
+                bits(&pwm_edges(t, h, t_start, t_pwm, duties, tol)),
                 bits(&want)
             );
-            if let Some((buffer, n)) = pwm_edges_inline(t, h, t_start, t_pwm, &duties, tol) {
+            if let Some((buffer, n)) = pwm_edges_inline(t, h, t_start, t_pwm, duties, tol) {
                 assert_eq!(bits(&buffer[..n]), bits(&want), "case {case}");
                 inline_used += 1;
             }
