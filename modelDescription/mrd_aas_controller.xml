@@ -240,7 +240,7 @@
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="eps_r" valueReference="39" description="Robust term&apos;s epsilon_r (residual bound 0.2785*eps_r)" causality="parameter" variability="fixed">
-      <Real min="1e-9" max="1000.0" start="0.00021324314085742905"/>
+      <Real min="1e-9" max="1000.0" start="0.00022733101128720652"/>
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="d_max" valueReference="40" description="Bound of the pressure disturbance used by the robust term" causality="parameter" variability="fixed">
@@ -252,7 +252,7 @@
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="lambda" valueReference="42" description="Mass estimator gain (SI), w_hat&apos; = lambda*e2*S" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000.0" start="3.3322955647202447e-6"/>
+      <Real min="0.0" max="1000.0" start="3.826583987241696e-6"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="rho" valueReference="43" description="Smoothing of the projection of w_hat = 1/m_s_hat" causality="parameter" variability="fixed">

@@ -380,26 +380,27 @@ def stage6_file(stage5, law_file, source):
     return doc
 
 
-# Stage 7, every law, twice stage 6's budget each (STAGE7_EVALUATIONS): the adaptive law's
-# stage 6 was still improving at its last evaluations, and the baselines' searches had
-# converged (every step below min_step), so each law's compass search starts again from its
-# stage-6 best with the first step reset, bounds moved out by stage 2's rule; no new
-# parameter, the same box rule and budget for every law.
-STAGE7_EVALUATIONS = 512
+# Stages 7 and 8, every law, twice stage 6's budget each (AGAIN_EVALUATIONS): the adaptive
+# law's previous stage was still improving at its last evaluations, and the baselines'
+# searches had converged (every step below min_step), so each law's compass search starts
+# again from its previous stage's best with the first step reset, bounds moved out by stage
+# 2's rule; no new parameter, the same box rule and budget for every law.
+AGAIN_EVALUATIONS = 512
 
 
-def stage7_file(stage6, law_file, source):
-    """Stage 7 from `stage6`; `source` gives the description's common text (stage 1's file)."""
-    doc = json.loads(json.dumps(stage6))
-    best = stage_best("refine6_", law_file)
+def again_file(stage, previous, law_file, source):
+    """Stage `stage` (7 or 8) from the previous stage's file `previous`; `source` gives the
+    description's common text (stage 1's file)."""
+    doc = json.loads(json.dumps(previous))
+    best = stage_best(f"refine{stage - 1}_", law_file)
     doc["description"] = stage_description(
-        7,
+        stage,
         law_file,
-        "from stage 6's best with the first step reset, bounds moved out by stage 2's rule",
+        f"from stage {stage - 1}'s best with the first step reset, bounds moved out by stage 2's rule",
         source,
-        STAGE7_EVALUATIONS,
+        AGAIN_EVALUATIONS,
     )
-    doc["tune"]["evaluations"] = STAGE7_EVALUATIONS
+    doc["tune"]["evaluations"] = AGAIN_EVALUATIONS
     return restart_from(doc, best)
 
 
@@ -486,8 +487,11 @@ def files():
             out[f"refine5_{law}.json"] = stage5_file(out[f"{previous}_{law}.json"], law)
         if os.path.exists(os.path.join(HERE, "tune_results", f"refine5_{law}_best.json")):
             out[f"refine6_{law}.json"] = stage6_file(out[f"refine5_{law}.json"], law, out[f"refine_{law}.json"])
-        if os.path.exists(os.path.join(HERE, "tune_results", f"refine6_{law}_best.json")):
-            out[f"refine7_{law}.json"] = stage7_file(out[f"refine6_{law}.json"], law, out[f"refine_{law}.json"])
+        for stage in (7, 8):
+            if os.path.exists(os.path.join(HERE, "tune_results", f"refine{stage - 1}_{law}_best.json")):
+                out[f"refine{stage}_{law}.json"] = again_file(
+                    stage, out[f"refine{stage - 1}_{law}.json"], law, out[f"refine_{law}.json"]
+                )
     return out
 
 

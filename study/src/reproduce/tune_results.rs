@@ -28,7 +28,7 @@ pub const LAWS: [(&str, &str); 4] = [
 ];
 /// The stages of a law's tune in the order they ran: the file-name prefix and what it was
 /// (studies/README.md, "Tuning the presets").
-pub const STAGES: [(&str, &str); 8] = [
+pub const STAGES: [(&str, &str); 9] = [
     ("", "particle swarm"),
     ("refine_", "compass search from the previous preset"),
     ("refine2_", "compass search from stage 1's best"),
@@ -45,6 +45,10 @@ pub const STAGES: [(&str, &str); 8] = [
     (
         "refine7_",
         "compass search, the same 512 more for every law (the first step reset)",
+    ),
+    (
+        "refine8_",
+        "compass search, the same 512 more for every law again (converged)",
     ),
 ];
 /// The objective terms (tune_*.json): flat-road ones, then the road one.
@@ -84,7 +88,7 @@ pub struct LawTune {
 impl LawTune {
     /// The least-cost evaluation of the last stage that ran (ties: the first): each
     /// stage starts from the best before it, and the last one ran under the preset as it
-    /// ships (stage 7 for every law).
+    /// ships (stage 8 for every law).
     pub fn chosen(&self) -> Option<&Evaluation> {
         let last = self.evaluations.iter().map(|e| e.stage).max()?;
         self.evaluations

@@ -596,16 +596,17 @@ impl ControllerParams {
             // Issue 13, found by `harness tune` (studies/README.md: the objective, the
             // cases, the budget; every evaluation in studies/tune_results/): compass
             // searches from the previous preset (studies/refine_adaptive.json, refine2_,
-            // refine5_, refine6_: 256 evaluations each; refine7_: 512), cost 1.614 ->
-            // 1.049 -> 0.929 -> 0.890 -> 0.494 -> 0.443 on the 3-seed objective
-            // (docs/control.md section 9); fixed by `set`: the switches below.
+            // refine5_, refine6_: 256 evaluations each; refine7_ and refine8_: 512 offered,
+            // stage 8 converged after 243), cost 1.614 -> 1.049 -> 0.929 -> 0.890 -> 0.494 ->
+            // 0.44287 -> 0.44286 on the 3-seed objective (docs/control.md section 9); fixed
+            // by `set`: the switches below.
             p.k1 = 4.6952537402198615;
             p.k2 = 10.510136831077276;
             p.k3 = 12.044410430641438;
             p.k2_rough = 6.831768022861247;
             p.k3_rough = 7.879904225539432;
-            p.lambda = 3.3322955647202447e-06;
-            p.eps_r = 0.00021324314085742905;
+            p.lambda = 3.826583987241696e-06;
+            p.eps_r = 0.00022733101128720652;
             p.pe_rate = 86.74535665897358;
             p.e2_dead_zone = 0.533171780377633;
             p.wrong_way_band = 0.0031716663502744883;
@@ -626,9 +627,10 @@ impl ControllerParams {
             p.sched_r_hi = 0.08;
             p.k1_rough = 1.0;
             // hmpc: compass searches from the previous preset (studies/refine_hmpc_tanh
-            // .json, ..., refine7_; tanh, which beat linear in the first tune), cost 237.9 ->
+            // .json, ..., refine8_; tanh, which beat linear in the first tune), cost 237.9 ->
             // 220.2 -> 219.7 (its own filter corner, stage 5) -> 165.4 (its own wrong-way
-            // band, stage 6) -> 165.3 (stage 7): docs/control.md section 9.
+            // band, stage 6) -> 165.3 (stage 7; stage 8 found nothing lower): docs/control.md
+            // section 9.
             p.hmpc_damping = HmpcDamping::Tanh;
             p.hmpc_filter_hz = 0.3228958099304812;
             p.hmpc_wrong_way_band = 0.0012165427633240569;
@@ -636,8 +638,8 @@ impl ControllerParams {
             p.hmpc_q = 100000000.00000018;
             p.hmpc_r = 0.0010000000000000002;
             p.hmpc_s = 0.011730417893739449;
-            // pi: the same stages (studies/refine_pi.json, ..., refine7_), cost 188.8 ->
-            // 181.1 -> 181.0 -> 179.9 (stage 7 found nothing better): docs/control.md
+            // pi: the same stages (studies/refine_pi.json, ..., refine8_), cost 188.8 ->
+            // 181.1 -> 181.0 -> 179.9 (stages 7 and 8 found nothing better): docs/control.md
             // section 9.
             p.pi_kp = 79.55824423897742;
             p.pi_ki = 79.78881062212236;
