@@ -4,6 +4,7 @@
 use fmi2_export::testing::{get_real, initialize, set_integer, set_real, set_string, variable};
 use fmi2_export::{Access, Causality, Model, StepOutcome, Variable};
 use mrd_aas_plant::PlantFmu;
+use suspension::plant::params::INPUT_NAMES;
 use suspension::plant::{PlantInputs, PlantParams};
 
 use fmi2_export::MemoryLog as TestLog;
@@ -68,14 +69,7 @@ fn the_table_is_valid_and_complete() {
     ] {
         assert_eq!(var(name).causality, Causality::Output, "{name}");
     }
-    for name in [
-        "m_s",
-        "duty_inflate",
-        "duty_deflate",
-        "damper_current",
-        "d_n",
-        "z_r_ext",
-    ] {
+    for name in INPUT_NAMES {
         assert_eq!(var(name).causality, Causality::Input, "{name}");
     }
     // Every Real parameter of PlantParams is in the table with its default as start value.

@@ -185,7 +185,7 @@ pub struct Controller {
 }
 
 /// FMU names of the checked inputs, in the order of [`Controller::check_inputs`].
-const INPUT_NAMES: [&str; 10] = [
+pub const INPUT_NAMES: [&str; 10] = [
     "x1",
     "x2",
     "x3",

@@ -4,10 +4,10 @@
 //! refuses; and no number a step is given makes a law panic.
 
 mod limits_common;
-use limits_common::{assert_ranges_hold, awkward, with_measurement};
+use limits_common::{assert_ranges_hold, awkward_step, spoil_one, with_measurement};
 use suspension::control::{
     check_input, check_integer_parameter, check_real_parameter, Controller, ControllerInputs,
-    ControllerParams, Law, ReferenceMode,
+    ControllerParams, Law, ReferenceMode, INPUT_NAMES,
 };
 use suspension::ranges::{controller_range, CONTROLLER_RANGES};
 use suspension::rbf::RbfNetwork;
@@ -41,18 +41,7 @@ fn every_controller_parameter_and_input_has_a_range_holding_its_default() {
         ],
         controller_range,
     );
-    for name in [
-        "x1",
-        "x2",
-        "x3",
-        "height_setpoint",
-        "x_d_in",
-        "x_d_dot_in",
-        "x_d_ddot_in",
-        "x_d_dddot_in",
-        "air_temperature",
-        "a_s",
-    ] {
+    for name in INPUT_NAMES {
         assert!(controller_range(name).is_some(), "{name}");
     }
     // Every Real parameter, 2 Integer ones, 10 inputs: nothing else in the table.
@@ -173,23 +162,21 @@ fn no_number_a_step_is_given_makes_a_law_panic() {
             for _ in 0..300 {
                 k += 1;
                 let mut i = inputs();
-                match k % 10 {
-                    0 => i.x1 = awkward(k),
-                    1 => i.x2 = awkward(k),
-                    2 => i.x3 = awkward(k),
-                    3 => i.height_setpoint = awkward(k),
-                    4 => i.x_d = awkward(k),
-                    5 => i.x_d_dot = awkward(k),
-                    6 => i.x_d_ddot = awkward(k),
-                    7 => i.x_d_dddot = awkward(k),
-                    8 => i.air_temperature = awkward(k),
-                    _ => {}
-                }
-                let h = if k.is_multiple_of(3) {
-                    awkward(k + 1)
-                } else {
-                    1e-3
-                };
+                spoil_one(
+                    [
+                        &mut i.x1,
+                        &mut i.x2,
+                        &mut i.x3,
+                        &mut i.height_setpoint,
+                        &mut i.x_d,
+                        &mut i.x_d_dot,
+                        &mut i.x_d_ddot,
+                        &mut i.x_d_dddot,
+                        &mut i.air_temperature,
+                    ],
+                    k,
+                );
+                let h = awkward_step(k);
                 // Compared as bytes: bitwise for NaN, without the basis scratch.
                 let before = bincode::serialize(&c).unwrap();
                 if c.step(&i, h).is_err() {

@@ -3,7 +3,7 @@
 //! the allowed range, before any work; and no number a step is given makes it panic.
 
 mod limits_common;
-use limits_common::{assert_ranges_hold, awkward};
+use limits_common::{assert_ranges_hold, awkward, awkward_step, spoil_one};
 use suspension::plant::{
     check_input, check_integer_parameter, check_real_parameter, Plant, PlantError, PlantInputs,
     PlantParams, Road, RoadClass, ValveMode,
@@ -431,20 +431,18 @@ fn no_number_a_step_is_given_makes_the_plant_panic() {
         for _ in 0..400 {
             k += 1;
             let mut i = PlantInputs::default();
-            match k % 7 {
-                0 => i.m_s = awkward(k),
-                1 => i.duty_inflate = awkward(k),
-                2 => i.duty_deflate = awkward(k),
-                3 => i.damper_current = awkward(k),
-                4 => i.d_n = awkward(k),
-                5 => i.z_r_ext = awkward(k),
-                _ => {}
-            }
-            let h = if k.is_multiple_of(3) {
-                awkward(k + 1)
-            } else {
-                1e-3
-            };
+            spoil_one(
+                [
+                    &mut i.m_s,
+                    &mut i.duty_inflate,
+                    &mut i.duty_deflate,
+                    &mut i.damper_current,
+                    &mut i.d_n,
+                    &mut i.z_r_ext,
+                ],
+                k,
+            );
+            let h = awkward_step(k);
             let t = if k.is_multiple_of(11) {
                 awkward(k + 2)
             } else {

@@ -406,8 +406,8 @@ impl PlantParams {
     }
 }
 
-/// The inputs in [`PlantInputs`] order.
-const INPUT_NAMES: [&str; 6] = [
+/// FMU names of the inputs, in [`PlantInputs`] order.
+pub const INPUT_NAMES: [&str; 6] = [
     "m_s",
     "duty_inflate",
     "duty_deflate",

@@ -46,6 +46,23 @@ pub fn awkward(k: u64) -> f64 {
     AWKWARD[(r.next_u64() % AWKWARD.len() as u64) as usize]
 }
 
+/// Step `k` of a sweep that spoils one input at a time: the `k % (N + 1)`-th of `fields`
+/// becomes `awkward(k)` (none of them on the last residue).
+pub fn spoil_one<const N: usize>(fields: [&mut f64; N], k: u64) {
+    if let Some(f) = fields.into_iter().nth((k % (N as u64 + 1)) as usize) {
+        *f = awkward(k);
+    }
+}
+
+/// The step size of step `k` of such a sweep: awkward every third step, else 1 ms.
+pub fn awkward_step(k: u64) -> f64 {
+    if k.is_multiple_of(3) {
+        awkward(k + 1)
+    } else {
+        1e-3
+    }
+}
+
 /// Every `(name, default)` has a range (by `range`) that holds the default.
 pub fn assert_ranges_hold<'a>(
     defaults: impl IntoIterator<Item = (&'a str, f64)>,
