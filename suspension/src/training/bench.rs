@@ -109,6 +109,25 @@ pub fn bench_damper(model: DamperModel) -> Damper {
     })
 }
 
+/// `cfg` valid and stroke `index` (a `kind`) physical, or the error that says which not.
+fn check_stroke(
+    cfg: &BenchConfig,
+    physical: bool,
+    index: usize,
+    kind: &str,
+    stroke: &impl std::fmt::Debug,
+) -> Result<(), TrainingError> {
+    cfg.validate()?;
+    if physical {
+        Ok(())
+    } else {
+        Err(TrainingError::Config {
+            field: format!("stroke {index}"),
+            problem: format!("non-physical {kind} {stroke:?}"),
+        })
+    }
+}
+
 /// Drives `damper` along one stroke and returns the recorded samples.
 ///
 /// The motion is imposed (a displacement-controlled rig), so only the damper's internal
@@ -120,32 +139,20 @@ pub fn run_stroke(
     index: usize,
     cfg: &BenchConfig,
 ) -> Result<Vec<BenchSample>, TrainingError> {
-    cfg.validate()?;
     let physical = stroke.frequency.is_finite()
         && stroke.frequency > 0.0
         && stroke.amplitude.is_finite()
         && stroke.mid.is_finite()
         && stroke.current.is_finite()
         && stroke.current >= 0.0;
-    if !physical {
-        return Err(TrainingError::Config {
-            field: format!("stroke {index}"),
-            problem: format!("non-physical stroke {stroke:?}"),
-        });
-    }
+    check_stroke(cfg, physical, index, "stroke", stroke)?;
     let fs = cfg.sample_rate;
     let per_cycle = fs / stroke.frequency;
     let total = (cfg.cycles as f64 * per_cycle).round() as u64;
     let first_kept = (cfg.dropped_cycles as f64 * per_cycle).ceil() as u64;
     let motion = |t: f64| (stroke.displacement(t), stroke.velocity(t));
-    drive(
-        damper,
-        motion,
-        stroke.current,
-        first_kept..=total,
-        index,
-        cfg,
-    )
+    let kept = first_kept..=total;
+    drive(damper, motion, stroke.current, kept, index, cfg)
 }
 
 /// Drives `damper` along a band-limited random stroke (see [`RandomStroke`]); the first
@@ -156,26 +163,14 @@ pub fn run_random_stroke(
     index: usize,
     cfg: &BenchConfig,
 ) -> Result<Vec<BenchSample>, TrainingError> {
-    cfg.validate()?;
-    if !stroke.is_physical() {
-        return Err(TrainingError::Config {
-            field: format!("stroke {index}"),
-            problem: format!("non-physical random stroke {stroke:?}"),
-        });
-    }
+    check_stroke(cfg, stroke.is_physical(), index, "random stroke", stroke)?;
     let fs = cfg.sample_rate;
     let total = (stroke.duration * fs).round() as u64;
     let first_kept = (stroke.dropped * fs).ceil() as u64;
     let m = stroke.multisine();
     let motion = |t: f64| (m.displacement(t), m.velocity(t));
-    drive(
-        damper,
-        motion,
-        stroke.current,
-        first_kept..=total,
-        index,
-        cfg,
-    )
+    let kept = first_kept..=total;
+    drive(damper, motion, stroke.current, kept, index, cfg)
 }
 
 /// Drives `damper` along one stroke of either kind.
