@@ -520,6 +520,22 @@ impl Plant {
         finite & (x[M_A] > 0.0) & (x[TEMP] >= 1.0) & (height >= self.params.h_min_spring)
     }
 
+    /// The end of a substep, `x` at `time`, checked: the fast `in_domain` test first,
+    /// `LeftDomain` with `check_domain`'s reason if it fails.
+    #[inline(always)]
+    fn stays_in_domain(&self, x: &X, time: f64, last_good_time: f64) -> Result<(), PlantError> {
+        if !self.in_domain(x) {
+            if let Err(what) = self.check_domain(x) {
+                return Err(PlantError::LeftDomain {
+                    time,
+                    last_good_time,
+                    what,
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn check_domain(&self, x: &X) -> Result<(), String> {
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             let names = [

@@ -170,15 +170,7 @@ impl Plant {
             let norm = (sum / N as f64).sqrt();
             // A NaN error (a state left the domain inside the step) is a rejection.
             if norm <= 1.0 {
-                if !self.in_domain(&x5) {
-                    if let Err(what) = self.check_domain(&x5) {
-                        return Err(PlantError::LeftDomain {
-                            time: t1,
-                            last_good_time: t_step,
-                            what,
-                        });
-                    }
-                }
+                self.stays_in_domain(&x5, t1, t_step)?;
                 *x = x5;
                 t = t1;
                 k1 = k7;

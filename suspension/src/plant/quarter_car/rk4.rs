@@ -96,15 +96,7 @@ impl Plant {
             for i in 0..N {
                 next[i] += w * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
             }
-            if !self.in_domain(&next) {
-                if let Err(what) = self.check_domain(&next) {
-                    return Err(PlantError::LeftDomain {
-                        time: t1,
-                        last_good_time: t_step,
-                        what,
-                    });
-                }
-            }
+            self.stays_in_domain(&next, t1, t_step)?;
             *x = next;
             position_1 = position_next;
         }
