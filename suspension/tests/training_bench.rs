@@ -251,20 +251,22 @@ mod wide_and_random {
     fn wide_training_strokes_span_minus_30_to_plus_80_mm() {
         let s = StrokeSet::WideTraining.strokes();
         assert_eq!(s.len(), 4 * 3 * 3 * 4);
-        let lo = s
-            .iter()
-            .map(|s| s.mid - s.amplitude)
-            .fold(f64::INFINITY, f64::min);
-        let hi = s
-            .iter()
-            .map(|s| s.mid + s.amplitude)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = StrokeSet::WideTraining.deflection_range();
         assert!(
             (lo + 0.03).abs() < 1e-12 && (hi - 0.08).abs() < 1e-12,
             "{lo} .. {hi}"
         );
         // The paper's sets are unchanged (the shipped network and the report use them).
         assert_eq!(StrokeSet::Training.strokes().len(), 96);
+        let (lo, hi) = StrokeSet::Training.deflection_range();
+        assert!(
+            (lo + 0.02).abs() < 1e-12 && (hi - 0.06).abs() < 1e-12,
+            "{lo} .. {hi}"
+        );
+        assert_eq!(
+            StrokeSet::RandomHeldOut.deflection_range(),
+            (f64::INFINITY, f64::NEG_INFINITY)
+        );
         assert!(StrokeSet::RandomHeldOut.strokes().is_empty());
         assert_eq!(
             StrokeSet::parse("random_held_out"),

@@ -60,15 +60,7 @@ pub fn compute(spec: &RunSpec, summary: &Value, tr: &Traces) -> Value {
         .map(|ft| (0..fd.len()).map(|k| fd[k] - ft[k]).collect());
     // Inside and outside the deflection range of the bench's training strokes (what the
     // network was fitted on).
-    let strokes = suspension::training::StrokeSet::Training.strokes();
-    let lo = strokes
-        .iter()
-        .map(|s| s.mid - s.amplitude)
-        .fold(f64::INFINITY, f64::min);
-    let hi = strokes
-        .iter()
-        .map(|s| s.mid + s.amplitude)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = suspension::training::StrokeSet::Training.deflection_range();
     let split = tr.get("plant.delta").map(|d| {
         let inside: Vec<f64> = (0..fd.len())
             .filter(|&k| d[k] >= lo && d[k] <= hi)

@@ -249,6 +249,21 @@ impl StrokeSet {
         out
     }
 
+    /// The lowest and the highest deflection the set's sinusoidal strokes reach, m
+    /// (`mid -+ amplitude`; `(inf, -inf)` for `random_held_out`, which has none).
+    pub fn deflection_range(&self) -> (f64, f64) {
+        let strokes = self.strokes();
+        let lo = strokes
+            .iter()
+            .map(|s| s.mid - s.amplitude)
+            .fold(f64::INFINITY, f64::min);
+        let hi = strokes
+            .iter()
+            .map(|s| s.mid + s.amplitude)
+            .fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    }
+
     /// Every stroke of the set in order (the stroke index of a bench sample).
     pub fn motions(&self) -> Vec<BenchStroke> {
         if *self != StrokeSet::RandomHeldOut {
