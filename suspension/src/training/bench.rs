@@ -128,6 +128,12 @@ fn check_stroke(
     }
 }
 
+/// The recorded sample numbers of a run `total` samples long whose first `dropped` are
+/// left out (fractions: the first whole sample after them, the nearest to the end).
+fn kept_samples(dropped: f64, total: f64) -> std::ops::RangeInclusive<u64> {
+    dropped.ceil() as u64..=total.round() as u64
+}
+
 /// Drives `damper` along one stroke and returns the recorded samples.
 ///
 /// The motion is imposed (a displacement-controlled rig), so only the damper's internal
@@ -146,12 +152,10 @@ pub fn run_stroke(
         && stroke.current.is_finite()
         && stroke.current >= 0.0;
     check_stroke(cfg, physical, index, "stroke", stroke)?;
-    let fs = cfg.sample_rate;
-    let per_cycle = fs / stroke.frequency;
-    let total = (cfg.cycles as f64 * per_cycle).round() as u64;
-    let first_kept = (cfg.dropped_cycles as f64 * per_cycle).ceil() as u64;
+    let per_cycle = cfg.sample_rate / stroke.frequency;
+    let dropped = cfg.dropped_cycles as f64 * per_cycle;
+    let kept = kept_samples(dropped, cfg.cycles as f64 * per_cycle);
     let motion = |t: f64| (stroke.displacement(t), stroke.velocity(t));
-    let kept = first_kept..=total;
     drive(damper, motion, stroke.current, kept, index, cfg)
 }
 
@@ -165,11 +169,9 @@ pub fn run_random_stroke(
 ) -> Result<Vec<BenchSample>, TrainingError> {
     check_stroke(cfg, stroke.is_physical(), index, "random stroke", stroke)?;
     let fs = cfg.sample_rate;
-    let total = (stroke.duration * fs).round() as u64;
-    let first_kept = (stroke.dropped * fs).ceil() as u64;
+    let kept = kept_samples(stroke.dropped * fs, stroke.duration * fs);
     let m = stroke.multisine();
     let motion = |t: f64| (m.displacement(t), m.velocity(t));
-    let kept = first_kept..=total;
     drive(damper, motion, stroke.current, kept, index, cfg)
 }
 
