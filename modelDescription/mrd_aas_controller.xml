@@ -220,7 +220,7 @@
     </ScalarVariable>
     <!-- 40 -->
     <ScalarVariable name="meas_filter_hz" valueReference="34" description="Cut-off of the first-order low-pass on x1 and x2 (0: off)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="1.044273782427414"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="1.1892071150027212"/>
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="k1" valueReference="35" description="Backstepping gain k1 (Table 2)" causality="parameter" variability="fixed">
@@ -240,7 +240,7 @@
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="eps_r" valueReference="39" description="Robust term&apos;s epsilon_r (residual bound 0.2785*eps_r)" causality="parameter" variability="fixed">
-      <Real min="1e-9" max="1000.0" start="0.00022733101128720652"/>
+      <Real min="1e-9" max="1000.0" start="0.000632698050810404"/>
     </ScalarVariable>
     <!-- 46 -->
     <ScalarVariable name="d_max" valueReference="40" description="Bound of the pressure disturbance used by the robust term" causality="parameter" variability="fixed">
@@ -252,7 +252,7 @@
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="lambda" valueReference="42" description="Mass estimator gain (SI), w_hat&apos; = lambda*e2*S" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000.0" start="3.826583987241696e-6"/>
+      <Real min="0.0" max="1000.0" start="4.999999999999999e-6"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="rho" valueReference="43" description="Smoothing of the projection of w_hat = 1/m_s_hat" causality="parameter" variability="fixed">
@@ -312,7 +312,7 @@
     </ScalarVariable>
     <!-- 63 -->
     <ScalarVariable name="hmpc_q" valueReference="52" description="hmpc weight of the squared height error" causality="parameter" variability="fixed">
-      <Real unit="1/m2" min="0.0" max="1000000000000.0" start="100000000.00000018"/>
+      <Real unit="1/m2" min="0.0" max="1000000000000.0" start="421696503.42858344"/>
     </ScalarVariable>
     <!-- 64 -->
     <ScalarVariable name="hmpc_r" valueReference="53" description="hmpc weight of an open valve per sample" causality="parameter" variability="fixed">
@@ -428,7 +428,7 @@
     </ScalarVariable>
     <!-- 92 -->
     <ScalarVariable name="pe_rate" valueReference="76" description="Rate of the prediction-error (composite) term of the mass estimator, w_hat&apos; += pe_rate*phi*eps/(phi^2 + 1 N^2) (0: off)" causality="parameter" variability="fixed">
-      <Real unit="1/s" min="0.0" max="1000.0" start="86.74535665897358"/>
+      <Real unit="1/s" min="0.0" max="1000.0" start="154.25748166313554"/>
     </ScalarVariable>
     <!-- 93 -->
     <ScalarVariable name="pe_accel" valueReference="4" description="Acceleration of the prediction error: a_s_input (the a_s input), rate_derivative (filtered derivative of x2) or auto (a_s; if a_s reads exactly 0 since initialization while x2 moves by more than 0.01 m/s for 0.2 s, the rate derivative at pe_fallback_hz, with one warning)" causality="parameter" variability="fixed">
@@ -452,7 +452,7 @@
     </ScalarVariable>
     <!-- 98 -->
     <ScalarVariable name="e2_dead_zone" valueReference="80" description="Dead zone on e2 for the tracking-driven adaptation of m_s_hat and the network weights (0: off)" causality="parameter" variability="fixed">
-      <Real min="0.0" max="100.0" start="0.533171780377633"/>
+      <Real min="0.0" max="100.0" start="0.5814279493407113"/>
     </ScalarVariable>
     <!-- 99 -->
     <ScalarVariable name="nn_weight_bound" valueReference="81" description="Largest change of a network weight from its trained value (0: no bound)" causality="parameter" variability="fixed">
@@ -484,7 +484,7 @@
     </ScalarVariable>
     <!-- 106 -->
     <ScalarVariable name="k2_rough" valueReference="86" description="Roughness scheduling: k2 on a rough road" causality="parameter" variability="fixed">
-      <Real min="0.0" max="1000000.0" start="6.831768022861247"/>
+      <Real min="0.0" max="1000000.0" start="5.834131789773686"/>
     </ScalarVariable>
     <!-- 107 -->
     <ScalarVariable name="k3_rough" valueReference="87" description="Roughness scheduling: k3 on a rough road" causality="parameter" variability="fixed">
@@ -504,7 +504,7 @@
     </ScalarVariable>
     <!-- 111 -->
     <ScalarVariable name="hmpc_filter_hz" valueReference="91" description="The hmpc law&apos;s cut-off of the measurement low-pass (0: meas_filter_hz)" causality="parameter" variability="fixed">
-      <Real unit="Hz" min="0.0" max="100000.0" start="0.3228958099304812"/>
+      <Real unit="Hz" min="0.0" max="100000.0" start="0.283543231882947"/>
     </ScalarVariable>
     <!-- 112 -->
     <ScalarVariable name="wrong_way_band" valueReference="92" description="Wrong-way interlock (every law): the deflating valve stays shut while the feedback&apos;s height is more than this below x_d, the inflating one while more than this above (0: off)" causality="parameter" variability="fixed">
@@ -516,13 +516,25 @@
     </ScalarVariable>
     <!-- 114 -->
     <ScalarVariable name="hmpc_wrong_way_band" valueReference="94" description="The hmpc law&apos;s wrong-way interlock band (0: wrong_way_band)" causality="parameter" variability="fixed">
-      <Real unit="m" min="0.0" max="0.1" start="0.0012165427633240569"/>
+      <Real unit="m" min="0.0" max="0.1" start="0.0015319907006968315"/>
     </ScalarVariable>
     <!-- 115 -->
+    <ScalarVariable name="ref_lead" valueReference="95" description="Preview: the adaptive law tracks the reference this far ahead (0: off); the x_d outputs stay the reference" causality="parameter" variability="fixed">
+      <Real unit="s" min="0.0" max="1.0" start="0.008953615539990984"/>
+    </ScalarVariable>
+    <!-- 116 -->
+    <ScalarVariable name="pi_ref_lead" valueReference="96" description="The pi law&apos;s preview of the reference (0: off; no fallback to ref_lead)" causality="parameter" variability="fixed">
+      <Real unit="s" min="0.0" max="1.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 117 -->
+    <ScalarVariable name="hmpc_ref_lead" valueReference="97" description="The hmpc law&apos;s preview of the reference (0: off; no fallback to ref_lead)" causality="parameter" variability="fixed">
+      <Real unit="s" min="0.0" max="1.0" start="0.005061059348895241"/>
+    </ScalarVariable>
+    <!-- 118 -->
     <ScalarVariable name="hmpc_damping" valueReference="6" description="hmpc body-mode prediction&apos;s damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)" causality="parameter" variability="fixed">
       <String start="tanh"/>
     </ScalarVariable>
-    <!-- 116 -->
+    <!-- 119 -->
     <ScalarVariable name="network_file" valueReference="7" description="RBF network file, relative to the FMU&apos;s resources/ or absolute; read when set (a missing or malformed file is refused). Shipped: rbf_network.json (the paper&apos;s bench strokes, default) and network_wide.json (strokes over -30 .. +80 mm)" causality="parameter" variability="fixed">
       <String start="rbf_network.json"/>
     </ScalarVariable>

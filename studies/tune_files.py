@@ -404,6 +404,37 @@ def again_file(stage, previous, law_file, source):
     return restart_from(doc, best)
 
 
+# Stage 9, every law, the same budget as stages 7 and 8: the preview of the reference
+# (`ref_lead`, docs/control.md section 4d) is a new switch every law can use, so each law's
+# compass search runs once more from its stage-8 best with its own lead searched too, from
+# the same start over the same box (log scale: a lead below the box's floor, 0.2 ms, moves
+# the body by less than 0.005 mm at the reference's fastest 22 mm/s, so the floor is "off").
+STAGE9_LEAD_BOX = (0.0002, 0.1)
+STAGE9_LEAD_START = 0.005
+BASELINE_LEAD = {"pi": "pi_ref_lead", "hmpc_tanh": "hmpc_ref_lead"}
+
+
+def stage9_file(stage8, law_file, source):
+    """Stage 9 from `stage8`; `source` gives the description's common text (stage 1's file)."""
+    doc = json.loads(json.dumps(stage8))
+    best = dict(stage_best("refine8_", law_file))
+    doc["description"] = stage_description(
+        9,
+        law_file,
+        "from stage 8's best, the law's preview of the reference searched too (box "
+        f"{STAGE9_LEAD_BOX[0]}-{STAGE9_LEAD_BOX[1]} s, start {STAGE9_LEAD_START} s for every law)",
+        source,
+        AGAIN_EVALUATIONS,
+    )
+    lead = BASELINE_LEAD.get(law_file, "ref_lead")
+    best[lead] = STAGE9_LEAD_START
+    doc["tune"]["parameters"].append(param(lead, *STAGE9_LEAD_BOX))
+    for prm in doc["tune"]["parameters"]:
+        prm["start"] = best[prm["name"]]
+        assert prm["low"] <= prm["start"] <= prm["high"], prm
+    return doc
+
+
 def files():
     pop, gens = ADAPTIVE_BUDGET
     n_eval = pop * (gens + 1)
@@ -492,6 +523,8 @@ def files():
                 out[f"refine{stage}_{law}.json"] = again_file(
                     stage, out[f"refine{stage - 1}_{law}.json"], law, out[f"refine_{law}.json"]
                 )
+        if os.path.exists(os.path.join(HERE, "tune_results", f"refine8_{law}_best.json")):
+            out[f"refine9_{law}.json"] = stage9_file(out[f"refine8_{law}.json"], law, out[f"refine_{law}.json"])
     return out
 
 

@@ -329,6 +329,9 @@ default damper; online, only its weights adapt (gamma_w; switch off with adaptat
             [parameter Real "wrong_way_band" in "m", "Wrong-way interlock (every law): the deflating valve stays shut while the feedback's height is more than this below x_d, the inflating one while more than this above (0: off)", params.wrong_way_band, check = parameter, then = |m: &mut ControllerFmu| m.touched("wrong_way_band")],
             [parameter Real "pi_wrong_way_band" in "m", "The pi law's wrong-way interlock band (0: wrong_way_band)", params.pi_wrong_way_band, check = parameter, then = |m: &mut ControllerFmu| m.touched("pi_wrong_way_band")],
             [parameter Real "hmpc_wrong_way_band" in "m", "The hmpc law's wrong-way interlock band (0: wrong_way_band)", params.hmpc_wrong_way_band, check = parameter, then = |m: &mut ControllerFmu| m.touched("hmpc_wrong_way_band")],
+            [parameter Real "ref_lead" in "s", "Preview: the adaptive law tracks the reference this far ahead (0: off); the x_d outputs stay the reference", params.ref_lead, check = parameter, then = |m: &mut ControllerFmu| m.touched("ref_lead")],
+            [parameter Real "pi_ref_lead" in "s", "The pi law's preview of the reference (0: off; no fallback to ref_lead)", params.pi_ref_lead, check = parameter, then = |m: &mut ControllerFmu| m.touched("pi_ref_lead")],
+            [parameter Real "hmpc_ref_lead" in "s", "The hmpc law's preview of the reference (0: off; no fallback to ref_lead)", params.hmpc_ref_lead, check = parameter, then = |m: &mut ControllerFmu| m.touched("hmpc_ref_lead")],
             [parameter String "hmpc_damping", "hmpc body-mode prediction's damper force: linear (c*x2, controller.md 7) or tanh (the whole tanh model)",
                 params.hmpc_damping, show = HmpcDamping::name, parse = option(HmpcDamping::parse, HmpcDamping::NAMES), then = |m: &mut ControllerFmu| m.touched("hmpc_damping")],
         ];

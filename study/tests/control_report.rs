@@ -512,6 +512,38 @@ fn the_trade_off_figure_reads_the_tune_results() {
     );
     let t4 = tune_results::read(&dir4).unwrap();
     assert_eq!(t4[0].chosen().map(|c| (c.stage, c.cost)), Some((1, 1.1)));
+    // After a stage that turned a new switch on (the preview, refine9_), the stage before
+    // it competes: a law the switch does not help keeps its best with the switch off, and
+    // one it helps takes the new stage's best.
+    let before = format!("{HEADER}\n0,0,5,0,0.3,0.6,1,0.9,ok,\n");
+    let not_helped = format!("{HEADER}\n0,0,5,0,0.3,0.7,1,1.0,ok,\n1,1,5,0,0.3,0.65,1,0.95,ok,\n");
+    let helped = format!("{HEADER}\n0,0,5,0,0.3,0.7,1,1.0,ok,\n1,1,5,0,0.1,0.3,1,0.4,ok,\n");
+    let dir5 = tune_dir(
+        "switch",
+        &[
+            ("adaptive.csv", &csv),
+            ("refine8_adaptive.csv", &before),
+            ("refine9_adaptive.csv", &helped),
+            ("pi.csv", &pi),
+            ("refine8_pi.csv", &before),
+            ("refine9_pi.csv", &not_helped),
+        ],
+    );
+    let t5 = tune_results::read(&dir5).unwrap();
+    let stage = |prefix: &str| {
+        tune_results::STAGES
+            .iter()
+            .position(|(p, _)| *p == prefix)
+            .unwrap()
+    };
+    assert_eq!(
+        t5[0].chosen().map(|c| (c.stage, c.index, c.cost)),
+        Some((stage("refine9_"), 1, 0.4))
+    );
+    assert_eq!(
+        t5[1].chosen().map(|c| (c.stage, c.index, c.cost)),
+        Some((stage("refine8_"), 0, 0.9))
+    );
     assert_eq!((t[0].evaluations.len(), t[0].failed), (7, 2));
     assert_eq!(
         t[0].budget(),
@@ -522,7 +554,7 @@ fn the_trade_off_figure_reads_the_tune_results() {
         .series
         .iter()
         .any(|s| s.label.contains("evaluation 0 of stage 2")));
-    for d in [dir, dir2, dir3, dir4] {
+    for d in [dir, dir2, dir3, dir4, dir5] {
         let _ = std::fs::remove_dir_all(d);
     }
 }

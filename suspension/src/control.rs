@@ -453,6 +453,16 @@ impl Controller {
             schedule,
             k,
         };
+        // The reference the laws track: `ref_lead` s ahead of the one reported (a preview
+        // that lets a law lower the body before the valve saturates, section 4d).
+        let lead = p.ref_lead();
+        let ahead = (lead > 0.0 && p.reference_mode == ReferenceMode::Filter)
+            .then(|| self.reference.ahead(i.height_setpoint, lead));
+        let r_law = match &ahead {
+            Some(f) => f.output(),
+            None if lead > 0.0 => r.ahead(lead),
+            None => r,
+        };
         let valves = p.valve_model();
         let mut out = ControllerOutputs {
             damper_current: p.damper_current,
@@ -471,7 +481,7 @@ impl Controller {
                     self.network.as_mut(),
                     &mut self.scratch,
                     &m,
-                    &r,
+                    &r_law,
                     h,
                     &mut self.warnings,
                 )?;
@@ -496,13 +506,13 @@ impl Controller {
                     let n = p.hmpc_horizon;
                     let mut x_d = [0.0; hmpc::MAX_HORIZON];
                     match p.reference_mode {
-                        ReferenceMode::Filter => {
-                            self.reference
-                                .predict_x_d(i.height_setpoint, p.t_mpc, &mut x_d[..n]);
-                        }
+                        ReferenceMode::Filter => ahead
+                            .as_ref()
+                            .unwrap_or(&self.reference)
+                            .predict_x_d(i.height_setpoint, p.t_mpc, &mut x_d[..n]),
                         ReferenceMode::Direct => {
                             for (kk, slot) in x_d[..n].iter_mut().enumerate() {
-                                *slot = r.extrapolate((kk + 1) as f64 * p.t_mpc);
+                                *slot = r_law.extrapolate((kk + 1) as f64 * p.t_mpc);
                             }
                         }
                     }
@@ -525,7 +535,7 @@ impl Controller {
                     dead_band: p.pi_dead_band,
                     anti_windup: p.anti_windup,
                 };
-                let c = self.pi.step(&gains, out.e1, h);
+                let c = self.pi.step(&gains, x1 - r_law.x_d, h);
                 out.duty_inflate = c.inflate;
                 out.duty_deflate = c.deflate;
                 out.duty_saturated = c.saturated;

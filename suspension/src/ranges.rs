@@ -496,6 +496,27 @@ pub const CONTROLLER_RANGES: &[Range] = &[
         "setpoint rate limit (0: off)",
     ),
     refuse(
+        "ref_lead",
+        0.0,
+        1.0,
+        "s",
+        "the adaptive law's preview of the reference (0: off)",
+    ),
+    refuse(
+        "pi_ref_lead",
+        0.0,
+        1.0,
+        "s",
+        "the pi law's preview of the reference (0: off)",
+    ),
+    refuse(
+        "hmpc_ref_lead",
+        0.0,
+        1.0,
+        "s",
+        "the hmpc law's preview of the reference (0: off)",
+    ),
+    refuse(
         "meas_filter_hz",
         0.0,
         1e5,

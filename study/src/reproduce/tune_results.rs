@@ -28,7 +28,7 @@ pub const LAWS: [(&str, &str); 4] = [
 ];
 /// The stages of a law's tune in the order they ran: the file-name prefix and what it was
 /// (studies/README.md, "Tuning the presets").
-pub const STAGES: [(&str, &str); 9] = [
+pub const STAGES: [(&str, &str); 10] = [
     ("", "particle swarm"),
     ("refine_", "compass search from the previous preset"),
     ("refine2_", "compass search from stage 1's best"),
@@ -50,7 +50,15 @@ pub const STAGES: [(&str, &str); 9] = [
         "refine8_",
         "compass search, the same 512 more for every law again (converged)",
     ),
+    (
+        "refine9_",
+        "compass search, the same 512 more for every law (its preview of the reference searched too)",
+    ),
 ];
+/// Stages that turned a new switch on for every law from the same start (the wrong-way
+/// band, the preview): there a law's best of the stage before, with the switch off,
+/// competes for its choice too, so a law the switch does not help keeps it off.
+pub const NEW_SWITCH_STAGES: [&str; 2] = ["refine6_", "refine9_"];
 /// The objective terms (tune_*.json): flat-road ones, then the road one.
 pub const FLAT_TERMS: [&str; 2] = ["J_flat", "J_t3flat"];
 pub const ROAD_TERM: &str = "J_road";
@@ -88,12 +96,22 @@ pub struct LawTune {
 impl LawTune {
     /// The least-cost evaluation of the last stage that ran (ties: the first): each
     /// stage starts from the best before it, and the last one ran under the preset as it
-    /// ships (stage 8 for every law).
+    /// ships (stage 9 for every law). After a stage of [`NEW_SWITCH_STAGES`] the stage
+    /// before it competes too (its best is the law with the new switch off).
     pub fn chosen(&self) -> Option<&Evaluation> {
         let last = self.evaluations.iter().map(|e| e.stage).max()?;
+        let before = (NEW_SWITCH_STAGES.contains(&STAGES[last].0))
+            .then(|| {
+                self.evaluations
+                    .iter()
+                    .map(|e| e.stage)
+                    .filter(|s| *s < last)
+                    .max()
+            })
+            .flatten();
         self.evaluations
             .iter()
-            .filter(|e| e.stage == last)
+            .filter(|e| e.stage == last || Some(e.stage) == before)
             .min_by(|a, b| a.cost.total_cmp(&b.cost))
     }
 

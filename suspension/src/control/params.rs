@@ -58,6 +58,16 @@ pub struct ControllerParams {
     pub omega_ref: f64,
     /// Rate limit in front of the filter, m/s (0: off).
     pub ref_rate_limit: f64,
+    /// Preview: the adaptive law tracks the reference this far ahead, s (0: off;
+    /// docs/control.md section 4d). The `x_d` outputs stay the reference itself.
+    #[serde(default)]
+    pub ref_lead: f64,
+    /// The baselines' previews, s (0: off). Unlike the filter corner and the band, no
+    /// fallback to `ref_lead`: a preview is part of each law's own design.
+    #[serde(default)]
+    pub pi_ref_lead: f64,
+    #[serde(default)]
+    pub hmpc_ref_lead: f64,
     /// Start the filter at the first measured height (bumpless), not at the setpoint.
     pub ref_start_at_measured: bool,
 
@@ -210,6 +220,9 @@ impl Default for ControllerParams {
             reference_mode: ReferenceMode::Filter,
             omega_ref: 2.0,
             ref_rate_limit: 0.0,
+            ref_lead: 0.0,
+            pi_ref_lead: 0.0,
+            hmpc_ref_lead: 0.0,
             ref_start_at_measured: true,
             meas_filter_hz: 0.0,
             pi_filter_hz: 0.0,
@@ -278,7 +291,7 @@ pub const DEFAULT_GAMMA_W: f64 = 1e4;
 
 impl ControllerParams {
     /// Every Real parameter by its FMU name.
-    pub fn real_fields(&self) -> [(&'static str, f64); 68] {
+    pub fn real_fields(&self) -> [(&'static str, f64); 71] {
         [
             ("A_as", self.a_as),
             ("h0", self.h0),
@@ -305,6 +318,9 @@ impl ControllerParams {
             ("r_lam", self.orifice.r_lam),
             ("omega_ref", self.omega_ref),
             ("ref_rate_limit", self.ref_rate_limit),
+            ("ref_lead", self.ref_lead),
+            ("pi_ref_lead", self.pi_ref_lead),
+            ("hmpc_ref_lead", self.hmpc_ref_lead),
             ("meas_filter_hz", self.meas_filter_hz),
             ("pi_filter_hz", self.pi_filter_hz),
             ("hmpc_filter_hz", self.hmpc_filter_hz),
@@ -363,6 +379,15 @@ impl ControllerParams {
             self.hmpc_wrong_way_band,
             self.wrong_way_band,
         )
+    }
+
+    /// The selected law's preview of the reference, s (0: off).
+    pub fn ref_lead(&self) -> f64 {
+        match self.law {
+            Law::Adaptive => self.ref_lead,
+            Law::Pi => self.pi_ref_lead,
+            Law::Hmpc => self.hmpc_ref_lead,
+        }
     }
 
     /// A baseline's own value of a per-law field where it is set (> 0), else the shared
@@ -544,6 +569,9 @@ pub const PRESET_FIELDS: &[&str] = &[
     "lambda",
     "gamma_w",
     "omega_ref",
+    "ref_lead",
+    "pi_ref_lead",
+    "hmpc_ref_lead",
     "pe_rate",
     "pe_accel",
     "pe_filter_hz",
@@ -596,21 +624,22 @@ impl ControllerParams {
             // Issue 13, found by `harness tune` (studies/README.md: the objective, the
             // cases, the budget; every evaluation in studies/tune_results/): compass
             // searches from the previous preset (studies/refine_adaptive.json, refine2_,
-            // refine5_, refine6_: 256 evaluations each; refine7_ and refine8_: 512 offered,
-            // stage 8 converged after 243), cost 1.614 -> 1.049 -> 0.929 -> 0.890 -> 0.494 ->
-            // 0.44287 -> 0.44286 on the 3-seed objective (docs/control.md section 9); fixed
-            // by `set`: the switches below.
+            // refine5_, refine6_: 256 evaluations each; refine7_, refine8_ and refine9_: 512
+            // offered, stage 8 converged after 243), cost 1.614 -> 1.049 -> 0.929 -> 0.890 ->
+            // 0.494 -> 0.44287 -> 0.44286 -> 0.231 (the preview, stage 9) on the 3-seed
+            // objective (docs/control.md section 9); fixed by `set`: the switches below.
             p.k1 = 4.6952537402198615;
             p.k2 = 10.510136831077276;
             p.k3 = 12.044410430641438;
-            p.k2_rough = 6.831768022861247;
+            p.k2_rough = 5.834131789773686;
             p.k3_rough = 7.879904225539432;
-            p.lambda = 3.826583987241696e-06;
-            p.eps_r = 0.00022733101128720652;
-            p.pe_rate = 86.74535665897358;
-            p.e2_dead_zone = 0.533171780377633;
+            p.lambda = 4.999999999999999e-06;
+            p.eps_r = 0.000632698050810404;
+            p.pe_rate = 154.25748166313554;
+            p.e2_dead_zone = 0.5814279493407113;
             p.wrong_way_band = 0.0031716663502744883;
-            p.meas_filter_hz = 1.044273782427414;
+            p.meas_filter_hz = 1.1892071150027212;
+            p.ref_lead = 0.008953615539990984;
             // The accelerometer while it is connected, the rate derivative at
             // pe_fallback_hz if it is not (docs/control.md section 2: measured without it).
             p.pe_accel = AccelSource::Auto;
@@ -627,19 +656,21 @@ impl ControllerParams {
             p.sched_r_hi = 0.08;
             p.k1_rough = 1.0;
             // hmpc: compass searches from the previous preset (studies/refine_hmpc_tanh
-            // .json, ..., refine8_; tanh, which beat linear in the first tune), cost 237.9 ->
+            // .json, ..., refine9_; tanh, which beat linear in the first tune), cost 237.9 ->
             // 220.2 -> 219.7 (its own filter corner, stage 5) -> 165.4 (its own wrong-way
-            // band, stage 6) -> 165.3 (stage 7; stage 8 found nothing lower): docs/control.md
-            // section 9.
+            // band, stage 6) -> 165.3 (stage 7; stage 8 found nothing lower) -> 163.4 (its
+            // own preview, stage 9): docs/control.md section 9.
             p.hmpc_damping = HmpcDamping::Tanh;
-            p.hmpc_filter_hz = 0.3228958099304812;
-            p.hmpc_wrong_way_band = 0.0012165427633240569;
+            p.hmpc_filter_hz = 0.283543231882947;
+            p.hmpc_ref_lead = 0.005061059348895241;
+            p.hmpc_wrong_way_band = 0.0015319907006968315;
             p.t_mpc = 0.02533562207822866;
-            p.hmpc_q = 100000000.00000018;
+            p.hmpc_q = 421696503.42858344;
             p.hmpc_r = 0.0010000000000000002;
             p.hmpc_s = 0.011730417893739449;
-            // pi: the same stages (studies/refine_pi.json, ..., refine8_), cost 188.8 ->
-            // 181.1 -> 181.0 -> 179.9 (stages 7 and 8 found nothing better): docs/control.md
+            // pi: the same stages (studies/refine_pi.json, ..., refine9_), cost 188.8 ->
+            // 181.1 -> 181.0 -> 179.9 (stages 7 and 8 found nothing better; stage 9's best
+            // with a preview, 179.90, is above it, so pi keeps the preview off): docs/control.md
             // section 9.
             p.pi_kp = 79.55824423897742;
             p.pi_ki = 79.78881062212236;
@@ -704,6 +735,9 @@ impl ControllerParams {
                     "lambda" => &mut self.lambda,
                     "gamma_w" => &mut self.gamma_w,
                     "omega_ref" => &mut self.omega_ref,
+                    "ref_lead" => &mut self.ref_lead,
+                    "pi_ref_lead" => &mut self.pi_ref_lead,
+                    "hmpc_ref_lead" => &mut self.hmpc_ref_lead,
                     "pe_rate" => &mut self.pe_rate,
                     "pe_filter_hz" => &mut self.pe_filter_hz,
                     "pe_fallback_hz" => &mut self.pe_fallback_hz,

@@ -22,6 +22,16 @@ impl Reference {
     pub fn extrapolate(&self, dt: f64) -> f64 {
         self.x_d + dt * (self.x_d_dot + dt * (0.5 * self.x_d_ddot + dt * self.x_d_dddot / 6.0))
     }
+
+    /// All four signals `dt` ahead by the same Taylor series (direct feed with `ref_lead`).
+    pub fn ahead(&self, dt: f64) -> Reference {
+        Reference {
+            x_d: self.extrapolate(dt),
+            x_d_dot: self.x_d_dot + dt * (self.x_d_ddot + 0.5 * dt * self.x_d_dddot),
+            x_d_ddot: self.x_d_ddot + dt * self.x_d_dddot,
+            x_d_dddot: self.x_d_dddot,
+        }
+    }
 }
 
 /// State of the fourth-order setpoint filter, with an optional rate limit in front.
@@ -37,6 +47,9 @@ pub struct ReferenceFilter {
     pub r: f64,
     /// `(omega dt, exp(-omega dt))` of the last step (the step rarely changes).
     pub cached_decay: (f64, f64),
+    /// The same for the last preview ([`Self::ahead`]).
+    #[serde(default)]
+    pub lead_decay: (f64, f64),
 }
 
 impl ReferenceFilter {
@@ -48,6 +61,7 @@ impl ReferenceFilter {
             y: [level; 4],
             r: level,
             cached_decay: (0.0, 1.0),
+            lead_decay: (0.0, 1.0),
         }
     }
 
@@ -100,6 +114,19 @@ impl ReferenceFilter {
         }
     }
 
+    /// The filter `lead` s ahead with the setpoint held at `setpoint` (exact: the same
+    /// solution as [`Self::advance`]); the preview the laws track with `ref_lead`.
+    pub fn ahead(&mut self, setpoint: f64, lead: f64) -> ReferenceFilter {
+        let a = self.omega * lead;
+        if self.lead_decay.0 != a {
+            self.lead_decay = (a, (-a).exp());
+        }
+        let mut f = self.clone();
+        f.cached_decay = self.lead_decay;
+        f.advance(setpoint, lead);
+        f
+    }
+
     /// `x_d` at `k*dt` ahead (`k = 1..=out.len()`) with the setpoint held at its
     /// current rate-limited value (the prediction the hmpc baseline samples).
     pub fn predict_x_d(&self, setpoint: f64, dt: f64, out: &mut [f64]) {
@@ -142,5 +169,60 @@ mod tests {
         assert!(((b.x_d - a.x_d) / dt - 0.5 * (a.x_d_dot + b.x_d_dot)).abs() < 1e-9);
         assert!(((b.x_d_dot - a.x_d_dot) / dt - 0.5 * (a.x_d_ddot + b.x_d_ddot)).abs() < 1e-8);
         assert!(((b.x_d_ddot - a.x_d_ddot) / dt - 0.5 * (a.x_d_dddot + b.x_d_dddot)).abs() < 1e-7);
+    }
+
+    #[test]
+    fn the_preview_is_the_filter_later_and_leaves_it_as_it_was() {
+        // 1.2 s into a unit step, 10 ms ahead: the closed form at 1.21 s, and all four
+        // signals equal to those of the filter advanced to then.
+        let (w, dt, lead) = (2.0, 1e-3, 0.01);
+        let mut f = ReferenceFilter::at_rest(w, 0.0, 0.0);
+        for _ in 0..1200 {
+            f.advance(1.0, dt);
+        }
+        let before = f.output();
+        let ahead = f.ahead(1.0, lead).output();
+        assert_eq!(f.output(), before, "the preview moved the filter");
+        let a = w * 1.21;
+        let exact = 1.0 - (-a).exp() * (1.0 + a + a * a / 2.0 + a * a * a / 6.0);
+        assert!(
+            (ahead.x_d - exact).abs() < 1e-12,
+            "{} vs {exact}",
+            ahead.x_d
+        );
+        let mut later = f.clone();
+        for _ in 0..10 {
+            later.advance(1.0, dt);
+        }
+        let l = later.output();
+        for (x, y) in [
+            (ahead.x_d, l.x_d),
+            (ahead.x_d_dot, l.x_d_dot),
+            (ahead.x_d_ddot, l.x_d_ddot),
+            (ahead.x_d_dddot, l.x_d_dddot),
+        ] {
+            assert!((x - y).abs() < 1e-12 * (1.0 + y.abs()), "{x} vs {y}");
+        }
+        assert!(ahead.x_d > before.x_d && ahead.x_d_dot != before.x_d_dot);
+    }
+
+    #[test]
+    fn the_direct_feed_preview_is_exact_on_a_cubic() {
+        // x_d = 1 + 2t + 3t^2 + 4t^3 at t = 0.5, 0.1 s ahead.
+        let at = |t: f64| Reference {
+            x_d: 1.0 + 2.0 * t + 3.0 * t * t + 4.0 * t * t * t,
+            x_d_dot: 2.0 + 6.0 * t + 12.0 * t * t,
+            x_d_ddot: 6.0 + 24.0 * t,
+            x_d_dddot: 24.0,
+        };
+        let (got, want) = (at(0.5).ahead(0.1), at(0.6));
+        for (x, y) in [
+            (got.x_d, want.x_d),
+            (got.x_d_dot, want.x_d_dot),
+            (got.x_d_ddot, want.x_d_ddot),
+            (got.x_d_dddot, want.x_d_dddot),
+        ] {
+            assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+        }
     }
 }
