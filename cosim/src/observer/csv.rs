@@ -5,51 +5,145 @@
 //!
 //! Recording is columnar: the step loop only copies each recorded value's bits into a
 //! preallocated chunk of rows (no allocation, no formatting); full chunks go to a writer
-//! thread that formats them and hands the chunk back for reuse. Memory stays bounded (a
-//! few chunks in flight) however long the run.
+//! thread that formats them straight into each file's byte buffer and hands the chunk
+//! back for reuse. Memory stays bounded (a few chunks in flight) however long the run.
 
 use super::{Observer, RunInfo};
 use crate::algorithm::{Cell, Column};
+use crate::slave::VarType;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 
-/// Shortest decimal text that parses back to exactly `x` (ryu; exponent form for very
-/// small or large magnitudes). Non-finite values as `NaN`, `inf`, `-inf`.
+/// Room for the text of any one real or integer, plus the slack a fixed-size copy of
+/// [`Text::bytes`] writes past it.
+const SLOT: usize = 32;
+
+/// The text of one number, in a fixed-size array (copied whole, used up to `len`).
+#[derive(Clone, Copy)]
+struct Text {
+    bytes: [u8; SLOT],
+    len: usize,
+}
+
+impl Text {
+    const EMPTY: Text = Text {
+        bytes: [0; SLOT],
+        len: 0,
+    };
+
+    #[cfg(test)]
+    fn as_bytes(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+}
+
+/// Where zmij's exponent of a magnitude >= 1e16 has its '+' ("e+dd" or "e+ddd"; ryu
+/// writes no '+').
+#[inline(always)]
+fn plus_at(s: &[u8]) -> Option<usize> {
+    let n = s.len();
+    if n >= 4 && s[n - 3] == b'+' {
+        Some(n - 3)
+    } else if n >= 5 && s[n - 4] == b'+' {
+        Some(n - 4)
+    } else {
+        None
+    }
+}
+
+/// Shortest decimal text that parses back to exactly `x`, as ryu writes it (zmij, with
+/// its `e+` exponents written `e`; exponent form for very small or large magnitudes).
+/// Non-finite values as `NaN`, `inf`, `-inf`.
+#[inline]
+fn real_text(x: f64, buf: &mut zmij::Buffer) -> Text {
+    let mut t = Text::EMPTY;
+    if x.is_finite() {
+        let s = buf.format_finite(x).as_bytes();
+        copy_small(&mut t.bytes, s);
+        t.len = s.len();
+        if let Some(p) = plus_at(s) {
+            t.bytes.copy_within(p + 1..s.len(), p);
+            t.len -= 1;
+        }
+    } else {
+        let s = non_finite(x).as_bytes();
+        t.bytes[..s.len()].copy_from_slice(s);
+        t.len = s.len();
+    }
+    t
+}
+
+#[cold]
+fn non_finite(x: f64) -> &'static str {
+    if x.is_nan() {
+        "NaN"
+    } else if x > 0.0 {
+        "inf"
+    } else {
+        "-inf"
+    }
+}
+
+/// `src` (at most [`SLOT`] bytes) to the start of `dst` with fixed-size moves (no call
+/// to `memcpy` for a few bytes).
+#[inline(always)]
+fn copy_small(dst: &mut [u8; SLOT], src: &[u8]) {
+    let n = src.len();
+    if n >= 16 {
+        dst[..16].copy_from_slice(&src[..16]);
+        dst[n - 16..n].copy_from_slice(&src[n - 16..]);
+    } else if n >= 8 {
+        dst[..8].copy_from_slice(&src[..8]);
+        dst[n - 8..n].copy_from_slice(&src[n - 8..]);
+    } else {
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = *s;
+        }
+    }
+}
+
+/// Shortest decimal text that parses back to exactly `x` (as ryu writes it; exponent form
+/// for very small or large magnitudes). Non-finite values as `NaN`, `inf`, `-inf`.
 #[inline]
 pub fn format_real(x: f64, out: &mut String) {
     if x.is_finite() {
-        out.push_str(ryu::Buffer::new().format_finite(x));
-    } else if x.is_nan() {
-        out.push_str("NaN");
-    } else if x > 0.0 {
-        out.push_str("inf");
+        let mut buf = zmij::Buffer::new();
+        let s = buf.format_finite(x);
+        match plus_at(s.as_bytes()) {
+            None => out.push_str(s),
+            Some(p) => {
+                out.push_str(&s[..p]);
+                out.push_str(&s[p + 1..]);
+            }
+        }
     } else {
-        out.push_str("-inf");
+        out.push_str(non_finite(x));
     }
+}
+
+/// Formats every value of `xs` as the CSV writer does (for `harness bench`'s figure of
+/// the formatting alone); returns the bytes written.
+#[doc(hidden)]
+pub fn format_like_the_writer(xs: &[f64]) -> usize {
+    let mut buf = zmij::Buffer::new();
+    xs.iter()
+        .map(|&x| std::hint::black_box(real_text(x, &mut buf)).len)
+        .sum()
 }
 
 fn quote(name: &str) -> String {
     format!("\"{}\"", name.replace('"', "\"\""))
 }
 
-/// What a chunk slot holds (the bits are the value's; text slots index `Chunk::text`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Tag {
-    Real,
-    Integer,
-    Boolean,
-    /// A string, already quoted for the CSV.
-    Text,
-}
-
-/// Rows of every CSV column, row-major: `width` slots per row, slot 0 the time. Sized
-/// once; a row is written in place (no growth checks in the step loop).
+/// Rows of every CSV column, row-major: `width` slots per row, slot 0 the time (a real's
+/// bits, an integer as `u32`, a boolean as 0 or 1, a string as its index in `text`; the
+/// column's type tells which). Sized once; a row is written in place (no growth checks
+/// in the step loop).
 struct Chunk {
     rows: usize,
     bits: Vec<u64>,
-    tags: Vec<Tag>,
     /// Quoted strings of the text slots, reused between chunks (capacity kept).
     text: Vec<String>,
     text_used: usize,
@@ -60,7 +154,6 @@ impl Chunk {
         Chunk {
             rows: 0,
             bits: vec![0; width * rows],
-            tags: vec![Tag::Real; width * rows],
             text: Vec::new(),
             text_used: 0,
         }
@@ -94,8 +187,9 @@ fn push_text(text: &mut Vec<String>, used: &mut usize, s: &str) -> u64 {
 }
 
 /// `v` in decimal, as `Display` writes it (without the formatting machinery).
-fn push_int(out: &mut String, v: i32) {
-    let mut digits = [0u8; 10];
+#[inline]
+fn int_text(v: i32) -> Text {
+    let mut digits = [0u8; 16];
     let mut n = v.unsigned_abs();
     let mut i = digits.len();
     loop {
@@ -107,77 +201,147 @@ fn push_int(out: &mut String, v: i32) {
         }
     }
     if v < 0 {
-        out.push('-');
+        i -= 1;
+        digits[i] = b'-';
     }
-    for &d in &digits[i..] {
-        out.push(d as char);
+    let mut t = Text::EMPTY;
+    copy_small(&mut t.bytes, &digits[i..]);
+    t.len = digits.len() - i;
+    t
+}
+
+/// Bytes a file's buffer holds before they are written (one `write` per this much).
+const FILE_BUFFER: usize = 1 << 18;
+
+/// One CSV's output: a fixed buffer written in place at `pos` (fixed-size copies may
+/// write up to [`SLOT`] bytes past `pos`, which the room check keeps inside `buf`).
+struct Out {
+    file: File,
+    buf: Vec<u8>,
+    pos: usize,
+}
+
+impl Out {
+    /// At least `n` bytes (plus the copies' slack) free at `pos`: writes the buffer out
+    /// when it is short, and grows it for a row longer than the buffer.
+    #[inline]
+    fn room(&mut self, n: usize) -> std::io::Result<()> {
+        if self.pos + n + SLOT > self.buf.len() {
+            self.flush()?;
+            if n + SLOT > self.buf.len() {
+                self.buf.resize(n + SLOT, 0);
+            }
+        }
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn put_text(&mut self, t: &Text) {
+        self.buf[self.pos..self.pos + SLOT].copy_from_slice(&t.bytes);
+        self.pos += t.len;
+    }
+
+    #[inline(always)]
+    fn put_byte(&mut self, b: u8) {
+        self.buf[self.pos] = b;
+        self.pos += 1;
+    }
+
+    fn put_slice(&mut self, s: &[u8]) {
+        self.buf[self.pos..self.pos + s.len()].copy_from_slice(s);
+        self.pos += s.len();
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.write_all(&self.buf[..self.pos])?;
+        self.pos = 0;
+        Ok(())
     }
 }
 
-/// The CSV of one FMU: its columns' chunk slots, and the last text of each real column
-/// (a value with the same bits as in the row before is not formatted again).
+/// The CSV of one FMU: its columns' chunk slots and types, and the last text of each real
+/// column (a value with the same bits as in the row before is not formatted again).
 struct CsvFile {
     path: PathBuf,
-    writer: BufWriter<File>,
+    out: Out,
     /// Chunk slot of each CSV column (after the time).
     slots: Vec<usize>,
-    last: Vec<Option<(u64, String)>>,
-    line: String,
+    kinds: Vec<VarType>,
+    last: Vec<(u64, Text)>,
+    /// Bytes of a row without its strings, at most.
+    row_max: usize,
+    has_text: bool,
 }
 
 impl CsvFile {
     /// Create `dir/<fmu>.csv` with the header; `cols` are `(chunk slot, column)`.
     fn create(dir: &Path, fmu: &str, cols: &[(usize, &Column)]) -> std::io::Result<Self> {
         let path = dir.join(format!("{fmu}.csv"));
-        let mut writer = BufWriter::with_capacity(1 << 16, File::create(&path)?);
+        let file = File::create(&path)?;
         let mut header = vec![quote("time")];
         header.extend(cols.iter().map(|(_, c)| quote(&c.name)));
-        writeln!(writer, "{}", header.join(","))?;
+        let mut out = Out {
+            file,
+            buf: vec![0; FILE_BUFFER],
+            pos: 0,
+        };
+        let header = header.join(",") + "\n";
+        out.room(header.len())?;
+        out.put_slice(header.as_bytes());
+        let kinds: Vec<VarType> = cols.iter().map(|(_, c)| c.var_type).collect();
         Ok(CsvFile {
             path,
-            writer,
+            out,
             slots: cols.iter().map(|(s, _)| *s).collect(),
-            last: vec![None; cols.len()],
-            line: String::with_capacity(1024),
+            // Any start works: the text is that of the bits.
+            last: vec![(u64::MAX, real_text(f64::NAN, &mut zmij::Buffer::new())); cols.len()],
+            row_max: SLOT * (cols.len() + 2),
+            has_text: kinds.contains(&VarType::String),
+            kinds,
         })
     }
 
     /// The row of the chunk starting at slot `row`, after the time's text.
-    fn write_row(&mut self, chunk: &Chunk, row: usize, time: &str) -> std::io::Result<()> {
-        let line = &mut self.line;
-        line.clear();
-        line.push_str(time);
-        for (c, &s) in self.slots.iter().enumerate() {
-            line.push(',');
-            let bits = chunk.bits[row + s];
-            match chunk.tags[row + s] {
-                Tag::Real => match &mut self.last[c] {
-                    Some((b, text)) if *b == bits => line.push_str(text),
-                    last => {
-                        let at = line.len();
-                        format_real(f64::from_bits(bits), line);
-                        let text = &line[at..];
-                        match last {
-                            Some((b, t)) => {
-                                *b = bits;
-                                t.clear();
-                                t.push_str(text);
-                            }
-                            None => *last = Some((bits, text.to_string())),
-                        }
-                    }
-                },
-                Tag::Integer => push_int(line, bits as u32 as i32),
-                Tag::Boolean => line.push(if bits != 0 { '1' } else { '0' }),
-                Tag::Text => line.push_str(&chunk.text[bits as usize]),
+    #[inline]
+    fn write_row(
+        &mut self,
+        chunk: &Chunk,
+        row: usize,
+        time: &Text,
+        zb: &mut zmij::Buffer,
+    ) -> std::io::Result<()> {
+        let mut need = self.row_max;
+        if self.has_text {
+            for (&s, &k) in self.slots.iter().zip(&self.kinds) {
+                if k == VarType::String {
+                    need += chunk.text[chunk.bits[row + s] as usize].len();
+                }
             }
         }
-        line.push('\n');
-        self.writer.write_all(line.as_bytes())
+        self.out.room(need)?;
+        let out = &mut self.out;
+        out.put_text(time);
+        for ((&s, &k), last) in self.slots.iter().zip(&self.kinds).zip(&mut self.last) {
+            out.put_byte(b',');
+            let bits = chunk.bits[row + s];
+            match k {
+                VarType::Real => {
+                    if last.0 != bits {
+                        *last = (bits, real_text(f64::from_bits(bits), zb));
+                    }
+                    out.put_text(&last.1);
+                }
+                VarType::Integer => out.put_text(&int_text(bits as u32 as i32)),
+                VarType::Boolean => out.put_byte(if bits != 0 { b'1' } else { b'0' }),
+                VarType::String => out.put_slice(chunk.text[bits as usize].as_bytes()),
+            }
+        }
+        out.put_byte(b'\n');
+        Ok(())
     }
 
     fn finish(mut self) -> std::io::Result<PathBuf> {
-        self.writer.flush()?;
+        self.out.flush()?;
         Ok(self.path)
     }
 }
@@ -187,14 +351,13 @@ fn write_chunk(
     files: &mut [CsvFile],
     chunk: &Chunk,
     width: usize,
-    time: &mut String,
+    zb: &mut zmij::Buffer,
 ) -> Result<(), String> {
     for r in 0..chunk.rows {
         let row = r * width;
-        time.clear();
-        format_real(f64::from_bits(chunk.bits[row]), time);
+        let time = real_text(f64::from_bits(chunk.bits[row]), zb);
         for f in files.iter_mut() {
-            f.write_row(chunk, row, time)
+            f.write_row(chunk, row, &time, zb)
                 .map_err(|e| format!("cannot write {}: {e}", f.path.display()))?;
         }
     }
@@ -226,9 +389,9 @@ impl Recorder {
         let (tx, rx) = sync_channel::<Chunk>(QUEUED);
         let (back, free) = sync_channel::<Chunk>(QUEUED + 2);
         let handle = std::thread::spawn(move || {
-            let mut time = String::with_capacity(32);
+            let mut zb = zmij::Buffer::new();
             for mut chunk in rx {
-                write_chunk(&mut files, &chunk, width, &mut time)?;
+                write_chunk(&mut files, &chunk, width, &mut zb)?;
                 chunk.clear();
                 // Not taken back (the recorder finished, or enough spare): dropped.
                 let _ = back.try_send(chunk);
@@ -261,15 +424,13 @@ impl Recorder {
         let c = &mut self.chunk;
         let at = c.rows * self.width;
         let bits = &mut c.bits[at..at + self.width];
-        let tags = &mut c.tags[at..at + self.width];
         bits[0] = t.to_bits();
-        tags[0] = Tag::Real;
-        for ((b, tag), &i) in bits[1..].iter_mut().zip(&mut tags[1..]).zip(&self.cells) {
-            (*tag, *b) = match &row[i] {
-                Cell::Real(x) => (Tag::Real, x.to_bits()),
-                Cell::Integer(x) => (Tag::Integer, *x as u32 as u64),
-                Cell::Boolean(v) => (Tag::Boolean, *v as u64),
-                Cell::String(s) => (Tag::Text, push_text(&mut c.text, &mut c.text_used, s)),
+        for (b, &i) in bits[1..].iter_mut().zip(&self.cells) {
+            *b = match &row[i] {
+                Cell::Real(x) => x.to_bits(),
+                Cell::Integer(x) => *x as u32 as u64,
+                Cell::Boolean(v) => *v as u64,
+                Cell::String(s) => push_text(&mut c.text, &mut c.text_used, s),
             };
         }
         c.rows += 1;
@@ -477,12 +638,62 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// The text is ryu's (what the CSVs held before zmij) on every kind of value: the
+    /// fixed and exponent forms, both exponent signs, subnormals, random bit patterns.
+    #[test]
+    fn reals_as_ryu_writes_them() {
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut zb = zmij::Buffer::new();
+        let mut rb = ryu::Buffer::new();
+        let mut checked = 0;
+        for k in 0..2_000_000u64 {
+            let r = next();
+            let x = match k % 5 {
+                0 => f64::from_bits(r),
+                1 => (r >> 11) as f64 / (1u64 << 53) as f64 * 80.0 - 40.0,
+                2 => (r % 100_000) as f64 * 10f64.powi((r >> 32) as i32 % 60 - 30),
+                3 => f64::from_bits(r & 0x800F_FFFF_FFFF_FFFF), // subnormal or zero
+                _ => (r as i64 >> (r % 63)) as f64,
+            };
+            let t = real_text(x, &mut zb);
+            let want = if x.is_finite() {
+                rb.format_finite(x)
+            } else if x.is_nan() {
+                "NaN"
+            } else if x > 0.0 {
+                "inf"
+            } else {
+                "-inf"
+            };
+            assert_eq!(t.as_bytes(), want.as_bytes(), "{x:e}");
+            checked += 1;
+        }
+        assert_eq!(checked, 2_000_000);
+        for x in [
+            1e16,
+            1e22,
+            1.5e300,
+            f64::MAX,
+            -1e100,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            let mut s = String::new();
+            format_real(x, &mut s);
+            assert!(!s.contains('+'), "{s}");
+        }
+    }
+
     #[test]
     fn integers_as_display_writes_them() {
         for v in [0, 7, -7, 10, -100, 123456789, i32::MAX, i32::MIN] {
-            let mut s = String::new();
-            push_int(&mut s, v);
-            assert_eq!(s, v.to_string());
+            assert_eq!(int_text(v).as_bytes(), v.to_string().as_bytes());
         }
     }
 

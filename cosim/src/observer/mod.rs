@@ -5,7 +5,7 @@
 mod csv;
 mod progress;
 
-pub use self::csv::{format_real, CsvObserver};
+pub use self::csv::{format_like_the_writer, format_real, CsvObserver};
 pub use progress::ProgressObserver;
 
 use crate::algorithm::{Column, Value};
