@@ -300,7 +300,8 @@ impl Clock {
     /// [`Clock::advanced`] with `now` already computed.
     #[inline(always)]
     pub fn advanced_from(&self, now: f64, h: f64) -> Clock {
-        if self.k > 0 && (h - self.step).abs() <= Self::REL_TOL * self.step {
+        // Once a step is taken `step > 0`, so `h == step` passes the tolerance too.
+        if self.k > 0 && (h == self.step || (h - self.step).abs() <= Self::REL_TOL * self.step) {
             Clock {
                 k: self.k + 1,
                 ..*self

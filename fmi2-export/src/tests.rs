@@ -578,3 +578,42 @@ fn the_shim_table_gives_each_co_simulation_function_by_name() {
     let toy = crate::instance::Slots::new(&Toy::variables());
     assert_eq!(toy.real.len(), 3);
 }
+
+/// The step-size check on the bits agrees with `h > 0 && h < inf` on every class of
+/// double (zeros, subnormals, normals, the largest, infinities, NaNs of both signs) and
+/// on random bit patterns.
+#[test]
+fn step_size_check_on_the_bits_is_the_float_compare() {
+    let mut xs = vec![
+        0.0,
+        -0.0,
+        f64::from_bits(1),
+        -f64::from_bits(1),
+        f64::MIN_POSITIVE,
+        1e-3,
+        -1e-3,
+        f64::MAX,
+        f64::MIN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        -f64::NAN,
+        f64::from_bits(0x7FF0_0000_0000_0001),
+        f64::from_bits(u64::MAX),
+    ];
+    let mut s: u64 = 0x2545_F491_4F6C_DD1D;
+    for _ in 0..100_000 {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        xs.push(f64::from_bits(s));
+    }
+    for h in xs {
+        assert_eq!(
+            crate::api::positive_finite(h),
+            h > 0.0 && h < f64::INFINITY,
+            "{h:e} ({:#x})",
+            h.to_bits()
+        );
+    }
+}

@@ -439,22 +439,42 @@ pub fn main(args: Args) -> std::process::ExitCode {
         let rec_text = chain_scenario_recorded(n, steps, "oscillator.fmu", true);
         let rec_sc = LoadedScenario::parse(&rec_text, &fmu_dir.join("bench-chain.json"))
             .expect("bench scenario");
+        // `harness run` of the same chain without recording (its results: nothing), for
+        // what that path costs besides the recording (the FMUs' teardown, summary, staging).
         let (mut plain, mut recorded) = (Ok(f64::INFINITY), Ok(f64::INFINITY));
+        let (mut plain_run, mut plain_step) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..args.repeat.max(1) {
             let p = cosim::run::load_fmus(&rec_sc)
                 .map_err(|e| e.to_string())
                 .and_then(|sl| time_master(&rec_sc, sl));
             let r = time_recorded(&rec_sc).map(|(s, _)| s);
+            if let Ok((s, _)) = time_recorded(&sc) {
+                plain_run = plain_run.min(s);
+            }
+            if let Ok(s) = cosim::run::load_fmus(&sc)
+                .map_err(|e| e.to_string())
+                .and_then(|sl| time_master(&sc, sl))
+            {
+                plain_step = plain_step.min(s);
+            }
             plain = plain.and_then(|b: f64| p.map(|x| b.min(x)));
             recorded = recorded.and_then(|b: f64| r.map(|x| b.min(x)));
         }
         match (plain, recorded) {
             (Ok(p), Ok(r)) => {
+                // Both `harness run` timings hold the FMUs' teardown and the run's own
+                // bookkeeping; the stepping timing does not. Without them:
+                let overhead = (plain_run - plain_step).max(0.0);
+                let r = (r - overhead).max(p);
                 println!(
                     "chain with every output recorded (CSV) per FMU-step: {} against {} stepping only: {}",
                     ns(r / fmu_steps),
                     ns(p / fmu_steps),
                     recording_ratio(p, r)
+                );
+                println!(
+                    "  (left out of the recorded run: {} per FMU-step that `harness run` of the chain spends without recording beyond its stepping: the FMUs' teardown, summary, result folder)",
+                    ns(overhead / fmu_steps)
                 );
                 recording_breakdown(&rec_sc, fmu_steps, p, args.repeat);
             }
@@ -742,7 +762,11 @@ fn recording_breakdown(sc: &LoadedScenario, fmu_steps: f64, stepping: f64, repea
     }
     let _ = std::fs::remove_dir_all(&dir);
     let per = |x: f64| ns(x / fmu_steps);
-    let floor = (fmt + write) / stepping;
+    let work = fmt + write + (on - stepping).max(0.0);
+    let one_core = work / stepping;
+    // Two cores to themselves, stepping and recording perfectly overlapped: the wall time
+    // is at least half the work, and at least the stepping.
+    let two_cores = ((stepping + work) / 2.0).max(stepping) / stepping - 1.0;
     println!(
         "  where it goes (ns per FMU-step, each part alone, best of {repeat}; {} bytes of CSV per FMU-step):",
         bytes / fmu_steps as u64
@@ -752,7 +776,7 @@ fn recording_breakdown(sc: &LoadedScenario, fmu_steps: f64, stepping: f64, repea
         per((on - stepping).max(0.0))
     );
     println!(
-        "    recorder fed the rows, no stepping: step-loop copy + hand-off {}, then waiting for the writer thread {}",
+        "    recorder fed the rows, no stepping: pushing them {} (blocks while the writer's queue is full), then waiting for the writer thread {}",
         per(push),
         per(join)
     );
@@ -765,9 +789,11 @@ fn recording_breakdown(sc: &LoadedScenario, fmu_steps: f64, stepping: f64, repea
     );
     println!("    writing the bytes to files: {}", per(write));
     println!(
-        "  floor of a text CSV on one core (formatting + writing, no copy, no thread) = {floor:.2}x the stepping{}",
-        if floor > 0.3 {
-            ": 0.3x is out of reach while the writer thread has no core of its own (the machine's second core is shared); with one it overlaps the stepping"
+        "  floor of a text CSV (snapshot + formatting + writing, no copy, no hand-off): {one_core:.2}x the stepping on one core, {two_cores:.2}x with two free cores perfectly overlapped{}",
+        if two_cores > 0.3 {
+            ": 0.3x is out of reach with a text CSV on this 2-core machine"
+        } else if one_core > 0.3 {
+            ": 0.3x needs the writer thread on a core of its own"
         } else {
             ""
         }

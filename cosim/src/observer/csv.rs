@@ -56,7 +56,7 @@ fn plus_at(s: &[u8]) -> Option<usize> {
 /// Shortest decimal text that parses back to exactly `x`, as ryu writes it (zmij, with
 /// its `e+` exponents written `e`; exponent form for very small or large magnitudes).
 /// Non-finite values as `NaN`, `inf`, `-inf`.
-#[inline]
+#[inline(always)]
 fn real_text(x: f64, buf: &mut zmij::Buffer) -> Text {
     let mut t = Text::EMPTY;
     if x.is_finite() {
@@ -97,10 +97,13 @@ fn copy_small(dst: &mut [u8; SLOT], src: &[u8]) {
     } else if n >= 8 {
         dst[..8].copy_from_slice(&src[..8]);
         dst[n - 8..n].copy_from_slice(&src[n - 8..]);
-    } else {
-        for (d, s) in dst.iter_mut().zip(src) {
-            *d = *s;
-        }
+    } else if n >= 4 {
+        dst[..4].copy_from_slice(&src[..4]);
+        dst[n - 4..n].copy_from_slice(&src[n - 4..]);
+    } else if n > 0 {
+        dst[0] = src[0];
+        dst[n / 2] = src[n / 2];
+        dst[n - 1] = src[n - 1];
     }
 }
 
@@ -186,19 +189,35 @@ fn push_text(text: &mut Vec<String>, used: &mut usize, s: &str) -> u64 {
     (*used - 1) as u64
 }
 
-/// `v` in decimal, as `Display` writes it (without the formatting machinery).
+/// "00" to "99".
+const PAIRS: [[u8; 2]; 100] = {
+    let mut t = [[0u8; 2]; 100];
+    let mut i = 0;
+    while i < 100 {
+        t[i] = [b'0' + (i / 10) as u8, b'0' + (i % 10) as u8];
+        i += 1;
+    }
+    t
+};
+
+/// `v` in decimal, as `Display` writes it (without the formatting machinery): two digits
+/// at a time from the last, then one small copy.
 #[inline]
 fn int_text(v: i32) -> Text {
     let mut digits = [0u8; 16];
     let mut n = v.unsigned_abs();
     let mut i = digits.len();
-    loop {
+    while n >= 100 {
+        i -= 2;
+        digits[i..i + 2].copy_from_slice(&PAIRS[(n % 100) as usize]);
+        n /= 100;
+    }
+    if n >= 10 {
+        i -= 2;
+        digits[i..i + 2].copy_from_slice(&PAIRS[n as usize]);
+    } else {
         i -= 1;
-        digits[i] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 {
-            break;
-        }
+        digits[i] = b'0' + n as u8;
     }
     if v < 0 {
         i -= 1;
@@ -691,8 +710,27 @@ mod tests {
     }
 
     #[test]
+    fn small_copies_copy_every_length() {
+        let src: Vec<u8> = (1..=SLOT as u8).collect();
+        for n in 0..=SLOT {
+            let mut dst = [0u8; SLOT];
+            copy_small(&mut dst, &src[..n]);
+            assert_eq!(&dst[..n], &src[..n], "length {n}");
+            assert!(dst[n..].iter().all(|&b| b == 0), "length {n}");
+        }
+    }
+
+    #[test]
     fn integers_as_display_writes_them() {
-        for v in [0, 7, -7, 10, -100, 123456789, i32::MAX, i32::MIN] {
+        let edges = [
+            999_999,
+            123_456_789,
+            999_999_999,
+            1_000_000_000,
+            i32::MAX,
+            i32::MIN,
+        ];
+        for v in (-100_000..=100_000).chain(edges) {
             assert_eq!(int_text(v).as_bytes(), v.to_string().as_bytes());
         }
     }

@@ -23,6 +23,8 @@ pub use state::{
     deserialize_fmu_state, free_fmu_state, get_fmu_state, serialize_fmu_state,
     serialized_fmu_state_size, set_fmu_state,
 };
+#[cfg(test)]
+pub(crate) use step::positive_finite;
 pub use step::{
     cancel_step, do_step, get_boolean_status, get_integer_status, get_real_status, get_status,
     get_string_status,

@@ -23,12 +23,13 @@ pub unsafe fn do_step<M: Model>(
     unsafe {
         call::<M>(c, "fmi2DoStep", mask::DO_STEP, |inst| {
             let (t, h) = (current_communication_point, communication_step_size);
-            // `h > 0 && h < inf` also refuses NaN, in two compares.
-            if !(h > 0.0 && h < f64::INFINITY) {
+            if !positive_finite(h) {
                 return bad_step_size(inst, h);
             }
             let now = inst.clock.now();
-            if !t.is_finite() || !inst.clock.matches_at(now, t, h) {
+            // The master's point is usually the clock's time exactly (it counts steps
+            // the same way): the tolerance is computed only when it is not.
+            if !t.is_finite() || (t != now && !inst.clock.matches_at(now, t, h)) {
                 return bad_communication_point(inst, t, now);
             }
             let next = inst.clock.advanced_from(now, h);
@@ -50,6 +51,14 @@ pub unsafe fn do_step<M: Model>(
             step_not_ok(inst, t, next, end, outcome)
         })
     }
+}
+
+/// `h > 0 && h < inf` (so not NaN) on the bits, in one compare: the positive finite
+/// non-zero doubles are exactly the bit patterns 1 ..= 0x7FEF_FFFF_FFFF_FFFF (LLVM turns
+/// the two float compares into a dozen integer instructions).
+#[inline(always)]
+pub(crate) fn positive_finite(h: f64) -> bool {
+    h.to_bits().wrapping_sub(1) < f64::MAX.to_bits()
 }
 
 #[cold]
