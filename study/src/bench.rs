@@ -14,7 +14,12 @@
 //! 3. Closed loop: a scenario (default `scenarios/fig6a_tau3.json`, 20 s at 1 ms) as a
 //!    multiple of real time, with its recording and without (target >= 500x recorded), and
 //!    the recording's cost as a multiple of the stepping (target <= 0.3x; also on the
-//!    chain of 1. with every output recorded).
+//!    chain of 1. with every output recorded, where the time `harness run` of the same
+//!    chain spends without recording beyond its stepping (the FMUs' teardown, summary,
+//!    result folder) is left out, and where each part of the recording is timed alone:
+//!    row snapshot, pushing the rows, waiting for the writer thread, formatting in ns per
+//!    value, writing the bytes; with the floor of a text CSV they give on one and on two
+//!    cores).
 //!
 //! Each timing is the best of `--repeat` runs (the machine is shared). Figures are printed,
 //! never asserted.
@@ -764,8 +769,11 @@ fn recording_breakdown(sc: &LoadedScenario, fmu_steps: f64, stepping: f64, repea
     let per = |x: f64| ns(x / fmu_steps);
     let work = fmt + write + (on - stepping).max(0.0);
     let one_core = work / stepping;
-    // Two cores to themselves, stepping and recording perfectly overlapped: the wall time
-    // is at least half the work, and at least the stepping.
+    // One writer thread on a core of its own: the run ends when the writer is done, so it
+    // takes at least the writer's time (the recorder fed the rows without stepping).
+    let one_writer = ((push + join) / stepping - 1.0).max(0.0);
+    // Two free cores with the work split evenly between them: at least half of it all,
+    // and at least the stepping.
     let two_cores = ((stepping + work) / 2.0).max(stepping) / stepping - 1.0;
     println!(
         "  where it goes (ns per FMU-step, each part alone, best of {repeat}; {} bytes of CSV per FMU-step):",
@@ -789,11 +797,9 @@ fn recording_breakdown(sc: &LoadedScenario, fmu_steps: f64, stepping: f64, repea
     );
     println!("    writing the bytes to files: {}", per(write));
     println!(
-        "  floor of a text CSV (snapshot + formatting + writing, no copy, no hand-off): {one_core:.2}x the stepping on one core, {two_cores:.2}x with two free cores perfectly overlapped{}",
-        if two_cores > 0.3 {
-            ": 0.3x is out of reach with a text CSV on this 2-core machine"
-        } else if one_core > 0.3 {
-            ": 0.3x needs the writer thread on a core of its own"
+        "  floor of a text CSV: {one_core:.2}x the stepping on one core (snapshot + formatting + writing, nothing else); {one_writer:.2}x with the writer thread on a core of its own (the writer's own time); {two_cores:.2}x with two free cores and the formatting split evenly between them{}",
+        if one_core > 0.3 && one_writer > 0.3 {
+            ": 0.3x is out of reach with one writer thread; it needs two free cores and the formatting split over them (the machine has 2 cores, shared)"
         } else {
             ""
         }
