@@ -359,25 +359,37 @@ STAGE6_BAND_START = 0.002
 BASELINE_BAND = {"pi": "pi_wrong_way_band", "hmpc_tanh": "hmpc_wrong_way_band"}
 
 
-def stage6_file(stage5, law_file, source):
-    """Stage 6 from `stage5`; `source` gives the description's common text (stage 1's file)."""
-    doc = json.loads(json.dumps(stage5))
-    best = dict(stage_best("refine5_", law_file))
+def new_switch_file(stage, previous, law_file, source, field, box, start, what, unit, evaluations):
+    """Stage `stage` from the previous stage's file `previous`, with a new switch searched
+    too: the law's own `field` (its name per law), over `box` from `start` for every law;
+    the rest starts at the previous stage's best. `source` gives the description's common
+    text (stage 1's file)."""
+    doc = json.loads(json.dumps(previous))
+    best = dict(stage_best(f"refine{stage - 1}_", law_file))
     doc["description"] = stage_description(
-        6,
+        stage,
         law_file,
-        "from stage 5's best, the law's wrong-way interlock band searched too (box "
-        f"{STAGE6_BAND_BOX[0]}-{STAGE6_BAND_BOX[1]} m, start {STAGE6_BAND_START} m for every law)",
+        f"from stage {stage - 1}'s best, {what} searched too (box "
+        f"{box[0]}-{box[1]} {unit}, start {start} {unit} for every law)",
         source,
+        evaluations,
     )
-    # The law's own field (the adaptive law's is the shared one), as for the filter corner.
-    band = BASELINE_BAND.get(law_file, "wrong_way_band")
-    best[band] = STAGE6_BAND_START
-    doc["tune"]["parameters"].append(param(band, *STAGE6_BAND_BOX))
+    best[field] = start
+    doc["tune"]["parameters"].append(param(field, *box))
     for prm in doc["tune"]["parameters"]:
         prm["start"] = best[prm["name"]]
         assert prm["low"] <= prm["start"] <= prm["high"], prm
     return doc
+
+
+def stage6_file(stage5, law_file, source):
+    """Stage 6 from `stage5`; the law's own band field (the adaptive law's is the shared one),
+    as for the filter corner."""
+    band = BASELINE_BAND.get(law_file, "wrong_way_band")
+    return new_switch_file(
+        6, stage5, law_file, source, band, STAGE6_BAND_BOX, STAGE6_BAND_START,
+        "the law's wrong-way interlock band", "m", REFINE_EVALUATIONS,
+    )
 
 
 # Stages 7 and 8, every law, twice stage 6's budget each (AGAIN_EVALUATIONS): the adaptive
@@ -415,24 +427,12 @@ BASELINE_LEAD = {"pi": "pi_ref_lead", "hmpc_tanh": "hmpc_ref_lead"}
 
 
 def stage9_file(stage8, law_file, source):
-    """Stage 9 from `stage8`; `source` gives the description's common text (stage 1's file)."""
-    doc = json.loads(json.dumps(stage8))
-    best = dict(stage_best("refine8_", law_file))
-    doc["description"] = stage_description(
-        9,
-        law_file,
-        "from stage 8's best, the law's preview of the reference searched too (box "
-        f"{STAGE9_LEAD_BOX[0]}-{STAGE9_LEAD_BOX[1]} s, start {STAGE9_LEAD_START} s for every law)",
-        source,
-        AGAIN_EVALUATIONS,
-    )
+    """Stage 9 from `stage8`, the law's own lead field."""
     lead = BASELINE_LEAD.get(law_file, "ref_lead")
-    best[lead] = STAGE9_LEAD_START
-    doc["tune"]["parameters"].append(param(lead, *STAGE9_LEAD_BOX))
-    for prm in doc["tune"]["parameters"]:
-        prm["start"] = best[prm["name"]]
-        assert prm["low"] <= prm["start"] <= prm["high"], prm
-    return doc
+    return new_switch_file(
+        9, stage8, law_file, source, lead, STAGE9_LEAD_BOX, STAGE9_LEAD_START,
+        "the law's preview of the reference", "s", AGAIN_EVALUATIONS,
+    )
 
 
 def files():
