@@ -207,10 +207,9 @@ pub const MAX_SUBSTEPS_PER_STEP: u64 = 1_000_000;
 /// Most substep-harmonic products (RK4 substeps beyond the road table's reach x the
 /// harmonics `N_road`) one `fmi2DoStep` may cost: past the table every road lookup sums
 /// the harmonics, so [`MAX_SUBSTEPS_PER_STEP`] alone does not bound a call (1e6 substeps
-/// of `N_road` = 10,000 were about 2,000 s of CPU). The table's own budget,
-/// [`MAX_ROAD_TABLE_TERMS`]: about 1-2 s of CPU at the two lookups per substep. A longer
-/// step there is refused before any work.
-pub const MAX_ROAD_SUM_TERMS_PER_STEP: f64 = MAX_ROAD_TABLE_TERMS as f64;
+/// of `N_road` = 10,000 were about 2,000 s of CPU). 2^25: about 1-2 s of CPU at the two
+/// lookups per substep. A longer step there is refused before any work.
+pub const MAX_ROAD_SUM_TERMS_PER_STEP: f64 = (1u64 << 25) as f64;
 
 /// Longest controller step, s: the laws are sampled (every integral, filter and
 /// estimator advances once per `fmi2DoStep` by explicit Euler or an exact decay), so a
@@ -223,11 +222,16 @@ pub const MAX_CONTROLLER_STEP: f64 = 1.0;
 pub const MAX_ROAD_KNOTS: usize = 1 << 22;
 
 /// Most cosine terms (knots x `N_road`) the road table may cost to build, so that
-/// building it is bounded (about 2.5 s of CPU at the 73 ns per term measured for the
-/// 20 s class B table) and a large `N_road` shortens the table instead of stalling a
-/// call: 167,772 knots at the default `N_road` = 200, 839 m at 5 mm (the shipped
-/// scenarios need at most 556 m: 20 s at 100 km/h).
-pub const MAX_ROAD_TABLE_TERMS: usize = 1 << 25;
+/// building it is bounded (about 2.6 s of CPU at the 19 ns per term of the 20 s class B
+/// table) and a large `N_road` shortens the table instead of stalling a call: 671,088
+/// knots at the default `N_road` = 200, 3,355 m at 5 mm (the longest shipped scenario,
+/// 200 s at 40 km/h, needs 2,222 m). A table is cheaper than the exact sums it replaces
+/// at any speed below 360 km/h (200 knots per metre against two lookups per substep).
+pub const MAX_ROAD_TABLE_TERMS: usize = 1 << 27;
+
+/// Most cosine terms one extension of the road table builds beyond what the step needs
+/// (about 80 ms of CPU), so that the table's geometric growth never stalls one call.
+pub const MAX_ROAD_GROWTH_TERMS: usize = 1 << 22;
 
 /// Parameters and inputs of the plant (plant.md sections 8-9), by FMU name.
 pub const PLANT_RANGES: &[Range] = &[

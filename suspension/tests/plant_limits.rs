@@ -9,7 +9,8 @@ use suspension::plant::{
     PlantParams, Road, RoadClass, ValveMode,
 };
 use suspension::ranges::{
-    plant_range, MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS, MAX_SUBSTEPS_PER_STEP, PLANT_RANGES,
+    plant_range, MAX_ROAD_GROWTH_TERMS, MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS,
+    MAX_SUBSTEPS_PER_STEP, PLANT_RANGES,
 };
 
 fn started(params: PlantParams, stop: Option<f64>) -> Plant {
@@ -149,7 +150,7 @@ fn d2_the_substeps_of_one_step_are_bounded() {
 
 #[test]
 fn d2_a_long_step_beyond_the_road_tables_reach_is_refused_before_any_work() {
-    // N_road at its maximum: the table's budget holds 3,355 knots (0.34 m at 0.1 mm);
+    // N_road at its maximum: the table's budget holds 13,421 knots (1.34 m at 0.1 mm);
     // beyond, every lookup sums 10,000 harmonics. A 100 s step is 1e6 substeps (within
     // MAX_SUBSTEPS_PER_STEP) and took about 2,000 s of CPU.
     let params = PlantParams {
@@ -162,7 +163,7 @@ fn d2_a_long_step_beyond_the_road_tables_reach_is_refused_before_any_work() {
     let mut p = Plant::new(params, &PlantInputs::default(), 0.0, None).unwrap();
     let reach = p.road().reach();
     assert_eq!(p.road().knot_capacity(), MAX_ROAD_TABLE_TERMS / 10_000);
-    assert!((reach - 3354.0 * 1e-4).abs() < 1e-12, "{reach}");
+    assert!((reach - 13420.0 * 1e-4).abs() < 1e-12, "{reach}");
     let u = PlantInputs::default();
     let start = std::time::Instant::now();
     let err = p.step(0.0, 100.0, &u).unwrap_err();
@@ -170,7 +171,7 @@ fn d2_a_long_step_beyond_the_road_tables_reach_is_refused_before_any_work() {
     let PlantError::RoadSumTooLong { beyond, terms, .. } = err else {
         panic!("{err}");
     };
-    // 1e6 substeps, all but the first 0.34 m of 8,333 m beyond the reach.
+    // 1e6 substeps, all but the first 1.34 m of 8,333 m beyond the reach.
     let expected = 1e6 * (8333.333333333334 - reach) / 8333.333333333334 * 1e4;
     assert!(
         (terms - expected).abs() < 1e-6 * expected,
@@ -332,6 +333,58 @@ fn a_run_longer_than_the_table_goes_on_with_the_exact_road_and_says_so() {
     let (z, _) = road.eval(x);
     assert_ne!(z, road.exact(x).0);
     assert!((z - road.exact(x).0).abs() < 1e-9);
+}
+
+#[test]
+fn the_longest_shipped_run_is_within_the_road_table() {
+    // drift200: 200 s at the default 40 km/h, 2,222 m. Beyond the table every lookup
+    // would sum the 200 harmonics (about ten times the table's cost per metre) and the
+    // profile would no longer be the table plant.md and the Python plant interpolate.
+    let p = Plant::new(
+        PlantParams::default(),
+        &PlantInputs::default(),
+        0.0,
+        Some(200.0),
+    )
+    .unwrap();
+    assert!(
+        !p.notices().iter().any(|n| n.contains("road table covers")),
+        "{:?}",
+        p.notices()
+    );
+    assert!(
+        p.road().planned_covered() >= 200.0 / 3.6 * 40.0,
+        "{}",
+        p.road().planned_covered()
+    );
+}
+
+#[test]
+fn one_extension_of_the_road_table_builds_a_bounded_stretch_ahead() {
+    // Geometric growth alone would build half the table again in one call (30,000 knots,
+    // 6e6 cosines here); the lookahead caps what one call builds beyond its need.
+    let mut road = Road::new(&PlantParams::default());
+    road.plan(3000.0);
+    road.ensure_covered(300.0);
+    let before = road.knot_count();
+    assert!(before >= 60_000, "{before}");
+    let x = road.covered() + 0.01;
+    road.ensure_covered(x);
+    let needed = (x / 0.005).ceil() as usize + 2;
+    let lookahead = MAX_ROAD_GROWTH_TERMS / road.harmonics();
+    assert!(road.knot_count() >= needed);
+    assert!(
+        road.knot_count() <= needed.max(before + lookahead),
+        "{before} -> {} (need {needed}, lookahead {lookahead})",
+        road.knot_count()
+    );
+    assert!(road.knot_count() < before * 3 / 2);
+    // The table extended in bounded pieces holds the knots of one built at once.
+    let mut once = Road::new(&PlantParams::default());
+    once.build_knots(road.knot_count());
+    for x in [0.0, 150.0012, 299.9993, road.covered() - 0.0021] {
+        assert_eq!(road.eval(x), once.eval(x), "x = {x}");
+    }
 }
 
 #[test]

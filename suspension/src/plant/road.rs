@@ -2,7 +2,7 @@
 //! precomputed knot table and cubic Hermite interpolation the plant evaluates.
 
 use super::params::PlantParams;
-use crate::ranges::{MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS};
+use crate::ranges::{MAX_ROAD_GROWTH_TERMS, MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS};
 use std::f64::consts::PI;
 
 pub mod table_cache;
@@ -247,9 +247,14 @@ impl Road {
             return;
         }
         let needed = self.knots_for(x_max);
-        // Grow at least geometrically so that lazy extension costs O(total), but not past
-        // the plan while the need is within it (then the whole run builds the plan).
-        let mut count = needed.max(self.knots.len() * 3 / 2).max(16);
+        // Grow at least geometrically so that lazy extension costs O(total), by at most
+        // MAX_ROAD_GROWTH_TERMS beyond the need (no call builds far ahead at once), and
+        // not past the plan while the need is within it. The growth never changes a
+        // result: every lookup of the step is within `needed`, and knots are the same
+        // bits however the table grew.
+        let lookahead = MAX_ROAD_GROWTH_TERMS / self.harmonics().max(1);
+        let geometric = (self.knots.len() * 3 / 2).min(self.knots.len().saturating_add(lookahead));
+        let mut count = needed.max(geometric).max(16);
         if needed <= self.planned {
             count = count.min(self.planned);
         }
