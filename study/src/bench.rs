@@ -12,7 +12,9 @@
 //!    (target: master >= 5x ahead of ecos); a peer not installed is printed as such.
 //! 2. Plant and controller step cost through the `fmi` crate (inputs held constant).
 //! 3. Closed loop: a scenario (default `scenarios/fig6a_tau3.json`, 20 s at 1 ms) as a
-//!    multiple of real time, with its recording and without (target >= 500x recorded), and
+//!    multiple of real time, with its recording and without (target >= 500x recorded), the
+//!    same with every road flat (the share of the road table's synthesis, and what the
+//!    FMUs' steps alone allow), and
 //!    the recording's cost as a multiple of the stepping (target <= 0.3x; also on the
 //!    chain of 1. with every output recorded, where the time `harness run` of the same
 //!    chain spends without recording beyond its stepping (the FMUs' teardown, summary,
@@ -223,6 +225,56 @@ fn recording_ratio(stepping: f64, recorded: f64) -> String {
         "recording = {r:.2}x the stepping (target <= 0.3x: {})",
         if r <= 0.3 { "met" } else { "NOT met" }
     )
+}
+
+/// The closed loop again with every road made flat (`road_class = "flat"`): what the run
+/// costs without the road table's synthesis (200 cosines per 5 mm knot, built as the car
+/// reaches it), so the bench shows how much of the real-time factor the road takes and
+/// what the FMUs' steps alone allow. Silent for a scenario without a road parameter.
+fn flat_road_share(sc: &LoadedScenario, repeat: usize, span: f64, stepping: f64, recorded: f64) {
+    let mut flat = sc.clone();
+    let mut roads = 0;
+    for fmu in &mut flat.scenario.fmus {
+        if let Some(class) = fmu.parameters.get_mut("road_class") {
+            if class
+                .as_str()
+                .is_some_and(|c| !c.eq_ignore_ascii_case("flat"))
+            {
+                *class = serde_json::Value::from("flat");
+                roads += 1;
+            }
+        }
+    }
+    if roads == 0 {
+        return;
+    }
+    let a = best(repeat, || {
+        time_master(
+            &flat,
+            cosim::run::load_fmus(&flat).map_err(|e| e.to_string())?,
+        )
+    });
+    let b = best(repeat.min(3), || time_recorded(&flat).map(|(s, _)| s));
+    match (a, b) {
+        (Ok(a), Ok(b)) => {
+            println!(
+                "  the same on a flat road (no road table), stepping only: {a:.3} s = {:.0}x real time; recorded: {b:.3} s = {:.0}x",
+                span / a,
+                span / b
+            );
+            println!(
+                "  so the road table takes {:.3} s of the {stepping:.3} s of stepping ({:.0} %) and {:.3} s of the {recorded:.3} s recorded",
+                stepping - a,
+                100.0 * (stepping - a) / stepping,
+                recorded - b
+            );
+        }
+        (a, b) => {
+            for e in [a.err(), b.err()].into_iter().flatten() {
+                println!("  the flat-road comparison failed: {e}");
+            }
+        }
+    }
 }
 
 /// Seconds for `steps` macro steps of the master (initialization not timed).
@@ -620,6 +672,7 @@ pub fn main(args: Args) -> std::process::ExitCode {
                         if span / b >= 500.0 { "met" } else { "NOT met" }
                     );
                     println!("  {}", recording_ratio(a, b));
+                    flat_road_share(&sc, args.repeat, span, a, b);
                 }
                 (a, b) => {
                     for e in [a.err(), b.err()].into_iter().flatten() {
