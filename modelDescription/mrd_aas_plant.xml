@@ -428,6 +428,10 @@
     <ScalarVariable name="atol" valueReference="84" description="dopri5 absolute tolerance, in each state&apos;s unit (unused by rk4)" causality="parameter" variability="fixed">
       <Real unit="1" min="1e-14" max="0.001" start="1e-9"/>
     </ScalarVariable>
+    <!-- 93 -->
+    <ScalarVariable name="road_synthesis" valueReference="5" description="How the road table&apos;s knots are summed: exact (every cosine by libm, the default) or rotation (each harmonic rotated from knot to knot by a fixed angle, re-anchored by libm every 256 knots: the same profile within round-off, about 1e-15 m on class B, but other bits; about 20 times cheaper to build)" causality="parameter" variability="fixed">
+      <String start="exact"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

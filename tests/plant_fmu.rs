@@ -65,6 +65,7 @@ fn bad_parameters_are_refused_with_name_and_value() {
         ("road_class", "Z", "'road_class' = 'Z'"),
         ("damper_model", "linear", "'damper_model' = 'linear'"),
         ("valve_mode", "", "'valve_mode' = ''"),
+        ("road_synthesis", "fast", "'road_synthesis' = 'fast'"),
     ] {
         let sink = LogSink::default();
         let c = f.instantiate("p", &sink);

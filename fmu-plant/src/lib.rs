@@ -11,7 +11,7 @@ use fmi2_export::*;
 use serde::{Deserialize, Serialize};
 use suspension::plant::{
     check_input, check_integer_parameter, check_real_parameter, DamperModel, InitMode, Plant,
-    PlantInputs, PlantOutputs, PlantParams, RoadClass, Solver, ValveMode,
+    PlantInputs, PlantOutputs, PlantParams, RoadClass, RoadSynthesis, Solver, ValveMode,
 };
 
 /// Frees the road tables the plants of this copy of the library share when the host
@@ -254,6 +254,11 @@ impl Model for PlantFmu {
                 params.solver, show = Solver::as_str, parse = Solver::parse],
             [parameter Real "rtol" in "1", "dopri5 relative tolerance (unused by rk4)", params.rtol, check = parameter],
             [parameter Real "atol" in "1", "dopri5 absolute tolerance, in each state's unit (unused by rk4)", params.atol, check = parameter],
+            // --- road synthesis (last, for the same reason) ---
+            [parameter String "road_synthesis", "How the road table's knots are summed: exact (every cosine by libm, the default) or rotation \
+                 (each harmonic rotated from knot to knot by a fixed angle, re-anchored by libm every 256 knots: the same profile within \
+                 round-off, about 1e-15 m on class B, but other bits; about 20 times cheaper to build)",
+                params.road_synthesis, show = RoadSynthesis::as_str, parse = RoadSynthesis::parse],
         ]
     }
 

@@ -150,6 +150,7 @@ fn bad_parameters_are_refused_by_name_and_value() {
         ("damper_model", "linear"),
         ("valve_mode", "pwm"),
         ("init_mode", "zero"),
+        ("road_synthesis", "fast"),
     ] {
         let err = set_string(&mut m, name, value).unwrap_err().to_string();
         assert!(
@@ -160,6 +161,9 @@ fn bad_parameters_are_refused_by_name_and_value() {
     set_string(&mut m, "road_class", "C").unwrap();
     set_string(&mut m, "damper_model", "bouc_wen").unwrap();
     assert_eq!(m.params.road_class.as_str(), "C");
+    assert_eq!(m.params.road_synthesis.as_str(), "exact");
+    set_string(&mut m, "road_synthesis", "rotation").unwrap();
+    assert_eq!(m.params.road_synthesis.as_str(), "rotation");
     let err = set_integer(&mut m, "road_seed", -3)
         .unwrap_err()
         .to_string();

@@ -227,51 +227,55 @@ fn recording_ratio(stepping: f64, recorded: f64) -> String {
     )
 }
 
-/// The closed loop again with every road made flat (`road_class = "flat"`): what the run
-/// costs without the road table's synthesis (200 cosines per 5 mm knot, built as the car
-/// reaches it), so the bench shows how much of the real-time factor the road takes and
-/// what the FMUs' steps alone allow. Silent for a scenario without a road parameter.
-fn flat_road_share(sc: &LoadedScenario, repeat: usize, span: f64, stepping: f64, recorded: f64) {
-    let mut flat = sc.clone();
-    let mut roads = 0;
-    for fmu in &mut flat.scenario.fmus {
-        if let Some(class) = fmu.parameters.get_mut("road_class") {
-            if class
-                .as_str()
-                .is_some_and(|c| !c.eq_ignore_ascii_case("flat"))
-            {
-                *class = serde_json::Value::from("flat");
+/// The closed loop again with every road made flat (`road_class = "flat"`), and with
+/// the rotation synthesis of the road table (`road_synthesis = "rotation"`): what the run
+/// costs without the road table (200 cosines per 5 mm knot, built as the car reaches it)
+/// and with its cheaper synthesis, so the bench shows how much of the real-time factor
+/// the road takes and what the FMUs' steps alone allow. Silent for a scenario without a
+/// road parameter.
+fn road_variants(sc: &LoadedScenario, repeat: usize, span: f64, stepping: f64, recorded: f64) {
+    let variants: [(&str, &str, &str); 2] = [
+        ("on a flat road (no road table)", "road_class", "flat"),
+        (
+            "with road_synthesis = rotation",
+            "road_synthesis",
+            "rotation",
+        ),
+    ];
+    for (label, name, value) in variants {
+        let mut variant = sc.clone();
+        let mut roads = 0;
+        for fmu in &mut variant.scenario.fmus {
+            let rough = fmu.parameters.get("road_class").and_then(|c| c.as_str());
+            if rough.is_some_and(|c| !c.eq_ignore_ascii_case("flat")) {
+                fmu.parameters
+                    .insert(name.into(), serde_json::Value::from(value));
                 roads += 1;
             }
         }
-    }
-    if roads == 0 {
-        return;
-    }
-    let a = best(repeat, || {
-        time_master(
-            &flat,
-            cosim::run::load_fmus(&flat).map_err(|e| e.to_string())?,
-        )
-    });
-    let b = best(repeat.min(3), || time_recorded(&flat).map(|(s, _)| s));
-    match (a, b) {
-        (Ok(a), Ok(b)) => {
-            println!(
-                "  the same on a flat road (no road table), stepping only: {a:.3} s = {:.0}x real time; recorded: {b:.3} s = {:.0}x",
-                span / a,
-                span / b
-            );
-            println!(
-                "  so the road table takes {:.3} s of the {stepping:.3} s of stepping ({:.0} %) and {:.3} s of the {recorded:.3} s recorded",
-                stepping - a,
-                100.0 * (stepping - a) / stepping,
-                recorded - b
-            );
+        if roads == 0 {
+            return;
         }
-        (a, b) => {
-            for e in [a.err(), b.err()].into_iter().flatten() {
-                println!("  the flat-road comparison failed: {e}");
+        let a = best(repeat, || {
+            time_master(
+                &variant,
+                cosim::run::load_fmus(&variant).map_err(|e| e.to_string())?,
+            )
+        });
+        let b = best(repeat.min(3), || time_recorded(&variant).map(|(s, _)| s));
+        match (a, b) {
+            (Ok(a), Ok(b)) => println!(
+                "  {label}: stepping only {a:.3} s = {:.0}x real time ({:.0} % less than above), \
+                 recorded {b:.3} s = {:.0}x ({:.0} % less)",
+                span / a,
+                100.0 * (stepping - a) / stepping,
+                span / b,
+                100.0 * (recorded - b) / recorded,
+            ),
+            (a, b) => {
+                for e in [a.err(), b.err()].into_iter().flatten() {
+                    println!("  {label}: failed: {e}");
+                }
             }
         }
     }
@@ -672,7 +676,7 @@ pub fn main(args: Args) -> std::process::ExitCode {
                         if span / b >= 500.0 { "met" } else { "NOT met" }
                     );
                     println!("  {}", recording_ratio(a, b));
-                    flat_road_share(&sc, args.repeat, span, a, b);
+                    road_variants(&sc, args.repeat, span, a, b);
                 }
                 (a, b) => {
                     for e in [a.err(), b.err()].into_iter().flatten() {

@@ -17,7 +17,7 @@ pub mod valves;
 pub use error::PlantError;
 pub use params::{
     check_input, check_integer_parameter, check_real_parameter, DamperModel, InitMode, PlantInputs,
-    PlantParams, RoadClass, Solver, ValveMode,
+    PlantParams, RoadClass, RoadSynthesis, Solver, ValveMode,
 };
 pub use quarter_car::{Plant, PlantOutputs, RateReport, State};
-pub use road::{Road, SplitMix64};
+pub use road::{Road, SplitMix64, ROTATION_ANCHOR_KNOTS};

@@ -1,6 +1,8 @@
 //! The ISO 8608 road of plant.md section 6: spectrum, RMS, determinism, table accuracy.
 
-use suspension::plant::{Plant, PlantInputs, PlantParams, Road, RoadClass, SplitMix64};
+use suspension::plant::{
+    Plant, PlantInputs, PlantParams, Road, RoadClass, RoadSynthesis, SplitMix64,
+};
 
 /// In-place iterative radix-2 FFT of (re, im); `re.len()` must be a power of two.
 fn fft(re: &mut [f64], im: &mut [f64]) {
@@ -242,4 +244,107 @@ fn the_table_is_built_as_the_steps_reach_it_to_the_plan() {
             assert_eq!(lazy.road().eval(x), full.eval(x), "x = {x}");
         }
     }
+}
+
+fn rotation(p: &PlantParams) -> PlantParams {
+    PlantParams {
+        road_synthesis: RoadSynthesis::Rotation,
+        ..p.clone()
+    }
+}
+
+#[test]
+fn the_rotation_synthesis_is_the_exact_profile_within_round_off() {
+    // 500 m (100,000 knots). The bound is a thousandth of what plant.md allows the table
+    // itself on class B (1e-9 m in z_r, 6e-7 m/s in zr_dot at 40 km/h, so 5.4e-8 in the
+    // slope), scaled with the amplitude (64 times on class H).
+    for (class, scale) in [(RoadClass::B, 1.0), (RoadClass::H, 64.0)] {
+        let p = PlantParams {
+            road_class: class,
+            ..PlantParams::default()
+        };
+        let mut exact = Road::new(&p);
+        let mut rotated = Road::new(&rotation(&p));
+        exact.ensure_covered(500.0);
+        rotated.ensure_covered(500.0);
+        let (mut dz, mut dslope, mut moved) = (0.0f64, 0.0f64, 0);
+        for k in 0..100_000 {
+            let x = k as f64 * 0.005 + 0.0013;
+            let ((z, slope), (zr, slope_r)) = (exact.eval(x), rotated.eval(x));
+            dz = dz.max((z - zr).abs());
+            dslope = dslope.max((slope - slope_r).abs());
+            moved += usize::from(z != zr);
+        }
+        println!("{class:?}, 500 m: largest difference {dz:e} m in z_r, {dslope:e} in the slope");
+        assert!(dz < 1e-12 * scale, "{class:?}: {dz:e} m");
+        assert!(dslope < 5.4e-11 * scale, "{class:?}: {dslope:e}");
+        // Other bits (it is another sum), and a profile of its own size, not zero.
+        assert!(moved > 50_000, "{class:?}: {moved}");
+        assert!(rotated.eval(123.4567).0.abs() > 1e-4 * scale);
+        // The profile starts at exactly 0 under the wheel, as the exact one does.
+        assert_eq!(rotated.eval(0.0).0, 0.0);
+    }
+}
+
+#[test]
+fn a_rotation_table_grown_in_pieces_has_the_bits_of_one_built_at_once() {
+    // Pieces that end inside anchor blocks (256 knots) and a second road of the same
+    // parameters that takes the first's knots from the process-wide cache.
+    let p = rotation(&PlantParams {
+        road_seed: 0x0071_7a7e,
+        ..PlantParams::default()
+    });
+    let mut pieces = Road::new(&p);
+    for x in [1.3, 7.77, 40.001, 120.0] {
+        pieces.ensure_covered(x);
+    }
+    let mut once = Road::new(&p);
+    once.build_knots(pieces.knot_count());
+    let mut cached = Road::new(&p);
+    cached.ensure_covered(60.0);
+    // The exact synthesis of the same road must not be served the rotated knots.
+    let mut exact = Road::new(&PlantParams {
+        road_synthesis: RoadSynthesis::Exact,
+        ..p.clone()
+    });
+    exact.ensure_covered(120.0);
+    let mut differs = 0;
+    for k in 0..20_000 {
+        let x = k as f64 * 0.006 + 0.0007;
+        let bits = |r: &Road| {
+            let (z, s) = r.eval(x);
+            (z.to_bits(), s.to_bits())
+        };
+        assert_eq!(bits(&pieces), bits(&once), "x = {x}");
+        if x < 60.0 {
+            assert_eq!(bits(&cached), bits(&once), "x = {x}");
+        }
+        differs += usize::from(bits(&exact) != bits(&once));
+    }
+    assert!(differs > 10_000, "{differs}");
+    let err = RoadSynthesis::parse("fast").unwrap_err().to_string();
+    assert!(
+        err.contains("road_synthesis") && err.contains("rotation"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_plant_on_the_rotated_road_follows_the_plant_on_the_exact_road() {
+    // 2 s on class B at 40 km/h: the states differ by round-off carried through the
+    // dynamics, far below the accuracy contract of plant.md (1e-6 m in z_s).
+    let p = PlantParams::default();
+    let u = PlantInputs::default();
+    let mut a = Plant::new(p.clone(), &u, 0.0, Some(2.0)).unwrap();
+    let mut b = Plant::new(rotation(&p), &u, 0.0, Some(2.0)).unwrap();
+    let (mut worst, mut travel) = (0.0f64, 0.0f64);
+    for k in 0..2000 {
+        let t = k as f64 * 1e-3;
+        a.step(t, 1e-3, &u).unwrap();
+        b.step(t, 1e-3, &u).unwrap();
+        worst = worst.max((a.outputs().z_s - b.outputs().z_s).abs());
+        travel = travel.max(a.outputs().z_s.abs());
+    }
+    assert!(worst < 1e-12, "{worst:e} m");
+    assert!(travel > 1e-4, "the road moved the body: {travel} m");
 }

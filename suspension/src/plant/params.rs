@@ -46,6 +46,19 @@ pub enum Solver {
     Dopri5,
 }
 
+/// How the road table's knots are summed (plant.md section 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoadSynthesis {
+    /// Every knot sums its `N_road` cosines by libm (the table of every result so far).
+    #[default]
+    Exact,
+    /// Each harmonic's `(cos, sin)` is rotated from one knot to the next by the fixed
+    /// angle `2 pi n_i dx`, re-anchored by libm every [`crate::plant::ROTATION_ANCHOR_KNOTS`]
+    /// knots: the same profile within round-off, other bits, many times cheaper.
+    Rotation,
+}
+
 /// ISO 8608 road class, or a flat road.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum RoadClass {
@@ -119,6 +132,10 @@ named_enum!(RoadClass, "road_class", [
 named_enum!(Solver, "solver", [
     Solver::Rk4 => "rk4",
     Solver::Dopri5 => "dopri5",
+]);
+named_enum!(RoadSynthesis, "road_synthesis", [
+    RoadSynthesis::Exact => "exact",
+    RoadSynthesis::Rotation => "rotation",
 ]);
 named_enum!(InitMode, "init_mode", [
     InitMode::StaticEquilibrium => "static_equilibrium",
@@ -226,6 +243,8 @@ pub struct PlantParams {
     pub n0: f64,
     /// Knot spacing of the precomputed road table, m.
     pub road_knot_spacing: f64,
+    /// How the table's knots are summed.
+    pub road_synthesis: RoadSynthesis,
     /// Vehicle speed, km/h.
     pub speed_kmh: f64,
     // --- integration ---
@@ -284,6 +303,7 @@ impl Default for PlantParams {
             n_max: 2.83,
             n0: 0.1,
             road_knot_spacing: 0.005,
+            road_synthesis: RoadSynthesis::Exact,
             speed_kmh: 40.0,
             h_int: 1e-4,
             solver: Solver::Rk4,

@@ -1,11 +1,16 @@
 //! ISO 8608 road by harmonic superposition in space (plant.md section 6), with the
 //! precomputed knot table and cubic Hermite interpolation the plant evaluates.
 
-use super::params::PlantParams;
+use super::params::{PlantParams, RoadSynthesis};
 use crate::ranges::{MAX_ROAD_GROWTH_TERMS, MAX_ROAD_KNOTS, MAX_ROAD_TABLE_TERMS};
 use std::f64::consts::PI;
 
 pub mod table_cache;
+
+/// Knots between two libm anchors of the rotation synthesis: each harmonic is rotated
+/// at most 255 times, so its round-off stays within a few hundred ulps (plant.md asks
+/// the table for 1e-9 m; the rotation adds about 1e-15 m on class B).
+pub const ROTATION_ANCHOR_KNOTS: usize = 256;
 
 /// SplitMix64, the phase generator of the spec (an independent implementation must
 /// reproduce the road bit for bit).
@@ -48,6 +53,14 @@ pub struct Road {
     phase: Vec<f64>,
     /// Sum at x = 0, subtracted so that `z_r(0) = 0`.
     offset: f64,
+    /// How the knots are summed.
+    synthesis: RoadSynthesis,
+    /// Rotation synthesis: `sin` and `cos` of each harmonic's angle per knot, `k_i dx`.
+    turn_sin: Vec<f64>,
+    turn_cos: Vec<f64>,
+    /// Rotation synthesis: the sum at x = 0 in the order its knots are summed (four
+    /// lanes), so that its first knot is exactly 0 as well.
+    lane_offset: f64,
     dx: f64,
     inv_dx: f64,
     /// `[z_r, dz_r/dx]` at `x_k = k dx`.
@@ -96,7 +109,73 @@ impl Road {
             .zip(&road.phase)
             .map(|(a, p)| a * p.sin_cos().1)
             .sum();
+        road.synthesis = params.road_synthesis;
+        if road.synthesis == RoadSynthesis::Rotation {
+            (road.turn_sin, road.turn_cos) = road
+                .wavenumber
+                .iter()
+                .map(|k| (k * road.dx).sin_cos())
+                .unzip();
+            let (s, c): (Vec<f64>, Vec<f64>) = road.phase.iter().map(|p| p.sin_cos()).unzip();
+            road.lane_offset = road.lane_sums(&c, &s).0;
+        }
         road
+    }
+
+    /// `(sum a_i c_i, -sum a_i k_i s_i)` in four lanes added pairwise (the rotation
+    /// synthesis' order: independent lanes instead of one chain of 200 additions).
+    fn lane_sums(&self, c: &[f64], s: &[f64]) -> (f64, f64) {
+        let mut z = [0.0; 4];
+        let mut dz = [0.0; 4];
+        let n = c.len();
+        let (a, ak) = (&self.amplitude[..n], &self.slope_amplitude[..n]);
+        let quads = a.chunks_exact(4).zip(ak.chunks_exact(4));
+        for ((a4, ak4), (c4, s4)) in quads.zip(c.chunks_exact(4).zip(s.chunks_exact(4))) {
+            for l in 0..4 {
+                z[l] += a4[l] * c4[l];
+                dz[l] -= ak4[l] * s4[l];
+            }
+        }
+        for i in n - n % 4..n {
+            z[i % 4] += a[i] * c[i];
+            dz[i % 4] -= ak[i] * s[i];
+        }
+        (
+            (z[0] + z[1]) + (z[2] + z[3]),
+            (dz[0] + dz[1]) + (dz[2] + dz[3]),
+        )
+    }
+
+    /// Appends knots up to `count` by the rotation synthesis. Knot `j` is computed from
+    /// the libm anchor at `j - j % ROTATION_ANCHOR_KNOTS` by `j % ROTATION_ANCHOR_KNOTS`
+    /// rotations, so its bits depend on its index only (as the exact synthesis'): a
+    /// table grown in any pieces is the table built at once.
+    fn rotate_knots(&mut self, count: usize) {
+        let n = self.harmonics();
+        let (mut c, mut s) = (vec![0.0; n], vec![0.0; n]);
+        let mut k = self.knots.len();
+        while k < count {
+            let anchor = k - k % ROTATION_ANCHOR_KNOTS;
+            // The exact synthesis' argument at the anchor, `k_i x + phi_i`.
+            let x = anchor as f64 * self.dx;
+            for i in 0..n {
+                (s[i], c[i]) = (self.wavenumber[i] * x + self.phase[i]).sin_cos();
+            }
+            let end = (anchor + ROTATION_ANCHOR_KNOTS).min(count);
+            for j in anchor..end {
+                if j >= k {
+                    let (z, dz) = self.lane_sums(&c, &s);
+                    self.knots.push([z - self.lane_offset, dz]);
+                }
+                let turn = self.turn_sin[..n].iter().zip(&self.turn_cos[..n]);
+                for ((ci, si), (ts, tc)) in c.iter_mut().zip(s.iter_mut()).zip(turn) {
+                    let (c0, s0) = (*ci, *si);
+                    *ci = c0 * tc - s0 * ts;
+                    *si = s0 * tc + c0 * ts;
+                }
+            }
+            k = end;
+        }
     }
 
     pub fn is_flat(&self) -> bool {
@@ -177,9 +256,14 @@ impl Road {
             }
         }
         if count > self.knots.len() {
-            for k in self.knots.len()..count {
-                let (z, dz) = self.exact(k as f64 * self.dx);
-                self.knots.push([z, dz]);
+            match self.synthesis {
+                RoadSynthesis::Exact => {
+                    for k in self.knots.len()..count {
+                        let (z, dz) = self.exact(k as f64 * self.dx);
+                        self.knots.push([z, dz]);
+                    }
+                }
+                RoadSynthesis::Rotation => self.rotate_knots(count),
             }
             table_cache::offer(&key, &self.knots);
         }
@@ -194,6 +278,7 @@ impl Road {
     /// Everything a knot's value depends on besides its index.
     fn table_key(&self) -> table_cache::RoadKey {
         table_cache::RoadKey {
+            synthesis: self.synthesis,
             dx: self.dx.to_bits(),
             offset: self.offset.to_bits(),
             harmonics: self

@@ -11,10 +11,11 @@ use std::sync::{Arc, Mutex};
 /// first when a new table would exceed it.
 const MAX_CACHED_KNOTS: usize = 1 << 22;
 
-/// What a knot's value depends on: the exact bits of the spacing, the offset and every
-/// harmonic (compared in full, so two roads share an entry only if they are the same).
+/// What a knot's value depends on: the synthesis, the exact bits of the spacing, the
+/// offset and every harmonic (compared in full, so two roads share an entry only if they are the same).
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct RoadKey {
+    pub synthesis: super::RoadSynthesis,
     pub dx: u64,
     pub offset: u64,
     pub harmonics: Vec<[u64; 3]>,
