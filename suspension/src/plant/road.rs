@@ -332,8 +332,8 @@ impl Road {
             return;
         }
         let needed = self.knots_for(x_max);
-        // Grow at least geometrically so that lazy extension costs O(total), by at most
-        // MAX_ROAD_GROWTH_TERMS beyond the need (no call builds far ahead at once), and
+        // Grow geometrically (few extensions, each copied into the process cache) but by
+        // at most MAX_ROAD_GROWTH_TERMS beyond the need (no call builds far ahead), and
         // not past the plan while the need is within it. The growth never changes a
         // result: every lookup of the step is within `needed`, and knots are the same
         // bits however the table grew.
