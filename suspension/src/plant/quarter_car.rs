@@ -63,6 +63,15 @@ struct Drive {
     z_r_ext: f64,
 }
 
+impl Drive {
+    /// No air flows: both valves closed (the right-hand side opens one at `open_* > 0`)
+    /// and no disturbance (NaN is not quiet). `air_spring::rates_without_flow` then has
+    /// the bits of `rates` given `c_p > 0` and a finite `T_s` (`Plant::quiet_segment`).
+    fn is_quiet(&self) -> bool {
+        self.open_in <= 0.0 && self.open_out <= 0.0 && self.d_n_pa == 0.0
+    }
+}
+
 /// Constants derived once from the parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct Derived {
@@ -588,17 +597,18 @@ impl Plant {
         let damper = &self.derived.damper;
         if damper.model == DamperModel::SmoothHysteretic {
             let position = damper.position_term(x[Z_S] - x[Z_U]);
-            self.rhs_at::<true>(x, u, road, position)
+            self.rhs_at::<true, false>(x, u, road, position)
         } else {
-            self.rhs_at::<false>(x, u, road, 0.0)
+            self.rhs_at::<false, false>(x, u, road, 0.0)
         }
     }
 
     /// As `rhs_on`, with the damper's position term of this state given
     /// (`Damper::position_term_of_model` of `z_s - z_u`). `SMOOTH`: the caller knows
-    /// that the damper model is the smooth hysteretic one.
+    /// that the damper model is the smooth hysteretic one. `QUIET`: the caller knows that
+    /// no air flows ([`Drive::is_quiet`]), so the flow terms are left out (same bits).
     #[inline(always)]
-    fn rhs_at<const SMOOTH: bool>(
+    fn rhs_at<const SMOOTH: bool, const QUIET: bool>(
         &self,
         x: &X,
         u: &Drive,
@@ -644,27 +654,35 @@ impl Plant {
             )
         };
 
-        let flows = AirFlows {
-            mdot_in: if u.open_in > 0.0 {
-                u.open_in * d.valve.mass_flow(d.p_reservoir, p.t_supply, pressure)
-            } else {
-                0.0
-            },
-            mdot_out: if u.open_out > 0.0 {
-                u.open_out * d.valve.mass_flow(pressure, temp, d.p_atm)
-            } else {
-                0.0
-            },
-            mdot_dist: if u.d_n_pa != 0.0 {
-                air_spring::disturbance_flow(gas, u.d_n_pa, volume, temp)
-            } else {
-                0.0
-            },
+        let flows = if QUIET {
+            AirFlows::default()
+        } else {
+            AirFlows {
+                mdot_in: if u.open_in > 0.0 {
+                    u.open_in * d.valve.mass_flow(d.p_reservoir, p.t_supply, pressure)
+                } else {
+                    0.0
+                },
+                mdot_out: if u.open_out > 0.0 {
+                    u.open_out * d.valve.mass_flow(pressure, temp, d.p_atm)
+                } else {
+                    0.0
+                },
+                mdot_dist: if u.d_n_pa != 0.0 {
+                    air_spring::disturbance_flow(gas, u.d_n_pa, volume, temp)
+                } else {
+                    0.0
+                },
+            }
         };
         let qdot = p.h_heat * p.a_heat_surf * (p.t_amb - temp);
-        let (dm_a, dtemp) = air_spring::rates(
-            d.c_v, d.c_p, m_a, temp, pressure, dvolume, qdot, p.t_supply, &flows,
-        );
+        let (dm_a, dtemp) = if QUIET {
+            air_spring::rates_without_flow(d.c_v, m_a, pressure, dvolume, qdot)
+        } else {
+            air_spring::rates(
+                d.c_v, d.c_p, m_a, temp, pressure, dvolume, qdot, p.t_supply, &flows,
+            )
+        };
 
         let mut dx = [0.0; N];
         dx[Z_S] = x[V_S];
@@ -721,7 +739,7 @@ impl Plant {
             Some(p) => p,
             None => self.derived.damper.position_term_of_model(x[Z_S] - x[Z_U]),
         };
-        let (dx, aux) = self.rhs_at::<false>(x, &drive, road, position);
+        let (dx, aux) = self.rhs_at::<false, false>(x, &drive, road, position);
         let delta = x[Z_S] - x[Z_U];
         let delta_dot = x[V_S] - x[V_U];
         PlantOutputs {
@@ -765,15 +783,6 @@ impl Plant {
 /// Tolerance for merging PWM edges of the step `(t, t + h)`.
 fn pwm_tolerance(t: f64, h: f64) -> f64 {
     TIME_RTOL * h.max(t.abs() * 1e-3)
-}
-
-#[inline]
-fn axpy(x: &X, a: f64, k: &X) -> X {
-    let mut y = *x;
-    for i in 0..N {
-        y[i] += a * k[i];
-    }
-    y
 }
 
 #[cfg(test)]
