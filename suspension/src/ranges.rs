@@ -222,15 +222,15 @@ pub const MAX_CONTROLLER_STEP: f64 = 1.0;
 pub const MAX_ROAD_KNOTS: usize = 1 << 22;
 
 /// Most cosine terms (knots x `N_road`) the road table may cost to build, so that
-/// building it is bounded (about 2.6 s of CPU at the 19 ns per term of the 20 s class B
-/// table) and a large `N_road` shortens the table instead of stalling a call: 671,088
+/// building it is bounded (about 2.3 s of CPU at the 17 ns per term of the 20 s class B
+/// table, `cargo bench -p suspension --bench road_table`) and a large `N_road` shortens the table instead of stalling a call: 671,088
 /// knots at the default `N_road` = 200, 3,355 m at 5 mm (the longest shipped scenario,
 /// 200 s at 40 km/h, needs 2,222 m). A table is cheaper than the exact sums it replaces
 /// at any speed below 360 km/h (200 knots per metre against two lookups per substep).
 pub const MAX_ROAD_TABLE_TERMS: usize = 1 << 27;
 
 /// Most cosine terms one extension of the road table builds beyond what the step needs
-/// (about 80 ms of CPU), so that the table's geometric growth never stalls one call.
+/// (about 70 ms of CPU), so that the table's geometric growth never stalls one call.
 pub const MAX_ROAD_GROWTH_TERMS: usize = 1 << 22;
 
 /// Parameters and inputs of the plant (plant.md sections 8-9), by FMU name.
