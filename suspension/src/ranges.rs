@@ -221,9 +221,9 @@ pub const MAX_CONTROLLER_STEP: f64 = 1.0;
 /// same profile within the table's interpolation error, below 1e-9 m on class B).
 pub const MAX_ROAD_KNOTS: usize = 1 << 22;
 
-/// Most cosine terms (knots x `N_road`) the road table may cost to build, so that
-/// building it is bounded (about 2.3 s of CPU at the 17 ns per term of the 20 s class B
-/// table, `cargo bench -p suspension --bench road_table`) and a large `N_road` shortens the table instead of stalling a call: 671,088
+/// Most cosine terms (knots x `N_road`) the road table may cost to build, so that building
+/// it is bounded (about 2.3 s of CPU at 17 ns per term, `cargo bench -p suspension --bench
+/// road_table`) and a large `N_road` shortens the table instead of stalling a call: 671,088
 /// knots at the default `N_road` = 200, 3,355 m at 5 mm (the longest shipped scenario,
 /// 200 s at 40 km/h, needs 2,222 m). A table is cheaper than the exact sums it replaces
 /// at any speed below 360 km/h (200 knots per metre against two lookups per substep).
