@@ -13,8 +13,8 @@
 //! 2. Plant and controller step cost through the `fmi` crate (inputs held constant).
 //! 3. Closed loop: a scenario (default `scenarios/fig6a_tau3.json`, 20 s at 1 ms) as a
 //!    multiple of real time, with its recording and without (target >= 500x recorded), the
-//!    same with every road flat (the share of the road table's synthesis, and what the
-//!    FMUs' steps alone allow), and
+//!    same with every road flat and with `road_synthesis = "rotation"` (the road table's
+//!    share of the run, and what the FMUs' steps alone allow), and
 //!    the recording's cost as a multiple of the stepping (target <= 0.3x; also on the
 //!    chain of 1. with every output recorded, where the time `harness run` of the same
 //!    chain spends without recording beyond its stepping (the FMUs' teardown, summary,
