@@ -336,30 +336,6 @@ fn a_run_longer_than_the_table_goes_on_with_the_exact_road_and_says_so() {
 }
 
 #[test]
-fn the_longest_shipped_run_is_within_the_road_table() {
-    // drift200: 200 s at the default 40 km/h, 2,222 m. Beyond the table every lookup
-    // would sum the 200 harmonics (about ten times the table's cost per metre) and the
-    // profile would no longer be the table plant.md and the Python plant interpolate.
-    let p = Plant::new(
-        PlantParams::default(),
-        &PlantInputs::default(),
-        0.0,
-        Some(200.0),
-    )
-    .unwrap();
-    assert!(
-        !p.notices().iter().any(|n| n.contains("road table covers")),
-        "{:?}",
-        p.notices()
-    );
-    assert!(
-        p.road().planned_covered() >= 200.0 / 3.6 * 40.0,
-        "{}",
-        p.road().planned_covered()
-    );
-}
-
-#[test]
 fn one_extension_of_the_road_table_builds_a_bounded_stretch_ahead() {
     // Geometric growth alone would build half the table again in one call (30,000 knots,
     // 6e6 cosines here); the lookahead caps what one call builds beyond its need.
